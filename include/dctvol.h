@@ -1,0 +1,456 @@
+/*
+ * dctvol.h - block 3D-DCT compression of scalar volumes, decodable one
+ * 32x32x32 macro-block at a time with fixed-size memory.
+ *
+ * The scheme is Yeo and Liu, "Volume Rendering of DCT-Based Compressed 3D
+ * Scalar Data", IEEE TVCG 1(1), 1995: 8x8x8 DCT blocks grouped into
+ * overlapping 32^3 macro-blocks (the 3-space-filling arrangement of their
+ * Section VI), JPEG-like quantization, zigzag, run-length and Huffman coding
+ * (Section III). docs/FORMAT.md specifies the file format.
+ *
+ * Conventions
+ *  - Every function that can fail returns int: 0 (DCTVOL_OK) on success or a
+ *    negative DCTVOL_E_* code; dctvol_strerror() names it. Results go through
+ *    out-parameters.
+ *  - The decoder never allocates: dctvol_decoder is a complete type of fixed
+ *    size that the caller places (static, stack, heap). The encoder takes a
+ *    caller buffer or caller allocator hooks.
+ *  - Input and output go through callbacks whose context pointer comes first.
+ *    A callback returns 0 only when it did all that was asked.
+ *  - This header needs only <stdint.h> and <stddef.h>. FILE* and file
+ *    descriptor helpers are in dctvol_stdio.h.
+ *  - Thread safety: no global mutable state. One dctvol_decoder must not be
+ *    used by two threads at once; distinct decoders on one source may, if the
+ *    source callback is itself thread-safe.
+ */
+#ifndef DCTVOL_H
+#define DCTVOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- versions ---------------------------------------------------------- */
+
+#define DCTVOL_VERSION_MAJOR 0
+#define DCTVOL_VERSION_MINOR 1
+#define DCTVOL_VERSION_PATCH 0
+#define DCTVOL_VERSION_STRING "0.1.0"
+#define DCTVOL_VERSION_NUMBER \
+    (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
+
+/* Library version, DCTVOL_VERSION_NUMBER of the compiled library. */
+unsigned dctvol_version(void);
+
+/* Version of the .dcv file format written; the decoder accepts this major. */
+#define DCTVOL_FORMAT_MAJOR 1
+#define DCTVOL_FORMAT_MINOR 0
+
+/* ---- geometry constants (fixed by the format) ---------------------------- */
+
+#define DCTVOL_BLOCK 8              /* DCT block edge */
+#define DCTVOL_BLOCK_VOXELS 512     /* 8^3 */
+#define DCTVOL_MB 32                /* macro-block edge (largest) */
+#define DCTVOL_MB_OVERLAP 3         /* layers shared by neighbours (eq. 10) */
+#define DCTVOL_MB_STRIDE 29         /* DCTVOL_MB - DCTVOL_MB_OVERLAP */
+#define DCTVOL_MB_VOXELS 32768      /* 32^3: size of a decode buffer, in voxels */
+#define DCTVOL_MB_BLOCKS 64         /* 8^3 blocks in a full macro-block */
+#define DCTVOL_QPLANES 22           /* zigzag planes c = i+j+k = 0..21 (Table I) */
+#define DCTVOL_QSTEP_ONE 256        /* quantization steps are stored in 1/256 */
+
+/* Voxel storage types. */
+#define DCTVOL_U8 1
+#define DCTVOL_U16 2
+#define DCTVOL_I16 3
+
+/* ---- compile-time knobs --------------------------------------------------- */
+
+/* Bytes of coded data the decoder buffers per read call (>= 1024). Larger
+ * values mean fewer read calls per macro-block (one per segment when a
+ * segment fits). */
+#ifndef DCTVOL_IO_BUF
+#define DCTVOL_IO_BUF 16384
+#endif
+#if DCTVOL_IO_BUF < 1024
+#error "DCTVOL_IO_BUF must be at least 1024"
+#endif
+
+/* Bits of the first-level Huffman decode look-up table (8..12). */
+#ifndef DCTVOL_HUFF_LUT_BITS
+#define DCTVOL_HUFF_LUT_BITS 10
+#endif
+#if DCTVOL_HUFF_LUT_BITS < 8 || DCTVOL_HUFF_LUT_BITS > 12
+#error "DCTVOL_HUFF_LUT_BITS must be in 8..12"
+#endif
+
+/* ---- limits ----------------------------------------------------------------- */
+
+#define DCTVOL_MAX_DIM 16777216u    /* 2^24 voxels per axis at most */
+#define DCTVOL_MAX_MB 0x7fffffffu   /* macro-blocks per file at most */
+#define DCTVOL_MAX_SIZE 24          /* largest amplitude size (bits) of any symbol */
+#define DCTVOL_AC_SYMBOLS 512       /* AC alphabet: (run << 5) | size, run 0..15 */
+#define DCTVOL_DC_SYMBOLS 32        /* DC alphabet: size 0..DCTVOL_MAX_SIZE */
+#define DCTVOL_HUFF_MAXLEN 16       /* longest Huffman code */
+#define DCTVOL_SCALE_MIN (1.0 / 64) /* accepted quantization scales */
+#define DCTVOL_SCALE_MAX 1024.0
+
+/* ---- errors ----------------------------------------------------------------- */
+
+#define DCTVOL_ERROR_LIST(X)                                                            \
+    X(DCTVOL_OK, 0, "success")                                                           \
+    X(DCTVOL_E_ARG, -1, "invalid argument")                                              \
+    X(DCTVOL_E_IO, -2, "I/O error in a callback")                                        \
+    X(DCTVOL_E_EOF, -3, "unexpected end of data (truncated file)")                       \
+    X(DCTVOL_E_MAGIC, -4, "not a dctvol file (bad magic number)")                        \
+    X(DCTVOL_E_VERSION, -5, "unsupported format version")                                \
+    X(DCTVOL_E_HEADER, -6, "invalid header field")                                       \
+    X(DCTVOL_E_DIMS, -7, "dimensions out of range or too large")                         \
+    X(DCTVOL_E_HEADER_CRC, -8, "header checksum mismatch")                               \
+    X(DCTVOL_E_HUFF_TABLE, -9, "invalid Huffman table")                                  \
+    X(DCTVOL_E_INDEX, -10, "invalid index entry")                                        \
+    X(DCTVOL_E_INDEX_CRC, -11, "index entry checksum mismatch")                          \
+    X(DCTVOL_E_RANGE, -12, "offset or length outside the file")                          \
+    X(DCTVOL_E_CRC, -13, "macro-block checksum mismatch (corrupt data)")                 \
+    X(DCTVOL_E_HUFF_CODE, -14, "invalid Huffman code in coded data")                     \
+    X(DCTVOL_E_OVERRUN, -15, "coefficients run past the end of a block")                 \
+    X(DCTVOL_E_COEF, -16, "coefficient out of range for the bit depth")                  \
+    X(DCTVOL_E_SEGMENT, -17, "coded segment ends early or has trailing bytes")           \
+    X(DCTVOL_E_MB, -18, "macro-block number out of range")                               \
+    X(DCTVOL_E_STATE, -19, "object not opened, or unusable after an earlier error")     \
+    X(DCTVOL_E_NOMEM, -20, "out of memory, or workspace too small")                      \
+    X(DCTVOL_E_VOXEL, -21, "input voxel outside the declared bit depth")                 \
+    X(DCTVOL_E_SCALE, -22, "quantization scale out of range")                            \
+    X(DCTVOL_E_CANCELED, -23, "canceled by the progress callback")                       \
+    X(DCTVOL_E_NOSPACE, -24, "output buffer too small")                                  \
+    X(DCTVOL_E_LIMIT, -25, "file exceeds a limit set by the caller")
+
+enum dctvol_error {
+#define DCTVOL__ENUM(name, value, text) name = value,
+    DCTVOL_ERROR_LIST(DCTVOL__ENUM)
+#undef DCTVOL__ENUM
+    DCTVOL_E_LAST = -25
+};
+
+/* A static string naming the code (never NULL; "unknown error" if unknown). */
+const char *dctvol_strerror(int err);
+
+/* ---- partition: eqs. 10, 12-14 and Section VI.C, one axis at a time -------- */
+
+/* Macro-blocks along an axis of L voxels (L >= 1): max(1, ceil((L-3)/29)). */
+uint32_t dctvol_mb_count(uint32_t L);
+/* First global voxel of macro-block i (eq. 12 with r = 0): 29*i. */
+uint32_t dctvol_mb_origin(uint32_t i);
+/* Edge of macro-block i along the axis: the smallest multiple of 8 that covers
+ * voxels origin..L-1, at most 32 (Section VI.C). */
+uint32_t dctvol_mb_size(uint32_t L, uint32_t i);
+/* eq. 12: global position of local voxel r of macro-block i. */
+uint32_t dctvol_local_to_global(uint32_t i, uint32_t r);
+/* eq. 13: the macro-block that owns global voxel x (x < L) and its local
+ * index; a voxel useful to two macro-blocks belongs to the higher index. */
+void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r);
+/* eq. 14: global range [lo, hi] of the voxels owned by macro-block i. */
+void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi);
+
+/* ---- transforms on one 8x8x8 block ----------------------------------------- */
+/*
+ * Layout of a block: element (x, y, z), or coefficient (i, j, k) with i the
+ * frequency along x, is at index (z*8 + y)*8 + x. The transforms are the
+ * orthonormal 3D DCT-II of eq. 6-7 and its inverse. Voxel values are
+ * level-shifted (centred on 0).
+ */
+void dctvol_fdct_double(const double in[512], double out[512]);
+void dctvol_idct_double(const double in[512], double out[512]);
+
+/*
+ * Integer IDCT, the decoder's default: integer coefficients in, voxels out,
+ * rounded to nearest and saturated to [-2^(bits-1), 2^(bits-1) - 1], for
+ * bits in 1..16. Integer arithmetic only. Coefficients must satisfy
+ * sum(coef^2) <= 2^(2*bits + 10), which any block of bits-bit data gives
+ * after quantization; otherwise DCTVOL_E_COEF and out is not written.
+ * docs/ACCURACY.md gives its accuracy against dctvol_idct_double.
+ */
+int dctvol_idct_fixed(const int32_t coef[512], int16_t out[512], unsigned bits);
+
+/* Faster, less precise variant with the same contract; see docs/ACCURACY.md. */
+int dctvol_idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
+
+/* ---- zigzag and quantization (Section III.A) -------------------------------- */
+
+/* Natural index (k*8+j)*8+i of the n-th coefficient in 3D zigzag order. */
+extern const uint16_t dctvol_zigzag[512];
+/* Table I: step q(c) for c = i+j+k = 0..21. */
+extern const uint8_t dctvol_qtable[DCTVOL_QPLANES];
+
+/* ---- I/O callbacks ------------------------------------------------------------ */
+
+/*
+ * Positional read: copy len bytes at offset into dst. Return 0 when all len
+ * bytes were delivered, DCTVOL_E_EOF when the source ends before
+ * offset + len, any other negative code for an I/O error.
+ */
+typedef int (*dctvol_read_fn)(void *ctx, uint64_t offset, void *dst, size_t len);
+
+typedef struct dctvol_source {
+    void *ctx;
+    dctvol_read_fn read;
+    uint64_t size;  /* total bytes when known (checked against the header), 0 if not */
+} dctvol_source;
+
+/* Positional write: store len bytes at offset. 0 on success. */
+typedef int (*dctvol_write_fn)(void *ctx, uint64_t offset, const void *src, size_t len);
+
+/*
+ * Slice reader for the encoder: deliver nz whole slices starting at slice z
+ * (each dims[0]*dims[1] voxels, x fastest, in the storage type, host byte
+ * order) into dst. The encoder reads the volume more than once, in
+ * increasing z within each pass.
+ */
+typedef int (*dctvol_slices_fn)(void *ctx, uint32_t z, uint32_t nz, void *dst);
+
+/* Progress: fraction of the job done, 0..1. A non-zero return cancels. */
+typedef int (*dctvol_progress_fn)(void *ctx, double fraction);
+
+/* Ready-made memory callbacks. */
+typedef struct dctvol_mem_reader {
+    const uint8_t *data;
+    size_t size;
+} dctvol_mem_reader;
+int dctvol_mem_read(void *ctx, uint64_t offset, void *dst, size_t len);
+/* Fill src to read from memory through m (both must outlive the use). */
+void dctvol_source_memory(dctvol_source *src, dctvol_mem_reader *m, const void *data, size_t size);
+
+typedef struct dctvol_mem_writer {
+    uint8_t *data;    /* caller buffer */
+    size_t capacity;
+    size_t size;      /* highest offset written so far */
+} dctvol_mem_writer;
+/* Writes into data[0..capacity); DCTVOL_E_NOSPACE beyond it. */
+int dctvol_mem_write(void *ctx, uint64_t offset, const void *src, size_t len);
+
+typedef struct dctvol_mem_volume {
+    const void *voxels;   /* dims[0]*dims[1]*dims[2] voxels, x fastest */
+    uint32_t dims[3];
+    unsigned type;        /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
+} dctvol_mem_volume;
+int dctvol_mem_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+
+/*
+ * Built-in test volume: the 3D Shepp-Logan head phantom (ellipsoids of Kak
+ * and Slaney, "Principles of Computerized Tomographic Imaging", Table 3.1,
+ * extended to 3D), sampled procedurally slice by slice, scaled to the bit
+ * depth, as a dctvol_slices_fn. Uses floating point (encoder side only).
+ */
+typedef struct dctvol_phantom {
+    uint32_t dims[3];
+    unsigned type;       /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
+    unsigned bits;       /* 0 = the whole type */
+} dctvol_phantom;
+int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+
+/* ---- encoder --------------------------------------------------------------- */
+
+typedef struct dctvol_allocator {
+    void *ctx;
+    void *(*alloc)(void *ctx, size_t size);
+    void (*free)(void *ctx, void *ptr);
+} dctvol_allocator;
+
+/* Zero means default for every field but dims and type. */
+typedef struct dctvol_enc_params {
+    uint32_t dims[3];     /* X, Y, Z in voxels, each 1..DCTVOL_MAX_DIM */
+    unsigned type;        /* DCTVOL_U8, DCTVOL_U16 or DCTVOL_I16 */
+    unsigned bits;        /* bits used, 1..8 or 1..16; 0 = the whole type */
+    float spacing[3];     /* voxel spacing; 0 = 1 */
+    double scale;         /* s of eq. 8, DCTVOL_SCALE_MIN..MAX; 0 = 1 */
+} dctvol_enc_params;
+
+typedef struct dctvol_encoder_io {
+    void *in_ctx;
+    dctvol_slices_fn read_slices;
+    void *out_ctx;
+    dctvol_write_fn write;           /* may be NULL: measure only, write nothing */
+    void *progress_ctx;
+    dctvol_progress_fn progress;     /* may be NULL */
+    void *workspace;                 /* caller memory, or NULL to use alloc */
+    size_t workspace_size;           /* >= dctvol_encoder_workspace_size() */
+    dctvol_allocator alloc;          /* used when workspace is NULL; NULL alloc = none */
+} dctvol_encoder_io;
+
+/* What the encoder measured, over every voxel of the volume exactly once. */
+typedef struct dctvol_enc_stats {
+    uint64_t file_size;       /* bytes of the .dcv */
+    uint64_t header_bytes;    /* header and Huffman tables */
+    uint64_t index_bytes;
+    uint64_t dc_bytes;        /* DC section */
+    uint64_t ac_bytes;        /* AC sections */
+    uint64_t voxels;          /* dims[0]*dims[1]*dims[2] */
+    uint64_t blocks;          /* 8^3 blocks coded (all macro-blocks) */
+    uint64_t zero_ac_blocks;  /* blocks whose quantized AC are all zero */
+    uint32_t macroblocks;
+    uint32_t max_dc_size;     /* largest DC-difference size symbol used */
+    uint32_t max_ac_size;     /* largest AC amplitude size used */
+    uint32_t max_mb_bytes;    /* largest coded macro-block (DC + AC) */
+    double sum_sq;            /* sum of x^2 (x as stored, not level-shifted) */
+    double err_sq;            /* sum of (x - x')^2 */
+    uint32_t max_err;         /* max |x - x'| */
+    double snr_db;            /* eq. 19 (infinite when exact) */
+    double psnr_db;           /* peak 2^bits - 1 */
+} dctvol_enc_stats;
+
+/* Workspace bytes dctvol_encode() needs for these parameters (0 if invalid).
+ * It grows with dims[0]*dims[1], not with dims[2]. */
+size_t dctvol_encoder_workspace_size(const dctvol_enc_params *p);
+
+/* Largest possible .dcv size for these parameters (0 if invalid). */
+uint64_t dctvol_compress_bound(const dctvol_enc_params *p);
+
+/*
+ * Compress a volume: three passes over the input (symbol statistics, DC
+ * section sizes, coding), writing the file through io->write. stats may be
+ * NULL. Returns 0 or a DCTVOL_E_* code; on error the output is incomplete.
+ */
+int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io,
+                  dctvol_enc_stats *stats);
+
+/* ---- decoder ---------------------------------------------------------------- */
+
+/* Limits a caller may tighten for untrusted files; zero means no extra limit. */
+typedef struct dctvol_limits {
+    uint64_t max_voxels;      /* dims product */
+    uint64_t max_file_size;
+} dctvol_limits;
+
+/* What the header says. */
+typedef struct dctvol_info {
+    uint32_t dims[3];
+    unsigned type;            /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
+    unsigned bits;            /* bits used */
+    float spacing[3];
+    double scale;             /* s as given to the encoder (informative) */
+    uint32_t qstep[DCTVOL_QPLANES]; /* steps actually used, in 1/256 */
+    int32_t level_shift;      /* subtracted before the DCT */
+    int32_t vmin, vmax;       /* range of a voxel of this type and bit depth */
+    uint32_t mb_count[3];     /* macro-blocks per axis */
+    uint32_t mb_total;
+    uint64_t file_size;
+    uint64_t index_offset;
+    uint64_t dc_offset, dc_size;  /* DC section */
+    uint64_t ac_offset, ac_size;  /* AC sections */
+    unsigned format_major, format_minor;
+} dctvol_info;
+
+/* One macro-block, from its index entry. */
+typedef struct dctvol_mb_info {
+    uint32_t pos[3];          /* grid position */
+    uint32_t origin[3];       /* global voxel of local (0,0,0) */
+    uint32_t size[3];         /* 8, 16, 24 or 32 */
+    uint32_t blocks;          /* 8^3 blocks: size[0]*size[1]*size[2]/512 */
+    uint32_t own_lo[3], own_hi[3]; /* owned global voxels, inclusive (eq. 14) */
+    uint64_t dc_offset, ac_offset; /* absolute file offsets */
+    uint32_t dc_size, ac_size;     /* bytes */
+    uint32_t dc_crc, ac_crc;       /* CRC-32 of each segment */
+    int32_t vmin, vmax;       /* range of its reconstructed voxels */
+} dctvol_mb_info;
+
+/* Per 8^3 block statistics from the transform domain (no IDCT). Fixed point. */
+typedef struct dctvol_block_stats {
+    int32_t mean_q8;      /* eq. 16, in 1/256 voxel, level shift added back */
+    uint32_t sd_q8;       /* eq. 18, in 1/256 voxel */
+    int32_t lo, hi;       /* rigorous: every voxel the decoder outputs for this
+                           * block lies in [lo, hi] (from the coefficient
+                           * magnitudes and the IDCT's error bound) */
+    uint16_t last_nz;     /* zigzag index of the last non-zero coefficient (0: DC only) */
+    uint16_t reserved;
+} dctvol_block_stats;
+
+/* Huffman decode table: private, here so that the state has a fixed size. */
+typedef struct dctvol__huff_table {
+    uint16_t lut[1 << DCTVOL_HUFF_LUT_BITS]; /* (len << 9) | symbol; len 0 = longer code */
+    int32_t maxcode[DCTVOL_HUFF_MAXLEN + 2]; /* largest code of each length, -1 if none */
+    int32_t valoff[DCTVOL_HUFF_MAXLEN + 1];  /* symbol index offset of each length */
+    uint16_t sym[DCTVOL_AC_SYMBOLS];         /* symbols in code order */
+    uint16_t nsym;
+    uint16_t max_symbol;                     /* alphabet size of this table */
+} dctvol__huff_table;
+
+/*
+ * Decoder state. A complete type so the caller can place it; every field is
+ * private. sizeof(dctvol_decoder) is about 30 KiB with the default knobs.
+ */
+typedef struct dctvol_decoder {
+    /* private: */
+    dctvol_source src;
+    dctvol_info info;
+    int status;                 /* 0 ready, < 0 sticky error */
+    uint32_t magic_open;        /* set by open */
+    uint32_t error_mb;          /* macro-block of the last data error */
+    uint32_t seg_crc;           /* running CRC of the segment being read */
+    uint64_t seg_pos;           /* next file offset of the segment */
+    uint64_t seg_left;          /* bytes of it not yet buffered */
+    uint64_t bytes_read;        /* total bytes requested from the source */
+    uint64_t reads;             /* read calls made */
+    dctvol__huff_table dc_table;
+    dctvol__huff_table ac_table;
+    int32_t coef[DCTVOL_BLOCK_VOXELS];
+    int16_t block[DCTVOL_BLOCK_VOXELS];
+    uint16_t nzpos[DCTVOL_BLOCK_VOXELS];  /* natural indices set in coef */
+    uint8_t dcbuf[320];                   /* one DC segment (64 blocks x 5 bytes) */
+    uint8_t io[DCTVOL_IO_BUF];
+} dctvol_decoder;
+
+/*
+ * Read and check the header, the Huffman tables and the section layout of
+ * src. src is copied; its ctx must outlive the decoder. lim may be NULL.
+ */
+int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dctvol_limits *lim);
+
+/* Copy of the header information (after a successful open). */
+int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info);
+
+/* Read and check the index entry of macro-block mb (file order: x fastest). */
+int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out);
+
+/* Macro-block number of grid position (px, py, pz). */
+uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, uint32_t pz);
+
+/*
+ * Decode macro-block mb into dst: DCTVOL_MB_VOXELS voxels of the file's
+ * storage type (uint8_t, uint16_t or int16_t), host order, element (x,y,z)
+ * of the macro-block at dst[(z*32 + y)*32 + x]; only x < size[0], y <
+ * size[1], z < size[2] is written. dst_bytes must be at least
+ * 32768 * bytes-per-voxel. Reads the index entry, the DC segment and the AC
+ * segment of mb only. On DCTVOL_E_CRC and other data errors,
+ * dctvol_decoder_error_mb() tells which macro-block failed and dst holds
+ * garbage; the decoder stays usable for other macro-blocks.
+ */
+int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes);
+
+/* Transform-domain statistics of the blocks of mb, in block raster order
+ * within the macro-block (x fastest); n >= its block count. */
+int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *out, size_t n);
+
+/*
+ * DC-only preview: a volume of pdims = ceil(dims/8) voxels, x fastest, where
+ * voxel (u,v,w) is the mean (rounded, in voxel units) of the 8^3 block that
+ * holds global voxel (min(8u+4, X-1), ...) in the macro-block that owns it.
+ * Reads the DC section only. count >= pdims product.
+ */
+int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
+
+/* The macro-block involved in the last data error, or UINT32_MAX. */
+uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec);
+
+/* Source bytes and read calls so far (for measurements). */
+uint64_t dctvol_decoder_bytes_read(const dctvol_decoder *dec);
+
+/* CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of len bytes, continuing crc. */
+uint32_t dctvol_crc32(uint32_t crc, const void *data, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* DCTVOL_H */

@@ -1,0 +1,793 @@
+/*
+ * decode.c - the random-access decoder: open and validate a .dcv file, read
+ * one macro-block's index entry, DC segment and AC segment, and decode its
+ * 8^3 blocks (entropy decoding, dequantization, fixed-point IDCT), or their
+ * transform-domain statistics (paper Section VII: mean eq. 16, standard
+ * deviation eq. 18, last non-zero zigzag index of Section VIII.C, and a
+ * rigorous range of the decoded voxels), or the DC-only preview.
+ *
+ * No heap, no floating point: everything lives in the caller's
+ * dctvol_decoder. Every value read from the file is checked before use;
+ * coded data is read through a bounded buffer and a bit reader that cannot
+ * run past the segment.
+ */
+#include <string.h>
+
+#include "internal.h"
+#include "huffman.h"
+
+#define OPEN_MAGIC 0x44435644u /* "DVCD" */
+
+typedef char dcbuf_size_check[sizeof(((dctvol_decoder *)0)->dcbuf) == DCTVOL__DC_SEG_MAX ? 1 : -1];
+
+/* ---- source access --------------------------------------------------------- */
+
+static int src_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
+{
+    int r;
+    if (dec->src.size && (off > dec->src.size || len > dec->src.size - off))
+        return DCTVOL_E_EOF;
+    dec->reads++;
+    dec->bytes_read += len;
+    r = dec->src.read(dec->src.ctx, off, dst, len);
+    if (r == 0)
+        return 0;
+    return (r == DCTVOL_E_EOF || r < 0) ? r : DCTVOL_E_IO;
+}
+
+/* ---- header ------------------------------------------------------------------ */
+
+static int f32_positive(uint32_t u)
+{
+    /* sign 0, finite, non-zero */
+    return (u >> 31) == 0 && ((u >> 23) & 0xffu) != 0xffu && u != 0;
+}
+
+static int f64_positive(uint64_t u)
+{
+    return (u >> 63) == 0 && ((u >> 52) & 0x7ffu) != 0x7ffu && u != 0;
+}
+
+static int add_ok(uint64_t a, uint64_t b, uint64_t *sum)
+{
+    if (a > UINT64_MAX - b)
+        return 0;
+    *sum = a + b;
+    return 1;
+}
+
+static int check_tables(const dctvol__huff_table *dc, const dctvol__huff_table *ac)
+{
+    unsigned n;
+    for (n = 0; n < dc->nsym; n++)
+        if (dc->sym[n] > DCTVOL_MAX_SIZE)
+            return DCTVOL_E_HUFF_TABLE;
+    for (n = 0; n < ac->nsym; n++) {
+        unsigned size = ac->sym[n] & 31u, run = ac->sym[n] >> 5;
+        if (size > DCTVOL_MAX_SIZE || (size == 0 && run != 0 && run != 15))
+            return DCTVOL_E_HUFF_TABLE;
+    }
+    return 0;
+}
+
+static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limits *lim,
+                        uint32_t *dctab, uint32_t *actab)
+{
+    dctvol_info *in = &dec->info;
+    uint64_t nmb, end, voxels;
+    int32_t shift;
+    unsigned a, c, maxbits;
+
+    if (memcmp(h + DCTVOL__H_MAGIC, dctvol__magic, 8) != 0)
+        return DCTVOL_E_MAGIC;
+    in->format_major = dctvol__rd16(h + DCTVOL__H_MAJOR);
+    in->format_minor = dctvol__rd16(h + DCTVOL__H_MINOR);
+    if (in->format_major != DCTVOL_FORMAT_MAJOR)
+        return DCTVOL_E_VERSION;
+    if (dctvol_crc32(0, h, DCTVOL__H_CRC) != dctvol__rd32(h + DCTVOL__H_CRC))
+        return DCTVOL_E_HEADER_CRC;
+
+    for (a = 0; a < 3; a++) {
+        uint32_t sp = dctvol__rd32(h + DCTVOL__H_SPACING + 4 * a);
+        in->dims[a] = dctvol__rd32(h + DCTVOL__H_DIMS + 4 * a);
+        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM)
+            return DCTVOL_E_DIMS;
+        if (!f32_positive(sp))
+            return DCTVOL_E_HEADER;
+        memcpy(&in->spacing[a], &sp, 4);
+        in->mb_count[a] = dctvol_mb_count(in->dims[a]);
+    }
+    in->type = h[DCTVOL__H_TYPE];
+    in->bits = h[DCTVOL__H_BITS];
+    if (in->type < DCTVOL_U8 || in->type > DCTVOL_I16)
+        return DCTVOL_E_HEADER;
+    maxbits = in->type == DCTVOL_U8 ? 8u : 16u;
+    if (in->bits < 1 || in->bits > maxbits)
+        return DCTVOL_E_HEADER;
+    if (h[DCTVOL__H_BLOCK] != DCTVOL_BLOCK || h[DCTVOL__H_MBSIZE] != DCTVOL_MB ||
+        h[DCTVOL__H_OVERLAP] != DCTVOL_MB_OVERLAP || h[DCTVOL__H_FLAGS] != 0 ||
+        dctvol__rd16(h + DCTVOL__H_RES0) != 0)
+        return DCTVOL_E_HEADER;
+    for (a = DCTVOL__H_RES1; a < DCTVOL__H_CRC; a++)
+        if (h[a] != 0)
+            return DCTVOL_E_HEADER;
+    {
+        uint64_t su = dctvol__rd64(h + DCTVOL__H_SCALE);
+        if (!f64_positive(su))
+            return DCTVOL_E_HEADER;
+        memcpy(&in->scale, &su, 8);
+    }
+    for (c = 0; c < DCTVOL_QPLANES; c++) {
+        in->qstep[c] = dctvol__rd32(h + DCTVOL__H_QSTEP + 4 * c);
+        if (in->qstep[c] < 1 || in->qstep[c] > (1u << 25))
+            return DCTVOL_E_HEADER;
+    }
+    dctvol__range(in->type, in->bits, &shift, &in->vmin, &in->vmax);
+    in->level_shift = (int32_t)dctvol__rd32(h + DCTVOL__H_SHIFT);
+    if (in->level_shift != shift)
+        return DCTVOL_E_HEADER;
+
+    nmb = (uint64_t)in->mb_count[0] * in->mb_count[1] * in->mb_count[2];
+    if (nmb > DCTVOL_MAX_MB || dctvol__rd32(h + DCTVOL__H_NMB) != nmb)
+        return DCTVOL_E_DIMS;
+    in->mb_total = (uint32_t)nmb;
+    voxels = (uint64_t)in->dims[0] * in->dims[1] * in->dims[2];
+    if (lim && lim->max_voxels && voxels > lim->max_voxels)
+        return DCTVOL_E_LIMIT;
+
+    /* sections: exactly [header+tables][index][DC][AC], nothing between */
+    *dctab = dctvol__rd32(h + DCTVOL__H_DCTAB);
+    *actab = dctvol__rd32(h + DCTVOL__H_ACTAB);
+    if (*dctab < 34 || *dctab > 32u + 2u * DCTVOL_DC_SYMBOLS || *actab < 34 ||
+        *actab > 32u + 2u * DCTVOL_AC_SYMBOLS)
+        return DCTVOL_E_HUFF_TABLE;
+    in->index_offset = dctvol__rd64(h + DCTVOL__H_INDEX);
+    in->dc_offset = dctvol__rd64(h + DCTVOL__H_DCOFF);
+    in->dc_size = dctvol__rd64(h + DCTVOL__H_DCSIZE);
+    in->ac_offset = dctvol__rd64(h + DCTVOL__H_ACOFF);
+    in->ac_size = dctvol__rd64(h + DCTVOL__H_ACSIZE);
+    in->file_size = dctvol__rd64(h + DCTVOL__H_FSIZE);
+    if (dctvol__rd32(h + DCTVOL__H_HSIZE) != DCTVOL__HEADER_SIZE + *dctab + *actab + 4u ||
+        in->index_offset != DCTVOL__HEADER_SIZE + (uint64_t)*dctab + *actab + 4u)
+        return DCTVOL_E_HEADER;
+    if (!add_ok(in->index_offset, nmb * DCTVOL__INDEX_ENTRY, &end) || in->dc_offset != end ||
+        !add_ok(in->dc_offset, in->dc_size, &end) || in->ac_offset != end ||
+        !add_ok(in->ac_offset, in->ac_size, &end) || in->file_size != end)
+        return DCTVOL_E_RANGE;
+    /* every macro-block has at least one byte in each section */
+    if (in->dc_size < nmb || in->ac_size < nmb || in->dc_size > nmb * DCTVOL__DC_SEG_MAX ||
+        in->ac_size > nmb * DCTVOL__AC_SEG_MAX)
+        return DCTVOL_E_RANGE;
+    if (dec->src.size && dec->src.size < in->file_size)
+        return DCTVOL_E_EOF;
+    if (lim && lim->max_file_size && in->file_size > lim->max_file_size)
+        return DCTVOL_E_LIMIT;
+    return 0;
+}
+
+int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dctvol_limits *lim)
+{
+    uint32_t dct, act, crc;
+    size_t used;
+    int r;
+    if (!dec)
+        return DCTVOL_E_ARG;
+    memset(dec, 0, offsetof(dctvol_decoder, coef));
+    dec->status = DCTVOL_E_STATE;
+    dec->error_mb = UINT32_MAX;
+    if (!src || !src->read)
+        return DCTVOL_E_ARG;
+    dec->src = *src;
+    r = src_read(dec, 0, dec->io, DCTVOL__HEADER_SIZE);
+    if (!r)
+        r = parse_header(dec, dec->io, lim, &dct, &act);
+    if (!r)
+        r = src_read(dec, DCTVOL__HEADER_SIZE, dec->io, (size_t)dct + act + 4u);
+    if (!r) {
+        crc = dctvol__rd32(dec->io + dct + act);
+        if (dctvol_crc32(0, dec->io, (size_t)dct + act) != crc)
+            r = DCTVOL_E_HEADER_CRC;
+    }
+    if (!r) {
+        r = dctvol__huff_parse(&dec->dc_table, dec->io, dct, DCTVOL_DC_SYMBOLS, &used);
+        if (!r && used != dct)
+            r = DCTVOL_E_HUFF_TABLE;
+    }
+    if (!r) {
+        r = dctvol__huff_parse(&dec->ac_table, dec->io + dct, act, DCTVOL_AC_SYMBOLS, &used);
+        if (!r && used != act)
+            r = DCTVOL_E_HUFF_TABLE;
+    }
+    if (!r)
+        r = check_tables(&dec->dc_table, &dec->ac_table);
+    if (r) {
+        dec->status = r;
+        return r;
+    }
+    memset(dec->coef, 0, sizeof dec->coef);
+    dec->status = 0;
+    dec->magic_open = OPEN_MAGIC;
+    return 0;
+}
+
+static int ready(const dctvol_decoder *dec)
+{
+    if (!dec || dec->magic_open != OPEN_MAGIC)
+        return DCTVOL_E_STATE;
+    return dec->status ? DCTVOL_E_STATE : 0;
+}
+
+int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info)
+{
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (!info)
+        return DCTVOL_E_ARG;
+    *info = dec->info;
+    return 0;
+}
+
+uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec)
+{
+    return dec ? dec->error_mb : UINT32_MAX;
+}
+
+uint64_t dctvol_decoder_bytes_read(const dctvol_decoder *dec)
+{
+    return dec ? dec->bytes_read : 0;
+}
+
+uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, uint32_t pz)
+{
+    const dctvol_info *in = &dec->info;
+    return (pz * in->mb_count[1] + py) * in->mb_count[0] + px;
+}
+
+/* ---- index entries ------------------------------------------------------------ */
+
+static void mb_geometry(const dctvol_info *in, uint32_t mb, dctvol_mb_info *o)
+{
+    unsigned a;
+    o->pos[0] = mb % in->mb_count[0];
+    o->pos[1] = mb / in->mb_count[0] % in->mb_count[1];
+    o->pos[2] = mb / in->mb_count[0] / in->mb_count[1];
+    for (a = 0; a < 3; a++) {
+        o->origin[a] = dctvol_mb_origin(o->pos[a]);
+        o->size[a] = dctvol_mb_size(in->dims[a], o->pos[a]);
+        dctvol_mb_owned(in->dims[a], o->pos[a], &o->own_lo[a], &o->own_hi[a]);
+    }
+    o->blocks = o->size[0] / 8 * (o->size[1] / 8) * (o->size[2] / 8);
+}
+
+static int parse_entry(const dctvol_info *in, uint32_t mb, const uint8_t *e, dctvol_mb_info *o)
+{
+    uint64_t end;
+    mb_geometry(in, mb, o);
+    if (dctvol_crc32(0, e, DCTVOL__E_CRC) != dctvol__rd32(e + DCTVOL__E_CRC))
+        return DCTVOL_E_INDEX_CRC;
+    o->dc_offset = dctvol__rd64(e + DCTVOL__E_DCOFF);
+    o->ac_offset = dctvol__rd64(e + DCTVOL__E_ACOFF);
+    o->dc_size = dctvol__rd32(e + DCTVOL__E_DCSIZE);
+    o->ac_size = dctvol__rd32(e + DCTVOL__E_ACSIZE);
+    o->dc_crc = dctvol__rd32(e + DCTVOL__E_DCCRC);
+    o->ac_crc = dctvol__rd32(e + DCTVOL__E_ACCRC);
+    o->vmin = (int32_t)dctvol__rd32(e + DCTVOL__E_VMIN);
+    o->vmax = (int32_t)dctvol__rd32(e + DCTVOL__E_VMAX);
+    if (dctvol__rd32(e + DCTVOL__E_RES) != 0 || o->vmin > o->vmax || o->vmin < in->vmin ||
+        o->vmax > in->vmax)
+        return DCTVOL_E_INDEX;
+    if (o->dc_size < 1 || o->dc_size > o->blocks * 5u || o->ac_size < 1 ||
+        o->ac_size > o->blocks * (DCTVOL__AC_SEG_MAX / 64u))
+        return DCTVOL_E_INDEX;
+    if (o->dc_offset < in->dc_offset || !add_ok(o->dc_offset, o->dc_size, &end) ||
+        end > in->dc_offset + in->dc_size)
+        return DCTVOL_E_RANGE;
+    if (o->ac_offset < in->ac_offset || !add_ok(o->ac_offset, o->ac_size, &end) ||
+        end > in->ac_offset + in->ac_size)
+        return DCTVOL_E_RANGE;
+    return 0;
+}
+
+int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out)
+{
+    uint8_t e[DCTVOL__INDEX_ENTRY];
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (!out)
+        return DCTVOL_E_ARG;
+    if (mb >= dec->info.mb_total)
+        return DCTVOL_E_MB;
+    r = src_read(dec, dec->info.index_offset + (uint64_t)mb * DCTVOL__INDEX_ENTRY, e, sizeof e);
+    if (!r)
+        r = parse_entry(&dec->info, mb, e, out);
+    if (r)
+        dec->error_mb = mb;
+    return r;
+}
+
+/* ---- coded segments -------------------------------------------------------------- */
+
+/* Bit reader hook for the AC segment: the next chunk, with its CRC. */
+static int ac_refill(void *ctx, const uint8_t **p, const uint8_t **end)
+{
+    dctvol_decoder *dec = (dctvol_decoder *)ctx;
+    size_t n;
+    int r;
+    if (dec->seg_left == 0)
+        return 1;
+    n = dec->seg_left < DCTVOL_IO_BUF ? (size_t)dec->seg_left : DCTVOL_IO_BUF;
+    r = src_read(dec, dec->seg_pos, dec->io, n);
+    if (r)
+        return r;
+    dec->seg_crc = dctvol_crc32(dec->seg_crc, dec->io, n);
+    dec->seg_pos += n;
+    dec->seg_left -= n;
+    *p = dec->io;
+    *end = dec->io + n;
+    return 0;
+}
+
+/* Bits of the segment consumed by the reader; 'fetched' bytes were given to it. */
+static uint64_t bits_used(const dctvol__bitreader *br, uint64_t fetched)
+{
+    return 8u * (fetched - (uint64_t)(br->end - br->p) + br->pad_bytes) - br->nbits;
+}
+
+/* The segment must end in the last byte that holds a used bit. */
+static int segment_done(const dctvol__bitreader *br, uint64_t fetched, uint64_t size)
+{
+    uint64_t used;
+    if (dctvol__br_overrun(br))
+        return DCTVOL_E_SEGMENT;
+    used = bits_used(br, fetched);
+    return (used + 7u) / 8u == size ? 0 : DCTVOL_E_SEGMENT;
+}
+
+/* Per-block callback of the decode loop. */
+typedef int (*block_fn)(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by,
+                        unsigned bz, unsigned nnz, unsigned last, int64_t ss_ac);
+
+/* Decode the DC segment value of one block. */
+static int decode_dc(dctvol_decoder *dec, dctvol__bitreader *br, int32_t *pred)
+{
+    int sym;
+    unsigned size;
+    int64_t v, f;
+    dctvol__br_fill(br);
+    sym = dctvol__huff_decode(br, &dec->dc_table);
+    if (sym < 0)
+        return DCTVOL_E_HUFF_CODE;
+    size = (unsigned)sym;
+    v = *pred;
+    if (size)
+        v += dctvol__extend(dctvol__br_get(br, size), size);
+    f = dctvol__dequant((int32_t)(v < -(1 << 30) ? -(1 << 30) : v > (1 << 30) ? (1 << 30) : v),
+                        dec->info.qstep[0]);
+    if (f > dctvol__coef_max(dec->info.bits) || f < -dctvol__coef_max(dec->info.bits))
+        return DCTVOL_E_COEF;
+    *pred = (int32_t)v;
+    dec->coef[0] = (int32_t)f;
+    return 0;
+}
+
+/* Decode the AC coefficients of one block into dec->coef (zero elsewhere). */
+static int decode_ac(dctvol_decoder *dec, dctvol__bitreader *br, unsigned *nnz, unsigned *last,
+                     int64_t *ss_ac)
+{
+    const dctvol__huff_table *t = &dec->ac_table;
+    const int64_t lim = dctvol__coef_max(dec->info.bits);
+    int64_t ss = 0;
+    unsigned n = 1, k = 0;
+    *last = 0;
+    while (n < 512) {
+        int sym;
+        unsigned run, size;
+        int64_t f;
+        dctvol__br_fill(br);
+        sym = dctvol__huff_decode(br, t);
+        if (sym < 0)
+            return DCTVOL_E_HUFF_CODE;
+        run = (unsigned)sym >> 5;
+        size = (unsigned)sym & 31u;
+        if (size == 0) {
+            if (run == 0)
+                break; /* EOB */
+            n += 16;   /* ZRL (the only other size-0 symbol a table may hold) */
+            if (n > 512)
+                return DCTVOL_E_OVERRUN;
+            continue;
+        }
+        n += run;
+        if (n >= 512)
+            return DCTVOL_E_OVERRUN;
+        f = dctvol__dequant(dctvol__extend(dctvol__br_get(br, size), size),
+                            dec->info.qstep[dctvol__plane_of[dctvol_zigzag[n]]]);
+        if (f > lim || f < -lim)
+            return DCTVOL_E_COEF;
+        dec->coef[dctvol_zigzag[n]] = (int32_t)f;
+        dec->nzpos[k++] = dctvol_zigzag[n];
+        ss += f * f;
+        *last = n;
+        n++;
+    }
+    *nnz = k;
+    *ss_ac = ss;
+    return 0;
+}
+
+/*
+ * Decode every block of a macro-block, calling fn for each with dec->coef
+ * holding its dequantized coefficients. The segments' CRCs are checked; a
+ * decode error in a segment whose CRC fails is reported as DCTVOL_E_CRC.
+ */
+static int decode_blocks(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, block_fn fn, void *ctx)
+{
+    dctvol__bitreader dcbr, acbr;
+    const int64_t lim2 = (int64_t)1 << (2 * dec->info.bits + 10);
+    unsigned bx, by, bz, b = 0, nnz = 0, k;
+    int32_t pred = 0;
+    int r;
+
+    r = dctvol_mb_info_get(dec, mb, mi);
+    if (r)
+        return r;
+    r = src_read(dec, mi->dc_offset, dec->dcbuf, mi->dc_size);
+    if (r)
+        goto fail;
+    if (dctvol_crc32(0, dec->dcbuf, mi->dc_size) != mi->dc_crc) {
+        r = DCTVOL_E_CRC;
+        goto fail;
+    }
+    dec->seg_pos = mi->ac_offset;
+    dec->seg_left = mi->ac_size;
+    dec->seg_crc = 0;
+    dctvol__br_init(&dcbr, dec->dcbuf, dec->dcbuf + mi->dc_size, NULL, NULL);
+    dctvol__br_init(&acbr, dec->io, dec->io, ac_refill, dec);
+
+    for (bz = 0; bz < mi->size[2] / 8; bz++)
+        for (by = 0; by < mi->size[1] / 8; by++)
+            for (bx = 0; bx < mi->size[0] / 8; bx++, b++) {
+                unsigned last;
+                int64_t ss_ac, f0;
+                for (k = 0; k < nnz; k++)
+                    dec->coef[dec->nzpos[k]] = 0;
+                nnz = 0;
+                r = decode_dc(dec, &dcbr, &pred);
+                if (!r)
+                    r = decode_ac(dec, &acbr, &nnz, &last, &ss_ac);
+                if (!r && acbr.err)
+                    r = acbr.err;
+                if (!r && (dctvol__br_overrun(&dcbr) || dctvol__br_overrun(&acbr)))
+                    r = DCTVOL_E_SEGMENT;
+                f0 = dec->coef[0];
+                if (!r && ss_ac + f0 * f0 > lim2)
+                    r = DCTVOL_E_COEF;
+                if (!r)
+                    r = fn(dec, ctx, b, bx, by, bz, nnz, last, ss_ac);
+                if (r)
+                    goto drain;
+            }
+    r = segment_done(&dcbr, mi->dc_size, mi->dc_size);
+    if (!r)
+        r = segment_done(&acbr, mi->ac_size - dec->seg_left, mi->ac_size);
+drain:
+    for (k = 0; k < nnz; k++)
+        dec->coef[dec->nzpos[k]] = 0;
+    dec->coef[0] = 0;
+    if (r == DCTVOL_E_IO || r == DCTVOL_E_EOF || acbr.err)
+        goto fail;
+    /* read what is left of the AC segment to settle its checksum */
+    while (dec->seg_left > 0) {
+        const uint8_t *p, *e;
+        int rr = ac_refill(dec, &p, &e);
+        if (rr < 0) {
+            r = rr;
+            goto fail;
+        }
+    }
+    if (dec->seg_crc != mi->ac_crc)
+        r = DCTVOL_E_CRC;
+    if (!r)
+        return 0;
+fail:
+    dec->error_mb = mb;
+    return r;
+}
+
+/* ---- whole macro-blocks ---------------------------------------------------------------- */
+
+typedef struct out_ctx {
+    void *dst;
+} out_ctx;
+
+static int put_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                     unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    const int16_t *s = dec->block;
+    const int32_t shift = dec->info.level_shift;
+    size_t base = ((size_t)(8 * bz) * DCTVOL_MB + 8 * by) * DCTVOL_MB + 8 * bx;
+    unsigned y, z, x;
+    (void)b;
+    (void)nnz;
+    (void)last;
+    (void)ss_ac;
+    dctvol__idct(dec->coef, dec->block, dec->info.bits);
+    switch (dec->info.type) {
+    case DCTVOL_U8: {
+        uint8_t *d = (uint8_t *)((out_ctx *)ctx)->dst + base;
+        for (z = 0; z < 8; z++)
+            for (y = 0; y < 8; y++, s += 8) {
+                uint8_t *row = d + (z * DCTVOL_MB + y) * DCTVOL_MB;
+                for (x = 0; x < 8; x++)
+                    row[x] = (uint8_t)(s[x] + shift);
+            }
+        break;
+    }
+    case DCTVOL_U16: {
+        uint16_t *d = (uint16_t *)((out_ctx *)ctx)->dst + base;
+        for (z = 0; z < 8; z++)
+            for (y = 0; y < 8; y++, s += 8) {
+                uint16_t *row = d + (z * DCTVOL_MB + y) * DCTVOL_MB;
+                for (x = 0; x < 8; x++)
+                    row[x] = (uint16_t)(s[x] + shift);
+            }
+        break;
+    }
+    default: {
+        int16_t *d = (int16_t *)((out_ctx *)ctx)->dst + base;
+        for (z = 0; z < 8; z++)
+            for (y = 0; y < 8; y++, s += 8)
+                memcpy(d + (z * DCTVOL_MB + y) * DCTVOL_MB, s, 8 * sizeof *s);
+        break;
+    }
+    }
+    return 0;
+}
+
+int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes)
+{
+    dctvol_mb_info mi;
+    out_ctx oc;
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (!dst || dst_bytes < (size_t)DCTVOL_MB_VOXELS * (dec->info.type == DCTVOL_U8 ? 1u : 2u))
+        return DCTVOL_E_ARG;
+    if (mb >= dec->info.mb_total)
+        return DCTVOL_E_MB;
+    oc.dst = dst;
+    return decode_blocks(dec, mb, &mi, put_block, &oc);
+}
+
+/* ---- statistics in the transform domain ---------------------------------------------------- */
+
+/*
+ * B[i] = max over l of |sqrt(2/8) k(i) cos((2l+1) i pi / 16)|, the largest
+ * magnitude of the 1D basis function i (eq. 6), in Q16 rounded up:
+ * 1/sqrt(8) = 0.353553, cos(pi/16)/2 = 0.490393, cos(pi/8)/2 = 0.461940.
+ * A voxel differs from the block mean by at most sum |F(i,j,k)| B[i]B[j]B[k]
+ * over the AC coefficients.
+ */
+static const uint32_t basis_max_q16[8] = {23171, 32139, 30274, 32139, 23171, 32139, 30274, 32139};
+
+static int64_t shift_round(int64_t v, unsigned s)
+{
+    /* round half away from zero of v / 2^s, without shifting negatives */
+    int64_t h = (int64_t)1 << (s - 1);
+    return v >= 0 ? (v + h) / ((int64_t)1 << s) : -((-v + h) / ((int64_t)1 << s));
+}
+
+static int64_t floor_div256(int64_t v)
+{
+    return v >= 0 ? v / 256 : -((-v + 255) / 256);
+}
+
+static uint64_t isqrt64(uint64_t v)
+{
+    uint64_t r = 0, bit = (uint64_t)1 << 62;
+    while (bit > v)
+        bit >>= 2;
+    while (bit) {
+        if (v >= r + bit) {
+            v -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+        bit >>= 2;
+    }
+    return r;
+}
+
+/* Stats of the block in dec->coef (nzpos lists its non-zero AC positions). */
+static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, int64_t ss_ac,
+                        dctvol_block_stats *o)
+{
+    const dctvol_info *in = &dec->info;
+    /* 256 / sqrt(512) = 11.3137084989847604 in Q24 */
+    int64_t mean_q8 = shift_round((int64_t)dec->coef[0] * 189812532, 24) + (int64_t)in->level_shift * 256;
+    uint64_t dev_q24 = 0, dev_q8;
+    int64_t lo, hi;
+    unsigned k;
+    for (k = 0; k < nnz; k++) {
+        unsigned n = dec->nzpos[k];
+        int32_t f = dec->coef[n];
+        uint64_t w = (uint64_t)basis_max_q16[n & 7] * basis_max_q16[(n >> 3) & 7];
+        w = (w * basis_max_q16[n >> 6] + ((1u << 24) - 1)) >> 24; /* Q24, rounded up */
+        dev_q24 += (uint64_t)(f < 0 ? -(int64_t)f : f) * w;
+    }
+    dev_q8 = (dev_q24 + 0xffffu) >> 16;
+    o->mean_q8 = (int32_t)mean_q8;
+    o->sd_q8 = (uint32_t)isqrt64((uint64_t)ss_ac * 128u);
+    /* +1/256 for the rounding of mean_q8 */
+    lo = floor_div256(mean_q8 - (int64_t)dev_q8 - DCTVOL__IDCT_ERR_Q8 - 1);
+    hi = -floor_div256(-(mean_q8 + (int64_t)dev_q8 + DCTVOL__IDCT_ERR_Q8 + 1));
+    o->lo = (int32_t)(lo < in->vmin ? in->vmin : lo > in->vmax ? in->vmax : lo);
+    o->hi = (int32_t)(hi < in->vmin ? in->vmin : hi > in->vmax ? in->vmax : hi);
+    o->last_nz = (uint16_t)last;
+    o->reserved = 0;
+}
+
+static int stats_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                       unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    (void)bx;
+    (void)by;
+    (void)bz;
+    block_stats(dec, nnz, last, ss_ac, (dctvol_block_stats *)ctx + b);
+    return 0;
+}
+
+int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *out, size_t n)
+{
+    dctvol_mb_info mi;
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (!out)
+        return DCTVOL_E_ARG;
+    if (mb >= dec->info.mb_total)
+        return DCTVOL_E_MB;
+    mb_geometry(&dec->info, mb, &mi);
+    if (n < mi.blocks)
+        return DCTVOL_E_ARG;
+    return decode_blocks(dec, mb, &mi, stats_block, out);
+}
+
+/* ---- DC-only preview ------------------------------------------------------------------ */
+
+/* A window on the file in part of dec->io. */
+typedef struct window {
+    uint8_t *buf;
+    size_t cap, have;
+    uint64_t pos;
+} window;
+
+static int window_get(dctvol_decoder *dec, window *w, uint64_t off, size_t len, uint64_t limit,
+                      const uint8_t **p)
+{
+    size_t n;
+    int r;
+    if (off >= w->pos && off - w->pos <= w->have && len <= w->have - (size_t)(off - w->pos)) {
+        *p = w->buf + (off - w->pos);
+        return 0;
+    }
+    if (len > w->cap || off > limit || len > limit - off)
+        return DCTVOL_E_RANGE;
+    n = limit - off < w->cap ? (size_t)(limit - off) : w->cap;
+    r = src_read(dec, off, w->buf, n);
+    if (r) {
+        w->have = 0;
+        return r;
+    }
+    w->pos = off;
+    w->have = n;
+    *p = w->buf;
+    return 0;
+}
+
+/* Preview voxels u along an axis whose sample point min(8u+4, L-1) is owned by p. */
+static void preview_range(uint32_t L, uint32_t p, uint32_t *u0, uint32_t *u1)
+{
+    uint32_t pd = (L + 7) / 8, lo, hi, u;
+    dctvol_mb_owned(L, p, &lo, &hi);
+    u = lo >= 4 ? (lo - 4 + 7) / 8 : 0;
+    *u0 = u;
+    while (u < pd) {
+        uint32_t g = 8 * u + 4 < L ? 8 * u + 4 : L - 1;
+        if (g > hi)
+            break;
+        u++;
+    }
+    *u1 = u; /* exclusive */
+}
+
+int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count)
+{
+    const dctvol_info *in;
+    window wi, wd;
+    uint32_t pd[3], mb;
+    int r = ready(dec);
+    if (r)
+        return r;
+    in = &dec->info;
+    pd[0] = (in->dims[0] + 7) / 8;
+    pd[1] = (in->dims[1] + 7) / 8;
+    pd[2] = (in->dims[2] + 7) / 8;
+    if (!dst || count < (uint64_t)pd[0] * pd[1] * pd[2])
+        return DCTVOL_E_ARG;
+    wi.buf = dec->io;
+    wi.cap = DCTVOL_IO_BUF / 2 / DCTVOL__INDEX_ENTRY * DCTVOL__INDEX_ENTRY;
+    wi.have = 0;
+    wi.pos = 0;
+    wd.buf = dec->io + DCTVOL_IO_BUF / 2;
+    wd.cap = DCTVOL_IO_BUF / 2;
+    wd.have = 0;
+    wd.pos = 0;
+    for (mb = 0; mb < in->mb_total; mb++) {
+        dctvol_mb_info mi;
+        dctvol__bitreader br;
+        const uint8_t *e, *seg;
+        uint32_t u0[3], u1[3], u, v, w;
+        int32_t pred = 0;
+        unsigned b = 0, bx, by, bz;
+        r = window_get(dec, &wi, in->index_offset + (uint64_t)mb * DCTVOL__INDEX_ENTRY, DCTVOL__INDEX_ENTRY,
+                       in->dc_offset, &e);
+        if (!r)
+            r = parse_entry(in, mb, e, &mi);
+        if (!r)
+            r = window_get(dec, &wd, mi.dc_offset, mi.dc_size, in->ac_offset, &seg);
+        if (!r && dctvol_crc32(0, seg, mi.dc_size) != mi.dc_crc)
+            r = DCTVOL_E_CRC;
+        if (r) {
+            dec->error_mb = mb;
+            return r;
+        }
+        memcpy(dec->dcbuf, seg, mi.dc_size);
+        dctvol__br_init(&br, dec->dcbuf, dec->dcbuf + mi.dc_size, NULL, NULL);
+        for (u = 0; u < 3; u++)
+            preview_range(in->dims[u], mi.pos[u], &u0[u], &u1[u]);
+        for (bz = 0; bz < mi.size[2] / 8; bz++)
+            for (by = 0; by < mi.size[1] / 8; by++)
+                for (bx = 0; bx < mi.size[0] / 8; bx++, b++) {
+                    dctvol_block_stats st;
+                    r = decode_dc(dec, &br, &pred);
+                    if (!r && dctvol__br_overrun(&br))
+                        r = DCTVOL_E_SEGMENT;
+                    if (r) {
+                        dec->coef[0] = 0;
+                        dec->error_mb = mb;
+                        return r;
+                    }
+                    dec->nzpos[0] = 0;
+                    block_stats(dec, 0, 0, 0, &st);
+                    dec->coef[0] = 0;
+                    /* preview voxels whose sample point falls in this block */
+                    for (w = u0[2]; w < u1[2]; w++) {
+                        uint32_t gz = 8 * w + 4 < in->dims[2] ? 8 * w + 4 : in->dims[2] - 1;
+                        if ((gz - mi.origin[2]) / 8 != bz)
+                            continue;
+                        for (v = u0[1]; v < u1[1]; v++) {
+                            uint32_t gy = 8 * v + 4 < in->dims[1] ? 8 * v + 4 : in->dims[1] - 1;
+                            if ((gy - mi.origin[1]) / 8 != by)
+                                continue;
+                            for (u = u0[0]; u < u1[0]; u++) {
+                                uint32_t gx = 8 * u + 4 < in->dims[0] ? 8 * u + 4 : in->dims[0] - 1;
+                                if ((gx - mi.origin[0]) / 8 != bx)
+                                    continue;
+                                dst[((size_t)w * pd[1] + v) * pd[0] + u] =
+                                    (int32_t)shift_round(st.mean_q8, 8);
+                            }
+                        }
+                    }
+                }
+        r = segment_done(&br, mi.dc_size, mi.dc_size);
+        if (r) {
+            dec->error_mb = mb;
+            return r;
+        }
+    }
+    return 0;
+}

@@ -1,0 +1,188 @@
+/*
+ * internal.h - declarations shared by the modules of lib/ (not installed).
+ */
+#ifndef DCTVOL_INTERNAL_H
+#define DCTVOL_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dctvol.h"
+#include "bitio.h"
+
+/* ---- little-endian field access (any host) ---------------------------- */
+
+static inline uint16_t dctvol__rd16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | (p[1] << 8));
+}
+static inline uint32_t dctvol__rd32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+static inline uint64_t dctvol__rd64(const uint8_t *p)
+{
+    return (uint64_t)dctvol__rd32(p) | ((uint64_t)dctvol__rd32(p + 4) << 32);
+}
+static inline void dctvol__wr16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+static inline void dctvol__wr32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+static inline void dctvol__wr64(uint8_t *p, uint64_t v)
+{
+    dctvol__wr32(p, (uint32_t)v);
+    dctvol__wr32(p + 4, (uint32_t)(v >> 32));
+}
+
+/* ---- transforms (fdct.c, idct.c) --------------------------------------- */
+
+/*
+ * Forward DCT used by the encoder: level-shifted integer voxels in, double
+ * coefficients out, same layout and scaling as dctvol_fdct_double (agrees
+ * with it to about 1e-9 relative). Deterministic: the same bits on every
+ * IEEE-754 host.
+ */
+void dctvol__fdct(const int32_t in[512], double out[512]);
+
+/*
+ * The decoder's IDCT without the precondition check of dctvol_idct_fixed
+ * (the caller has checked sum(coef^2) <= 2^(2*bits+10)). Bit-identical to
+ * dctvol_idct_fixed on every host.
+ */
+void dctvol__idct(const int32_t coef[512], int16_t out[512], unsigned bits);
+
+/* Same for dctvol_idct_fast. */
+void dctvol__idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
+
+/*
+ * Analytic bound, in 1/256 voxel, on |dctvol__idct(coef) - exact IDCT| for
+ * any legal coef, before saturation, rounding included. Used for the
+ * rigorous bounds of dctvol_block_stats.
+ */
+#ifndef DCTVOL__IDCT_ERR_Q8
+#define DCTVOL__IDCT_ERR_Q8 256
+#endif
+
+/* ---- format (format.c) ---------------------------------------------------- */
+
+#define DCTVOL__HEADER_SIZE 256u   /* fixed part of the header */
+#define DCTVOL__INDEX_ENTRY 48u    /* bytes per index entry */
+#define DCTVOL__TABLE_MAX (32u + 2u * DCTVOL_AC_SYMBOLS) /* one serialized table */
+
+extern const uint8_t dctvol__magic[8];
+
+/* Zigzag plane c = i+j+k of each natural index. */
+extern const uint8_t dctvol__plane_of[512];
+
+/* Level shift and value range of a type and bit depth. */
+void dctvol__range(unsigned type, unsigned bits, int32_t *shift, int32_t *vmin, int32_t *vmax);
+
+/* Quantization step (1/256 units) for plane c and scale s; 0 if s invalid. */
+uint32_t dctvol__qstep(unsigned c, double s);
+
+/* Amplitude "size" of v: bits of |v| (0 for 0). JPEG's SSSS. */
+static inline unsigned dctvol__size_of(int32_t v)
+{
+    uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
+    unsigned n = 0;
+    while (a) {
+        n++;
+        a >>= 1;
+    }
+    return n;
+}
+
+/* Amplitude bits of v for size n (JPEG F.1.2.1: negative values are v - 1). */
+static inline uint32_t dctvol__amp_bits(int32_t v, unsigned n)
+{
+    if (v < 0)
+        v -= 1;
+    return (uint32_t)v & ((n >= 32 ? 0u : (1u << n)) - 1u);
+}
+
+/* Inverse of dctvol__amp_bits (JPEG's EXTEND). n in 1..24. */
+static inline int32_t dctvol__extend(uint32_t bits, unsigned n)
+{
+    /* branch-free: the sign of a coefficient is not predictable */
+    uint32_t neg = ((bits >> (n - 1)) & 1u) - 1u; /* all ones when the top bit is 0 */
+    return (int32_t)bits - (int32_t)(neg & ((1u << n) - 1u));
+}
+
+
+/* ---- header and index layout (docs/FORMAT.md) ---------------------------- */
+
+enum {
+    DCTVOL__H_MAGIC = 0,     /* 8 bytes */
+    DCTVOL__H_MAJOR = 8,     /* u16 */
+    DCTVOL__H_MINOR = 10,    /* u16 */
+    DCTVOL__H_HSIZE = 12,    /* u32: header + tables + tables CRC = index offset */
+    DCTVOL__H_DIMS = 16,     /* 3 x u32 */
+    DCTVOL__H_TYPE = 28,     /* u8 */
+    DCTVOL__H_BITS = 29,     /* u8 */
+    DCTVOL__H_BLOCK = 30,    /* u8: 8 */
+    DCTVOL__H_MBSIZE = 31,   /* u8: 32 */
+    DCTVOL__H_OVERLAP = 32,  /* u8: 3 */
+    DCTVOL__H_FLAGS = 33,    /* u8: 0 */
+    DCTVOL__H_RES0 = 34,     /* u16: 0 */
+    DCTVOL__H_SPACING = 36,  /* 3 x binary32 */
+    DCTVOL__H_SCALE = 48,    /* binary64 */
+    DCTVOL__H_QSTEP = 56,    /* 22 x u32 */
+    DCTVOL__H_SHIFT = 144,   /* i32 */
+    DCTVOL__H_NMB = 148,     /* u32 */
+    DCTVOL__H_INDEX = 152,   /* u64 */
+    DCTVOL__H_DCOFF = 160,   /* u64 */
+    DCTVOL__H_DCSIZE = 168,  /* u64 */
+    DCTVOL__H_ACOFF = 176,   /* u64 */
+    DCTVOL__H_ACSIZE = 184,  /* u64 */
+    DCTVOL__H_FSIZE = 192,   /* u64 */
+    DCTVOL__H_DCTAB = 200,   /* u32 */
+    DCTVOL__H_ACTAB = 204,   /* u32 */
+    DCTVOL__H_RES1 = 208,    /* 44 bytes: 0 */
+    DCTVOL__H_CRC = 252      /* u32: CRC-32 of bytes 0..251 */
+};
+
+enum {
+    DCTVOL__E_DCOFF = 0,     /* u64 */
+    DCTVOL__E_ACOFF = 8,     /* u64 */
+    DCTVOL__E_DCSIZE = 16,   /* u32 */
+    DCTVOL__E_ACSIZE = 20,   /* u32 */
+    DCTVOL__E_DCCRC = 24,    /* u32 */
+    DCTVOL__E_ACCRC = 28,    /* u32 */
+    DCTVOL__E_VMIN = 32,     /* i32 */
+    DCTVOL__E_VMAX = 36,     /* i32 */
+    DCTVOL__E_RES = 40,      /* u32: 0 */
+    DCTVOL__E_CRC = 44       /* u32: CRC-32 of bytes 0..43 */
+};
+
+/* Largest coded segments of one macro-block (64 blocks). A DC symbol costs
+ * at most 16 + 24 bits; a block's AC at most 511 coefficients + 31 ZRL + EOB
+ * symbols of 16 + 24 bits each, i.e. 2715 bytes. */
+#define DCTVOL__DC_SEG_MAX (64u * 5u)
+#define DCTVOL__AC_SEG_MAX (64u * 2715u)
+
+/* ---- quantization ---------------------------------------------------------- */
+
+/* Dequantized coefficient round(q * step / 256), halves away from zero. */
+static inline int64_t dctvol__dequant(int32_t q, uint32_t step)
+{
+    int64_t a = (q < 0 ? -(int64_t)q : (int64_t)q) * (int64_t)step;
+    a = (a + DCTVOL_QSTEP_ONE / 2) / DCTVOL_QSTEP_ONE;
+    return q < 0 ? -a : a;
+}
+
+/* Legal dequantized coefficients of bits-bit data: |F| <= 2^(bits+5) and
+ * sum(F^2) <= 2^(2 bits + 10) (dctvol_idct_fixed's precondition). */
+static inline int64_t dctvol__coef_max(unsigned bits)
+{
+    return (int64_t)1 << (bits + 5);
+}
+
+#endif /* DCTVOL_INTERNAL_H */

@@ -1,0 +1,651 @@
+/*
+ * test_codec.c - encoder and decoder round trips against an independent
+ * double-precision reference codec, exactness on constant volumes, the
+ * alphabet at the extremes of 16-bit data, random access and the bytes it
+ * reads, transform-domain statistics, DC preview, workspace and callbacks.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "dctvol.h"
+#include "util.h"
+
+/* ---- the reference: same partition, double DCT/IDCT, same steps -------- */
+
+static int32_t clampi(int64_t v, int32_t lo, int32_t hi)
+{
+    return (int32_t)(v < lo ? lo : v > hi ? hi : v);
+}
+
+/* Reference reconstruction of every voxel from its owning macro-block:
+ * double FDCT, quantization with the file's steps (eq. 8, halves away from
+ * zero), dequantization rounded to integers as the format says, double IDCT,
+ * rounding and clamping. Written from docs/FORMAT.md, not from lib/. */
+static int32_t *reference_decode(const tvol *t, const dctvol_info *in)
+{
+    size_t n = (size_t)t->dims[0] * t->dims[1] * t->dims[2];
+    int32_t *out = (int32_t *)malloc(n * sizeof(int32_t));
+    uint32_t L[3], nm[3], p[3];
+    int32_t shift, vmin, vmax;
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        L[a] = t->dims[a];
+        nm[a] = L[a] <= 32 ? 1 : (L[a] - 3 + 28) / 29;
+    }
+    if (t->type == DCTVOL_I16) {
+        shift = 0;
+        vmin = -(1 << (t->bits - 1));
+        vmax = (1 << (t->bits - 1)) - 1;
+    } else {
+        shift = 1 << (t->bits - 1);
+        vmin = 0;
+        vmax = (1 << t->bits) - 1;
+    }
+    for (p[2] = 0; p[2] < nm[2]; p[2]++)
+        for (p[1] = 0; p[1] < nm[1]; p[1]++)
+            for (p[0] = 0; p[0] < nm[0]; p[0]++) {
+                uint32_t org[3], size[3], lo[3], hi[3], b[3];
+                for (a = 0; a < 3; a++) {
+                    uint32_t left;
+                    org[a] = 29 * p[a];
+                    left = L[a] - org[a];
+                    size[a] = left >= 32 ? 32 : (left + 7) / 8 * 8;
+                    lo[a] = p[a] == 0 ? 0 : org[a] + 1;
+                    hi[a] = p[a] + 1 == nm[a] ? L[a] - 1 : org[a] + 29;
+                }
+                for (b[2] = 0; b[2] < size[2]; b[2] += 8)
+                    for (b[1] = 0; b[1] < size[1]; b[1] += 8)
+                        for (b[0] = 0; b[0] < size[0]; b[0] += 8) {
+                            double x[512], f[512], r[512];
+                            unsigned i, j, k;
+                            for (k = 0; k < 8; k++)
+                                for (j = 0; j < 8; j++)
+                                    for (i = 0; i < 8; i++) {
+                                        uint32_t gx = org[0] + b[0] + i, gy = org[1] + b[1] + j,
+                                                 gz = org[2] + b[2] + k;
+                                        gx = gx < L[0] ? gx : L[0] - 1;
+                                        gy = gy < L[1] ? gy : L[1] - 1;
+                                        gz = gz < L[2] ? gz : L[2] - 1;
+                                        x[(k * 8 + j) * 8 + i] =
+                                            t->v[((size_t)gz * L[1] + gy) * L[0] + gx] - shift;
+                                    }
+                            dctvol_fdct_double(x, f);
+                            for (i = 0; i < 512; i++) {
+                                unsigned c = i % 8 + i / 8 % 8 + i / 64;
+                                double step = in->qstep[c] / 256.0, q, deq;
+                                q = f[i] / step;
+                                q = q < 0 ? ceil(q - 0.5) : floor(q + 0.5);
+                                deq = fabs(q) * in->qstep[c];
+                                deq = floor((deq + 128) / 256);
+                                f[i] = q < 0 ? -deq : deq;
+                            }
+                            dctvol_idct_double(f, r);
+                            for (k = 0; k < 8; k++)
+                                for (j = 0; j < 8; j++)
+                                    for (i = 0; i < 8; i++) {
+                                        uint32_t gx = org[0] + b[0] + i, gy = org[1] + b[1] + j,
+                                                 gz = org[2] + b[2] + k;
+                                        double v = r[(k * 8 + j) * 8 + i];
+                                        if (gx < lo[0] || gx > hi[0] || gy < lo[1] || gy > hi[1] ||
+                                            gz < lo[2] || gz > hi[2])
+                                            continue;
+                                        out[((size_t)gz * L[1] + gy) * L[0] + gx] =
+                                            clampi((int64_t)floor(v + 0.5), vmin - shift, vmax - shift) +
+                                            shift;
+                                    }
+                        }
+            }
+    return out;
+}
+
+typedef struct cmp_result {
+    uint32_t max_diff_ref;   /* decoded vs reference */
+    size_t over1;            /* voxels differing from the reference by more than 1 */
+    uint32_t max_err;        /* decoded vs original */
+    double sum_sq, err_sq;
+} cmp_result;
+
+static void compare(const tvol *t, const int32_t *dec, const int32_t *ref, cmp_result *c)
+{
+    size_t n = (size_t)t->dims[0] * t->dims[1] * t->dims[2], i;
+    memset(c, 0, sizeof *c);
+    for (i = 0; i < n; i++) {
+        int64_t d = (int64_t)dec[i] - ref[i], e = (int64_t)t->v[i] - dec[i];
+        uint32_t ad = (uint32_t)(d < 0 ? -d : d), ae = (uint32_t)(e < 0 ? -e : e);
+        if (ad > c->max_diff_ref)
+            c->max_diff_ref = ad;
+        if (ad > 1)
+            c->over1++;
+        if (ae > c->max_err)
+            c->max_err = ae;
+        c->sum_sq += (double)t->v[i] * t->v[i];
+        c->err_sq += (double)e * e;
+    }
+}
+
+/* Encode, decode, compare with the reference and with the encoder's stats. */
+static void roundtrip(const tvol *t, double s, double min_snr)
+{
+    uint8_t *file;
+    size_t size, n = (size_t)t->dims[0] * t->dims[1] * t->dims[2];
+    dctvol_enc_stats st;
+    dctvol_info info;
+    int32_t *dec, *ref;
+    cmp_result c;
+    int r = t_encode(t, s, &file, &size, &st);
+    assert_int_equal(r, 0);
+    assert_int_equal(st.file_size, size);
+    r = t_decode_all(file, size, &dec, &info);
+    assert_int_equal(r, 0);
+    ref = reference_decode(t, &info);
+    compare(t, dec, ref, &c);
+    if (c.over1 > n / 10000 || c.max_diff_ref > 3)
+        fprintf(stderr, "  %ux%ux%u type %u bits %u s %g: max |dec-ref| %u, %zu voxels > 1\n", t->dims[0],
+                t->dims[1], t->dims[2], t->type, t->bits, s, c.max_diff_ref, c.over1);
+    /* the fixed-point IDCT is within 1 of the double one; a coefficient
+     * exactly at a rounding tie may go either way in rare voxels */
+    assert_true(c.over1 <= n / 10000);
+    /* the encoder measured what we measure */
+    assert_int_equal(st.voxels, n);
+    assert_int_equal(st.max_err, c.max_err);
+    assert_true(fabs(st.err_sq - c.err_sq) <= 1e-9 * (1 + c.err_sq));
+    assert_true(fabs(st.sum_sq - c.sum_sq) <= 1e-9 * (1 + c.sum_sq));
+    if (c.err_sq > 0)
+        assert_true(10 * log10(c.sum_sq / c.err_sq) >= min_snr);
+    free(ref);
+    free(dec);
+    free(file);
+}
+
+static const uint32_t sizes[][3] = {
+    {1, 1, 1}, {3, 3, 3}, {8, 1, 1}, {7, 9, 11}, {33, 65, 30}, {29, 29, 29}, {30, 30, 30},
+    {32, 32, 32}, {61, 33, 62},
+};
+
+static void test_roundtrip_types_sizes(void **state)
+{
+    static const struct {
+        unsigned type, bits;
+    } types[] = {{DCTVOL_U8, 8}, {DCTVOL_U16, 12}, {DCTVOL_U16, 16}, {DCTVOL_I16, 16}, {DCTVOL_I16, 12}};
+    size_t i, k;
+    (void)state;
+    for (k = 0; k < sizeof types / sizeof types[0]; k++)
+        for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+            tvol t;
+            tvol_make(&t, VOL_SMOOTH, sizes[i][0], sizes[i][1], sizes[i][2], types[k].type, types[k].bits, 0);
+            roundtrip(&t, 1.0, 10.0);
+            tvol_free(&t);
+        }
+}
+
+static void test_roundtrip_kinds_scales(void **state)
+{
+    static const enum vol_kind kinds[] = {VOL_RAMP, VOL_CHECKER, VOL_IMPULSE, VOL_NOISE, VOL_PHANTOM, VOL_SMOOTH};
+    static const double scales[] = {1.0 / 64, 0.5, 1, 2, 4, 8};
+    size_t i, k;
+    (void)state;
+    for (k = 0; k < sizeof kinds / sizeof kinds[0]; k++)
+        for (i = 0; i < sizeof scales / sizeof scales[0]; i++) {
+            tvol t;
+            tvol_make(&t, kinds[k], 37, 35, 33, DCTVOL_U16, 12, 3);
+            roundtrip(&t, scales[i], -100.0);
+            tvol_free(&t);
+        }
+}
+
+/* The phantom at s = 1 has the quality the paper reports for 12-bit CT. */
+static void test_phantom_quality(void **state)
+{
+    tvol t;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 64, 64, 64, DCTVOL_U16, 12, 0);
+    roundtrip(&t, 1.0, 25.0);
+    tvol_free(&t);
+}
+
+/* A constant volume comes back exact while the DC step is below
+ * 2 * sqrt(512) / 2 voxel levels, i.e. s < 1.41 (DC step 16 s). */
+static void test_constant_exact(void **state)
+{
+    static const double scales[] = {1.0 / 64, 0.25, 1.0, 1.4};
+    static const struct {
+        unsigned type, bits;
+        int32_t v;
+    } cases[] = {{DCTVOL_U8, 8, 0},       {DCTVOL_U8, 8, 255},      {DCTVOL_U8, 8, 77},
+                 {DCTVOL_U16, 16, 65535}, {DCTVOL_U16, 16, 0},      {DCTVOL_U16, 12, 4095},
+                 {DCTVOL_I16, 16, -32768}, {DCTVOL_I16, 16, 32767}, {DCTVOL_U8, 1, 1}};
+    size_t i, k, j;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++)
+        for (i = 0; i < sizeof scales / sizeof scales[0]; i++)
+            for (j = 0; j < sizeof sizes / sizeof sizes[0]; j += 2) {
+                tvol t;
+                uint8_t *file;
+                size_t size, n, q;
+                dctvol_info info;
+                int32_t *dec;
+                tvol_make(&t, VOL_CONST, sizes[j][0], sizes[j][1], sizes[j][2], cases[k].type, cases[k].bits,
+                          cases[k].v);
+                assert_int_equal(t_encode(&t, scales[i], &file, &size, NULL), 0);
+                assert_int_equal(t_decode_all(file, size, &dec, &info), 0);
+                n = (size_t)t.dims[0] * t.dims[1] * t.dims[2];
+                for (q = 0; q < n; q++)
+                    assert_int_equal(dec[q], cases[k].v);
+                free(dec);
+                free(file);
+                tvol_free(&t);
+            }
+}
+
+/* Worst cases for the alphabet: full-range 16-bit extremes side by side. */
+static void test_extreme_alphabet(void **state)
+{
+    static const struct {
+        unsigned type;
+        int64_t cell;
+    } cases[] = {{DCTVOL_U16, 1}, {DCTVOL_U16, 8}, {DCTVOL_I16, 1}, {DCTVOL_I16, 8}, {DCTVOL_U16, 3}};
+    size_t k;
+    unsigned max_dc = 0, max_ac = 0;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        static const double scales[] = {1.0 / 64, 1.0};
+        size_t i;
+        for (i = 0; i < 2; i++) {
+            tvol t;
+            uint8_t *file;
+            size_t size;
+            dctvol_enc_stats st;
+            tvol_make(&t, VOL_CHECKER, 40, 36, 34, cases[k].type, 16, cases[k].cell);
+            assert_int_equal(t_encode(&t, scales[i], &file, &size, &st), 0);
+            if (st.max_dc_size > max_dc)
+                max_dc = st.max_dc_size;
+            if (st.max_ac_size > max_ac)
+                max_ac = st.max_ac_size;
+            free(file);
+            roundtrip(&t, scales[i], -100.0);
+            tvol_free(&t);
+        }
+    }
+    fprintf(stderr, "  largest sizes: DC difference %u bits, AC %u bits\n", max_dc, max_ac);
+    assert_true(max_dc >= 20); /* JPEG's 4-bit size field would not do */
+    assert_true(max_ac >= 16);
+    assert_true(max_dc <= DCTVOL_MAX_SIZE && max_ac <= DCTVOL_MAX_SIZE);
+}
+
+/* ---- random access ----------------------------------------------------------- */
+
+static void test_random_access(void **state)
+{
+    static dctvol_decoder dec;
+    tvol t;
+    uint8_t *file, *bufs;
+    size_t size;
+    dctvol_source src;
+    t_source ts;
+    dctvol_info info;
+    uint32_t mb, *order, k;
+    uint64_t rs = 99;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 70, 40, 67, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    t_source_init(&ts, &src, file, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    dctvol_decoder_info(&dec, &info);
+    assert_int_equal(info.mb_total, 3 * 2 * 3);
+    bufs = (uint8_t *)malloc((size_t)info.mb_total * DCTVOL_MB_VOXELS * 2);
+    memset(bufs, 0, (size_t)info.mb_total * DCTVOL_MB_VOXELS * 2);
+    for (mb = 0; mb < info.mb_total; mb++)
+        assert_int_equal(dctvol_decode_mb(&dec, mb, bufs + (size_t)mb * DCTVOL_MB_VOXELS * 2, DCTVOL_MB_VOXELS * 2),
+                         0);
+    order = (uint32_t *)malloc(info.mb_total * sizeof *order);
+    for (k = 0; k < info.mb_total; k++)
+        order[k] = k;
+    for (k = info.mb_total - 1; k > 0; k--) {
+        uint32_t j = (uint32_t)(t_rand(&rs) % (k + 1)), tmp = order[k];
+        order[k] = order[j];
+        order[j] = tmp;
+    }
+    for (k = 0; k < info.mb_total; k++) {
+        static uint16_t one[DCTVOL_MB_VOXELS];
+        dctvol_mb_info mi;
+        uint64_t got = 0;
+        unsigned c;
+        mb = order[k];
+        memset(one, 0, sizeof one);
+        assert_int_equal(dctvol_mb_info_get(&dec, mb, &mi), 0);
+        ts.nlog = 0;
+        ts.bytes = 0;
+        assert_int_equal(dctvol_decode_mb(&dec, mb, one, sizeof one), 0);
+        assert_memory_equal(one, bufs + (size_t)mb * DCTVOL_MB_VOXELS * 2, sizeof one);
+        /* what was read: its index entry, its DC segment, its AC segment */
+        assert_true(ts.nlog >= 3);
+        assert_int_equal(ts.log_off[0], info.index_offset + (uint64_t)mb * 48);
+        assert_int_equal(ts.log_len[0], 48);
+        assert_int_equal(ts.log_off[1], mi.dc_offset);
+        assert_int_equal(ts.log_len[1], mi.dc_size);
+        for (c = 2; c < ts.nlog; c++) {
+            assert_int_equal(ts.log_off[c], mi.ac_offset + got);
+            got += ts.log_len[c];
+        }
+        assert_int_equal(got, mi.ac_size);
+        assert_int_equal(ts.bytes, 48 + mi.dc_size + mi.ac_size);
+    }
+    free(order);
+    free(bufs);
+    free(file);
+    tvol_free(&t);
+}
+
+/* ---- statistics in the transform domain ---------------------------------------- */
+
+static void test_block_stats(void **state)
+{
+    static dctvol_decoder dec;
+    static const enum vol_kind kinds[] = {VOL_PHANTOM, VOL_NOISE, VOL_CHECKER, VOL_SMOOTH};
+    size_t kk;
+    (void)state;
+    for (kk = 0; kk < sizeof kinds / sizeof kinds[0]; kk++) {
+        tvol t;
+        uint8_t *file;
+        size_t size;
+        dctvol_source src;
+        dctvol_mem_reader m;
+        dctvol_info info;
+        uint32_t mb;
+        unsigned dc_only = 0, total = 0;
+        double max_mean_err = 0, max_sd_err = 0;
+        tvol_make(&t, kinds[kk], 45, 38, 36, kk == 2 ? DCTVOL_I16 : DCTVOL_U16, kk == 2 ? 16 : 12, 4);
+        assert_int_equal(t_encode(&t, kk == 3 ? 4.0 : 1.0, &file, &size, NULL), 0);
+        dctvol_source_memory(&src, &m, file, size);
+        assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+        dctvol_decoder_info(&dec, &info);
+        for (mb = 0; mb < info.mb_total; mb++) {
+            static uint16_t buf[DCTVOL_MB_VOXELS];
+            dctvol_block_stats st[64];
+            dctvol_mb_info mi;
+            unsigned b = 0, bx, by, bz;
+            assert_int_equal(dctvol_mb_info_get(&dec, mb, &mi), 0);
+            assert_int_equal(dctvol_mb_block_stats(&dec, mb, st, 64), 0);
+            assert_int_equal(dctvol_decode_mb(&dec, mb, buf, sizeof buf), 0);
+            for (bz = 0; bz < mi.size[2] / 8; bz++)
+                for (by = 0; by < mi.size[1] / 8; by++)
+                    for (bx = 0; bx < mi.size[0] / 8; bx++, b++) {
+                        double sum = 0, sum2 = 0, mean, sd;
+                        int32_t lo = INT32_MAX, hi = INT32_MIN;
+                        unsigned x, y, z;
+                        for (z = 0; z < 8; z++)
+                            for (y = 0; y < 8; y++)
+                                for (x = 0; x < 8; x++) {
+                                    int32_t v = t_mb_voxel(buf, info.type, 8 * bx + x, 8 * by + y, 8 * bz + z);
+                                    sum += v;
+                                    sum2 += (double)v * v;
+                                    lo = v < lo ? v : lo;
+                                    hi = v > hi ? v : hi;
+                                }
+                        mean = sum / 512;
+                        sd = sqrt(fmax(0, sum2 / 512 - mean * mean));
+                        /* rigorous range */
+                        assert_true(st[b].lo <= lo);
+                        assert_true(st[b].hi >= hi);
+                        assert_true(lo >= mi.vmin && hi <= mi.vmax);
+                        /* mean and sd of the decoded voxels: rounding moves
+                         * them by at most about a level; clamping (ringing
+                         * past the value range) by more, so such blocks are
+                         * left out */
+                        if (lo > info.vmin && hi < info.vmax && fabs(st[b].mean_q8 / 256.0 - mean) > max_mean_err)
+                            max_mean_err = fabs(st[b].mean_q8 / 256.0 - mean);
+                        if (lo > info.vmin && hi < info.vmax && fabs(st[b].sd_q8 / 256.0 - sd) > max_sd_err)
+                            max_sd_err = fabs(st[b].sd_q8 / 256.0 - sd);
+                        if (st[b].last_nz == 0) {
+                            dc_only++;
+                            assert_int_equal(lo, hi);
+                            assert_true(st[b].hi - st[b].lo <= 4);
+                            assert_int_equal(st[b].sd_q8, 0);
+                        }
+                        total++;
+                    }
+        }
+        fprintf(stderr, "  kind %u: %u/%u DC-only blocks, max |mean err| %.3f, max |sd err| %.3f\n",
+                (unsigned)kinds[kk], dc_only, total, max_mean_err, max_sd_err);
+        if (kinds[kk] != VOL_CHECKER) {
+            assert_true(max_mean_err <= 1.0);
+            assert_true(max_sd_err <= 1.0);
+        }
+        free(file);
+        tvol_free(&t);
+    }
+}
+
+static void test_dc_preview(void **state)
+{
+    static dctvol_decoder dec;
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    tvol t;
+    uint8_t *file;
+    size_t size;
+    dctvol_source src;
+    t_source ts;
+    dctvol_info info;
+    int32_t *pv;
+    uint32_t pd[3], u, v, w;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 75, 41, 62, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    t_source_init(&ts, &src, file, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    dctvol_decoder_info(&dec, &info);
+    pd[0] = (info.dims[0] + 7) / 8;
+    pd[1] = (info.dims[1] + 7) / 8;
+    pd[2] = (info.dims[2] + 7) / 8;
+    pv = (int32_t *)malloc((size_t)pd[0] * pd[1] * pd[2] * sizeof *pv);
+    ts.bytes = 0;
+    assert_int_equal(dctvol_decode_dc_preview(&dec, pv, (size_t)pd[0] * pd[1] * pd[2]), 0);
+    /* it read the index and the DC section, nothing of the AC sections */
+    assert_true(ts.bytes <= info.mb_total * 48u + info.dc_size);
+    assert_int_equal(dctvol_decode_dc_preview(&dec, pv, 1), DCTVOL_E_ARG);
+    for (w = 0; w < pd[2]; w++)
+        for (v = 0; v < pd[1]; v++)
+            for (u = 0; u < pd[0]; u++) {
+                uint32_t g[3], mbp[3], r[3], a, x, y, z;
+                double sum = 0;
+                int clamped = 0;
+                g[0] = 8 * u + 4 < info.dims[0] ? 8 * u + 4 : info.dims[0] - 1;
+                g[1] = 8 * v + 4 < info.dims[1] ? 8 * v + 4 : info.dims[1] - 1;
+                g[2] = 8 * w + 4 < info.dims[2] ? 8 * w + 4 : info.dims[2] - 1;
+                for (a = 0; a < 3; a++)
+                    dctvol_global_to_local(info.dims[a], g[a], &mbp[a], &r[a]);
+                assert_int_equal(dctvol_decode_mb(&dec, dctvol_mb_index(&dec, mbp[0], mbp[1], mbp[2]), buf, sizeof buf),
+                                 0);
+                for (z = 0; z < 8; z++)
+                    for (y = 0; y < 8; y++)
+                        for (x = 0; x < 8; x++) {
+                            uint16_t vv = buf[((r[2] / 8 * 8 + z) * 32 + r[1] / 8 * 8 + y) * 32 + r[0] / 8 * 8 + x];
+                            sum += vv;
+                            clamped |= vv == info.vmin || vv == info.vmax;
+                        }
+                if (!clamped) /* see test_block_stats */
+                    assert_true(fabs(pv[((size_t)w * pd[1] + v) * pd[0] + u] - sum / 512) <= 1.0);
+            }
+    free(pv);
+    free(file);
+    tvol_free(&t);
+}
+
+/* ---- encoder interface ----------------------------------------------------------- */
+
+typedef struct prog {
+    double last;
+    unsigned calls;
+    unsigned cancel_at;
+} prog;
+
+static int on_progress(void *ctx, double f)
+{
+    prog *p = (prog *)ctx;
+    assert_true(f >= p->last - 1e-12 && f <= 1.0 + 1e-12);
+    p->last = f;
+    p->calls++;
+    return p->cancel_at && p->calls >= p->cancel_at;
+}
+
+static void test_workspace_progress(void **state)
+{
+    tvol t;
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    dctvol_mem_writer w;
+    dctvol_mem_volume mv;
+    uint8_t *file, *ws;
+    size_t size, need, need_tall;
+    uint16_t *vox;
+    size_t n, i;
+    prog pr;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 50, 47, 61, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, 2.0, &file, &size, NULL), 0);
+    n = (size_t)50 * 47 * 61;
+    vox = (uint16_t *)malloc(n * 2);
+    for (i = 0; i < n; i++)
+        vox[i] = (uint16_t)t.v[i];
+    memset(&p, 0, sizeof p);
+    p.dims[0] = 50;
+    p.dims[1] = 47;
+    p.dims[2] = 61;
+    p.type = DCTVOL_U16;
+    p.bits = 12;
+    p.scale = 2.0;
+    need = dctvol_encoder_workspace_size(&p);
+    p.dims[2] = 6100;
+    need_tall = dctvol_encoder_workspace_size(&p);
+    p.dims[2] = 61;
+    assert_true(need > 0);
+    assert_int_equal(need, need_tall); /* memory does not grow with Z */
+    ws = (uint8_t *)malloc(need);
+    mv.voxels = vox;
+    memcpy(mv.dims, p.dims, sizeof mv.dims);
+    mv.type = DCTVOL_U16;
+    w.capacity = size + 100;
+    w.data = (uint8_t *)malloc(w.capacity);
+    w.size = 0;
+    memset(&io, 0, sizeof io);
+    io.in_ctx = &mv;
+    io.read_slices = dctvol_mem_read_slices;
+    io.out_ctx = &w;
+    io.write = dctvol_mem_write;
+    io.workspace = ws;
+    io.workspace_size = need;
+    memset(&pr, 0, sizeof pr);
+    io.progress = on_progress;
+    io.progress_ctx = &pr;
+    assert_int_equal(dctvol_encode(&p, &io, NULL), 0);
+    assert_int_equal(w.size, size);
+    assert_memory_equal(w.data, file, size); /* same bytes as with the allocator */
+    assert_true(pr.calls >= 3);
+    assert_true(fabs(pr.last - 1.0) < 1e-9);
+    /* too small a workspace, too small an output, cancel */
+    io.workspace_size = need - 1;
+    assert_int_equal(dctvol_encode(&p, &io, NULL), DCTVOL_E_NOMEM);
+    io.workspace_size = need;
+    w.capacity = size / 2;
+    pr.last = 0;
+    assert_int_equal(dctvol_encode(&p, &io, NULL), DCTVOL_E_NOSPACE);
+    w.capacity = size + 100;
+    memset(&pr, 0, sizeof pr);
+    pr.cancel_at = 2;
+    assert_int_equal(dctvol_encode(&p, &io, NULL), DCTVOL_E_CANCELED);
+    /* measure only: same statistics, nothing written */
+    {
+        dctvol_enc_stats a, b;
+        io.progress = NULL;
+        assert_int_equal(dctvol_encode(&p, &io, &a), 0);
+        io.write = NULL;
+        assert_int_equal(dctvol_encode(&p, &io, &b), 0);
+        assert_int_equal(a.file_size, b.file_size);
+        assert_true(a.err_sq == b.err_sq && a.max_err == b.max_err);
+    }
+    free(w.data);
+    free(ws);
+    free(vox);
+    free(file);
+    tvol_free(&t);
+}
+
+static void test_params_rejected(void **state)
+{
+    tvol t;
+    uint8_t *file;
+    size_t size;
+    (void)state;
+    tvol_make(&t, VOL_RAMP, 10, 10, 10, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, DCTVOL_SCALE_MIN / 2, &file, &size, NULL), DCTVOL_E_SCALE);
+    assert_int_equal(t_encode(&t, DCTVOL_SCALE_MAX * 2, &file, &size, NULL), DCTVOL_E_SCALE);
+    t.v[5] = 4096; /* past 12 bits */
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_VOXEL);
+    tvol_free(&t);
+    tvol_make(&t, VOL_RAMP, 10, 10, 10, DCTVOL_I16, 12, 0);
+    t.v[7] = -2049;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_VOXEL);
+    t.dims[0] = 0;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_DIMS);
+    t.dims[0] = DCTVOL_MAX_DIM + 1;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_DIMS);
+    t.dims[0] = 10;
+    t.bits = 17;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_ARG);
+    tvol_free(&t);
+}
+
+static void test_determinism_and_info(void **state)
+{
+    static dctvol_decoder dec;
+    tvol t;
+    uint8_t *a, *b;
+    size_t sa, sb;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    unsigned c;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 40, 30, 20, DCTVOL_U8, 8, 0);
+    assert_int_equal(t_encode(&t, 0.5, &a, &sa, NULL), 0);
+    assert_int_equal(t_encode(&t, 0.5, &b, &sb, NULL), 0);
+    assert_int_equal(sa, sb);
+    assert_memory_equal(a, b, sa);
+    dctvol_source_memory(&src, &m, a, sa);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    assert_int_equal(dctvol_decoder_info(&dec, &info), 0);
+    assert_int_equal(info.dims[0], 40);
+    assert_int_equal(info.dims[2], 20);
+    assert_int_equal(info.type, DCTVOL_U8);
+    assert_int_equal(info.bits, 8);
+    assert_int_equal(info.level_shift, 128);
+    assert_true(info.scale == 0.5);
+    assert_true(info.spacing[0] == 1.0f && info.spacing[2] == 1.0f);
+    for (c = 0; c < DCTVOL_QPLANES; c++)
+        assert_int_equal(info.qstep[c], dctvol_qtable[c] * 128u);
+    assert_int_equal(info.file_size, sa);
+    free(a);
+    free(b);
+    tvol_free(&t);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_roundtrip_types_sizes), cmocka_unit_test(test_roundtrip_kinds_scales),
+        cmocka_unit_test(test_phantom_quality),       cmocka_unit_test(test_constant_exact),
+        cmocka_unit_test(test_extreme_alphabet),      cmocka_unit_test(test_random_access),
+        cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
+        cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
+        cmocka_unit_test(test_determinism_and_info),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,62 @@
+/*
+ * util.h - helpers shared by the tests: volumes made in code, encoding to
+ * memory, whole-volume decoding, a counting/failing source.
+ */
+#ifndef DCTVOL_TEST_UTIL_H
+#define DCTVOL_TEST_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dctvol.h"
+
+enum vol_kind { VOL_CONST, VOL_RAMP, VOL_CHECKER, VOL_IMPULSE, VOL_NOISE, VOL_PHANTOM, VOL_SMOOTH };
+
+/* A volume in memory, voxels as int32 (whatever the type), x fastest. */
+typedef struct tvol {
+    uint32_t dims[3];
+    unsigned type, bits;
+    int32_t *v;
+} tvol;
+
+/* Deterministic PRNG (xorshift64*). */
+uint64_t t_rand(uint64_t *state);
+
+/* Make a volume of a kind; for VOL_CONST 'param' is the value. */
+void tvol_make(tvol *t, enum vol_kind kind, uint32_t x, uint32_t y, uint32_t z, unsigned type,
+               unsigned bits, int64_t param);
+void tvol_free(tvol *t);
+int32_t tvol_min_value(const tvol *t);
+int32_t tvol_max_value(const tvol *t);
+
+/* Encode t at scale s into a malloc'd buffer; returns 0 or an error. */
+int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_enc_stats *st);
+
+/* Decode a whole file into a malloc'd int32 volume, each voxel from its
+ * owning macro-block. Returns 0 or an error. */
+int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
+
+/* A memory source that logs reads and can fail. */
+typedef struct t_source {
+    const uint8_t *data;
+    size_t size;
+    unsigned calls;
+    uint64_t bytes;
+    unsigned fail_at;         /* 1-based call number that fails; 0 never */
+    int short_read;           /* failing call returns EOF instead of IO */
+    unsigned nlog;
+    uint64_t log_off[64];
+    size_t log_len[64];
+} t_source;
+int t_source_read(void *ctx, uint64_t off, void *dst, size_t len);
+void t_source_init(t_source *ts, dctvol_source *src, const uint8_t *data, size_t size);
+
+/* Voxel of a decoded macro-block buffer (storage type of info) as int32. */
+int32_t t_mb_voxel(const void *buf, unsigned type, unsigned x, unsigned y, unsigned z);
+
+/* Rewrite the header CRC / tables CRC / an index entry CRC after a patch. */
+void t_fix_header_crc(uint8_t *file);
+void t_fix_tables_crc(uint8_t *file);
+void t_fix_entry_crc(uint8_t *file, uint32_t mb);
+
+#endif
