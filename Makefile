@@ -39,7 +39,7 @@ TOOL_BIN  := $(TOOL_SRC:examples/%.c=$(BUILD)/%)
 TOOL_UTIL := $(wildcard examples/tool_*.c)
 PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
 
-.PHONY: all lib tools test bench demo clean help check-heap
+.PHONY: all lib tools test bench eval demo clean help check-heap
 
 all: lib tools ## library and tools
 
@@ -84,12 +84,21 @@ check-heap: $(LIB_OBJ) ## prove the decoder objects reference no malloc/free
 	if [ $$bad -ne 0 ]; then exit 1; fi; \
 	echo "check-heap: $(words $(HEAP_FREE)) decoder objects reference no malloc/calloc/realloc/free"
 
-$(BUILD)/bench: tests/bench.c $(LIB_A)
+BENCH_HDRS := $(wildcard tests/bench*.h)
+
+$(BUILD)/bench: tests/bench.c $(BENCH_HDRS) $(LIB_A)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
+
+$(BUILD)/eval: tests/eval.c $(BENCH_HDRS) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
 
 bench: $(BUILD)/bench ## benchmarks (single thread) on ../shared/data
 	$(BUILD)/bench $(DATA)
+
+eval: $(BUILD)/eval ## Table VII / Table V figures on ../shared/data (Markdown)
+	$(BUILD)/eval $(DATA)
 
 demo: tools ## compress a built-in phantom, write build/demo-slice.png
 	$(BUILD)/dctvol-phantom-raw $(BUILD)/demo.raw --dims 128x128x96

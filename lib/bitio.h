@@ -127,11 +127,19 @@ static inline void dctvol__br_fill(dctvol__bitreader *br)
     if (br->nbits > 56)
         return;
     if (br->end - br->p >= 8) {
-        /* fast path: whole bytes until the register holds more than 56 bits */
-        while (br->nbits <= 56) {
-            br->bits |= (uint64_t)*br->p++ << (56u - br->nbits);
-            br->nbits += 8;
-        }
+        /*
+         * Fast path: one 8-byte big-endian load, keep the whole bytes that
+         * fit. The bits below 'nbits' that the load also sets are the
+         * leading bits of the next unread byte, and the next fill ORs that
+         * same byte at the same place, so they never corrupt anything.
+         */
+        const uint8_t *p = br->p;
+        uint64_t w = ((uint64_t)p[0] << 56) | ((uint64_t)p[1] << 48) | ((uint64_t)p[2] << 40) |
+                     ((uint64_t)p[3] << 32) | ((uint64_t)p[4] << 24) | ((uint64_t)p[5] << 16) |
+                     ((uint64_t)p[6] << 8) | (uint64_t)p[7];
+        br->bits |= w >> br->nbits;
+        br->p += (63u - br->nbits) >> 3;
+        br->nbits |= 56u;
         return;
     }
     dctvol__br_fill_slow(br);

@@ -1,0 +1,105 @@
+/*
+ * bench.c - `make bench`: single-thread speed of the codec on
+ * ../shared/data/pelvis_512x512x150_u16.raw (12-bit CT) at s = 1: encode,
+ * full decode (entropy + IDCT), entropy decoding alone, and the IDCT and
+ * Huffman kernels; the decoder's state size. Medians of several runs.
+ * Usage: build/bench [DATA_DIR] [--quick]
+ */
+#define _POSIX_C_SOURCE 199309L
+
+#include "bench_common.h"
+#include "bench_huffman.h"
+#include "bench_idct.h"
+
+static dctvol_decoder dec;
+
+typedef struct timing {
+    double seconds;
+    uint64_t bytes_read;
+} timing;
+
+static int decode_all(const uint8_t *file, size_t size, int stats_only, timing *t)
+{
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    static dctvol_block_stats st[64];
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    uint32_t mb;
+    double t0 = now_s();
+    int r;
+    dctvol_source_memory(&src, &m, file, size);
+    r = dctvol_decoder_open(&dec, &src, NULL);
+    if (r)
+        return r;
+    dctvol_decoder_info(&dec, &info);
+    for (mb = 0; mb < info.mb_total; mb++) {
+        r = stats_only ? dctvol_mb_block_stats(&dec, mb, st, 64) : dctvol_decode_mb(&dec, mb, buf, sizeof buf);
+        if (r)
+            return r;
+    }
+    t->seconds = now_s() - t0;
+    t->bytes_read = dctvol_decoder_bytes_read(&dec);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *dir = argc > 1 && argv[1][0] != '-' ? argv[1] : "../shared/data";
+    int quick = argc > 2 && strcmp(argv[2], "--quick") == 0, runs = quick ? 3 : 7, k;
+    bvol v;
+    uint8_t *file = NULL;
+    size_t size = 0;
+    dctvol_enc_stats st;
+    double t_enc[7], t_dec[7], t_ent[7], voxels, blocks_voxels;
+    timing tm;
+
+    printf("dctvol %s benchmark, single thread\n\n", DCTVOL_VERSION_STRING);
+    printf("decoder state: sizeof(dctvol_decoder) = %zu bytes (DCTVOL_IO_BUF = %d), no heap\n\n",
+           sizeof(dctvol_decoder), DCTVOL_IO_BUF);
+
+    bench_idct();
+    printf("\n");
+    bench_huffman();
+    printf("\n");
+
+    if (bvol_load(&v, dir, "pelvis_512x512x150_u16.raw", 512, 512, 150, DCTVOL_U16, 12, 1, 1, 1))
+        return 1;
+    voxels = (double)v.dims[0] * v.dims[1] * v.dims[2];
+    for (k = 0; k < runs; k++) {
+        double t0 = now_s();
+        free(file);
+        if (bvol_encode(&v, 1.0, &file, &size, &st)) {
+            fprintf(stderr, "encode failed\n");
+            return 1;
+        }
+        t_enc[k] = now_s() - t0;
+    }
+    blocks_voxels = (double)st.blocks * 512;
+    for (k = 0; k < runs; k++) {
+        if (decode_all(file, size, 0, &tm))
+            return 1;
+        t_dec[k] = tm.seconds;
+        if (decode_all(file, size, 1, &tm))
+            return 1;
+        t_ent[k] = tm.seconds;
+    }
+    printf("pelvis_512x512x150_u16 (12-bit CT), s = 1: %zu bytes, %.4f bits/voxel, SNR %.2f dB\n", size,
+           8.0 * size / voxels, st.snr_db);
+    printf("  %u macro-blocks, %llu 8^3 blocks (%.1f%% more voxels than the volume: the 3-voxel overlap),"
+           " %.1f%% with all AC zero\n",
+           st.macroblocks, (unsigned long long)st.blocks, 100.0 * (blocks_voxels / voxels - 1),
+           100.0 * st.zero_ac_blocks / st.blocks);
+    printf("  medians of %d runs; Mvoxels/s counts the volume's %.0f voxels\n", runs, voxels);
+    {
+        double e = median(t_enc, runs), d = median(t_dec, runs), h = median(t_ent, runs);
+        printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s\n", e, voxels / e / 1e6);
+        printf("  decode (entropy + IDCT)      %8.3f s  %8.1f Mvoxels/s  (%.1f Mvoxels/s of decoded blocks)\n", d,
+               voxels / d / 1e6, blocks_voxels / d / 1e6);
+        printf("  entropy decode + block stats %8.3f s  %8.1f Mvoxels/s\n", h, voxels / h / 1e6);
+        printf("  decode target: >= 200 Mvoxels/s per core: %s\n", voxels / d / 1e6 >= 200 ? "met" : "NOT met");
+    }
+    free(file);
+    free(v.data);
+    return 0;
+}

@@ -1,0 +1,135 @@
+/*
+ * bench_common.h - helpers for the benchmark and evaluation programs
+ * (tests/bench.c, tests/eval.c): loading the shared volumes, timing,
+ * encoding to memory. Not part of the library.
+ */
+#ifndef DCTVOL_BENCH_COMMON_H
+#define DCTVOL_BENCH_COMMON_H
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "dctvol.h"
+
+typedef struct bvol {
+    const char *name;
+    uint32_t dims[3];
+    unsigned type, bits;
+    float spacing[3];
+    void *data; /* host-order voxels */
+    size_t bytes;
+} bvol;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Load a raw little-endian volume; returns 0 on success. */
+static int bvol_load(bvol *v, const char *dir, const char *file, uint32_t x, uint32_t y, uint32_t z,
+                     unsigned type, unsigned bits, float sx, float sy, float sz)
+{
+    char path[1024];
+    FILE *f;
+    size_t n = (size_t)x * y * z, vb = type == DCTVOL_U8 ? 1 : 2, i;
+    snprintf(path, sizeof path, "%s/%s", dir, file);
+    v->name = file;
+    v->dims[0] = x;
+    v->dims[1] = y;
+    v->dims[2] = z;
+    v->type = type;
+    v->bits = bits;
+    v->spacing[0] = sx;
+    v->spacing[1] = sy;
+    v->spacing[2] = sz;
+    v->bytes = n * vb;
+    v->data = malloc(v->bytes);
+    f = fopen(path, "rb");
+    if (!f || !v->data || fread(v->data, 1, v->bytes, f) != v->bytes) {
+        fprintf(stderr, "cannot read %s\n", path);
+        if (f)
+            fclose(f);
+        free(v->data);
+        v->data = NULL;
+        return -1;
+    }
+    fclose(f);
+    if (vb == 2) { /* little-endian file to host order */
+        uint8_t *b = (uint8_t *)v->data;
+        uint16_t *w = (uint16_t *)v->data;
+        for (i = 0; i < n; i++)
+            w[i] = (uint16_t)(b[2 * i] | (b[2 * i + 1] << 8));
+    }
+    return 0;
+}
+
+static void *b_alloc(void *ctx, size_t n)
+{
+    (void)ctx;
+    return malloc(n);
+}
+
+static void b_free(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+/* Encode v at scale s; into *out (malloc'd) unless out is NULL. */
+static int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
+{
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    dctvol_mem_volume mv;
+    dctvol_mem_writer w;
+    int r;
+    memset(&p, 0, sizeof p);
+    memset(&io, 0, sizeof io);
+    memcpy(p.dims, v->dims, sizeof p.dims);
+    memcpy(p.spacing, v->spacing, sizeof p.spacing);
+    p.type = v->type;
+    p.bits = v->bits;
+    p.scale = s;
+    mv.voxels = v->data;
+    memcpy(mv.dims, v->dims, sizeof mv.dims);
+    mv.type = v->type;
+    io.in_ctx = &mv;
+    io.read_slices = dctvol_mem_read_slices;
+    io.alloc.alloc = b_alloc;
+    io.alloc.free = b_free;
+    if (out) {
+        w.capacity = v->bytes * 3 + (1u << 20);
+        w.data = (uint8_t *)malloc(w.capacity);
+        w.size = 0;
+        io.out_ctx = &w;
+        io.write = dctvol_mem_write;
+    }
+    r = dctvol_encode(&p, &io, st);
+    if (out) {
+        if (r) {
+            free(w.data);
+            return r;
+        }
+        *out = w.data;
+        *size = w.size;
+    }
+    return r;
+}
+
+#endif
