@@ -70,6 +70,7 @@ test: $(TEST_BIN) tools check-heap ## build and run every unit test
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; $$t || fail=1; \
 	done; \
+	echo "== tests/test_tools.sh"; BIN=$(BUILD) bash tests/test_tools.sh || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"
 

@@ -205,8 +205,10 @@ typedef int (*dctvol_write_fn)(void *ctx, uint64_t offset, const void *src, size
 /*
  * Slice reader for the encoder: deliver nz whole slices starting at slice z
  * (each dims[0]*dims[1] voxels, x fastest, in the storage type, host byte
- * order) into dst. The encoder reads the volume more than once, in
- * increasing z within each pass.
+ * order) into dst. The encoder reads the volume two or three times (once
+ * per pass); each pass starts at z = 0 and each request starts where the
+ * previous one ended, so a reader may stream (e.g. restart a gzip stream
+ * when z is 0 again).
  */
 typedef int (*dctvol_slices_fn)(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
@@ -238,10 +240,13 @@ typedef struct dctvol_mem_volume {
 int dctvol_mem_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
 /*
- * Built-in test volume: the 3D Shepp-Logan head phantom (ellipsoids of Kak
- * and Slaney, "Principles of Computerized Tomographic Imaging", Table 3.1,
- * extended to 3D), sampled procedurally slice by slice, scaled to the bit
- * depth, as a dctvol_slices_fn. Uses floating point (encoder side only).
+ * Built-in test volume: the 3D Shepp-Logan head phantom (the ten
+ * ellipsoids of the usual 3D extension of Kak and Slaney's Table 3.1, with
+ * Toft's "modified" densities so that the inner structures stay visible at
+ * 8 bits), sampled procedurally slice by slice and scaled to the bit depth:
+ * background at the type's minimum (0, or -2^(bits-1) for i16), skull at
+ * the maximum. A dctvol_slices_fn; ctx is a dctvol_phantom. Uses floating
+ * point (encoder side only).
  */
 typedef struct dctvol_phantom {
     uint32_t dims[3];
@@ -440,7 +445,8 @@ int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *
  */
 int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
 
-/* The macro-block involved in the last data error, or UINT32_MAX. */
+/* The macro-block involved in the last data error (index entry or coded
+ * data), or UINT32_MAX (none yet, or the error was in the header). */
 uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec);
 
 /* Source bytes and read calls so far (for measurements). */

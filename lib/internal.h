@@ -65,10 +65,13 @@ void dctvol__idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits)
 /*
  * Analytic bound, in 1/256 voxel, on |dctvol__idct(coef) - exact IDCT| for
  * any legal coef, before saturation, rounding included. Used for the
- * rigorous bounds of dctvol_block_stats.
+ * rigorous bounds of dctvol_block_stats. 132/256 = 0.5156: 0.5 for the
+ * final rounding, 0.0087 for the two intermediate roundings and 0.0047 for
+ * the 29-bit constants at the largest legal norm (bits = 16); derivation
+ * in lib/idct.c. Not a bound for dctvol__idct_fast.
  */
 #ifndef DCTVOL__IDCT_ERR_Q8
-#define DCTVOL__IDCT_ERR_Q8 256
+#define DCTVOL__IDCT_ERR_Q8 132
 #endif
 
 /* ---- format (format.c) ---------------------------------------------------- */

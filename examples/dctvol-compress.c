@@ -1,0 +1,253 @@
+/*
+ * dctvol-compress - compress a raw or NRRD volume into a .dcv file with
+ * dctvol_encode, at a given quantization scale s (eq. 8) or at the largest s
+ * that still reaches a target SNR (eq. 19).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tool.h"
+
+static void usage(void)
+{
+    printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
+           "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--quiet]\n"
+           "\n"
+           "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
+           "required, and the file must be exactly that long) or a NRRD file (.nrrd/.nhdr\n"
+           "or starting with NRRD000; raw or gzip encoding, attached or detached data).\n"
+           "\n"
+           "  --bits N          bits used by the data, 1..8 or 1..16 (default: the type);\n"
+           "                    e.g. 12 for CT stored in u16\n"
+           "  --spacing x,y,z   voxel spacing (default: the NRRD header's, else 1,1,1)\n"
+           "  --scale s         quantization scale, %g..%g (default 1): larger is smaller\n"
+           "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection)\n"
+           "  --quiet           print nothing but errors\n",
+           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
+}
+
+typedef struct job {
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    tool_input in;
+    tool_progress prog;
+} job;
+
+/* One encode at scale s; out NULL measures only. Prints the error. */
+static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_stats *st)
+{
+    int err;
+    j->p.scale = s;
+    j->io.out_ctx = out;
+    j->io.write = out ? dctvol_file_write : NULL;
+    err = dctvol_encode(&j->p, &j->io, st);
+    if (err == 0)
+        return 0;
+    tool_progress_end(&j->prog);
+    if (j->in.msg[0] != '\0')
+        tool_error(j->in.path, "%s", j->in.msg);
+    else if (err == DCTVOL_E_VOXEL)
+        tool_error(j->in.path, "%s (is --bits %u right?)", dctvol_strerror(err),
+                   j->p.bits ? j->p.bits : tool_type_bits(j->p.type));
+    else
+        tool_error_code(err == DCTVOL_E_IO && out ? out_path : j->in.path, err);
+    return -1;
+}
+
+/* Largest s in [SCALE_MIN, SCALE_MAX] with SNR >= target: bisection on log s. */
+static int search_scale(job *j, double target, int quiet, double *best)
+{
+    double lo = log(DCTVOL_SCALE_MIN), hi = log(DCTVOL_SCALE_MAX);
+    dctvol_enc_stats st;
+    int step, steps = 12;
+
+    j->prog.span = 1.0 / (steps + 3);
+    j->prog.base = 0;
+    if (encode(j, DCTVOL_SCALE_MIN, NULL, NULL, &st) != 0)
+        return -1;
+    if (st.snr_db < target) {
+        tool_progress_end(&j->prog);
+        if (!quiet)
+            fprintf(stderr, "%s: %s: SNR %.2f dB at the smallest s (%g) is below the target %g "
+                            "dB; using that s\n",
+                    tool_name(), j->in.path, st.snr_db, DCTVOL_SCALE_MIN, target);
+        *best = DCTVOL_SCALE_MIN;
+        return 0;
+    }
+    j->prog.base += j->prog.span;
+    if (encode(j, DCTVOL_SCALE_MAX, NULL, NULL, &st) != 0)
+        return -1;
+    if (st.snr_db >= target) {
+        *best = DCTVOL_SCALE_MAX;
+        return 0;
+    }
+    for (step = 0; step < steps; step++) {
+        double mid = 0.5 * (lo + hi);
+        j->prog.base += j->prog.span;
+        if (encode(j, exp(mid), NULL, NULL, &st) != 0)
+            return -1;
+        if (st.snr_db >= target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *best = exp(lo);
+    /* exp(log(x)) may land a hair outside the range at the ends. */
+    if (*best < DCTVOL_SCALE_MIN)
+        *best = DCTVOL_SCALE_MIN;
+    return 0;
+}
+
+static void report(const job *j, const char *out_path, double s, const dctvol_enc_stats *st)
+{
+    unsigned bytes = tool_type_bytes(j->p.type);
+    unsigned bits = j->p.bits ? j->p.bits : tool_type_bits(j->p.type);
+    double size = (double)st->file_size, vox = (double)st->voxels;
+
+    printf("%s: %llu bytes, %lux%lux%lu %s (%u bits), s = %.6g, %lu macro-blocks\n", out_path,
+           (unsigned long long)st->file_size, (unsigned long)j->p.dims[0],
+           (unsigned long)j->p.dims[1], (unsigned long)j->p.dims[2], tool_type_name(j->p.type),
+           bits, s, (unsigned long)st->macroblocks);
+    printf("  ratio %.2f vs %u-bit storage, %.2f vs %u bits used; %.4f bits/voxel\n",
+           vox * bytes / size, 8 * bytes, vox * bits / 8.0 / size, bits, size * 8.0 / vox);
+    printf("  SNR %.2f dB (eq. 19), PSNR %.2f dB, max error %lu\n", st->snr_db, st->psnr_db,
+           (unsigned long)st->max_err);
+}
+
+int main(int argc, char **argv)
+{
+    static job j;
+    const char *in_path, *out_path, *v;
+    uint32_t dims[3] = {0, 0, 0};
+    unsigned type = 0;
+    float spacing[3] = {0, 0, 0};
+    long bits = 0;
+    double scale = 1.0, target = 0;
+    int have_scale = 0, have_target = 0, quiet = 0, i, k;
+    size_t ws_size;
+    dctvol_enc_stats st;
+    tool_out out;
+
+    tool_set_name(argv[0]);
+    if (tool_wants_help(argc, argv)) {
+        usage();
+        return 0;
+    }
+    if (argc < 3 || argv[1][0] == '-' || argv[2][0] == '-')
+        tool_usage_error(NULL, "needs an input and an output file");
+    in_path = argv[1];
+    out_path = argv[2];
+    for (i = 3; i < argc; i++) {
+        if (tool_opt(argc, argv, &i, "--dims", &v)) {
+            if (tool_parse_dims(v, dims) != 0)
+                tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
+                                 (unsigned long)DCTVOL_MAX_DIM, v);
+        } else if (tool_opt(argc, argv, &i, "--type", &v)) {
+            if (tool_parse_type(v, &type) != 0)
+                tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
+            if (tool_parse_long(v, 1, 16, &bits) != 0)
+                tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
+            if (tool_parse_spacing(v, spacing) != 0)
+                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                                 v);
+        } else if (tool_opt(argc, argv, &i, "--scale", &v)) {
+            if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)
+                tool_usage_error("--scale", "expected a number in %g..%g, not \"%s\"",
+                                 DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, v);
+            have_scale = 1;
+        } else if (tool_opt(argc, argv, &i, "--target-snr", &v)) {
+            if (tool_parse_double(v, -1000, 1000, &target) != 0)
+                tool_usage_error("--target-snr", "expected a number of dB, not \"%s\"", v);
+            have_target = 1;
+        } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
+            quiet = 1;
+        } else {
+            tool_usage_error(argv[i], "unknown option");
+        }
+    }
+    if (have_scale && have_target)
+        tool_usage_error("--target-snr", "cannot be combined with --scale");
+
+    if (tool_input_probe(&j.in, in_path) != 0)
+        return TOOL_EXIT_FAIL;
+    if (j.in.is_nrrd) {
+        if ((dims[0] && memcmp(dims, j.in.dims, sizeof dims) != 0) ||
+            (type && type != j.in.type)) {
+            tool_error(in_path, "--dims/--type disagree with the NRRD header (%lux%lux%lu %s)",
+                       (unsigned long)j.in.dims[0], (unsigned long)j.in.dims[1],
+                       (unsigned long)j.in.dims[2], tool_type_name(j.in.type));
+            tool_input_close(&j.in);
+            return TOOL_EXIT_FAIL;
+        }
+    } else {
+        if (dims[0] == 0 || type == 0) {
+            tool_input_close(&j.in);
+            tool_usage_error(in_path, "a raw input needs --dims and --type");
+        }
+        memcpy(j.in.dims, dims, sizeof dims);
+        j.in.type = type;
+    }
+    if ((unsigned long)bits > tool_type_bits(j.in.type)) {
+        tool_input_close(&j.in);
+        tool_usage_error("--bits", "%ld is more than %s holds", bits, tool_type_name(j.in.type));
+    }
+    if (tool_input_start(&j.in) != 0) {
+        tool_input_close(&j.in);
+        return TOOL_EXIT_FAIL;
+    }
+
+    memcpy(j.p.dims, j.in.dims, sizeof j.p.dims);
+    j.p.type = j.in.type;
+    j.p.bits = (unsigned)bits;
+    for (k = 0; k < 3; k++)
+        j.p.spacing[k] = spacing[0] > 0 ? spacing[k] : j.in.spacing[k];
+    j.p.scale = scale;
+    ws_size = dctvol_encoder_workspace_size(&j.p);
+    if (ws_size == 0) {
+        tool_error(in_path, "%s", dctvol_strerror(DCTVOL_E_DIMS));
+        tool_input_close(&j.in);
+        return TOOL_EXIT_FAIL;
+    }
+    j.io.workspace = malloc(ws_size);
+    j.io.workspace_size = ws_size;
+    if (j.io.workspace == NULL) {
+        tool_error(in_path, "out of memory (%llu bytes of workspace)",
+                   (unsigned long long)ws_size);
+        tool_input_close(&j.in);
+        return TOOL_EXIT_FAIL;
+    }
+    j.io.in_ctx = &j.in;
+    j.io.read_slices = tool_input_read_slices;
+    j.io.progress = tool_progress_cb;
+    j.io.progress_ctx = &j.prog;
+    tool_progress_init(&j.prog, quiet, have_target ? "searching s" : "compressing");
+
+    if (have_target && search_scale(&j, target, quiet, &scale) != 0)
+        goto fail_early;
+    if (tool_out_open(&out, out_path) != 0)
+        goto fail_early;
+    j.prog.label = "compressing";
+    if (have_target)
+        j.prog.base = 1.0 - j.prog.span;
+    if (encode(&j, scale, out.f, out_path, &st) != 0) {
+        tool_out_abort(&out);
+        goto fail_early;
+    }
+    tool_progress_end(&j.prog);
+    if (tool_out_commit(&out) != 0)
+        goto fail_early;
+    free(j.io.workspace);
+    tool_input_close(&j.in);
+    if (!quiet)
+        report(&j, out_path, scale, &st);
+    return 0;
+
+fail_early:
+    free(j.io.workspace);
+    tool_input_close(&j.in);
+    return TOOL_EXIT_FAIL;
+}

@@ -1,0 +1,160 @@
+/*
+ * dctvol-info - print what a .dcv file holds: its header, a summary of its
+ * macro-block index and one line per macro-block. Reads the header and the
+ * index entries only, unless --check asks it to decode every macro-block.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tool.h"
+
+static void usage(void)
+{
+    printf("usage: dctvol-info IN.dcv [--summary] [--check]\n"
+           "\n"
+           "Prints the header (dimensions, type, bits, spacing, scale, quantization steps,\n"
+           "level shift, format version, section offsets and sizes), a summary of the\n"
+           "macro-block index and, unless --summary, one line per macro-block: number,\n"
+           "grid position, size, coded bytes (DC + AC), CRCs and value range [vmin,vmax].\n"
+           "Nothing is decoded (index entries only) unless --check is given, which decodes\n"
+           "every macro-block and fails on the first error.\n");
+}
+
+static int cmp_u32(const void *a, const void *b)
+{
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void print_header(const char *path, const dctvol_info *h)
+{
+    unsigned c;
+    printf("file       %s: %llu bytes, format %u.%u\n", path, (unsigned long long)h->file_size,
+           h->format_major, h->format_minor);
+    printf("volume     %lu x %lu x %lu voxels, %s, %u bits used, values [%ld, %ld]\n",
+           (unsigned long)h->dims[0], (unsigned long)h->dims[1], (unsigned long)h->dims[2],
+           tool_type_name(h->type), h->bits, (long)h->vmin, (long)h->vmax);
+    printf("spacing    %g, %g, %g\n", h->spacing[0], h->spacing[1], h->spacing[2]);
+    printf("scale      s = %g, level shift %ld\n", h->scale, (long)h->level_shift);
+    printf("steps      q(c), c = i+j+k = 0..%d:", DCTVOL_QPLANES - 1);
+    for (c = 0; c < DCTVOL_QPLANES; c++)
+        printf(" %g", (double)h->qstep[c] / DCTVOL_QSTEP_ONE);
+    printf("\n");
+    printf("sections   header+tables 0 (%llu bytes), index %llu", (unsigned long long)h->index_offset,
+           (unsigned long long)h->index_offset);
+    if (h->dc_offset >= h->index_offset)
+        printf(" (%llu bytes)", (unsigned long long)(h->dc_offset - h->index_offset));
+    printf(", DC %llu (%llu bytes), AC %llu (%llu bytes)\n", (unsigned long long)h->dc_offset,
+           (unsigned long long)h->dc_size, (unsigned long long)h->ac_offset,
+           (unsigned long long)h->ac_size);
+}
+
+int main(int argc, char **argv)
+{
+    static dctvol_decoder dec;
+    static uint16_t mbuf[DCTVOL_MB_VOXELS];
+    const char *path;
+    int summary = 0, check = 0, i, err;
+    dctvol_source src;
+    dctvol_info h;
+    dctvol_mb_info m;
+    uint32_t mb, *sizes = NULL, full = 0;
+    uint64_t dc_min = UINT64_MAX, dc_max = 0, ac_min = UINT64_MAX, ac_max = 0;
+    int32_t lo = INT32_MAX, hi = INT32_MIN;
+    FILE *f;
+
+    tool_set_name(argv[0]);
+    if (tool_wants_help(argc, argv)) {
+        usage();
+        return 0;
+    }
+    if (argc < 2 || argv[1][0] == '-')
+        tool_usage_error(NULL, "needs an input file");
+    path = argv[1];
+    for (i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--summary") == 0)
+            summary = 1;
+        else if (strcmp(argv[i], "--check") == 0)
+            check = 1;
+        else
+            tool_usage_error(argv[i], "unknown option");
+    }
+
+    f = fopen(path, "rb");
+    if (f == NULL) {
+        tool_error(path, "cannot open");
+        return TOOL_EXIT_FAIL;
+    }
+    if ((err = dctvol_source_file(&src, f)) != 0 ||
+        (err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
+        (err = dctvol_decoder_info(&dec, &h)) != 0) {
+        tool_error_code(path, err);
+        fclose(f);
+        return TOOL_EXIT_FAIL;
+    }
+    print_header(path, &h);
+
+    sizes = (uint32_t *)malloc((size_t)h.mb_total * sizeof *sizes);
+    if (sizes == NULL) {
+        tool_error(path, "out of memory");
+        fclose(f);
+        return TOOL_EXIT_FAIL;
+    }
+    if (!summary)
+        printf("%-8s %-14s %-8s %8s %8s %8s %-10s %-10s %s\n", "mb", "grid", "size", "bytes", "dc",
+               "ac", "dc_crc", "ac_crc", "range");
+    for (mb = 0; mb < h.mb_total; mb++) {
+        if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0) {
+            tool_error_decoder(path, &dec, err, mb);
+            goto fail;
+        }
+        sizes[mb] = m.dc_size + m.ac_size;
+        dc_min = m.dc_size < dc_min ? m.dc_size : dc_min;
+        dc_max = m.dc_size > dc_max ? m.dc_size : dc_max;
+        ac_min = m.ac_size < ac_min ? m.ac_size : ac_min;
+        ac_max = m.ac_size > ac_max ? m.ac_size : ac_max;
+        lo = m.vmin < lo ? m.vmin : lo;
+        hi = m.vmax > hi ? m.vmax : hi;
+        full += m.blocks == DCTVOL_MB_BLOCKS;
+        if (!summary) {
+            char grid[40], size[40];
+            snprintf(grid, sizeof grid, "(%lu,%lu,%lu)", (unsigned long)m.pos[0],
+                     (unsigned long)m.pos[1], (unsigned long)m.pos[2]);
+            snprintf(size, sizeof size, "%lux%lux%lu", (unsigned long)m.size[0],
+                     (unsigned long)m.size[1], (unsigned long)m.size[2]);
+            printf("%-8lu %-14s %-8s %8lu %8lu %8lu 0x%08lx 0x%08lx [%ld,%ld]\n",
+                   (unsigned long)mb, grid, size, (unsigned long)sizes[mb],
+                   (unsigned long)m.dc_size, (unsigned long)m.ac_size, (unsigned long)m.dc_crc,
+                   (unsigned long)m.ac_crc, (long)m.vmin, (long)m.vmax);
+        }
+    }
+    qsort(sizes, h.mb_total, sizeof *sizes, cmp_u32);
+    printf("index      %lu x %lu x %lu = %lu macro-blocks (%lu of 32^3), %llu voxels\n",
+           (unsigned long)h.mb_count[0], (unsigned long)h.mb_count[1],
+           (unsigned long)h.mb_count[2], (unsigned long)h.mb_total, (unsigned long)full,
+           (unsigned long long)h.dims[0] * h.dims[1] * h.dims[2]);
+    printf("mb bytes   min %lu, median %lu, max %lu (DC %llu..%llu, AC %llu..%llu)\n",
+           (unsigned long)sizes[0], (unsigned long)sizes[h.mb_total / 2],
+           (unsigned long)sizes[h.mb_total - 1], (unsigned long long)dc_min,
+           (unsigned long long)dc_max, (unsigned long long)ac_min, (unsigned long long)ac_max);
+    printf("mb ranges  decoded values within [%ld, %ld]\n", (long)lo, (long)hi);
+
+    if (check) {
+        for (mb = 0; mb < h.mb_total; mb++) {
+            if ((err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
+                tool_error_decoder(path, &dec, err, mb);
+                goto fail;
+            }
+        }
+        printf("check      all %lu macro-blocks decode\n", (unsigned long)h.mb_total);
+    }
+    free(sizes);
+    fclose(f);
+    return 0;
+
+fail:
+    free(sizes);
+    fclose(f);
+    return TOOL_EXIT_FAIL;
+}

@@ -1,0 +1,107 @@
+/*
+ * dctvol-phantom-raw - write the built-in 3D Shepp-Logan phantom
+ * (dctvol_phantom_read_slices) as a headerless little-endian raw volume.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tool.h"
+
+static void usage(void)
+{
+    printf("usage: dctvol-phantom-raw OUT.raw --dims XxYxZ [--type u8|u16|i16] [--bits N]\n"
+           "\n"
+           "Writes the built-in 3D Shepp-Logan head phantom as a raw volume: X*Y*Z voxels,\n"
+           "x fastest, little-endian. It fills the whole box (stretched to its aspect).\n"
+           "\n"
+           "  --dims XxYxZ   size in voxels (required)\n"
+           "  --type T       u8, u16 (default) or i16\n"
+           "  --bits N       bits used, 1..8 or 1..16 (default 8 for u8, else 12);\n"
+           "                 background 0 (i16: the lowest value), skull the highest\n");
+}
+
+int main(int argc, char **argv)
+{
+    dctvol_phantom ph;
+    const char *out_path, *v;
+    uint32_t dims[3] = {0, 0, 0};
+    unsigned type = DCTVOL_U16;
+    long bits = -1;
+    size_t slice_vox;
+    uint64_t total;
+    void *buf;
+    tool_out out;
+    uint32_t z;
+    int i, err;
+
+    tool_set_name(argv[0]);
+    if (tool_wants_help(argc, argv)) {
+        usage();
+        return 0;
+    }
+    if (argc < 2 || argv[1][0] == '-')
+        tool_usage_error(NULL, "missing output file");
+    out_path = argv[1];
+    for (i = 2; i < argc; i++) {
+        if (tool_opt(argc, argv, &i, "--dims", &v)) {
+            if (tool_parse_dims(v, dims) != 0)
+                tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
+                                 (unsigned long)DCTVOL_MAX_DIM, v);
+        } else if (tool_opt(argc, argv, &i, "--type", &v)) {
+            if (tool_parse_type(v, &type) != 0)
+                tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
+            if (tool_parse_long(v, 1, 16, &bits) != 0)
+                tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+        } else {
+            tool_usage_error(argv[i], "unknown option");
+        }
+    }
+    if (dims[0] == 0)
+        tool_usage_error("--dims", "is required");
+    if (bits < 0)
+        bits = type == DCTVOL_U8 ? 8 : 12;
+    if ((unsigned long)bits > tool_type_bits(type))
+        tool_usage_error("--bits", "%ld is more than %s holds", bits, tool_type_name(type));
+    if (tool_volume_bytes(dims, type, &total) != 0 ||
+        (uint64_t)dims[0] * dims[1] > SIZE_MAX / tool_type_bytes(type)) {
+        tool_error(out_path, "volume too large");
+        return TOOL_EXIT_FAIL;
+    }
+
+    ph.dims[0] = dims[0];
+    ph.dims[1] = dims[1];
+    ph.dims[2] = dims[2];
+    ph.type = type;
+    ph.bits = (unsigned)bits;
+    slice_vox = (size_t)dims[0] * dims[1];
+    buf = malloc(slice_vox * tool_type_bytes(type));
+    if (buf == NULL) {
+        tool_error(out_path, "out of memory");
+        return TOOL_EXIT_FAIL;
+    }
+    if (tool_out_open(&out, out_path) != 0) {
+        free(buf);
+        return TOOL_EXIT_FAIL;
+    }
+    for (z = 0; z < dims[2]; z++) {
+        err = dctvol_phantom_read_slices(&ph, z, 1, buf);
+        if (err != 0) {
+            tool_error_code(out_path, err);
+            goto fail;
+        }
+        tool_host_to_le(buf, slice_vox, type);
+        if (fwrite(buf, tool_type_bytes(type), slice_vox, out.f) != slice_vox) {
+            tool_error(out_path, "write failed");
+            goto fail;
+        }
+    }
+    free(buf);
+    return tool_out_commit(&out) == 0 ? 0 : TOOL_EXIT_FAIL;
+
+fail:
+    free(buf);
+    tool_out_abort(&out);
+    return TOOL_EXIT_FAIL;
+}

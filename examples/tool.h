@@ -1,0 +1,172 @@
+/*
+ * tool.h - helpers shared by the dctvol command-line tools (examples/).
+ *
+ * Not part of the library: these are the small pieces every tool needs
+ * (messages, strict option parsing, voxel types, an output file written
+ * under a temporary name and renamed at the end, a progress bar, NRRD and
+ * raw input, PNG output). Each tool stays a page or two of dctvol calls.
+ *
+ * Messages follow one format, on one line of stderr:
+ *     dctvol-NAME: <file or option>: <what went wrong>
+ */
+#ifndef DCTVOL_TOOL_H
+#define DCTVOL_TOOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "dctvol.h"
+#include "dctvol_stdio.h"
+
+#define TOOL_EXIT_FAIL 1   /* the job failed (I/O, corrupt data, ...) */
+#define TOOL_EXIT_USAGE 2  /* bad command line */
+
+/* ---- messages, tool_util.c ---------------------------------------------- */
+
+/* Set the program name used in messages (call first in main). */
+void tool_set_name(const char *name);
+const char *tool_name(void);
+/* "name: what: <printf message>" on stderr. */
+void tool_error(const char *what, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* "name: what: <dctvol_strerror(err)>". */
+void tool_error_code(const char *what, int err);
+/* As tool_error_code, naming the macro-block of a decoder data error
+ * (dctvol_decoder_error_mb), or else mb unless it is UINT32_MAX. */
+void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, uint32_t mb);
+/* Usage error: message and a hint to --help, then exit(TOOL_EXIT_USAGE). */
+void tool_usage_error(const char *what, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+/* 1 if any argument is -h or --help. */
+int tool_wants_help(int argc, char **argv);
+
+/*
+ * Option scanner: if argv[*i] is `name` (value in the next argument) or
+ * `name=value`, set *value, advance *i past it and return 1; otherwise 0.
+ * A missing value is a usage error (exits).
+ */
+int tool_opt(int argc, char **argv, int *i, const char *name, const char **value);
+
+/* ---- strict parsing, tool_util.c: 0 on success, -1 on any malformation - */
+
+/* "XxYxZ", each 1..DCTVOL_MAX_DIM, no sign, no space, nothing after. */
+int tool_parse_dims(const char *s, uint32_t dims[3]);
+/* "x,y,z": three finite positive numbers. */
+int tool_parse_spacing(const char *s, float sp[3]);
+/* Decimal integer in [lo, hi]. */
+int tool_parse_long(const char *s, long lo, long hi, long *out);
+/* Finite number in [lo, hi]. */
+int tool_parse_double(const char *s, double lo, double hi, double *out);
+/* "u8", "u16", "i16" -> DCTVOL_U8, DCTVOL_U16, DCTVOL_I16. */
+int tool_parse_type(const char *s, unsigned *type);
+
+/* ---- voxel types, tool_util.c ---------------------------------------------- */
+
+const char *tool_type_name(unsigned type);  /* "u8", "u16", "i16", "?" */
+unsigned tool_type_bytes(unsigned type);    /* 1, 2, 0 if unknown */
+unsigned tool_type_bits(unsigned type);     /* 8, 16, 0 if unknown */
+/* dims product times bytes per voxel into *bytes: 0, or -1 for a zero or
+ * too large dimension, an unknown type, or a product over 2^63. */
+int tool_volume_bytes(const uint32_t dims[3], unsigned type, uint64_t *bytes);
+/* 1 when the host is little-endian (checked at run time). */
+int tool_host_le(void);
+/* Swap the bytes of n 16-bit values in place. */
+void tool_swap16(void *buf, size_t n);
+/* Host-order voxels to little-endian file order, in place. */
+void tool_host_to_le(void *buf, size_t n, unsigned type);
+
+/* ---- output file: temporary name, renamed on success, tool_out.c -------- */
+
+typedef struct tool_out {
+    FILE *f;
+    const char *path;  /* the final name */
+    char *tmp;         /* temporary name in the same directory, or NULL when
+                        * path is not a regular file (a device, a FIFO) and is
+                        * written in place */
+} tool_out;
+
+/*
+ * Create the output. The temporary file is removed by tool_out_abort, at
+ * exit without a commit, and on SIGINT/SIGTERM/SIGHUP. Prints the error and
+ * returns -1 on failure.
+ */
+int tool_out_open(tool_out *o, const char *path);
+/* Flush, close and rename over path. Prints the error and returns -1 (the
+ * temporary file is then removed) on failure. */
+int tool_out_commit(tool_out *o);
+/* Close and remove the temporary file (no message). */
+void tool_out_abort(tool_out *o);
+
+/* ---- progress bar on stderr, tool_out.c ------------------------------------ */
+
+typedef struct tool_progress {
+    int enabled;       /* stderr is a terminal and not --quiet */
+    int shown;         /* last permille drawn, -1 for none */
+    const char *label;
+    double base, span; /* fraction f of a step maps to base + span * f */
+} tool_progress;
+
+void tool_progress_init(tool_progress *p, int quiet, const char *label);
+/* dctvol_progress_fn: ctx is a tool_progress. Never cancels. */
+int tool_progress_cb(void *ctx, double fraction);
+/* Erase the bar (if drawn). */
+void tool_progress_end(tool_progress *p);
+
+/* ---- volume input: raw or NRRD, tool_nrrd.c ---------------------------------- */
+
+typedef struct tool_input {
+    const char *path;     /* as given */
+    int is_nrrd;
+    uint32_t dims[3];     /* from the NRRD header, or set by the caller for raw */
+    unsigned type;        /* idem; 0 = unknown */
+    float spacing[3];     /* from the header; 0 = not given */
+    /* data */
+    char *data_path;      /* file holding the voxels (malloc'd) */
+    uint64_t data_offset; /* where the voxels (or the gzip stream) start */
+    uint64_t skip;        /* bytes to skip after decompression (gzip) */
+    int gzip;
+    int big_endian;       /* the data's byte order */
+    FILE *f;
+    dctvol_raw_file raw;
+    struct gzFile_s *gz;
+    uint32_t next_z;      /* gzip: next slice the stream will deliver */
+    char msg[160];        /* detail of the last error of tool_input_read_slices */
+} tool_input;
+
+/*
+ * Look at path: a NRRD file (name ending in .nrrd/.nhdr or starting with
+ * "NRRD000") has its header parsed into dims, type, spacing and the data
+ * location; anything else is headerless raw data at offset 0 (dims and type
+ * must then be set by the caller before tool_input_start). Prints the error
+ * and returns -1 on failure.
+ */
+int tool_input_probe(tool_input *in, const char *path);
+/*
+ * Open the data with in->dims and in->type; checks that raw data is long
+ * enough for the volume (headerless raw: exactly as long). Prints the error
+ * and returns -1 on failure.
+ */
+int tool_input_start(tool_input *in);
+/* dctvol_slices_fn over a started tool_input (any z order; the gzip stream
+ * restarts when z goes back). On failure in->msg says why. */
+int tool_input_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+void tool_input_close(tool_input *in);
+
+/* ---- PNG output, tool_png.c --------------------------------------------------- */
+
+/*
+ * Write an 8-bit greyscale PNG of w x h pixels (rows top to bottom, each w
+ * bytes) to f with libpng. Returns 0, or -1 with a message in msg.
+ */
+int tool_png_write_gray8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, char *msg,
+                         size_t msg_size);
+
+#endif /* DCTVOL_TOOL_H */

@@ -1,0 +1,287 @@
+/*
+ * tool_util.c - messages, strict argument parsing and voxel-type helpers
+ * shared by the dctvol tools.
+ */
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tool.h"
+
+static const char *prog = "dctvol";
+
+void tool_set_name(const char *name)
+{
+    const char *slash = strrchr(name, '/');
+    prog = slash ? slash + 1 : name;
+}
+
+const char *tool_name(void)
+{
+    return prog;
+}
+
+static void vmessage(const char *what, const char *fmt, va_list ap)
+{
+    char text[512];
+    char *nl;
+
+    vsnprintf(text, sizeof text, fmt, ap);
+    /* Keep the message on one line whatever it quotes. */
+    while ((nl = strpbrk(text, "\r\n")) != NULL)
+        *nl = ' ';
+    if (what != NULL && *what != '\0')
+        fprintf(stderr, "%s: %s: %s\n", prog, what, text);
+    else
+        fprintf(stderr, "%s: %s\n", prog, text);
+}
+
+void tool_error(const char *what, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vmessage(what, fmt, ap);
+    va_end(ap);
+}
+
+void tool_error_code(const char *what, int err)
+{
+    tool_error(what, "%s", dctvol_strerror(err));
+}
+
+void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, uint32_t mb)
+{
+    uint32_t bad = dctvol_decoder_error_mb(dec);
+    if (bad != UINT32_MAX)
+        mb = bad;
+    if (mb != UINT32_MAX)
+        tool_error(what, "macro-block %lu: %s", (unsigned long)mb, dctvol_strerror(err));
+    else
+        tool_error(what, "%s", dctvol_strerror(err));
+}
+
+void tool_usage_error(const char *what, const char *fmt, ...)
+{
+    char text[400];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    tool_error(what, "%s (see %s --help)", text, prog);
+    exit(TOOL_EXIT_USAGE);
+}
+
+int tool_wants_help(int argc, char **argv)
+{
+    int i;
+    for (i = 1; i < argc; i++)
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0)
+            return 1;
+    return 0;
+}
+
+int tool_opt(int argc, char **argv, int *i, const char *name, const char **value)
+{
+    const char *a = argv[*i];
+    size_t n = strlen(name);
+
+    if (strncmp(a, name, n) != 0)
+        return 0;
+    if (a[n] == '=') {
+        *value = a + n + 1;
+        return 1;
+    }
+    if (a[n] != '\0')
+        return 0;
+    if (*i + 1 >= argc)
+        tool_usage_error(name, "needs a value");
+    *i += 1;
+    *value = argv[*i];
+    return 1;
+}
+
+/* Unsigned decimal digits at *s (at least one) up to max; advances *s. */
+static int parse_digits(const char **s, unsigned long max, unsigned long *out)
+{
+    const char *p = *s;
+    unsigned long v = 0;
+
+    if (*p < '0' || *p > '9')
+        return -1;
+    for (; *p >= '0' && *p <= '9'; p++) {
+        unsigned d = (unsigned)(*p - '0');
+        if (v > (max - d) / 10)
+            return -1;
+        v = v * 10 + d;
+    }
+    *s = p;
+    *out = v;
+    return 0;
+}
+
+int tool_parse_dims(const char *s, uint32_t dims[3])
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        unsigned long v;
+        if (parse_digits(&s, DCTVOL_MAX_DIM, &v) != 0 || v == 0)
+            return -1;
+        dims[k] = (uint32_t)v;
+        if (k < 2) {
+            if (*s != 'x' && *s != 'X')
+                return -1;
+            s++;
+        }
+    }
+    return *s == '\0' ? 0 : -1;
+}
+
+/* strtod on the whole of [s, end-of-number) without leading blanks. */
+static int parse_number(const char *s, const char **end, double *out)
+{
+    char *e;
+    double v;
+
+    if (*s == '\0' || *s == ' ' || *s == '\t' || *s == '\n')
+        return -1;
+    errno = 0;
+    v = strtod(s, &e);
+    if (e == s || errno == ERANGE || !isfinite(v))
+        return -1;
+    *end = e;
+    *out = v;
+    return 0;
+}
+
+int tool_parse_spacing(const char *s, float sp[3])
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        double v;
+        if (parse_number(s, &s, &v) != 0 || !(v > 0) || v > 3.0e38)
+            return -1;
+        sp[k] = (float)v;
+        if (!(sp[k] > 0))
+            return -1;
+        if (k < 2) {
+            if (*s != ',')
+                return -1;
+            s++;
+        }
+    }
+    return *s == '\0' ? 0 : -1;
+}
+
+int tool_parse_long(const char *s, long lo, long hi, long *out)
+{
+    unsigned long v;
+    long r;
+    int neg = 0;
+
+    if (*s == '-') {
+        neg = 1;
+        s++;
+    }
+    if (parse_digits(&s, (unsigned long)LONG_MAX, &v) != 0 || *s != '\0')
+        return -1;
+    r = neg ? -(long)v : (long)v;
+    if (r < lo || r > hi)
+        return -1;
+    *out = r;
+    return 0;
+}
+
+int tool_parse_double(const char *s, double lo, double hi, double *out)
+{
+    const char *e;
+    double v;
+
+    if (parse_number(s, &e, &v) != 0 || *e != '\0' || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int tool_parse_type(const char *s, unsigned *type)
+{
+    if (strcmp(s, "u8") == 0)
+        *type = DCTVOL_U8;
+    else if (strcmp(s, "u16") == 0)
+        *type = DCTVOL_U16;
+    else if (strcmp(s, "i16") == 0)
+        *type = DCTVOL_I16;
+    else
+        return -1;
+    return 0;
+}
+
+const char *tool_type_name(unsigned type)
+{
+    switch (type) {
+    case DCTVOL_U8:
+        return "u8";
+    case DCTVOL_U16:
+        return "u16";
+    case DCTVOL_I16:
+        return "i16";
+    default:
+        return "?";
+    }
+}
+
+unsigned tool_type_bytes(unsigned type)
+{
+    return type == DCTVOL_U8 ? 1u : (type == DCTVOL_U16 || type == DCTVOL_I16) ? 2u : 0u;
+}
+
+unsigned tool_type_bits(unsigned type)
+{
+    return 8u * tool_type_bytes(type);
+}
+
+int tool_volume_bytes(const uint32_t dims[3], unsigned type, uint64_t *bytes)
+{
+    uint64_t n = tool_type_bytes(type);
+    int k;
+
+    if (n == 0)
+        return -1;
+    for (k = 0; k < 3; k++) {
+        if (dims[k] == 0 || dims[k] > DCTVOL_MAX_DIM)
+            return -1;
+        if (n > (UINT64_MAX / 2) / dims[k])
+            return -1;
+        n *= dims[k];
+    }
+    *bytes = n;
+    return 0;
+}
+
+int tool_host_le(void)
+{
+    uint16_t probe = 1;
+    unsigned char first;
+    memcpy(&first, &probe, 1);
+    return first == 1;
+}
+
+void tool_swap16(void *buf, size_t n)
+{
+    unsigned char *p = (unsigned char *)buf;
+    size_t i;
+    for (i = 0; i < n; i++, p += 2) {
+        unsigned char t = p[0];
+        p[0] = p[1];
+        p[1] = t;
+    }
+}
+
+void tool_host_to_le(void *buf, size_t n, unsigned type)
+{
+    if (tool_type_bytes(type) == 2 && !tool_host_le())
+        tool_swap16(buf, n);
+}

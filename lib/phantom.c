@@ -1,0 +1,196 @@
+/*
+ * phantom.c - the built-in test volume: a 3D Shepp-Logan head phantom.
+ *
+ * Ten ellipsoids with additive densities. The 2D ellipses are those of Shepp
+ * and Logan (IEEE Trans. Nucl. Sci. 21, 1974) as listed by Kak and Slaney,
+ * "Principles of Computerized Tomographic Imaging" (IEEE Press, 1988),
+ * Table 3.1; their 3D extension (third semi-axis c, centre z0 and Euler
+ * angles) and the higher-contrast densities of Toft ("The Radon Transform:
+ * Theory and Implementation", 1996, pp. 199-200) are as commonly tabulated
+ * in M. Schabel's "3D Shepp-Logan phantom" (phantom3d.m, MATLAB Central
+ * File Exchange 9416, 'Modified Shepp-Logan'). The "modified" densities are
+ * used because the original ones (brain 0.02 above water) leave the inner
+ * structures below one grey level at 8 bits.
+ *
+ * Geometry: the phantom fills the normalized cube [-1, 1]^3 mapped onto the
+ * volume axis by axis (so it is stretched to the box's aspect). Voxel (i,j,k)
+ * is sampled at its centre, x = (2i+1-X)/X, y = -(2j+1-Y)/Y (y points up, so
+ * that a z slice written with row 0 on top shows the head upright),
+ * z = (2k+1-Z)/Z. Each coordinate is computed from an exact integer
+ * numerator, so the sampling grid is exactly symmetric about 0: the phantom
+ * is mirror-symmetric in x wherever only the centred, unrotated ellipsoids
+ * reach (|z| > 0.28).
+ *
+ * A point p is inside ellipsoid e when q = R (p - centre) satisfies
+ * (qx/a)^2 + (qy/b)^2 + (qz/c)^2 <= 1, R being the z-x-z Euler rotation
+ * (phi, theta, psi) of the table (the rotation is about the ellipsoid's own
+ * centre; phantom3d.m subtracts the centre after rotating, which only moves
+ * the two rotated ellipsoids slightly).
+ *
+ * Density to voxel: the summed density d, clamped to [0, 1], becomes
+ * round(d * (2^bits - 1)), halves rounded up: background and the
+ * ventricles 0, the skull 2^bits - 1, brain 0.2 and the other structures
+ * (ellipsoid 5, the small "tumours") 0.3 of full scale. For
+ * DCTVOL_I16 the result is offset by -2^(bits-1) so the whole signed range
+ * is used (background at the bottom, as air is in CT numbers).
+ *
+ * Deterministic: a given context and slice range always give the same
+ * voxels. Across IEEE-754 hosts only libm's sin/cos of the two rotated
+ * ellipsoids may differ in the last bit, which changes no sample that is not
+ * within about 1e-16 of their surfaces. No heap, no writable static data.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dctvol.h"
+
+#define NELL 10
+#define DEG_TO_RAD 0.017453292519943295 /* pi / 180 */
+
+/* A, a, b, c, x0, y0, z0, phi, theta, psi (angles in degrees). The densities
+ * A are all multiples of 0.1 and are summed as integer tenths, so that the
+ * grey levels are exact (0.3 of 4095 is 1228.5, rounded up to 1229). */
+static const double ellipsoids[NELL][10] = {
+    {1.0, 0.6900, 0.920, 0.810, 0.00, 0.0000, 0.00, 0.0, 0.0, 0.0},    /* skull */
+    {-0.8, 0.6624, 0.874, 0.780, 0.00, -0.0184, 0.00, 0.0, 0.0, 0.0},  /* brain */
+    {-0.2, 0.1100, 0.310, 0.220, 0.22, 0.0000, 0.00, -18.0, 0.0, 10.0}, /* ventricles */
+    {-0.2, 0.1600, 0.410, 0.280, -0.22, 0.0000, 0.00, 18.0, 0.0, 10.0},
+    {0.1, 0.2100, 0.250, 0.410, 0.00, 0.3500, -0.15, 0.0, 0.0, 0.0},
+    {0.1, 0.0460, 0.046, 0.050, 0.00, 0.1000, 0.25, 0.0, 0.0, 0.0},
+    {0.1, 0.0460, 0.046, 0.050, 0.00, -0.1000, 0.25, 0.0, 0.0, 0.0},
+    {0.1, 0.0460, 0.023, 0.050, -0.08, -0.6050, 0.00, 0.0, 0.0, 0.0}, /* tumours */
+    {0.1, 0.0230, 0.023, 0.020, 0.00, -0.6060, 0.00, 0.0, 0.0, 0.0},
+    {0.1, 0.0230, 0.046, 0.020, 0.06, -0.6050, 0.00, 0.0, 0.0, 0.0},
+};
+
+/* One ellipsoid prepared for sampling: q = R (p - c), scaled by 1/axes. */
+typedef struct ell {
+    int dens;            /* tenths */
+    double m[3][3];     /* rows of R divided by the semi-axes */
+    double c[3];
+    double ext_y, ext_z; /* half extent of the ellipsoid along world y, z */
+} ell;
+
+static void prepare(ell *e, const double t[10])
+{
+    double cphi = cos(t[7] * DEG_TO_RAD), sphi = sin(t[7] * DEG_TO_RAD);
+    double cth = cos(t[8] * DEG_TO_RAD), sth = sin(t[8] * DEG_TO_RAD);
+    double cpsi = cos(t[9] * DEG_TO_RAD), spsi = sin(t[9] * DEG_TO_RAD);
+    double r[3][3];
+    int k;
+
+    /* z-x-z Euler rotation, world to ellipsoid frame. */
+    r[0][0] = cpsi * cphi - cth * sphi * spsi;
+    r[0][1] = cpsi * sphi + cth * cphi * spsi;
+    r[0][2] = spsi * sth;
+    r[1][0] = -spsi * cphi - cth * sphi * cpsi;
+    r[1][1] = -spsi * sphi + cth * cphi * cpsi;
+    r[1][2] = cpsi * sth;
+    r[2][0] = sth * sphi;
+    r[2][1] = -sth * cphi;
+    r[2][2] = cth;
+
+    e->dens = (int)(t[0] * 10.0 + (t[0] < 0 ? -0.5 : 0.5));
+    for (k = 0; k < 3; k++) {
+        e->m[k][0] = r[k][0] / t[1 + k];
+        e->m[k][1] = r[k][1] / t[1 + k];
+        e->m[k][2] = r[k][2] / t[1 + k];
+        e->c[k] = t[4 + k];
+    }
+    /* World extent along axis w: sqrt(sum_k (axis_k * R[k][w])^2), widened a
+     * little so that rounding never culls a sample that is inside. */
+    e->ext_y = 1e-9 + sqrt(t[1] * t[1] * r[0][1] * r[0][1] + t[2] * t[2] * r[1][1] * r[1][1] +
+                    t[3] * t[3] * r[2][1] * r[2][1]);
+    e->ext_z = 1e-9 + sqrt(t[1] * t[1] * r[0][2] * r[0][2] + t[2] * t[2] * r[1][2] * r[1][2] +
+                    t[3] * t[3] * r[2][2] * r[2][2]);
+}
+
+static int inside(const ell *e, double x, double y, double z)
+{
+    double dx = x - e->c[0], dy = y - e->c[1], dz = z - e->c[2];
+    double u = e->m[0][0] * dx + e->m[0][1] * dy + e->m[0][2] * dz;
+    double v = e->m[1][0] * dx + e->m[1][1] * dy + e->m[1][2] * dz;
+    double w = e->m[2][0] * dx + e->m[2][1] * dy + e->m[2][2] * dz;
+    return u * u + v * v + w * w <= 1.0;
+}
+
+int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    const dctvol_phantom *ph = (const dctvol_phantom *)ctx;
+    ell e[NELL];
+    unsigned bits, tbits;
+    uint32_t X, Y, Z, i, j, k;
+    int64_t full;
+    int32_t offset;
+    size_t n = 0;
+
+    if (ph == NULL || dst == NULL)
+        return DCTVOL_E_ARG;
+    if (ph->type == DCTVOL_U8)
+        tbits = 8;
+    else if (ph->type == DCTVOL_U16 || ph->type == DCTVOL_I16)
+        tbits = 16;
+    else
+        return DCTVOL_E_ARG;
+    bits = ph->bits ? ph->bits : tbits;
+    if (bits > tbits)
+        return DCTVOL_E_ARG;
+    X = ph->dims[0];
+    Y = ph->dims[1];
+    Z = ph->dims[2];
+    if (X == 0 || Y == 0 || Z == 0 || X > DCTVOL_MAX_DIM || Y > DCTVOL_MAX_DIM ||
+        Z > DCTVOL_MAX_DIM)
+        return DCTVOL_E_ARG;
+    if (nz == 0)
+        return 0;
+    if (z >= Z || nz > Z - z)
+        return DCTVOL_E_ARG;
+    /* The caller's buffer holds nz*X*Y voxels; that count must be a size_t. */
+    if ((uint64_t)X * Y > (uint64_t)SIZE_MAX / nz)
+        return DCTVOL_E_ARG;
+
+    for (i = 0; i < NELL; i++)
+        prepare(&e[i], ellipsoids[i]);
+    full = (int64_t)((1u << bits) - 1u);
+    offset = ph->type == DCTVOL_I16 ? -(int32_t)(1u << (bits - 1)) : 0;
+
+    for (k = z; k < z + nz; k++) {
+        double zc = ((double)(2 * (int64_t)k + 1) - Z) / Z;
+        int live_z[NELL];
+        for (i = 0; i < NELL; i++)
+            live_z[i] = fabs(zc - e[i].c[2]) <= e[i].ext_z;
+        for (j = 0; j < Y; j++) {
+            double yc = -(((double)(2 * (int64_t)j + 1) - Y) / Y);
+            int live[NELL], any = 0;
+            for (i = 0; i < NELL; i++) {
+                live[i] = live_z[i] && fabs(yc - e[i].c[1]) <= e[i].ext_y;
+                any |= live[i];
+            }
+            for (i = 0; i < X; i++, n++) {
+                double xc = ((double)(2 * (int64_t)i + 1) - X) / X;
+                int d = 0;
+                int32_t v;
+                unsigned m;
+                if (any) {
+                    for (m = 0; m < NELL; m++)
+                        if (live[m] && inside(&e[m], xc, yc, zc))
+                            d += e[m].dens;
+                }
+                if (d < 0)
+                    d = 0;
+                if (d > 10)
+                    d = 10;
+                /* round(d/10 * full), halves up */
+                v = (int32_t)((2 * d * full + 10) / 20) + offset;
+                if (ph->type == DCTVOL_U8)
+                    ((uint8_t *)dst)[n] = (uint8_t)v;
+                else if (ph->type == DCTVOL_U16)
+                    ((uint16_t *)dst)[n] = (uint16_t)v;
+                else
+                    ((int16_t *)dst)[n] = (int16_t)v;
+            }
+        }
+    }
+    return 0;
+}

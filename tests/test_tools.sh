@@ -1,0 +1,273 @@
+#!/usr/bin/env bash
+# tests/test_tools.sh - end-to-end test of the dctvol command-line tools.
+#
+# Run from the repository root after `make tools`:   bash tests/test_tools.sh
+# BIN=dir selects another directory of tool binaries (default build).
+# Makes every input itself (phantom, NRRD headers with printf, gzip), checks
+# round trips against dctvol-compare-raw, and checks that every failure gives
+# a non-zero exit, one line on stderr naming the tool and the file, and no
+# output file (nor a leftover temporary file). Prints "N passed, M failed" and
+# exits non-zero when anything failed.
+set -eu
+
+BIN=${BIN:-build}
+for t in phantom-raw compress decompress info slice compare-raw; do
+    if [ ! -x "$BIN/dctvol-$t" ]; then
+        echo "test_tools.sh: $BIN/dctvol-$t missing (run make tools first)" >&2
+        exit 2
+    fi
+done
+W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-tools.XXXXXX")
+trap 'rm -rf "$W"' EXIT
+pass=0
+fail=0
+
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() {
+    fail=$((fail + 1))
+    echo "FAIL $1"
+    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
+}
+
+# run NAME CMD...: the command must succeed.
+run() {
+    local name=$1
+    shift
+    if "$@" >"$W/out" 2>"$W/err"; then ok "$name"; else bad "$name (exit $?)"; fi
+}
+
+# must_fail NAME TOOL PATTERN OUTPUT CMD...: non-zero exit, exactly one line on
+# stderr starting "dctvol-TOOL: " and matching PATTERN (grep -E), and OUTPUT
+# (if not "-") absent along with any temporary ".OUTPUT.*" beside it.
+must_fail() {
+    local name=$1 tool=$2 pattern=$3 output=$4 rc=0
+    shift 4
+    if [ "$output" != - ]; then rm -f "$output"; fi
+    "$@" >"$W/out" 2>"$W/err" || rc=$?
+    if [ "$rc" -eq 0 ]; then bad "$name: exit status 0"; return; fi
+    if [ "$(wc -l <"$W/err")" -ne 1 ]; then bad "$name: stderr is not one line"; return; fi
+    if ! grep -q "^dctvol-$tool: " "$W/err"; then bad "$name: message format"; return; fi
+    if ! grep -Eq -- "$pattern" "$W/err"; then bad "$name: message lacks /$pattern/"; return; fi
+    if [ "$output" != - ]; then
+        if [ -e "$output" ]; then bad "$name: $output left behind"; return; fi
+        for tmp in "$(dirname "$output")/.$(basename "$output")".*; do
+            if [ -e "$tmp" ]; then bad "$name: temporary file $tmp left behind"; return; fi
+        done
+    fi
+    ok "$name"
+}
+
+# field FILE KEY: the word after the words KEY in FILE (first match, without
+# a trailing comma), e.g. field stats "max error".
+field() {
+    awk -v key="$2" '{
+        n = split(key, k, " ")
+        for (i = 1; i + n <= NF; i++) {
+            for (j = 1; j <= n && $(i + j - 1) == k[j]; j++) ;
+            if (j > n) { v = $(i + n); sub(/,$/, "", v); print v; exit }
+        }
+    }' "$1"
+}
+
+# ge A B: A >= B as numbers (awk, so that fractions work).
+ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 >= b + 0) }'; }
+
+# flip FILE OFFSET: invert one byte in place.
+flip() {
+    local v
+    v=$(od -An -tu1 -j "$2" -N1 "$1" | tr -d ' ')
+    printf '%b' "\\0$(printf '%03o' $((255 - v)))" | dd of="$1" bs=1 seek="$2" conv=notrunc 2>/dev/null
+}
+
+png_sig() { [ "$(od -An -tx1 -N8 "$1" | tr -d ' \n')" = 89504e470d0a1a0a ]; }
+
+P="$BIN/dctvol"
+D=70x50x40 # not a multiple of 8 or 32 on any axis
+N=$((70 * 50 * 40))
+
+# ---- help -------------------------------------------------------------------
+for t in phantom-raw compress decompress info slice compare-raw; do
+    if "$P-$t" --help >"$W/out" 2>"$W/err" && grep -q "^usage: dctvol-$t" "$W/out"; then
+        ok "$t --help"
+    else
+        bad "$t --help"
+    fi
+done
+
+# ---- round trips, the three types -------------------------------------------
+run "phantom-raw u16/12" "$P-phantom-raw" "$W/p16.raw" --dims $D
+if [ "$(wc -c <"$W/p16.raw")" -eq $((2 * N)) ]; then ok "phantom-raw size"; else bad "phantom-raw size"; fi
+run "compress u16/12 s=0.5" "$P-compress" "$W/p16.raw" "$W/p16.dcv" --dims $D --type u16 --bits 12 --scale 0.5
+cp "$W/out" "$W/p16.stats"
+run "decompress u16" "$P-decompress" "$W/p16.dcv" "$W/p16.out"
+if [ "$(wc -c <"$W/p16.out")" -eq $((2 * N)) ]; then ok "decompress size"; else bad "decompress size"; fi
+run "compare u16: max error <= 120, SNR >= 38 dB" \
+    "$P-compare-raw" "$W/p16.raw" "$W/p16.out" --dims $D --type u16 --bits 12 --max-err 120 --min-snr 38
+# The encoder's own measurements must be those of an independent decode.
+if [ "$(field "$W/out" max_abs_diff)" = "$(field "$W/p16.stats" "max error")" ]; then
+    ok "compress stats: max error matches decompress"
+else
+    bad "compress stats: max error $(field "$W/p16.stats" "max error") vs $(field "$W/out" max_abs_diff)"
+fi
+if awk -v a="$(field "$W/out" snr_db)" -v b="$(field "$W/p16.stats" SNR)" \
+    'BEGIN { d = a - b; exit !(d < 0.01 && d > -0.01) }'; then
+    ok "compress stats: SNR matches decompress"
+else
+    bad "compress stats: SNR"
+fi
+
+# The demo's volume and scale (make demo): a double-precision IDCT gives SNR
+# 38.4 dB and max error 199 here.
+run "round trip 128x128x96 u16/12 s=1 (the demo)" sh -c "'$P-phantom-raw' '$W/t.raw' --dims 128x128x96 &&
+    '$P-compress' '$W/t.raw' '$W/t.dcv' --dims 128x128x96 --type u16 --bits 12 --quiet &&
+    '$P-decompress' '$W/t.dcv' '$W/t.out' &&
+    '$P-compare-raw' '$W/t.raw' '$W/t.out' --dims 128x128x96 --type u16 --bits 12 --max-err 250 --min-snr 37"
+
+# Bit depths below 8 are left out: Table I's absolute steps make the phantom's
+# sharp edges of such data lossy at any allowed s (1-bit: under 10 dB).
+for spec in "u8 8 33x17x9" "u8 8 5x3x70" "i16 12 45x37x33" "i16 16 16x16x40" "u16 16 8x8x8" \
+    "u8 6 1x1x1" "u16 12 1x40x1"; do
+    read -r ty bi di <<<"$spec"
+    run "round trip $ty/$bi $di" sh -c "'$P-phantom-raw' '$W/t.raw' --dims $di --type $ty --bits $bi &&
+        '$P-compress' '$W/t.raw' '$W/t.dcv' --dims $di --type $ty --bits $bi --scale 0.25 --quiet &&
+        '$P-decompress' '$W/t.dcv' '$W/t.out' &&
+        '$P-compare-raw' '$W/t.raw' '$W/t.out' --dims $di --type $ty --bits $bi --min-snr 18"
+done
+
+# ---- NRRD input -------------------------------------------------------------
+"$P-compress" "$W/p16.raw" "$W/ref.dcv" --dims $D --type u16 --bits 12 --spacing 1,1,2.5 --quiet
+nrrd_head() { # encoding endian [extra line]
+    printf 'NRRD0004\n# made by test_tools.sh\ntype: unsigned short\ndimension: 3\n'
+    printf 'sizes: 70 50 40\nspacings: 1 1 2.5\nencoding: %s\nendian: %s\n' "$1" "$2"
+    if [ $# -gt 2 ]; then printf '%s\n' "$3"; fi
+}
+{ nrrd_head raw little; echo; cat "$W/p16.raw"; } >"$W/a.nrrd"
+run "NRRD raw attached" "$P-compress" "$W/a.nrrd" "$W/a.dcv" --bits 12 --quiet
+run "NRRD raw attached = raw input" cmp "$W/a.dcv" "$W/ref.dcv"
+{ nrrd_head gzip little; echo; gzip -c "$W/p16.raw"; } >"$W/g.nrrd"
+run "NRRD gzip attached" "$P-compress" "$W/g.nrrd" "$W/g.dcv" --bits 12 --quiet
+run "NRRD gzip = raw input" cmp "$W/g.dcv" "$W/ref.dcv"
+dd if="$W/p16.raw" of="$W/p16be.raw" conv=swab 2>/dev/null
+gzip -c "$W/p16be.raw" >"$W/p16be.raw.gz"
+nrrd_head gz big "data file: p16be.raw.gz" >"$W/d.nhdr"
+run "NRRD detached gzip big-endian" "$P-compress" "$W/d.nhdr" "$W/d.dcv" --bits 12 --quiet
+run "NRRD detached = raw input" cmp "$W/d.dcv" "$W/ref.dcv"
+{ nrrd_head raw big; echo; cat "$W/p16be.raw"; } >"$W/b.nrrd"
+run "NRRD raw big-endian = raw input" sh -c "'$P-compress' '$W/b.nrrd' '$W/b.dcv' --bits 12 --quiet && cmp '$W/b.dcv' '$W/ref.dcv'"
+"$P-phantom-raw" "$W/p8.raw" --dims 33x17x9 --type u8
+"$P-compress" "$W/p8.raw" "$W/p8ref.dcv" --dims 33x17x9 --type u8 --spacing 0.5,0.5,2 --quiet
+{ printf 'NRRD0005\r\ntype: uchar\r\ndimension: 3\r\nspace: left-posterior-superior\r\n'
+  printf 'sizes: 33 17 9\r\nspace directions: (0.5,0,0) (0,-0.5,0) (0,0,2)\r\n'
+  printf 'kinds: domain domain domain\r\nkey:=value\r\nencoding: raw\r\n\r\n'; cat "$W/p8.raw"; } >"$W/u8.nrrd"
+run "NRRD uchar, CRLF, space directions" sh -c "'$P-compress' '$W/u8.nrrd' '$W/u8.dcv' --quiet && cmp '$W/u8.dcv' '$W/p8ref.dcv'"
+"$P-phantom-raw" "$W/pi.raw" --dims 33x17x9 --type i16 --bits 12
+"$P-compress" "$W/pi.raw" "$W/piref.dcv" --dims 33x17x9 --type i16 --bits 12 --quiet
+{ printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 33 17 9\nendian: little\nencoding: gz\n\n'
+  gzip -c "$W/pi.raw"; } >"$W/i16.dat"
+run "NRRD short gzip, found by its magic" sh -c "'$P-compress' '$W/i16.dat' '$W/i16.dcv' --bits 12 --quiet && cmp '$W/i16.dcv' '$W/piref.dcv'"
+run "info shows the NRRD spacing" sh -c "'$P-info' '$W/g.dcv' --summary | grep -q 'spacing *1, 1, 2.5'"
+
+# ---- target SNR ---------------------------------------------------------------
+for target in 30 45; do
+    run "--target-snr $target" "$P-compress" "$W/p16.raw" "$W/snr.dcv" --dims $D --type u16 --bits 12 --target-snr $target
+    got=$(field "$W/out" SNR)
+    if ge "$got" $target; then ok "--target-snr $target reached ($got dB)"; else bad "--target-snr $target: got $got dB"; fi
+    "$P-decompress" "$W/snr.dcv" "$W/snr.out"
+    run "--target-snr $target: decoded SNR" "$P-compare-raw" "$W/p16.raw" "$W/snr.out" --dims $D --type u16 --bits 12 --min-snr $target
+done
+"$P-compress" "$W/p16.raw" "$W/snr.dcv" --dims $D --type u16 --bits 12 --target-snr 30 >"$W/snr.stats"
+s30=$(field "$W/snr.stats" "s =")
+run "--target-snr 30 picks s > 1" ge "$s30" 1.0001
+
+# ---- slice ----------------------------------------------------------------------
+for ax in "x 0" "y 25" "z 39" "z 20"; do
+    read -r axis index <<<"$ax"
+    if "$P-slice" "$W/p16.dcv" "$W/s.png" --axis "$axis" --index "$index" >"$W/out" 2>"$W/err" &&
+        png_sig "$W/s.png"; then
+        ok "slice axis $axis index $index is a PNG"
+    else
+        bad "slice axis $axis index $index"
+    fi
+done
+run "slice with window/level" "$P-slice" "$W/p16.dcv" "$W/s.png" --axis z --index 20 --window 1000 --level 900
+
+# ---- info ------------------------------------------------------------------------
+run "info" "$P-info" "$W/p16.dcv"
+if grep -q "^index .* 3 x 2 x 2 = 12 macro-blocks" "$W/out" && [ "$(grep -c '^[0-9]' "$W/out")" -eq 12 ]; then
+    ok "info lists 12 macro-blocks"
+else
+    bad "info listing"
+fi
+run "info --check" "$P-info" "$W/p16.dcv" --check --summary
+
+# ---- errors ------------------------------------------------------------------------
+must_fail "missing input" compress "nothing.raw: cannot open" "$W/e.dcv" \
+    "$P-compress" "$W/nothing.raw" "$W/e.dcv" --dims $D --type u16
+must_fail "raw shorter than --dims" compress "is 280000 bytes, but .* needs 287000" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims 70x50x41 --type u16 --bits 12
+must_fail "raw longer than --dims" compress "is 280000 bytes, .* needs 273000" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims 70x50x39 --type u16
+must_fail "dims with trailing garbage" compress "--dims" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims 70x50x40x --type u16
+must_fail "zero dimension" compress "--dims" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims 70x0x40 --type u16
+must_fail "dimension over the limit" phantom-raw "--dims" "$W/e.raw" \
+    "$P-phantom-raw" "$W/e.raw" --dims 16777217x1x1
+must_fail "voxels above --bits" compress "bit depth" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 10
+must_fail "bad --scale" compress "--scale" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --scale 0
+must_fail "unknown option" info "--frobnicate" - "$P-info" "$W/p16.dcv" --frobnicate
+gzip -c "$W/p16.raw" >"$W/p16.raw.gz"
+{ nrrd_head gzip little; echo; head -c $(($(wc -c <"$W/p16.raw.gz") / 2)) "$W/p16.raw.gz"; } >"$W/short.nrrd"
+must_fail "truncated gzip NRRD" compress "short.nrrd: .*(gzip|end)" "$W/e.dcv" \
+    "$P-compress" "$W/short.nrrd" "$W/e.dcv" --bits 12
+{ nrrd_head raw little | sed 's/^sizes: .*/sizes: 70 50/'; echo; } >"$W/bad.nrrd"
+must_fail "bad NRRD sizes" compress "bad.nrrd: .*sizes" "$W/e.dcv" \
+    "$P-compress" "$W/bad.nrrd" "$W/e.dcv"
+{ nrrd_head raw little; echo; head -c 1000 "$W/p16.raw"; } >"$W/shortraw.nrrd"
+must_fail "NRRD raw data too short" compress "shortraw.nrrd: has 1000 bytes of data, .* needs 280000" \
+    "$W/e.dcv" "$P-compress" "$W/shortraw.nrrd" "$W/e.dcv"
+must_fail "NRRD vs --dims" compress "disagree" "$W/e.dcv" \
+    "$P-compress" "$W/a.nrrd" "$W/e.dcv" --dims 70x50x39
+must_fail "not a dcv file" info "p16.raw: .*magic" - "$P-info" "$W/p16.raw"
+must_fail "slice index out of range" slice "index 40" "$W/e.png" \
+    "$P-slice" "$W/p16.dcv" "$W/e.png" --axis z --index 40
+must_fail "output directory missing" decompress "cannot create" - \
+    "$P-decompress" "$W/p16.dcv" "$W/no/such/dir/e.raw"
+
+size=$(wc -c <"$W/p16.dcv")
+head -c $((size - 100)) "$W/p16.dcv" >"$W/trunc.dcv"
+must_fail "truncated .dcv: decompress" decompress "trunc.dcv: " "$W/e.raw" \
+    "$P-decompress" "$W/trunc.dcv" "$W/e.raw"
+must_fail "truncated .dcv: slice" slice "trunc.dcv: " "$W/e.png" \
+    "$P-slice" "$W/trunc.dcv" "$W/e.png" --axis z --index 39
+must_fail "truncated .dcv: info --check" info "trunc.dcv: " - \
+    "$P-info" "$W/trunc.dcv" --check
+
+# A flipped byte in the middle of the AC section.
+ac=$("$P-info" "$W/p16.dcv" --summary | sed -n 's/.* AC \([0-9]*\) (\([0-9]*\) bytes).*/\1 \2/p')
+read -r ac_off ac_size <<<"$ac"
+cp "$W/p16.dcv" "$W/flip.dcv"
+flip "$W/flip.dcv" $((ac_off + ac_size / 2))
+run "flipped byte: info without --check reads no coded data" "$P-info" "$W/flip.dcv"
+must_fail "flipped byte: info --check" info "flip.dcv: macro-block [0-9]+: " - \
+    "$P-info" "$W/flip.dcv" --check --summary
+must_fail "flipped byte: decompress" decompress "flip.dcv: macro-block [0-9]+: " "$W/e.raw" \
+    "$P-decompress" "$W/flip.dcv" "$W/e.raw"
+# dctvol-slice decodes only the macro-blocks its slice crosses: a slice in the
+# other layer of the 3x2x2 grid does not see the damage.
+mb=$(sed -n 's/.*macro-block \([0-9]*\):.*/\1/p' "$W/err")
+pz=$("$P-info" "$W/flip.dcv" | awk -v mb="$mb" '$1 == mb { gsub(/[()]/, "", $2); split($2, p, ","); print p[3] }')
+if [ "$pz" = 0 ]; then far=39 near=0; else far=0 near=39; fi
+run "flipped byte: slice away from macro-block $mb works" \
+    "$P-slice" "$W/flip.dcv" "$W/s.png" --axis z --index $far
+must_fail "flipped byte: slice through macro-block $mb" slice "macro-block $mb: " "$W/e.png" \
+    "$P-slice" "$W/flip.dcv" "$W/e.png" --axis z --index $near
+# An existing output survives a failed run untouched.
+echo keep >"$W/keep.raw"
+"$P-decompress" "$W/flip.dcv" "$W/keep.raw" 2>/dev/null || true
+if [ "$(cat "$W/keep.raw")" = keep ]; then ok "failed run keeps the old output"; else bad "failed run clobbered the old output"; fi
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
