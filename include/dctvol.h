@@ -402,6 +402,7 @@ typedef struct dctvol_decoder {
     int32_t coef[DCTVOL_BLOCK_VOXELS];
     int16_t block[DCTVOL_BLOCK_VOXELS];
     uint16_t nzpos[DCTVOL_BLOCK_VOXELS];  /* natural indices set in coef */
+    uint32_t zstep[DCTVOL_BLOCK_VOXELS];  /* quantization step of each zigzag position */
     uint8_t dcbuf[320];                   /* one DC segment (64 blocks x 5 bytes) */
     uint8_t io[DCTVOL_IO_BUF];
 } dctvol_decoder;

@@ -18,6 +18,13 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Inline for the hot loops even where the compiler's heuristics say no. */
+#if defined(__GNUC__) || defined(__clang__)
+#define DCTVOL__HOT static inline __attribute__((always_inline))
+#else
+#define DCTVOL__HOT static inline
+#endif
+
 /* ---- writer ---------------------------------------------------------- */
 
 typedef struct dctvol__bitwriter {
@@ -122,7 +129,7 @@ static inline void dctvol__br_fill_slow(dctvol__bitreader *br)
 }
 
 /* Make sure at least 57 bits are buffered. */
-static inline void dctvol__br_fill(dctvol__bitreader *br)
+DCTVOL__HOT void dctvol__br_fill(dctvol__bitreader *br)
 {
     if (br->nbits > 56)
         return;
@@ -146,19 +153,19 @@ static inline void dctvol__br_fill(dctvol__bitreader *br)
 }
 
 /* Look at the next n bits (1 <= n <= 32); needs nbits >= n (call fill). */
-static inline uint32_t dctvol__br_peek(const dctvol__bitreader *br, unsigned n)
+DCTVOL__HOT uint32_t dctvol__br_peek(const dctvol__bitreader *br, unsigned n)
 {
     return (uint32_t)(br->bits >> (64u - n));
 }
 
-static inline void dctvol__br_skip(dctvol__bitreader *br, unsigned n)
+DCTVOL__HOT void dctvol__br_skip(dctvol__bitreader *br, unsigned n)
 {
     br->bits <<= n;
     br->nbits -= n;
 }
 
 /* Read n bits (0 <= n <= 32); needs nbits >= n. */
-static inline uint32_t dctvol__br_get(dctvol__bitreader *br, unsigned n)
+DCTVOL__HOT uint32_t dctvol__br_get(dctvol__bitreader *br, unsigned n)
 {
     uint32_t v;
     if (n == 0)

@@ -205,6 +205,11 @@ int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dct
         return r;
     }
     memset(dec->coef, 0, sizeof dec->coef);
+    {
+        unsigned n;
+        for (n = 0; n < 512; n++)
+            dec->zstep[n] = dec->info.qstep[dctvol__plane_of[dctvol_zigzag[n]]];
+    }
     dec->status = 0;
     dec->magic_open = OPEN_MAGIC;
     return 0;
@@ -372,49 +377,67 @@ static int decode_dc(dctvol_decoder *dec, dctvol__bitreader *br, int32_t *pred)
     return 0;
 }
 
-/* Decode the AC coefficients of one block into dec->coef (zero elsewhere). */
-static int decode_ac(dctvol_decoder *dec, dctvol__bitreader *br, unsigned *nnz, unsigned *last,
+/* Decode the AC coefficients of one block into dec->coef (zero elsewhere).
+ * The hot loop of the decoder: the bit reader lives in locals. */
+static int decode_ac(dctvol_decoder *dec, dctvol__bitreader *brp, unsigned *nnz, unsigned *last,
                      int64_t *ss_ac)
 {
     const dctvol__huff_table *t = &dec->ac_table;
-    const int64_t lim = dctvol__coef_max(dec->info.bits);
+    const uint64_t lim = (uint64_t)dctvol__coef_max(dec->info.bits);
+    const uint32_t *zstep = dec->zstep;
+    int32_t *coef = dec->coef;
+    uint16_t *nzpos = dec->nzpos;
+    dctvol__bitreader br = *brp;
     int64_t ss = 0;
-    unsigned n = 1, k = 0;
-    *last = 0;
+    unsigned n = 1, k = 0, lastn = 0;
+    int r = 0;
     while (n < 512) {
         int sym;
-        unsigned run, size;
-        int64_t f;
-        dctvol__br_fill(br);
-        sym = dctvol__huff_decode(br, t);
-        if (sym < 0)
-            return DCTVOL_E_HUFF_CODE;
+        unsigned run, size, z;
+        int32_t v;
+        uint64_t a;
+        dctvol__br_fill(&br);
+        sym = dctvol__huff_decode(&br, t);
+        if (sym < 0) {
+            r = DCTVOL_E_HUFF_CODE;
+            break;
+        }
         run = (unsigned)sym >> 5;
         size = (unsigned)sym & 31u;
         if (size == 0) {
             if (run == 0)
                 break; /* EOB */
             n += 16;   /* ZRL (the only other size-0 symbol a table may hold) */
-            if (n > 512)
-                return DCTVOL_E_OVERRUN;
+            if (n > 512) {
+                r = DCTVOL_E_OVERRUN;
+                break;
+            }
             continue;
         }
         n += run;
-        if (n >= 512)
-            return DCTVOL_E_OVERRUN;
-        f = dctvol__dequant(dctvol__extend(dctvol__br_get(br, size), size),
-                            dec->info.qstep[dctvol__plane_of[dctvol_zigzag[n]]]);
-        if (f > lim || f < -lim)
-            return DCTVOL_E_COEF;
-        dec->coef[dctvol_zigzag[n]] = (int32_t)f;
-        dec->nzpos[k++] = dctvol_zigzag[n];
-        ss += f * f;
-        *last = n;
+        if (n >= 512) {
+            r = DCTVOL_E_OVERRUN;
+            break;
+        }
+        v = dctvol__extend(dctvol__br_get(&br, size), size);
+        /* dequantize: round(|v| step / 256), halves away from zero */
+        a = ((uint64_t)(v < 0 ? -(int64_t)v : v) * zstep[n] + DCTVOL_QSTEP_ONE / 2) >> 8;
+        if (a > lim) {
+            r = DCTVOL_E_COEF;
+            break;
+        }
+        z = dctvol_zigzag[n];
+        coef[z] = v < 0 ? -(int32_t)a : (int32_t)a;
+        nzpos[k++] = (uint16_t)z;
+        ss += (int64_t)(a * a);
+        lastn = n;
         n++;
     }
+    *brp = br;
     *nnz = k;
+    *last = lastn;
     *ss_ac = ss;
-    return 0;
+    return r;
 }
 
 /*

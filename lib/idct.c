@@ -218,8 +218,8 @@ static inline int32_t fsr32(int32_t v, unsigned s)
 #define IN(T, p, st, n, nz) ((n) < (nz) ? (T)(p)[(n) * (st)] : (T)0)
 
 /* pass 1 along x on one row of 8 coefficients */
-#define DEF_ROW(name, T, P, FSR, S, nz)                                                            \
-    static void name(const int32_t *c, T *o)                                                       \
+#define DEF_ROW(name, A, T, P, FSR, S, nz)                                                            \
+    static A void name(const int32_t *c, T *o)                                                       \
     {                                                                                              \
         T y0, y1, y2, y3, y4, y5, y6, y7;                                                          \
         IDCT8(P, T, IN(T, c, 1, 0, nz), IN(T, c, 1, 1, nz), IN(T, c, 1, 2, nz),                    \
@@ -237,8 +237,8 @@ static inline int32_t fsr32(int32_t v, unsigned s)
     }
 
 /* pass 2 along y on one z-plane (rows nz..7 zero); the loop over x vectorizes */
-#define DEF_PASS2(name, T, P, FSR, S, nz)                                                          \
-    static void name(const T *restrict s, T *restrict d)                                           \
+#define DEF_PASS2(name, A, T, P, FSR, S, nz)                                                          \
+    static A void name(const T *restrict s, T *restrict d)                                           \
     {                                                                                              \
         unsigned x;                                                                                \
         for (x = 0; x < 8; x++) {                                                                  \
@@ -261,8 +261,8 @@ static inline int32_t fsr32(int32_t v, unsigned s)
 
 /* pass 3 along z on one y-row of all planes (planes nz..7 zero), descale,
  * clamp to [lo, hi], store */
-#define DEF_PASS3(name, T, P, FSR, CLAMP, S, nz)                                                   \
-    static void name(const T *restrict s, int16_t *restrict d, T lo, T hi)                         \
+#define DEF_PASS3(name, A, T, P, FSR, CLAMP, S, nz)                                                   \
+    static A void name(const T *restrict s, int16_t *restrict d, T lo, T hi)                         \
     {                                                                                              \
         unsigned x;                                                                                \
         for (x = 0; x < 8; x++) {                                                                  \
@@ -321,22 +321,22 @@ static inline unsigned span(unsigned mask)
  * planes. A DC-only block takes the chain of the three DC weights on one
  * value. All shortcuts compute the same integers as the full transform.
  */
-#define DEF_IDCT(fn, T, P1, P2, FSR, CLAMP, S1, S2, S3)                                            \
-    DEF_ROW(fn##_row8, T, P1, FSR, S1, 8)                                                          \
-    DEF_ROW(fn##_row4, T, P1, FSR, S1, 4)                                                          \
-    DEF_ROW(fn##_row2, T, P1, FSR, S1, 2)                                                          \
-    DEF_PASS2(fn##_p2_8, T, P2, FSR, S2, 8)                                                        \
-    DEF_PASS2(fn##_p2_4, T, P2, FSR, S2, 4)                                                        \
-    DEF_PASS2(fn##_p2_2, T, P2, FSR, S2, 2)                                                        \
-    DEF_PASS2(fn##_p2_1, T, P2, FSR, S2, 1)                                                        \
-    DEF_PASS3(fn##_p3_8, T, P2, FSR, CLAMP, S3, 8)                                                 \
-    DEF_PASS3(fn##_p3_4, T, P2, FSR, CLAMP, S3, 4)                                                 \
-    DEF_PASS3(fn##_p3_2, T, P2, FSR, CLAMP, S3, 2)                                                 \
-    DEF_PASS3(fn##_p3_1, T, P2, FSR, CLAMP, S3, 1)                                                 \
+#define DEF_IDCT(fn, A, T, P1, P2, FSR, CLAMP, S1, S2, S3)                                            \
+    DEF_ROW(fn##_row8, A, T, P1, FSR, S1, 8)                                                          \
+    DEF_ROW(fn##_row4, A, T, P1, FSR, S1, 4)                                                          \
+    DEF_ROW(fn##_row2, A, T, P1, FSR, S1, 2)                                                          \
+    DEF_PASS2(fn##_p2_8, A, T, P2, FSR, S2, 8)                                                        \
+    DEF_PASS2(fn##_p2_4, A, T, P2, FSR, S2, 4)                                                        \
+    DEF_PASS2(fn##_p2_2, A, T, P2, FSR, S2, 2)                                                        \
+    DEF_PASS2(fn##_p2_1, A, T, P2, FSR, S2, 1)                                                        \
+    DEF_PASS3(fn##_p3_8, A, T, P2, FSR, CLAMP, S3, 8)                                                 \
+    DEF_PASS3(fn##_p3_4, A, T, P2, FSR, CLAMP, S3, 4)                                                 \
+    DEF_PASS3(fn##_p3_2, A, T, P2, FSR, CLAMP, S3, 2)                                                 \
+    DEF_PASS3(fn##_p3_1, A, T, P2, FSR, CLAMP, S3, 1)                                                 \
     /* pass 1 into w1; rows[k]: mask of the non-zero rows of plane k;                              \
      * returns the mask of the non-zero planes, or 256 when the block was                          \
      * DC only and out is already written */                                                       \
-    static unsigned fn##_p1(const int32_t *coef, T *w1, unsigned rows[8], int16_t *out, T lo, T hi) \
+    static A unsigned fn##_p1(const int32_t *coef, T *w1, unsigned rows[8], int16_t *out, T lo, T hi) \
     {                                                                                              \
         unsigned planes = 0, r, k;                                                                 \
         uint32_t ac = (uint32_t)(coef[1] | coef[2] | coef[3] | coef[4] | coef[5] | coef[6] | coef[7]); \
@@ -377,7 +377,7 @@ static inline unsigned span(unsigned mask)
         return planes;                                                                             \
     }                                                                                              \
     /* passes 2 and 3, portable */                                                                 \
-    static void fn##_p23(const T *w1, const unsigned rows[8], unsigned planes, int16_t *out, T lo, T hi) \
+    static A void fn##_p23(const T *w1, const unsigned rows[8], unsigned planes, int16_t *out, T lo, T hi) \
     {                                                                                              \
         T w2[512];                                                                                 \
         unsigned r, k, y;                                                                          \
@@ -407,7 +407,7 @@ static inline unsigned span(unsigned mask)
             }                                                                                      \
         }                                                                                          \
     }                                                                                              \
-    static void fn(const int32_t coef[512], int16_t out[512], unsigned bits)                       \
+    static A void fn(const int32_t coef[512], int16_t out[512], unsigned bits)                       \
     {                                                                                              \
         T w1[512];                                                                                 \
         T hi = (T)(((int32_t)1 << (bits - 1)) - 1), lo = -hi - 1;                                  \
@@ -418,7 +418,166 @@ static inline unsigned span(unsigned mask)
 
 /* ---- the default: int64, CB = 29, F1 = 9, F2 = 8 ---------------------------- */
 
-DEF_IDCT(idct64, int64_t, P1, P2, fsr64, clamp64, S1, S2, S3)
+DEF_IDCT(idct64, , int64_t, P1, P2, fsr64, clamp64, S1, S2, S3)
+
+/*
+ * Passes 2 and 3 of the default with AVX2, four lines a vector, where the
+ * compiler can build them (GNU C on x86-64) and the CPU has AVX2 (checked
+ * at run time). There is no 64-bit vector multiply before AVX-512, only the
+ * unsigned 32x32->64 _mm256_mul_epu32; so each pass input x, |x| < 2^31,
+ * is carried as u = x + 2^31 in [0, 2^32), each output is computed as
+ *     y_n = sum_k W[n][k] u_k - 2^31 sum_k W[n][k] + rounding,
+ * with W[n][k] the flow's effective weights (the sums of its constants
+ * that multiply input k on the way to output n), modulo 2^64; the true
+ * value of every final sum plus its constants lies in [0, 2^63), so it is
+ * exact, and the integers are those of the portable code: the same bits.
+ */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(DCTVOL_NO_SIMD) && !defined(DCTVOL_IDCT_NO_SHORTCUTS)
+#include <immintrin.h>
+#define DCTVOL__IDCT_AVX2 1
+#define AVX2 __attribute__((target("avx2")))
+
+/* weights of outputs 0..3 (7-n: even ones equal, odd ones negated) */
+#define W02 (P2E1 + P2E2)
+#define W06 (P2E1)
+#define W12 (P2E1)
+#define W16 (P2E1 - P2E3)
+#define W01 (P2O1 + P2L1 + P2L4 + P2K)
+#define W03 (P2K)
+#define W05 (P2L4 + P2K)
+#define W07 (P2L1 + P2K)
+#define W11 (P2K)
+#define W13 (P2O3 + P2L2 + P2L3 + P2K)
+#define W15 (P2L2 + P2K)
+#define W17 (P2L3 + P2K)
+#define W21 (P2L4 + P2K)
+#define W23 (P2L2 + P2K)
+#define W25 (P2O5 + P2L2 + P2L4 + P2K)
+#define W27 (P2K)
+#define W31 (P2L1 + P2K)
+#define W33 (P2L3 + P2K)
+#define W35 (P2K)
+#define W37 (P2O7 + P2L1 + P2L3 + P2K)
+#define OFS(w) ((uint64_t)0 - ((uint64_t)(w) << 31)) /* -2^31 w mod 2^64 */
+#define U31 ((int64_t)1 << 31)
+
+static AVX2 inline __m256i macc4(__m256i acc, __m256i u, int64_t w)
+{
+    if (w >= 0)
+        return _mm256_add_epi64(acc, _mm256_mul_epu32(u, _mm256_set1_epi64x(w)));
+    return _mm256_sub_epi64(acc, _mm256_mul_epu32(u, _mm256_set1_epi64x(-w)));
+}
+
+static AVX2 inline __m256i cst4(uint64_t v)
+{
+    return _mm256_set1_epi64x((int64_t)v);
+}
+
+/* the 8-point transform of four lines, offset inputs, y = W x + bias */
+static AVX2 inline void idct8_avx2(const __m256i u[8], __m256i y[8], uint64_t bias)
+{
+    /* DC weight 2^CB: a shift; (u0 + u4) carries 2^32 extra */
+    __m256i a0 = _mm256_add_epi64(_mm256_slli_epi64(_mm256_add_epi64(u[0], u[4]), CB),
+                                  cst4(bias - ((uint64_t)1 << (32 + CB))));
+    __m256i a1 = _mm256_add_epi64(_mm256_slli_epi64(_mm256_sub_epi64(u[0], u[4]), CB), cst4(bias));
+    __m256i p = macc4(macc4(cst4(OFS(W02 + W06)), u[2], W02), u[6], W06);
+    __m256i q = macc4(macc4(cst4(OFS(W12 + W16)), u[2], W12), u[6], W16);
+    __m256i o0 = cst4(OFS(W01 + W03 + W05 + W07));
+    __m256i o1 = cst4(OFS(W11 + W13 + W15 + W17));
+    __m256i o2 = cst4(OFS(W21 + W23 + W25 + W27));
+    __m256i o3 = cst4(OFS(W31 + W33 + W35 + W37));
+    __m256i e0, e1, e2, e3;
+
+    o0 = macc4(macc4(macc4(macc4(o0, u[1], W01), u[3], W03), u[5], W05), u[7], W07);
+    o1 = macc4(macc4(macc4(macc4(o1, u[1], W11), u[3], W13), u[5], W15), u[7], W17);
+    o2 = macc4(macc4(macc4(macc4(o2, u[1], W21), u[3], W23), u[5], W25), u[7], W27);
+    o3 = macc4(macc4(macc4(macc4(o3, u[1], W31), u[3], W33), u[5], W35), u[7], W37);
+    e0 = _mm256_add_epi64(a0, p);
+    e3 = _mm256_sub_epi64(a0, p);
+    e1 = _mm256_add_epi64(a1, q);
+    e2 = _mm256_sub_epi64(a1, q);
+    y[0] = _mm256_add_epi64(e0, o0);
+    y[7] = _mm256_sub_epi64(e0, o0);
+    y[1] = _mm256_add_epi64(e1, o1);
+    y[6] = _mm256_sub_epi64(e1, o1);
+    y[2] = _mm256_add_epi64(e2, o2);
+    y[5] = _mm256_sub_epi64(e2, o2);
+    y[3] = _mm256_add_epi64(e3, o3);
+    y[4] = _mm256_sub_epi64(e3, o3);
+}
+
+/* pass 2 on a plane: signed input, offset output (x + 2^31) */
+static AVX2 void pass2_avx2(const int64_t *restrict s, int64_t *restrict d)
+{
+    unsigned x, n;
+    for (x = 0; x < 8; x += 4) {
+        __m256i u[8], y[8];
+        for (n = 0; n < 8; n++)
+            u[n] = _mm256_add_epi64(_mm256_loadu_si256((const __m256i *)(s + x + 8 * n)), cst4(U31));
+        /* + 2^31 2^S2: the shifted result is already in offset form */
+        idct8_avx2(u, y, (uint64_t)R(int64_t, S2) + ((uint64_t)1 << (31 + S2)));
+        for (n = 0; n < 8; n++)
+            _mm256_storeu_si256((__m256i *)(d + x + 8 * n), _mm256_srli_epi64(y[n], S2));
+    }
+}
+
+/* pass 3 on the block: offset input; descale, clamp, store */
+static AVX2 void pass3_avx2(const int64_t *restrict s, int16_t *restrict out, int64_t lo, int64_t hi)
+{
+    const __m128i vlo = _mm_set1_epi16((int16_t)lo), vhi = _mm_set1_epi16((int16_t)hi);
+    /* + 2^62 makes the sum non-negative; the shifted result is v + 2^(62-S3) */
+    const __m128i unb = _mm_set1_epi32((int32_t)1 << (62 - S3));
+    const __m256i lowdw = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+    unsigned x, y, n;
+    for (y = 0; y < 8; y++) {
+        for (x = 0; x < 8; x += 4) {
+            __m256i u[8], r[8];
+            for (n = 0; n < 8; n++)
+                u[n] = _mm256_loadu_si256((const __m256i *)(s + 8 * y + x + 64 * n));
+            idct8_avx2(u, r, (uint64_t)R(int64_t, S3) + ((uint64_t)1 << 62));
+            for (n = 0; n < 8; n++) {
+                __m256i v = _mm256_permutevar8x32_epi32(_mm256_srli_epi64(r[n], S3), lowdw);
+                __m128i w = _mm_sub_epi32(_mm256_castsi256_si128(v), unb);
+                w = _mm_packs_epi32(w, w);
+                w = _mm_min_epi16(_mm_max_epi16(w, vlo), vhi);
+                _mm_storel_epi64((__m128i *)(out + 64 * n + 8 * y + x), w);
+            }
+        }
+    }
+}
+
+static AVX2 void idct64_p23_avx2(const int64_t *w1, const unsigned rows[8], unsigned planes,
+                                 int16_t *out, int64_t lo, int64_t hi)
+{
+    int64_t w2[512];
+    unsigned r, k, y;
+    for (k = 0; k < 8; k++) {
+        const int64_t *s = w1 + 64 * k;
+        int64_t *d = w2 + 64 * k;
+        if (rows[k] == 0) {
+            for (r = 0; r < 64; r++)
+                d[r] = U31;
+        } else if (rows[k] == 1) {
+            for (r = 0; r < 8; r++) {
+                int64_t v = fsr64(s[r] * P2DC + R(int64_t, S2), S2) + U31;
+                for (y = 0; y < 8; y++)
+                    d[r + 8 * y] = v;
+            }
+        } else {
+            pass2_avx2(s, d);
+        }
+    }
+    if (planes == 1) {
+        for (r = 0; r < 64; r++) {
+            int16_t v = (int16_t)clamp64(fsr64((w2[r] - U31) * P2DC + R(int64_t, S3), S3), lo, hi);
+            for (k = 0; k < 8; k++)
+                out[r + 64 * k] = v;
+        }
+    } else {
+        pass3_avx2(w2, out, lo, hi);
+    }
+}
+#endif
 
 /* ---- the fast variant: int32 ------------------------------------------------ */
 
@@ -452,7 +611,10 @@ DEF_IDCT(idct64, int64_t, P1, P2, fsr64, clamp64, S1, S2, S3)
 #define AS1 (13 + 1 - 3)
 #define AS2 (13 + 3 - 1)
 #define AS3 (13 + 3 + 1)
-DEF_IDCT(idct32a, int32_t, A1, A2, fsr32, clamp32, AS1, AS2, AS3)
+DEF_IDCT(idct32a, , int32_t, A1, A2, fsr32, clamp32, AS1, AS2, AS3)
+#ifdef DCTVOL__IDCT_AVX2
+DEF_IDCT(idct32a_avx2, AVX2, int32_t, A1, A2, fsr32, clamp32, AS1, AS2, AS3)
+#endif
 
 /* bits 9..12: 11 constant bits, 1 fraction bit after pass 1, -1 after pass 2 */
 #define B1DC  1448 /* 0.707106781187 = DC and x4 weight */
@@ -484,23 +646,45 @@ DEF_IDCT(idct32a, int32_t, A1, A2, fsr32, clamp32, AS1, AS2, AS3)
 #define BS1 (11 + 1 - 1)
 #define BS2 (11 + 1 + 1)
 #define BS3 (11 + 3 - 1)
-DEF_IDCT(idct32b, int32_t, B1, B2, fsr32, clamp32, BS1, BS2, BS3)
+DEF_IDCT(idct32b, , int32_t, B1, B2, fsr32, clamp32, BS1, BS2, BS3)
+#ifdef DCTVOL__IDCT_AVX2
+DEF_IDCT(idct32b_avx2, AVX2, int32_t, B1, B2, fsr32, clamp32, BS1, BS2, BS3)
+#endif
 
 /* ---- entry points --------------------------------------------------------------- */
 
 void dctvol__idct(const int32_t coef[512], int16_t out[512], unsigned bits)
 {
+#ifdef DCTVOL__IDCT_AVX2
+    if (__builtin_cpu_supports("avx2")) {
+        int64_t w1[512], hi = ((int64_t)1 << (bits - 1)) - 1;
+        unsigned rows[8], planes = idct64_p1(coef, w1, rows, out, -hi - 1, hi);
+        if (planes != 256)
+            idct64_p23_avx2(w1, rows, planes, out, -hi - 1, hi);
+        return;
+    }
+#endif
     idct64(coef, out, bits);
 }
 
 void dctvol__idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits)
 {
+#ifdef DCTVOL__IDCT_AVX2
+    if (bits <= 12 && __builtin_cpu_supports("avx2")) {
+        /* the same C code, vectorized 8 lanes wide by the compiler */
+        if (bits <= 8)
+            idct32a_avx2(coef, out, bits);
+        else
+            idct32b_avx2(coef, out, bits);
+        return;
+    }
+#endif
     if (bits <= 8)
         idct32a(coef, out, bits);
     else if (bits <= 12)
         idct32b(coef, out, bits);
     else
-        idct64(coef, out, bits);
+        dctvol__idct(coef, out, bits);
 }
 
 /*
