@@ -36,17 +36,34 @@
  *   default (dctvol__idct), every bits: int64, CB = 29; pass 1 keeps
  *     F1 = 9 fraction bits (s1 = 21), pass 2 F2 = 8 at scale sqrt(8) 2^F2
  *     (s2 = 30), pass 3 descales to voxels (s3 = 40).
- *   fast (dctvol__idct_fast): int32, which SSE2 vectorizes 4 lanes wide in
- *     passes 2 and 3: bits 1..8 CB = 13, F1 = 3, F2 = 1; bits 9..12
- *     CB = 11, F1 = 1, F2 = -1; bits 13..16: int32 cannot hold a useful
- *     precision there, so it is the default.
+ *   fast (dctvol__idct_fast): int32, which the compiler vectorizes in
+ *     passes 2 and 3 (4 lanes with SSE2, 8 with AVX2): bits 1..8 CB = 13,
+ *     F1 = 3, F2 = 1; bits 9..12 CB = 11, F1 = 1, F2 = -1; bits 13..16:
+ *     int32 cannot hold a useful precision there, so it is the default.
  * Why int64 for the default even at 12 bits: the error from rounding the
  * constants is proportional to the block norm (up to N = 2^17 at 12 bits),
  * so a sub-voxel rigorous bound and the IEEE 1180 limits on 12-bit data
  * need about 20 constant bits on 18-bit magnitudes, beyond 32-bit products.
- * SSE2 has no 64-bit (or signed 32x32->64) vector multiply; a version of
- * passes 2-3 on _mm_mul_epu32 (two lanes, offset-binary inputs) measured no
- * faster than the scalar code, so the int64 passes are plain C.
+ *
+ * Code paths (all give the same bits; see "Sparsity" for the proof idea):
+ *   portable C: every pass scalar except what the compiler vectorizes
+ *     (SSE2 has no 64-bit multiply, so the int64 passes stay scalar; a
+ *     version on SSE2's two-lane _mm_mul_epu32 measured no faster);
+ *   AVX2 (GNU C on x86-64, chosen at run time with __builtin_cpu_supports;
+ *     DCTVOL_NO_SIMD removes it): the default's three passes four lines a
+ *     vector on _mm256_mul_epu32 (unsigned 32x32->64). Each input x,
+ *     |x| < 2^31, is carried as u = x + 2^31, each output computed as
+ *     sum_k W[n][k] u_k - 2^31 sum_k W[n][k] + rounding + bias modulo
+ *     2^64, with W the flow's effective weights (the sums of its constants
+ *     that multiply input k on the way to output n) - the same integers as
+ *     the flow. The bias (2^(31+s) for passes 1, 2; 2^62 for pass 3) makes
+ *     every true sum lie in [0, 2^63) (the sums are below 2^61.4, the
+ *     inputs below 2^30.5), so the modular result is exact and the logical
+ *     shift floors; pass 1 transposes four rows in and out. The fast
+ *     variant's int32 code is compiled a second time for AVX2.
+ * The two work arrays are one array with a 256-byte gap: 4096 bytes apart,
+ * the loads of one and the stores of the other alias in the L1 (4K
+ * aliasing), which made the timings bimodal.
  *
  * Overflow (every exact intermediate, for every input meeting the
  * precondition). Every partial separable transform is orthonormal, so each
@@ -81,14 +98,17 @@
  * bits 8 and 86 at bits 12 for blocks at the precondition bound; typical
  * errors are in docs/ACCURACY.md.)
  *
- * Sparsity: pass 1 runs only on rows with a non-zero coefficient, with a
- * kernel for the rows whose inputs 2..7 or 4..7 are zero; pass 2 runs per
- * plane with the kernel for the span of its non-zero rows (zero planes are
- * cleared); pass 3 with the span of the non-zero planes; a block whose AC
- * coefficients are all zero takes the three DC weights on one value. The
- * kernels drop only zero terms of the same integer sums, and the descale
- * points are the same, so every path gives the bits of the full transform
- * (tested against a copy built with DCTVOL_IDCT_NO_SHORTCUTS).
+ * Sparsity: pass 1 runs only on rows with a non-zero AC coefficient
+ * (rows with only a DC are a constant, zero rows zero; the AVX2 path takes
+ * four rows at a time and skips groups of four zero rows); pass 2 runs
+ * per plane with the kernel for the span (1, 2, 4 or 8 leading inputs) of
+ * its non-zero rows (AVX2: zero, row 0 only, or all), zero planes are
+ * cleared; pass 3 with the span of the non-zero planes (AVX2: one or
+ * all); a block whose AC coefficients are all zero takes the three DC
+ * weights on one value. The kernels drop only zero terms of the
+ * same integer sums, and the descale points are the same, so every path
+ * gives the bits of the full transform (tested against a copy built with
+ * DCTVOL_IDCT_NO_SHORTCUTS, DCTVOL_NO_SIMD, DCTVOL_IDCT_PORTABLE_SHIFT).
  *
  * Portability: integer arithmetic only, no right shift of a negative value
  * where the implementation might not floor (fsr64 / fsr32), so the output
@@ -167,7 +187,7 @@ static inline int32_t fsr32(int32_t v, unsigned s)
         y4 = e3_ - o3_;                                                                            \
     } while (0)
 
-/* ---- default: int64 ------------------------------------------------------- */
+/* ---- constants of the default (int64, CB = 29) -------------------------------- */
 
 #define CB 29 /* constant bits */
 #define F1 9  /* fraction bits kept after pass 1 */
@@ -206,7 +226,7 @@ static inline int32_t fsr32(int32_t v, unsigned s)
 #define P2O5 INT64_C(1102260336)  /* 2.053119868637 = sqrt2 (c1 + c3 - c5 + c7) */
 #define P2O7 INT64_C(160326478)   /* 0.298631336201 = sqrt2 (-c1 + c3 + c5 - c7) */
 
-
+/* the rounding constant of a descale by s: 2^(s-1) */
 #define R(T, s) ((T)1 << ((s) - 1))
 
 /*
@@ -262,7 +282,7 @@ static inline int32_t fsr32(int32_t v, unsigned s)
 /* pass 3 along z on one y-row of all planes (planes nz..7 zero), descale,
  * clamp to [lo, hi], store */
 #define DEF_PASS3(name, A, T, P, FSR, CLAMP, S, nz)                                                   \
-    static A void name(const T *restrict s, int16_t *restrict d, T lo, T hi)                         \
+    static A void name(const T *restrict s, int32_t *restrict d)                         \
     {                                                                                              \
         unsigned x;                                                                                \
         for (x = 0; x < 8; x++) {                                                                  \
@@ -272,19 +292,19 @@ static inline int32_t fsr32(int32_t v, unsigned s)
                   IN(T, l, 64, 3, nz), IN(T, l, 64, 4, nz), IN(T, l, 64, 5, nz),                   \
                   IN(T, l, 64, 6, nz), IN(T, l, 64, 7, nz), R(T, S), y0, y1, y2, y3, y4,           \
                   y5, y6, y7);                                                                     \
-            d[x] = (int16_t)CLAMP(FSR(y0, S), lo, hi);                                             \
-            d[x + 64] = (int16_t)CLAMP(FSR(y1, S), lo, hi);                                        \
-            d[x + 128] = (int16_t)CLAMP(FSR(y2, S), lo, hi);                                       \
-            d[x + 192] = (int16_t)CLAMP(FSR(y3, S), lo, hi);                                       \
-            d[x + 256] = (int16_t)CLAMP(FSR(y4, S), lo, hi);                                       \
-            d[x + 320] = (int16_t)CLAMP(FSR(y5, S), lo, hi);                                       \
-            d[x + 384] = (int16_t)CLAMP(FSR(y6, S), lo, hi);                                       \
-            d[x + 448] = (int16_t)CLAMP(FSR(y7, S), lo, hi);                                       \
+            d[x] = (int32_t)FSR(y0, S);                                             \
+            d[x + 64] = (int32_t)FSR(y1, S);                                        \
+            d[x + 128] = (int32_t)FSR(y2, S);                                       \
+            d[x + 192] = (int32_t)FSR(y3, S);                                       \
+            d[x + 256] = (int32_t)FSR(y4, S);                                       \
+            d[x + 320] = (int32_t)FSR(y5, S);                                       \
+            d[x + 384] = (int32_t)FSR(y6, S);                                       \
+            d[x + 448] = (int32_t)FSR(y7, S);                                       \
         }                                                                                          \
     }
 
 /* Clamp to [lo, hi]: two independent selects, which compilers turn into
- * cmov or min/max instructions (no branch on the data). */
+ * cmov or min/max (no branch on the data: saturation is unpredictable). */
 static inline int64_t clamp64(int64_t v, int64_t lo, int64_t hi)
 {
     v = v < lo ? lo : v;
@@ -296,6 +316,9 @@ static inline int32_t clamp32(int32_t v, int32_t lo, int32_t hi)
     v = v < lo ? lo : v;
     return v > hi ? hi : v;
 }
+
+/* Elements between the two work arrays (see dctvol__idct) */
+#define WS_GAP 32
 
 /* Number of leading inputs that may be non-zero given a mask of the
  * non-zero ones, rounded up to 0, 1, 2, 4, 8. */
@@ -323,8 +346,6 @@ static inline unsigned span(unsigned mask)
  */
 #define DEF_IDCT(fn, A, T, P1, P2, FSR, CLAMP, S1, S2, S3)                                            \
     DEF_ROW(fn##_row8, A, T, P1, FSR, S1, 8)                                                          \
-    DEF_ROW(fn##_row4, A, T, P1, FSR, S1, 4)                                                          \
-    DEF_ROW(fn##_row2, A, T, P1, FSR, S1, 2)                                                          \
     DEF_PASS2(fn##_p2_8, A, T, P2, FSR, S2, 8)                                                        \
     DEF_PASS2(fn##_p2_4, A, T, P2, FSR, S2, 4)                                                        \
     DEF_PASS2(fn##_p2_2, A, T, P2, FSR, S2, 2)                                                        \
@@ -357,12 +378,8 @@ static inline unsigned span(unsigned mask)
             for (r = 0; r < 8; r++) {                                                              \
                 const int32_t *c = coef + 64 * k + 8 * r;                                          \
                 T *o = w1 + 64 * k + 8 * r;                                                        \
-                if (!PRUNE || (c[4] | c[5] | c[6] | c[7])) {                                       \
+                if (!PRUNE || (c[1] | c[2] | c[3] | c[4] | c[5] | c[6] | c[7])) {                          \
                     fn##_row8(c, o);                                                               \
-                } else if (c[2] | c[3]) {                                                          \
-                    fn##_row4(c, o);                                                               \
-                } else if (c[1]) {                                                                 \
-                    fn##_row2(c, o);                                                               \
                 } else {                                                                           \
                     T v = FSR((T)c[0] * P1##DC + R(T, S1), S1);                                    \
                     o[0] = o[1] = o[2] = o[3] = o[4] = o[5] = o[6] = o[7] = v;                     \
@@ -377,9 +394,10 @@ static inline unsigned span(unsigned mask)
         return planes;                                                                             \
     }                                                                                              \
     /* passes 2 and 3, portable */                                                                 \
-    static A void fn##_p23(const T *w1, const unsigned rows[8], unsigned planes, int16_t *out, T lo, T hi) \
+    static A void fn##_p23(const T *w1, T *w2, const unsigned rows[8], unsigned planes, int16_t *out, \
+                           T lo, T hi)                                                             \
     {                                                                                              \
-        T w2[512];                                                                                 \
+        int32_t t[512], l32 = (int32_t)lo, h32 = (int32_t)hi;                                      \
         unsigned r, k, y;                                                                          \
         for (k = 0; k < 8; k++) {                                                                  \
             const T *s = w1 + 64 * k;                                                              \
@@ -398,25 +416,27 @@ static inline unsigned span(unsigned mask)
         k = SPAN(planes);                                                                          \
         for (y = 0; y < 8; y++) {                                                                  \
             const T *s = w2 + 8 * y;                                                               \
-            int16_t *d = out + 8 * y;                                                              \
+            int32_t *d = t + 8 * y;                                                                \
             switch (k) {                                                                           \
-            case 1: fn##_p3_1(s, d, lo, hi); break;                                                \
-            case 2: fn##_p3_2(s, d, lo, hi); break;                                                \
-            case 4: fn##_p3_4(s, d, lo, hi); break;                                                \
-            default: fn##_p3_8(s, d, lo, hi); break;                                               \
+            case 1: fn##_p3_1(s, d); break;                                                \
+            case 2: fn##_p3_2(s, d); break;                                                \
+            case 4: fn##_p3_4(s, d); break;                                                \
+            default: fn##_p3_8(s, d); break;                                               \
             }                                                                                      \
         }                                                                                          \
+        for (r = 0; r < 512; r++) /* clamp: a separate loop, vectorized, branch-free */            \
+            out[r] = (int16_t)clamp32(t[r], l32, h32);                                             \
     }                                                                                              \
     static A void fn(const int32_t coef[512], int16_t out[512], unsigned bits)                       \
     {                                                                                              \
-        T w1[512];                                                                                 \
+        T ws[512 + WS_GAP + 512]; /* w1, w2 not a multiple of 4 KiB apart */                       \
         T hi = (T)(((int32_t)1 << (bits - 1)) - 1), lo = -hi - 1;                                  \
-        unsigned rows[8], planes = fn##_p1(coef, w1, rows, out, lo, hi);                           \
+        unsigned rows[8], planes = fn##_p1(coef, ws, rows, out, lo, hi);                           \
         if (planes != 256)                                                                         \
-            fn##_p23(w1, rows, planes, out, lo, hi);                                               \
+            fn##_p23(ws, ws + 512 + WS_GAP, rows, planes, out, lo, hi);                            \
     }
 
-/* ---- the default: int64, CB = 29, F1 = 9, F2 = 8 ---------------------------- */
+/* ---- the default: int64, CB = 29, F1 = 9, F2 = 8 (portable C) --------------- */
 
 DEF_IDCT(idct64, , int64_t, P1, P2, fsr64, clamp64, S1, S2, S3)
 
@@ -461,37 +481,139 @@ DEF_IDCT(idct64, , int64_t, P1, P2, fsr64, clamp64, S1, S2, S3)
 #define OFS(w) ((uint64_t)0 - ((uint64_t)(w) << 31)) /* -2^31 w mod 2^64 */
 #define U31 ((int64_t)1 << 31)
 
-static AVX2 inline __m256i macc4(__m256i acc, __m256i u, int64_t w)
-{
-    if (w >= 0)
-        return _mm256_add_epi64(acc, _mm256_mul_epu32(u, _mm256_set1_epi64x(w)));
-    return _mm256_sub_epi64(acc, _mm256_mul_epu32(u, _mm256_set1_epi64x(-w)));
-}
-
+/* a broadcast 64-bit constant; through a volatile-free memory operand so
+ * that gcc loads it (vpbroadcastq m64) instead of rebuilding it */
 static AVX2 inline __m256i cst4(uint64_t v)
 {
     return _mm256_set1_epi64x((int64_t)v);
 }
 
-/* the 8-point transform of four lines, offset inputs, y = W x + bias */
-static AVX2 inline void idct8_avx2(const __m256i u[8], __m256i y[8], uint64_t bias)
+static AVX2 inline __m256i macc4(__m256i acc, __m256i u, int64_t w)
 {
-    /* DC weight 2^CB: a shift; (u0 + u4) carries 2^32 extra */
-    __m256i a0 = _mm256_add_epi64(_mm256_slli_epi64(_mm256_add_epi64(u[0], u[4]), CB),
-                                  cst4(bias - ((uint64_t)1 << (32 + CB))));
-    __m256i a1 = _mm256_add_epi64(_mm256_slli_epi64(_mm256_sub_epi64(u[0], u[4]), CB), cst4(bias));
-    __m256i p = macc4(macc4(cst4(OFS(W02 + W06)), u[2], W02), u[6], W06);
-    __m256i q = macc4(macc4(cst4(OFS(W12 + W16)), u[2], W12), u[6], W16);
-    __m256i o0 = cst4(OFS(W01 + W03 + W05 + W07));
-    __m256i o1 = cst4(OFS(W11 + W13 + W15 + W17));
-    __m256i o2 = cst4(OFS(W21 + W23 + W25 + W27));
-    __m256i o3 = cst4(OFS(W31 + W33 + W35 + W37));
+    if (w >= 0)
+        return _mm256_add_epi64(acc, _mm256_mul_epu32(u, cst4((uint64_t)w)));
+    return _mm256_sub_epi64(acc, _mm256_mul_epu32(u, cst4((uint64_t)-w)));
+}
+
+/*
+ * The 8-point transform of four lines (offset inputs u[8], y = W x + bias
+ * modulo 2^64), emitting each output as soon as it is complete (EMIT(n,
+ * v)), which keeps the live vectors within the 16 registers.
+ */
+#define IDCT8_AVX2_EMIT(u, bias, EMIT)                                                            \
+    do {                                                                                           \
+        __m256i a0_ = _mm256_add_epi64(_mm256_slli_epi64(_mm256_add_epi64(u[0], u[4]), CB),        \
+                                       cst4((bias) - ((uint64_t)1 << (32 + CB))));                 \
+        __m256i a1_ = _mm256_add_epi64(_mm256_slli_epi64(_mm256_sub_epi64(u[0], u[4]), CB),        \
+                                       cst4(bias));                                                \
+        __m256i p_ = macc4(macc4(cst4(OFS(W02 + W06)), u[2], W02), u[6], W06);                     \
+        __m256i q_ = macc4(macc4(cst4(OFS(W12 + W16)), u[2], W12), u[6], W16);                     \
+        __m256i o_, e_;                                                                            \
+        o_ = macc4(macc4(macc4(macc4(cst4(OFS(W01 + W03 + W05 + W07)), u[1], W01), u[3], W03),     \
+                         u[5], W05), u[7], W07);                                                   \
+        e_ = _mm256_add_epi64(a0_, p_);                                                            \
+        EMIT(0, _mm256_add_epi64(e_, o_));                                                         \
+        EMIT(7, _mm256_sub_epi64(e_, o_));                                                         \
+        o_ = macc4(macc4(macc4(macc4(cst4(OFS(W11 + W13 + W15 + W17)), u[1], W11), u[3], W13),     \
+                         u[5], W15), u[7], W17);                                                   \
+        e_ = _mm256_add_epi64(a1_, q_);                                                            \
+        EMIT(1, _mm256_add_epi64(e_, o_));                                                         \
+        EMIT(6, _mm256_sub_epi64(e_, o_));                                                         \
+        o_ = macc4(macc4(macc4(macc4(cst4(OFS(W21 + W23 + W25 + W27)), u[1], W21), u[3], W23),     \
+                         u[5], W25), u[7], W27);                                                   \
+        e_ = _mm256_sub_epi64(a1_, q_);                                                            \
+        EMIT(2, _mm256_add_epi64(e_, o_));                                                         \
+        EMIT(5, _mm256_sub_epi64(e_, o_));                                                         \
+        o_ = macc4(macc4(macc4(macc4(cst4(OFS(W31 + W33 + W35 + W37)), u[1], W31), u[3], W33),     \
+                         u[5], W35), u[7], W37);                                                   \
+        e_ = _mm256_sub_epi64(a0_, p_);                                                            \
+        EMIT(3, _mm256_add_epi64(e_, o_));                                                         \
+        EMIT(4, _mm256_sub_epi64(e_, o_));                                                         \
+    } while (0)
+
+/* pass 2 on a plane: signed input, offset output (x + 2^31) */
+static AVX2 void pass2_avx2(const int64_t *restrict s, int64_t *restrict d)
+{
+    unsigned x, n;
+    for (x = 0; x < 8; x += 4) {
+        __m256i u[8];
+        for (n = 0; n < 8; n++)
+            u[n] = _mm256_add_epi64(_mm256_loadu_si256((const __m256i *)(s + x + 8 * n)), cst4(U31));
+        /* + 2^31 2^S2: the shifted result is already in offset form */
+#define EMIT2(n, v) _mm256_storeu_si256((__m256i *)(d + x + 8 * (n)), _mm256_srli_epi64((v), S2))
+        IDCT8_AVX2_EMIT(u, (uint64_t)R(int64_t, S2) + ((uint64_t)1 << (31 + S2)), EMIT2);
+#undef EMIT2
+    }
+}
+
+/* pass 3 on the block: offset input; descale, clamp, store */
+static AVX2 void pass3_avx2(const int64_t *restrict s, int16_t *restrict out, int64_t lo, int64_t hi)
+{
+    const __m128i vlo = _mm_set1_epi16((int16_t)lo), vhi = _mm_set1_epi16((int16_t)hi);
+    /* + 2^62 makes the sum non-negative; the shifted result is v + 2^(62-S3) */
+    const __m128i unb = _mm_set1_epi32((int32_t)1 << (62 - S3));
+    const __m256i lowdw = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
+    unsigned x, y, n;
+    for (y = 0; y < 8; y++) {
+        for (x = 0; x < 8; x += 4) {
+            __m256i u[8];
+            for (n = 0; n < 8; n++)
+                u[n] = _mm256_loadu_si256((const __m256i *)(s + 8 * y + x + 64 * n));
+#define EMIT3(n, v)                                                                                \
+    do {                                                                                           \
+        __m256i t_ = _mm256_permutevar8x32_epi32(_mm256_srli_epi64((v), S3), lowdw);               \
+        __m128i w_ = _mm_sub_epi32(_mm256_castsi256_si128(t_), unb);                               \
+        w_ = _mm_packs_epi32(w_, w_);                                                              \
+        w_ = _mm_min_epi16(_mm_max_epi16(w_, vlo), vhi);                                           \
+        _mm_storel_epi64((__m128i *)(out + 64 * (n) + 8 * y + x), w_);                             \
+    } while (0)
+            IDCT8_AVX2_EMIT(u, (uint64_t)R(int64_t, S3) + ((uint64_t)1 << 62), EMIT3);
+#undef EMIT3
+        }
+    }
+}
+
+/* the same kernel with pass 1's weights (gain 2: the DC weight is
+ * 2^CB / sqrt(2), a multiply) */
+#define V02 (P1E1 + P1E2)
+#define V06 (P1E1)
+#define V12 (P1E1)
+#define V16 (P1E1 - P1E3)
+#define V01 (P1O1 + P1L1 + P1L4 + P1K)
+#define V03 (P1K)
+#define V05 (P1L4 + P1K)
+#define V07 (P1L1 + P1K)
+#define V11 (P1K)
+#define V13 (P1O3 + P1L2 + P1L3 + P1K)
+#define V15 (P1L2 + P1K)
+#define V17 (P1L3 + P1K)
+#define V21 (P1L4 + P1K)
+#define V23 (P1L2 + P1K)
+#define V25 (P1O5 + P1L2 + P1L4 + P1K)
+#define V27 (P1K)
+#define V31 (P1L1 + P1K)
+#define V33 (P1L3 + P1K)
+#define V35 (P1K)
+#define V37 (P1O7 + P1L1 + P1L3 + P1K)
+
+static AVX2 inline void idct8p1_avx2(const __m256i u[8], __m256i y[8], uint64_t bias)
+{
+    __m256i m0 = _mm256_mul_epu32(u[0], _mm256_set1_epi64x(P1DC));
+    __m256i m4 = _mm256_mul_epu32(u[4], _mm256_set1_epi64x(P1DC));
+    __m256i a0 = _mm256_add_epi64(_mm256_add_epi64(m0, m4), cst4(bias + OFS(2 * P1DC)));
+    __m256i a1 = _mm256_add_epi64(_mm256_sub_epi64(m0, m4), cst4(bias));
+    __m256i p = macc4(macc4(cst4(OFS(V02 + V06)), u[2], V02), u[6], V06);
+    __m256i q = macc4(macc4(cst4(OFS(V12 + V16)), u[2], V12), u[6], V16);
+    __m256i o0 = cst4(OFS(V01 + V03 + V05 + V07));
+    __m256i o1 = cst4(OFS(V11 + V13 + V15 + V17));
+    __m256i o2 = cst4(OFS(V21 + V23 + V25 + V27));
+    __m256i o3 = cst4(OFS(V31 + V33 + V35 + V37));
     __m256i e0, e1, e2, e3;
 
-    o0 = macc4(macc4(macc4(macc4(o0, u[1], W01), u[3], W03), u[5], W05), u[7], W07);
-    o1 = macc4(macc4(macc4(macc4(o1, u[1], W11), u[3], W13), u[5], W15), u[7], W17);
-    o2 = macc4(macc4(macc4(macc4(o2, u[1], W21), u[3], W23), u[5], W25), u[7], W27);
-    o3 = macc4(macc4(macc4(macc4(o3, u[1], W31), u[3], W33), u[5], W35), u[7], W37);
+    o0 = macc4(macc4(macc4(macc4(o0, u[1], V01), u[3], V03), u[5], V05), u[7], V07);
+    o1 = macc4(macc4(macc4(macc4(o1, u[1], V11), u[3], V13), u[5], V15), u[7], V17);
+    o2 = macc4(macc4(macc4(macc4(o2, u[1], V21), u[3], V23), u[5], V25), u[7], V27);
+    o3 = macc4(macc4(macc4(macc4(o3, u[1], V31), u[3], V33), u[5], V35), u[7], V37);
     e0 = _mm256_add_epi64(a0, p);
     e3 = _mm256_sub_epi64(a0, p);
     e1 = _mm256_add_epi64(a1, q);
@@ -506,50 +628,94 @@ static AVX2 inline void idct8_avx2(const __m256i u[8], __m256i y[8], uint64_t bi
     y[4] = _mm256_sub_epi64(e3, o3);
 }
 
-/* pass 2 on a plane: signed input, offset output (x + 2^31) */
-static AVX2 void pass2_avx2(const int64_t *restrict s, int64_t *restrict d)
+/* 4x4 transpose of int64: rows a..d in, columns out */
+static AVX2 inline void tr4x4(__m256i a, __m256i b, __m256i c, __m256i d, __m256i o[4])
 {
-    unsigned x, n;
-    for (x = 0; x < 8; x += 4) {
-        __m256i u[8], y[8];
-        for (n = 0; n < 8; n++)
-            u[n] = _mm256_add_epi64(_mm256_loadu_si256((const __m256i *)(s + x + 8 * n)), cst4(U31));
-        /* + 2^31 2^S2: the shifted result is already in offset form */
-        idct8_avx2(u, y, (uint64_t)R(int64_t, S2) + ((uint64_t)1 << (31 + S2)));
-        for (n = 0; n < 8; n++)
-            _mm256_storeu_si256((__m256i *)(d + x + 8 * n), _mm256_srli_epi64(y[n], S2));
-    }
+    __m256i ab0 = _mm256_unpacklo_epi64(a, b), ab1 = _mm256_unpackhi_epi64(a, b);
+    __m256i cd0 = _mm256_unpacklo_epi64(c, d), cd1 = _mm256_unpackhi_epi64(c, d);
+    o[0] = _mm256_permute2x128_si256(ab0, cd0, 0x20);
+    o[1] = _mm256_permute2x128_si256(ab1, cd1, 0x20);
+    o[2] = _mm256_permute2x128_si256(ab0, cd0, 0x31);
+    o[3] = _mm256_permute2x128_si256(ab1, cd1, 0x31);
 }
 
-/* pass 3 on the block: offset input; descale, clamp, store */
-static AVX2 void pass3_avx2(const int64_t *restrict s, int16_t *restrict out, int64_t lo, int64_t hi)
+/*
+ * Pass 1 with AVX2, four rows (same plane, y = 0..3 or 4..7) a vector:
+ * transposed in, the kernel, transposed out; groups of four zero rows are
+ * only cleared. Same contract as idct64_p1.
+ */
+static AVX2 unsigned idct64_p1_avx2(const int32_t *coef, int64_t *w1, unsigned rows[8], int16_t *out,
+                                    int64_t lo, int64_t hi)
 {
-    const __m128i vlo = _mm_set1_epi16((int16_t)lo), vhi = _mm_set1_epi16((int16_t)hi);
-    /* + 2^62 makes the sum non-negative; the shifted result is v + 2^(62-S3) */
-    const __m128i unb = _mm_set1_epi32((int32_t)1 << (62 - S3));
-    const __m256i lowdw = _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6);
-    unsigned x, y, n;
-    for (y = 0; y < 8; y++) {
-        for (x = 0; x < 8; x += 4) {
-            __m256i u[8], r[8];
-            for (n = 0; n < 8; n++)
-                u[n] = _mm256_loadu_si256((const __m256i *)(s + 8 * y + x + 64 * n));
-            idct8_avx2(u, r, (uint64_t)R(int64_t, S3) + ((uint64_t)1 << 62));
-            for (n = 0; n < 8; n++) {
-                __m256i v = _mm256_permutevar8x32_epi32(_mm256_srli_epi64(r[n], S3), lowdw);
-                __m128i w = _mm_sub_epi32(_mm256_castsi256_si128(v), unb);
-                w = _mm_packs_epi32(w, w);
-                w = _mm_min_epi16(_mm_max_epi16(w, vlo), vhi);
-                _mm_storel_epi64((__m128i *)(out + 64 * n + 8 * y + x), w);
-            }
+    const __m256i flip = _mm256_set1_epi32(INT32_MIN); /* x ^ 2^31 = x + 2^31 as uint32 */
+    uint64_t nz = 0;
+    unsigned planes = 0, r, k, g;
+    uint32_t any = (uint32_t)(coef[1] | coef[2] | coef[3] | coef[4] | coef[5] | coef[6] | coef[7]);
+    for (r = 8; r < 512; r++)
+        any |= (uint32_t)coef[r];
+    if (any == 0) {
+        int64_t v = fsr64((int64_t)coef[0] * P1DC + R(int64_t, S1), S1);
+        int16_t o;
+        v = fsr64(v * P2DC + R(int64_t, S2), S2);
+        o = (int16_t)clamp64(fsr64(v * P2DC + R(int64_t, S3), S3), lo, hi);
+        for (r = 0; r < 512; r++)
+            out[r] = o;
+        return 256;
+    }
+    for (r = 0; r < 64; r++) {
+        __m256i v = _mm256_loadu_si256((const __m256i *)(coef + 8 * r));
+        nz |= (uint64_t)!_mm256_testz_si256(v, v) << r;
+    }
+    for (g = 0; g < 16; g++) {
+        const int32_t *c = coef + 32 * g;
+        int64_t *o = w1 + 32 * g;
+        __m256i t0, t1, t2, t3, v[4], u[8], y[8], tr[4];
+        if (((nz >> (4 * g)) & 15) == 0) {
+            for (r = 0; r < 32; r++)
+                o[r] = 0;
+            continue;
         }
+        t0 = _mm256_xor_si256(_mm256_loadu_si256((const __m256i *)c), flip);
+        t1 = _mm256_xor_si256(_mm256_loadu_si256((const __m256i *)(c + 8)), flip);
+        t2 = _mm256_xor_si256(_mm256_loadu_si256((const __m256i *)(c + 16)), flip);
+        t3 = _mm256_xor_si256(_mm256_loadu_si256((const __m256i *)(c + 24)), flip);
+        v[0] = _mm256_unpacklo_epi32(t0, t1); /* r0 r1 of inputs 0,1 | 4,5 */
+        v[1] = _mm256_unpackhi_epi32(t0, t1); /* 2,3 | 6,7 */
+        v[2] = _mm256_unpacklo_epi32(t2, t3);
+        v[3] = _mm256_unpackhi_epi32(t2, t3);
+        t0 = _mm256_unpacklo_epi64(v[0], v[2]); /* input 0 | 4, rows 0..3 */
+        t1 = _mm256_unpackhi_epi64(v[0], v[2]); /* 1 | 5 */
+        t2 = _mm256_unpacklo_epi64(v[1], v[3]); /* 2 | 6 */
+        t3 = _mm256_unpackhi_epi64(v[1], v[3]); /* 3 | 7 */
+        u[0] = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(t0));
+        u[4] = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(t0, 1));
+        u[1] = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(t1));
+        u[5] = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(t1, 1));
+        u[2] = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(t2));
+        u[6] = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(t2, 1));
+        u[3] = _mm256_cvtepu32_epi64(_mm256_castsi256_si128(t3));
+        u[7] = _mm256_cvtepu32_epi64(_mm256_extracti128_si256(t3, 1));
+        /* + 2^31 2^S1: shifted, the result is x + 2^31; then signed again */
+        idct8p1_avx2(u, y, (uint64_t)R(int64_t, S1) + ((uint64_t)1 << (31 + S1)));
+        for (r = 0; r < 8; r++)
+            y[r] = _mm256_sub_epi64(_mm256_srli_epi64(y[r], S1), cst4(U31));
+        tr4x4(y[0], y[1], y[2], y[3], tr);
+        for (r = 0; r < 4; r++)
+            _mm256_storeu_si256((__m256i *)(o + 8 * r), tr[r]);
+        tr4x4(y[4], y[5], y[6], y[7], tr);
+        for (r = 0; r < 4; r++)
+            _mm256_storeu_si256((__m256i *)(o + 8 * r + 4), tr[r]);
     }
+    for (k = 0; k < 8; k++) {
+        rows[k] = (unsigned)(nz >> (8 * k)) & 255u;
+        planes |= (unsigned)(rows[k] != 0) << k;
+    }
+    return planes;
 }
 
-static AVX2 void idct64_p23_avx2(const int64_t *w1, const unsigned rows[8], unsigned planes,
-                                 int16_t *out, int64_t lo, int64_t hi)
+static AVX2 void idct64_p23_avx2(const int64_t *w1, int64_t *w2, const unsigned rows[8],
+                                 unsigned planes, int16_t *out, int64_t lo, int64_t hi)
 {
-    int64_t w2[512];
     unsigned r, k, y;
     for (k = 0; k < 8; k++) {
         const int64_t *s = w1 + 64 * k;
@@ -657,10 +823,12 @@ void dctvol__idct(const int32_t coef[512], int16_t out[512], unsigned bits)
 {
 #ifdef DCTVOL__IDCT_AVX2
     if (__builtin_cpu_supports("avx2")) {
-        int64_t w1[512], hi = ((int64_t)1 << (bits - 1)) - 1;
-        unsigned rows[8], planes = idct64_p1(coef, w1, rows, out, -hi - 1, hi);
+        /* w1 and w2 in one array, 4 KiB + 256 bytes apart: a multiple of
+         * 4 KiB apart, loads and stores of the two alias in the L1 */
+        int64_t ws[512 + WS_GAP + 512], hi = ((int64_t)1 << (bits - 1)) - 1;
+        unsigned rows[8], planes = idct64_p1_avx2(coef, ws, rows, out, -hi - 1, hi);
         if (planes != 256)
-            idct64_p23_avx2(w1, rows, planes, out, -hi - 1, hi);
+            idct64_p23_avx2(ws, ws + 512 + WS_GAP, rows, planes, out, -hi - 1, hi);
         return;
     }
 #endif

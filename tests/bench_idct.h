@@ -30,6 +30,8 @@
 #define BENCH_IDCT_BLOCKS 4096
 #define BENCH_IDCT_RUNS 9
 
+static volatile int32_t bench_idct_sink; /* keeps results alive */
+
 static double bench_idct_now(void)
 {
     struct timespec ts;
@@ -128,7 +130,6 @@ static void bench_idct(void)
     uint64_t seed = 0x2545F4914F6CDD1Dull;
     unsigned bi, b, n, dc_only = 0, nnz = 0;
     double tf[BENCH_IDCT_RUNS];
-    volatile int32_t sink = 0;
     unsigned r;
 
     for (bi = 0; bi < 2; bi++) {
@@ -180,14 +181,14 @@ static void bench_idct(void)
         for (b = 0; b < BENCH_IDCT_BLOCKS; b++) {
             vox[b & 511] ^= 1;
             dctvol__fdct(vox, f);
-            sink += (int32_t)f[b & 511];
+            bench_idct_sink += (int32_t)f[b & 511];
         }
         tf[r] = (bench_idct_now() - t0) / BENCH_IDCT_BLOCKS * 1e9;
     }
     printf("  forward DCT (dctvol__fdct, double): %.0f ns a block (%.1f Mvox/s)\n",
            bench_idct_median(tf, BENCH_IDCT_RUNS), 512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
     for (n = 0; n < 16 * 512; n++)
-        sink += out[n];
+        bench_idct_sink += out[n];
 }
 
 #endif /* DCTVOL_BENCH_IDCT_H */

@@ -14,10 +14,12 @@
  *    within DCTVOL__IDCT_ERR_Q8 (run under -fsanitize=undefined to catch
  *    any overflow);
  *  - the precondition check, DC-only blocks, all-zero blocks;
- *  - the shortcuts: the library's IDCT against a copy of lib/idct.c built
- *    with DCTVOL_IDCT_NO_SHORTCUTS and DCTVOL_IDCT_PORTABLE_SHIFT (every
- *    line through the full kernel, no >> of negative values) must give the
- *    same bits on random sparse blocks;
+ *  - the shortcuts and SIMD paths: the library's IDCT against a copy of
+ *    lib/idct.c built with DCTVOL_IDCT_NO_SHORTCUTS, DCTVOL_NO_SIMD and
+ *    DCTVOL_IDCT_PORTABLE_SHIFT (every line through the full portable
+ *    kernel, no >> of negative values) must give the same bits on random
+ *    sparse and dense blocks; the hash printed must be the same in every
+ *    build;
  *  - dctvol__fdct against dctvol_fdct_double, and idct(fdct(x)) == x.
  *
  * The 1180 figures are printed as a Markdown table (docs/ACCURACY.md).
@@ -36,6 +38,9 @@
 
 /* The reference copy of the IDCT: no shortcuts, portable shifts, renamed. */
 #define DCTVOL_IDCT_NO_SHORTCUTS
+#ifndef DCTVOL_NO_SIMD
+#define DCTVOL_NO_SIMD
+#endif
 #ifndef DCTVOL_IDCT_PORTABLE_SHIFT
 #define DCTVOL_IDCT_PORTABLE_SHIFT
 #endif
