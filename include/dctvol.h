@@ -391,6 +391,7 @@ typedef struct dctvol_decoder {
     dctvol_info info;
     int status;                 /* 0 ready, < 0 sticky error */
     uint32_t magic_open;        /* set by open */
+    uint32_t idct;              /* DCTVOL_IDCT_ACCURATE or DCTVOL_IDCT_FAST */
     uint32_t error_mb;          /* macro-block of the last data error */
     uint32_t seg_crc;           /* running CRC of the segment being read */
     uint64_t seg_pos;           /* next file offset of the segment */
@@ -445,6 +446,15 @@ int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *
  * Reads the DC section only. count >= pdims product.
  */
 int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
+
+/* IDCT used by dctvol_decode_mb. */
+#define DCTVOL_IDCT_ACCURATE 0  /* dctvol_idct_fixed: within 1 of the exact IDCT (default) */
+#define DCTVOL_IDCT_FAST 1      /* dctvol_idct_fast: about 2x faster for bits <= 12, less
+                                 * accurate (docs/ACCURACY.md); with it the lo/hi of
+                                 * dctvol_block_stats are the whole value range, since no
+                                 * rigorous error bound is known for it */
+/* Select the IDCT; DCTVOL_E_ARG for an unknown kind. */
+int dctvol_decoder_set_idct(dctvol_decoder *dec, unsigned kind);
 
 /* The macro-block involved in the last data error (index entry or coded
  * data), or UINT32_MAX (none yet, or the error was in the header). */

@@ -233,6 +233,17 @@ int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info)
     return 0;
 }
 
+int dctvol_decoder_set_idct(dctvol_decoder *dec, unsigned kind)
+{
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (kind != DCTVOL_IDCT_ACCURATE && kind != DCTVOL_IDCT_FAST)
+        return DCTVOL_E_ARG;
+    dec->idct = kind;
+    return 0;
+}
+
 uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec)
 {
     return dec ? dec->error_mb : UINT32_MAX;
@@ -536,7 +547,10 @@ static int put_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, un
     (void)nnz;
     (void)last;
     (void)ss_ac;
-    dctvol__idct(dec->coef, dec->block, dec->info.bits);
+    if (dec->idct == DCTVOL_IDCT_FAST)
+        dctvol__idct_fast(dec->coef, dec->block, dec->info.bits);
+    else
+        dctvol__idct(dec->coef, dec->block, dec->info.bits);
     switch (dec->info.type) {
     case DCTVOL_U8: {
         uint8_t *d = (uint8_t *)((out_ctx *)ctx)->dst + base;
@@ -647,6 +661,10 @@ static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, 
     /* +1/256 for the rounding of mean_q8 */
     lo = floor_div256(mean_q8 - (int64_t)dev_q8 - DCTVOL__IDCT_ERR_Q8 - 1);
     hi = -floor_div256(-(mean_q8 + (int64_t)dev_q8 + DCTVOL__IDCT_ERR_Q8 + 1));
+    if (dec->idct != DCTVOL_IDCT_ACCURATE) {
+        lo = in->vmin;
+        hi = in->vmax;
+    }
     o->lo = (int32_t)(lo < in->vmin ? in->vmin : lo > in->vmax ? in->vmax : lo);
     o->hi = (int32_t)(hi < in->vmin ? in->vmin : hi > in->vmax ? in->vmax : hi);
     o->last_nz = (uint16_t)last;

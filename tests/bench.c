@@ -18,6 +18,7 @@ typedef struct timing {
     uint64_t bytes_read;
 } timing;
 
+/* stats_only: 0 decode, 1 entropy + block stats, 2 decode with the fast IDCT */
 static int decode_all(const uint8_t *file, size_t size, int stats_only, timing *t)
 {
     static uint16_t buf[DCTVOL_MB_VOXELS];
@@ -33,8 +34,10 @@ static int decode_all(const uint8_t *file, size_t size, int stats_only, timing *
     if (r)
         return r;
     dctvol_decoder_info(&dec, &info);
+    if (stats_only == 2)
+        dctvol_decoder_set_idct(&dec, DCTVOL_IDCT_FAST);
     for (mb = 0; mb < info.mb_total; mb++) {
-        r = stats_only ? dctvol_mb_block_stats(&dec, mb, st, 64) : dctvol_decode_mb(&dec, mb, buf, sizeof buf);
+        r = stats_only == 1 ? dctvol_mb_block_stats(&dec, mb, st, 64) : dctvol_decode_mb(&dec, mb, buf, sizeof buf);
         if (r)
             return r;
     }
@@ -51,7 +54,7 @@ int main(int argc, char **argv)
     uint8_t *file = NULL;
     size_t size = 0;
     dctvol_enc_stats st;
-    double t_enc[7], t_dec[7], t_ent[7], voxels, blocks_voxels;
+    double t_enc[7], t_dec[7], t_ent[7], t_fast[7], voxels, blocks_voxels;
     timing tm;
 
     printf("dctvol %s benchmark, single thread\n\n", DCTVOL_VERSION_STRING);
@@ -83,6 +86,9 @@ int main(int argc, char **argv)
         if (decode_all(file, size, 1, &tm))
             return 1;
         t_ent[k] = tm.seconds;
+        if (decode_all(file, size, 2, &tm))
+            return 1;
+        t_fast[k] = tm.seconds;
     }
     printf("pelvis_512x512x150_u16 (12-bit CT), s = 1: %zu bytes, %.4f bits/voxel, SNR %.2f dB\n", size,
            8.0 * size / voxels, st.snr_db);
@@ -92,10 +98,12 @@ int main(int argc, char **argv)
            100.0 * st.zero_ac_blocks / st.blocks);
     printf("  medians of %d runs; Mvoxels/s counts the volume's %.0f voxels\n", runs, voxels);
     {
-        double e = median(t_enc, runs), d = median(t_dec, runs), h = median(t_ent, runs);
+        double e = median(t_enc, runs), d = median(t_dec, runs), h = median(t_ent, runs), fa = median(t_fast, runs);
         printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s\n", e, voxels / e / 1e6);
         printf("  decode (entropy + IDCT)      %8.3f s  %8.1f Mvoxels/s  (%.1f Mvoxels/s of decoded blocks)\n", d,
                voxels / d / 1e6, blocks_voxels / d / 1e6);
+        printf("  decode with the fast IDCT    %8.3f s  %8.1f Mvoxels/s  (%.2fx the default, same run)\n", fa,
+               voxels / fa / 1e6, d / fa);
         printf("  entropy decode + block stats %8.3f s  %8.1f Mvoxels/s\n", h, voxels / h / 1e6);
         printf("  decode target: >= 200 Mvoxels/s per core: %s\n", voxels / d / 1e6 >= 200 ? "met" : "NOT met");
     }

@@ -22,27 +22,27 @@ typedef struct bvol {
     size_t bytes;
 } bvol;
 
-static double now_s(void)
+static inline double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-static int cmp_double(const void *a, const void *b)
+static inline int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return x < y ? -1 : x > y;
 }
 
-static double median(double *v, int n)
+static inline double median(double *v, int n)
 {
     qsort(v, (size_t)n, sizeof *v, cmp_double);
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 /* Load a raw little-endian volume; returns 0 on success. */
-static int bvol_load(bvol *v, const char *dir, const char *file, uint32_t x, uint32_t y, uint32_t z,
+static inline int bvol_load(bvol *v, const char *dir, const char *file, uint32_t x, uint32_t y, uint32_t z,
                      unsigned type, unsigned bits, float sx, float sy, float sz)
 {
     char path[1024];
@@ -79,20 +79,20 @@ static int bvol_load(bvol *v, const char *dir, const char *file, uint32_t x, uin
     return 0;
 }
 
-static void *b_alloc(void *ctx, size_t n)
+static inline void *b_alloc(void *ctx, size_t n)
 {
     (void)ctx;
     return malloc(n);
 }
 
-static void b_free(void *ctx, void *p)
+static inline void b_free(void *ctx, void *p)
 {
     (void)ctx;
     free(p);
 }
 
 /* Encode v at scale s; into *out (malloc'd) unless out is NULL. */
-static int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
+static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
 {
     dctvol_enc_params p;
     dctvol_encoder_io io;

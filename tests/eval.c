@@ -95,6 +95,42 @@ static double plain_blocks_bytes(const bvol *v, double s)
     return (bits + amp_bits) / 8 + 2 * 32 + 256;
 }
 
+/* SNR (eq. 19) and max error of decoding file with the given IDCT. */
+static void decoded_quality(const bvol *v, const uint8_t *file, size_t size, unsigned idct, double *snr,
+                            uint32_t *maxe)
+{
+    static dctvol_decoder dec;
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    uint32_t mb;
+    double s2 = 0, e2 = 0;
+    *maxe = 0;
+    dctvol_source_memory(&src, &m, file, size);
+    if (dctvol_decoder_open(&dec, &src, NULL) || dctvol_decoder_set_idct(&dec, idct))
+        return;
+    dctvol_decoder_info(&dec, &info);
+    for (mb = 0; mb < info.mb_total; mb++) {
+        dctvol_mb_info mi;
+        uint32_t x, y, z;
+        if (dctvol_mb_info_get(&dec, mb, &mi) || dctvol_decode_mb(&dec, mb, buf, sizeof buf))
+            return;
+        for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+            for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+                for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++) {
+                    size_t i = ((size_t)(z - mi.origin[2]) * 32 + (y - mi.origin[1])) * 32 + (x - mi.origin[0]);
+                    int32_t d = v->type == DCTVOL_U8 ? ((const uint8_t *)buf)[i] : buf[i];
+                    int32_t o = voxel(v, x, y, z);
+                    uint32_t ae = (uint32_t)(o > d ? o - d : d - o);
+                    s2 += (double)o * o;
+                    e2 += (double)(o - d) * (o - d);
+                    *maxe = ae > *maxe ? ae : *maxe;
+                }
+    }
+    *snr = 10 * log10(s2 / e2);
+}
+
 static void table(bvol *v)
 {
     static const double scales[] = {1, 2, 4, 8};
@@ -148,7 +184,19 @@ int main(int argc, char **argv)
         free(v.data);
     }
     if (bvol_load(&v, dir, "pelvis_512x512x150_u16.raw", 512, 512, 150, DCTVOL_U16, 12, 1, 1, 1) == 0) {
+        uint8_t *file;
+        size_t size;
+        dctvol_enc_stats st;
         table(&v);
+        if (bvol_encode(&v, 1.0, &file, &size, &st) == 0) {
+            double sa = 0, sf = 0;
+            uint32_t ma = 0, mf = 0;
+            decoded_quality(&v, file, size, DCTVOL_IDCT_ACCURATE, &sa, &ma);
+            decoded_quality(&v, file, size, DCTVOL_IDCT_FAST, &sf, &mf);
+            printf("\npelvis s = 1, decoded with each IDCT: accurate SNR %.3f dB (max error %u), fast SNR %.3f dB"
+                   " (max error %u)\n", sa, ma, sf, mf);
+            free(file);
+        }
         free(v.data);
     }
     if (bvol_load(&v, dir, "mri_ch2_181x217x181_u8.raw", 181, 217, 181, DCTVOL_U8, 8, 1, 1, 1) == 0) {

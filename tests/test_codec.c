@@ -637,6 +637,46 @@ static void test_determinism_and_info(void **state)
     tvol_free(&t);
 }
 
+/* The fast IDCT: close to the accurate one, and no claim on block ranges. */
+static void test_fast_idct(void **state)
+{
+    static dctvol_decoder dec;
+    static uint16_t a[DCTVOL_MB_VOXELS], b[DCTVOL_MB_VOXELS];
+    tvol t;
+    uint8_t *file;
+    size_t size, i;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    dctvol_block_stats st[64];
+    uint32_t mb;
+    int maxd = 0;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 64, 64, 40, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    dctvol_source_memory(&src, &m, file, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    dctvol_decoder_info(&dec, &info);
+    assert_int_equal(dctvol_decoder_set_idct(&dec, 7), DCTVOL_E_ARG);
+    for (mb = 0; mb < info.mb_total; mb++) {
+        assert_int_equal(dctvol_decoder_set_idct(&dec, DCTVOL_IDCT_ACCURATE), 0);
+        assert_int_equal(dctvol_decode_mb(&dec, mb, a, sizeof a), 0);
+        assert_int_equal(dctvol_decoder_set_idct(&dec, DCTVOL_IDCT_FAST), 0);
+        assert_int_equal(dctvol_decode_mb(&dec, mb, b, sizeof b), 0);
+        for (i = 0; i < DCTVOL_MB_VOXELS; i++) {
+            int d = abs((int)a[i] - (int)b[i]);
+            maxd = d > maxd ? d : maxd;
+        }
+        assert_int_equal(dctvol_mb_block_stats(&dec, mb, st, 64), 0);
+        assert_int_equal(st[0].lo, info.vmin);
+        assert_int_equal(st[0].hi, info.vmax);
+    }
+    fprintf(stderr, "  fast vs accurate IDCT on the 12-bit phantom: max |difference| %d\n", maxd);
+    assert_true(maxd <= 4);
+    free(file);
+    tvol_free(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -645,7 +685,7 @@ int main(void)
         cmocka_unit_test(test_extreme_alphabet),      cmocka_unit_test(test_random_access),
         cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
         cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
-        cmocka_unit_test(test_determinism_and_info),
+        cmocka_unit_test(test_determinism_and_info), cmocka_unit_test(test_fast_idct),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
