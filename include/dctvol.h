@@ -125,13 +125,14 @@ unsigned dctvol_version(void);
     X(DCTVOL_E_SCALE, -22, "quantization scale out of range")                            \
     X(DCTVOL_E_CANCELED, -23, "canceled by the progress callback")                       \
     X(DCTVOL_E_NOSPACE, -24, "output buffer too small")                                  \
-    X(DCTVOL_E_LIMIT, -25, "file exceeds a limit set by the caller")
+    X(DCTVOL_E_LIMIT, -25, "file exceeds a limit set by the caller")                    \
+    X(DCTVOL_E_TF, -26, "invalid transfer function")
 
 enum dctvol_error {
 #define DCTVOL__ENUM(name, value, text) name = value,
     DCTVOL_ERROR_LIST(DCTVOL__ENUM)
 #undef DCTVOL__ENUM
-    DCTVOL_E_LAST = -25
+    DCTVOL_E_LAST = -26
 };
 
 /* A static string naming the code (never NULL; "unknown error" if unknown). */
@@ -434,6 +435,18 @@ uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, ui
  * garbage; the decoder stays usable for other macro-blocks.
  */
 int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes);
+
+/* Per-block decisions of dctvol_decode_mb_ex. */
+#define DCTVOL_BLOCK_IDCT 0  /* inverse transform, as dctvol_decode_mb */
+#define DCTVOL_BLOCK_MEAN 1  /* fill with the block's mean (rounded, clamped): no IDCT */
+#define DCTVOL_BLOCK_NONE 2  /* leave the block's voxels in dst untouched */
+/* Called for each block b (raster order in the macro-block) with its
+ * transform-domain statistics, before its IDCT; returns a decision. */
+typedef unsigned (*dctvol_block_fn)(void *ctx, unsigned b, const dctvol_block_stats *st);
+
+/* dctvol_decode_mb with a decision per block (decide may be NULL: all IDCT). */
+int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes, dctvol_block_fn decide,
+                        void *ctx);
 
 /* Transform-domain statistics of the blocks of mb, in block raster order
  * within the macro-block (x fastest); n >= its block count. */

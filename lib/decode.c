@@ -583,10 +583,58 @@ static int put_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, un
     return 0;
 }
 
-int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes)
+static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, int64_t ss_ac,
+                        dctvol_block_stats *o);
+
+typedef struct ex_ctx {
+    out_ctx oc;
+    dctvol_block_fn decide;
+    void *ctx;
+} ex_ctx;
+
+/* Fill a block of the output with one value. */
+static void fill_block(dctvol_decoder *dec, void *dst, unsigned bx, unsigned by, unsigned bz, int32_t v)
+{
+    size_t base = ((size_t)(8 * bz) * DCTVOL_MB + 8 * by) * DCTVOL_MB + 8 * bx;
+    unsigned y, z, x;
+    for (z = 0; z < 8; z++)
+        for (y = 0; y < 8; y++) {
+            size_t o = base + (z * DCTVOL_MB + y) * DCTVOL_MB;
+            for (x = 0; x < 8; x++) {
+                if (dec->info.type == DCTVOL_U8)
+                    ((uint8_t *)dst)[o + x] = (uint8_t)v;
+                else if (dec->info.type == DCTVOL_U16)
+                    ((uint16_t *)dst)[o + x] = (uint16_t)v;
+                else
+                    ((int16_t *)dst)[o + x] = (int16_t)v;
+            }
+        }
+}
+
+static int ex_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                    unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    ex_ctx *x = (ex_ctx *)ctx;
+    dctvol_block_stats st;
+    unsigned act;
+    int64_t m;
+    block_stats(dec, nnz, last, ss_ac, &st);
+    act = x->decide(x->ctx, b, &st);
+    if (act == DCTVOL_BLOCK_NONE)
+        return 0;
+    if (act != DCTVOL_BLOCK_MEAN)
+        return put_block(dec, &x->oc, b, bx, by, bz, nnz, last, ss_ac);
+    m = st.mean_q8 >= 0 ? (st.mean_q8 + 128) / 256 : -((-(int64_t)st.mean_q8 + 127) / 256);
+    m = m < dec->info.vmin ? dec->info.vmin : m > dec->info.vmax ? dec->info.vmax : m;
+    fill_block(dec, x->oc.dst, bx, by, bz, (int32_t)m);
+    return 0;
+}
+
+int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes, dctvol_block_fn decide,
+                        void *ctx)
 {
     dctvol_mb_info mi;
-    out_ctx oc;
+    ex_ctx x;
     int r = ready(dec);
     if (r)
         return r;
@@ -594,8 +642,15 @@ int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_byt
         return DCTVOL_E_ARG;
     if (mb >= dec->info.mb_total)
         return DCTVOL_E_MB;
-    oc.dst = dst;
-    return decode_blocks(dec, mb, &mi, put_block, &oc);
+    x.oc.dst = dst;
+    x.decide = decide;
+    x.ctx = ctx;
+    return decode_blocks(dec, mb, &mi, decide ? ex_block : put_block, decide ? (void *)&x : (void *)&x.oc);
+}
+
+int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes)
+{
+    return dctvol_decode_mb_ex(dec, mb, dst, dst_bytes, NULL, NULL);
 }
 
 /* ---- statistics in the transform domain ---------------------------------------------------- */

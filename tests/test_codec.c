@@ -677,6 +677,63 @@ static void test_fast_idct(void **state)
     tvol_free(&t);
 }
 
+/* Per-block decisions: IDCT, mean fill, untouched. */
+static unsigned decide_by_index(void *ctx, unsigned b, const dctvol_block_stats *st)
+{
+    dctvol_block_stats *seen = (dctvol_block_stats *)ctx;
+    seen[b] = *st;
+    return b % 3;
+}
+
+static void test_decode_mb_ex(void **state)
+{
+    static dctvol_decoder dec;
+    static uint16_t full[DCTVOL_MB_VOXELS], ex[DCTVOL_MB_VOXELS];
+    dctvol_block_stats seen[64], ref[64];
+    tvol t;
+    uint8_t *file;
+    size_t size;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    uint32_t mb;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 70, 40, 35, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    dctvol_source_memory(&src, &m, file, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    dctvol_decoder_info(&dec, &info);
+    for (mb = 0; mb < info.mb_total; mb++) {
+        dctvol_mb_info mi;
+        unsigned b = 0, bx, by, bz, x, y, z;
+        assert_int_equal(dctvol_mb_info_get(&dec, mb, &mi), 0);
+        assert_int_equal(dctvol_decode_mb(&dec, mb, full, sizeof full), 0);
+        assert_int_equal(dctvol_mb_block_stats(&dec, mb, ref, 64), 0);
+        memset(ex, 0xA5, sizeof ex);
+        assert_int_equal(dctvol_decode_mb_ex(&dec, mb, ex, sizeof ex, decide_by_index, seen), 0);
+        for (bz = 0; bz < mi.size[2] / 8; bz++)
+            for (by = 0; by < mi.size[1] / 8; by++)
+                for (bx = 0; bx < mi.size[0] / 8; bx++, b++) {
+                    long mean = lround(ref[b].mean_q8 / 256.0);
+                    assert_memory_equal(&seen[b], &ref[b], sizeof ref[b]);
+                    mean = mean < info.vmin ? info.vmin : mean > info.vmax ? info.vmax : mean;
+                    for (z = 0; z < 8; z++)
+                        for (y = 0; y < 8; y++)
+                            for (x = 0; x < 8; x++) {
+                                size_t i = ((size_t)(8 * bz + z) * 32 + 8 * by + y) * 32 + 8 * bx + x;
+                                if (b % 3 == DCTVOL_BLOCK_IDCT)
+                                    assert_int_equal(ex[i], full[i]);
+                                else if (b % 3 == DCTVOL_BLOCK_MEAN)
+                                    assert_int_equal(ex[i], mean);
+                                else
+                                    assert_int_equal(ex[i], 0xA5A5);
+                            }
+                }
+    }
+    free(file);
+    tvol_free(&t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -686,6 +743,7 @@ int main(void)
         cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
         cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
         cmocka_unit_test(test_determinism_and_info), cmocka_unit_test(test_fast_idct),
+        cmocka_unit_test(test_decode_mb_ex),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
