@@ -208,9 +208,10 @@ int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info);
 int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile);
 int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile);
 
-/* The tile as 8-bit RGBA (not premultiplied: colour / alpha, alpha),
- * rows of stride bytes. MIP tiles give grey levels with alpha 255 where a
- * ray met the volume. */
+/* The tile as 8-bit RGBA, rows of stride bytes: the image composited over
+ * black (colour premultiplied) and its coverage as alpha. MIP tiles give
+ * grey levels with alpha 255 where a ray met the volume. docs/RENDER.md
+ * fixes every rule of the rendering. */
 int dctvol_render_finish(const dctvol_renderer *r, const dctvol_tile *tile, uint8_t *rgba8, size_t stride);
 
 /* Counters of the frame so far. */
