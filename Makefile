@@ -39,7 +39,7 @@ TOOL_BIN  := $(TOOL_SRC:examples/%.c=$(BUILD)/%)
 TOOL_UTIL := $(wildcard examples/tool_*.c)
 PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
 
-.PHONY: all lib tools test bench eval demo clean help check-heap
+.PHONY: all lib tools test bench eval bench-render eval-render demo clean help check-heap
 
 all: lib tools ## library and tools
 
@@ -94,6 +94,21 @@ $(BUILD)/bench: tests/bench.c $(BENCH_HDRS) $(LIB_A)
 $(BUILD)/eval: tests/eval.c $(BENCH_HDRS) $(LIB_A)
 	@mkdir -p $(dir $@)
 	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
+
+# Render benchmarks use the tools' transfer-function presets (examples/tool_tf.c).
+$(BUILD)/bench-render: tests/bench_render.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm -o $@
+
+$(BUILD)/eval-render: tests/eval_render.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm -o $@
+
+bench-render: $(BUILD)/bench-render ## render benchmarks: Tables VIII and X, paths (../shared/data)
+	$(BUILD)/bench-render $(DATA)
+
+eval-render: $(BUILD)/eval-render ## Fig. 13: PSNR of renders from compressed data, 64 views
+	$(BUILD)/eval-render $(DATA)
 
 bench: $(BUILD)/bench ## benchmarks (single thread) on ../shared/data
 	$(BUILD)/bench $(DATA)
