@@ -71,6 +71,7 @@ test: $(TEST_BIN) tools check-heap ## build and run every unit test
 	  echo "== $$t"; $$t || fail=1; \
 	done; \
 	echo "== tests/test_tools.sh"; BIN=$(BUILD) bash tests/test_tools.sh || fail=1; \
+	echo "== tests/test_render_tools.sh"; BIN=$(BUILD) bash tests/test_render_tools.sh || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"
 
@@ -116,12 +117,13 @@ bench: $(BUILD)/bench ## benchmarks (single thread) on ../shared/data
 eval: $(BUILD)/eval ## Table VII / Table V figures on ../shared/data (Markdown)
 	$(BUILD)/eval $(DATA)
 
-demo: tools ## compress a built-in phantom, write build/demo-slice.png
+demo: tools ## compress a built-in phantom, write build/demo-slice.png and render build/demo.png
 	$(BUILD)/dctvol-phantom-raw $(BUILD)/demo.raw --dims 128x128x96
 	$(BUILD)/dctvol-compress $(BUILD)/demo.raw $(BUILD)/demo.dcv --dims 128x128x96 --type u16 --bits 12 --scale 1
 	$(BUILD)/dctvol-info $(BUILD)/demo.dcv --summary
 	$(BUILD)/dctvol-slice $(BUILD)/demo.dcv $(BUILD)/demo-slice.png --axis z --index 48
-	@echo "demo: wrote $(BUILD)/demo-slice.png"
+	$(BUILD)/dctvol-render $(BUILD)/demo.dcv $(BUILD)/demo.png --preset phantom --view 30,20 --zoom 1.3 --size 512x512
+	@echo "demo: wrote $(BUILD)/demo-slice.png and $(BUILD)/demo.png"
 
 clean: ## remove build/
 	rm -rf $(BUILD)

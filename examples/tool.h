@@ -169,4 +169,69 @@ void tool_input_close(tool_input *in);
 int tool_png_write_gray8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, char *msg,
                          size_t msg_size);
 
+/* ---- PNG colour output and input, tool_render_png.c ---------------------------- */
+
+/*
+ * Write an 8-bit RGB (channels 3) or RGBA (channels 4) PNG of w x h pixels,
+ * rows top to bottom, each w * channels bytes. Returns 0, or -1 with a
+ * message in msg.
+ */
+int tool_png_write_rgb8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, unsigned channels,
+                        char *msg, size_t msg_size);
+
+/*
+ * Read a PNG of at most max_edge pixels per side as 8-bit RGBA (grey and
+ * palette images expanded, 16-bit samples scaled to 8 bits, a missing alpha
+ * channel filled with 255). *pix is malloc'd (w * h * 4 bytes; the caller
+ * frees it); *has_alpha tells whether the file had an alpha channel or a
+ * tRNS chunk. Returns 0, or -1 with a message in msg.
+ */
+int tool_png_read_rgba8(FILE *f, uint32_t max_edge, uint8_t **pix, uint32_t *w, uint32_t *h,
+                        int *has_alpha, char *msg, size_t msg_size);
+
+/* ---- transfer functions, tool_tf.c ------------------------------------------------ */
+
+struct dctvol_transfer;
+
+/*
+ * Parse a transfer-function text (len bytes, need not be NUL-terminated;
+ * any bytes may occur) into *tf, checked as dctvol_render_init checks it.
+ * Lines "keyword arguments", blanks and tabs between fields, '#' to the end
+ * of the line is a comment, CR LF accepted:
+ *
+ *     mode composite|mip          (default composite)
+ *     units value|fraction        value positions below are voxel values
+ *                                 (default) or fractions of [vmin, vmax];
+ *                                 must come before the first of them
+ *     alpha VALUE A               opacity A (0..1, per unit path length)
+ *     color VALUE R G B           colour, each 0..1 ("colour" too)
+ *     gradient on [FULL] | off    eq. 1 weighting, FULL = |grad| of full
+ *                                 weight per world unit (0: the library's
+ *                                 default); default off
+ *     shading on|off              Blinn-Phong (default on)
+ *     ambient X, diffuse X, specular X   0..16 (0.3, 0.7, 0.2)
+ *     shininess X                 0..1000 (16)
+ *     light X Y Z                 direction towards a light, view space
+ *                                 (x right, y up, z to the viewer), up to 4;
+ *                                 none: one light from the viewer
+ *     mip-window LO HI            values shown black..white in mip mode
+ *
+ * alpha and color points must increase in value, at most DCTVOL_TF_MAX of
+ * each; composite mode needs an alpha point; no color point means white.
+ * Single-valued keywords may appear once. Fractions become vmin + x (vmax -
+ * vmin) (FULL: x (vmax - vmin)). Returns 0, or -1 with "line N: what" in err
+ * (err may be NULL); *tf is written only on success.
+ */
+int tool_tf_parse_range(const char *text, size_t len, double vmin, double vmax,
+                        struct dctvol_transfer *tf, char *err, size_t errlen);
+/* tool_tf_parse_range over [0, 1]: fractions stay as written. */
+int tool_tf_parse(const char *text, size_t len, struct dctvol_transfer *tf, char *err,
+                  size_t errlen);
+
+/* The built-in presets: name, one-line description and their text in the
+ * format above, for k = 0, 1, ...; returns -1 past the last. */
+int tool_tf_preset_at(unsigned k, const char **name, const char **desc, const char **text);
+/* The text of the preset called name, or NULL. */
+const char *tool_tf_preset(const char *name);
+
 #endif /* DCTVOL_TOOL_H */

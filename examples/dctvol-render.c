@@ -1,0 +1,679 @@
+/*
+ * dctvol-render - volume rendering of a .dcv file straight from the
+ * compressed data, one 32^3 macro-block at a time (dctvol_render.h), or of
+ * the uncompressed original (a raw or NRRD volume) with the same ray
+ * caster, to an 8-bit PNG.
+ *
+ * The image is rendered tile by tile when --tile asks: for each tile the
+ * accumulation buffer (4 x uint16 per pixel, of the tile's size only) is
+ * cleared, every macro-block is rendered into it front to back, and it is
+ * finished straight into its rows of the 8-bit RGBA picture. The memory
+ * the renderer itself needs is the renderer and decoder states plus that
+ * tile buffer; --stats prints it.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "dctvol_render.h"
+#include "tool.h"
+
+#define TF_FILE_MAX (1u << 20)  /* largest --tf file */
+#define DEFAULT_SIZE 512
+
+static const unsigned char dcv_magic[8] = {0x89, 'D', 'C', 'V', '\r', '\n', 0x1a, '\n'};
+
+static void usage(void)
+{
+    const char *name, *desc;
+    unsigned k;
+
+    printf(
+        "usage: dctvol-render IN OUT.png [options]\n"
+        "\n"
+        "Renders IN, a .dcv file (straight from the compressed data, one macro-block at\n"
+        "a time) or an uncompressed volume, the \"original\": headerless little-endian\n"
+        "raw data with --dims and --type, or a NRRD file with raw little-endian data.\n"
+        "Parallel projection; writes an 8-bit RGB PNG (the picture over --background).\n"
+        "\n"
+        "Input (raw volumes only, except --spacing):\n"
+        "  --dims XxYxZ --type u8|u16|i16   size and voxel type of a raw volume\n"
+        "  --bits N            bits used, 1..8 or 1..16 (default: the type; 12 for CT\n"
+        "                      in u16)\n"
+        "  --spacing x,y,z     voxel spacing (default: the file's, else 1,1,1)\n"
+        "View:\n"
+        "  --view az,el[,roll] degrees (default 0,0,0: looking along +y, image up = +z;\n"
+        "                      azimuth turns about z, elevation tilts towards +z, roll\n"
+        "                      turns the image)\n"
+        "  --size WxH          image size, 1..%d each (default %dx%d)\n"
+        "  --zoom z            magnification, 0.001..1000 (1: the volume's bounding\n"
+        "                      sphere spans the smaller image side)\n"
+        "  --pan x,y           shift of the volume centre in pixels (x right, y down)\n"
+        "  --step s            sample spacing along rays, in units of the smallest voxel\n"
+        "                      spacing, 0.01..100 (default 0.5)\n"
+        "Classification:\n"
+        "  --preset NAME       built-in transfer function (default mip), see below\n"
+        "  --tf FILE           transfer function file, format below\n"
+        "  --print-preset NAME print the preset as a --tf file and exit\n",
+        DCTVOL_MAX_IMAGE, DEFAULT_SIZE, DEFAULT_SIZE);
+    printf(
+        "Renderer:\n"
+        "  --float | --fixed   floating-point (default) or integer-only ray segments\n"
+        "  --termination a     early ray termination opacity, 0 < a <= 1 (default\n"
+        "                      0.95; 1 = never)\n"
+        "  --dc-approx n,sd    fill 8^3 blocks whose last non-zero zigzag index is <= n\n"
+        "                      (0..511) and standard deviation <= sd with their mean\n"
+        "                      (paper, Section VIII.C; not exact)\n"
+        "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
+        "  --tile WxH          render tile by tile with an accumulation buffer of WxH\n"
+        "                      pixels only (the picture is the same)\n"
+        "Output:\n"
+        "  --background R,G,B  0..255 each (default 0,0,0)\n"
+        "  --alpha             write RGBA (coverage as alpha, colour not premultiplied)\n"
+        "                      instead of RGB over the background\n"
+        "  --stats             print \"key: value\" lines: time_ms, mb_total, mb_read,\n"
+        "                      mb_rendered, mb_skipped, mb_culled (macro-block counts\n"
+        "                      add up over the tiles), blocks_idct, blocks_dc,\n"
+        "                      blocks_skipped, samples, bytes_read, renderer_bytes,\n"
+        "                      decoder_bytes, tile_bytes and memory_bytes (their sum)\n"
+        "\n");
+    printf(
+        "Transfer function files: one \"keyword arguments\" a line, # starts a comment:\n"
+        "  mode composite|mip         compositing (default) or maximum intensity\n"
+        "  units value|fraction       positions below are voxel values (default) or\n"
+        "                             fractions of the type's value range [vmin, vmax];\n"
+        "                             before the first position\n"
+        "  alpha VALUE A              opacity point, A in 0..1 per unit path length\n"
+        "  color VALUE R G B          colour point, each 0..1 (default: white)\n"
+        "  gradient on [FULL] | off   opacity times min(1, |grad| / FULL) (FULL per world\n"
+        "                             unit; omitted or 0: (vmax - vmin) / 8); default off\n"
+        "  shading on|off             Blinn-Phong shading (default on)\n"
+        "  ambient X | diffuse X | specular X    0..16 (defaults 0.3, 0.7, 0.2)\n"
+        "  shininess X                0..1000 (default 16)\n"
+        "  light X Y Z                direction towards a light in view space (x right,\n"
+        "                             y up, z to the viewer), up to %d (default 0 0 1)\n"
+        "  mip-window LO HI           values shown black..white (default: value range)\n"
+        "Points are linear in between and constant beyond; values must increase, at\n"
+        "most %d alpha and %d color points; composite mode needs an alpha point.\n"
+        "\n"
+        "Presets. Their positions are fractions of the value range [vmin, vmax] of the\n"
+        "type and bit depth (0..4095 for 12-bit data, 0..255 for 8-bit, -2048..2047 for\n"
+        "12-bit i16), so they scale with the bit depth. The CT presets assume CT numbers\n"
+        "with air at the bottom; they were set on the 12-bit pelvis (Hounsfield-like,\n"
+        "water near 1000 = 0.244, bone 0.3..0.62) and the 8-bit CT head (soft tissue\n"
+        "0.31..0.34, bone 0.6..1) of ../shared/data: skin between air and fat\n"
+        "(0.08..0.2), bone from 0.33 (1351 at 12 bits, 84 at 8 bits). mri-brain is for\n"
+        "8-bit T1 MRI. --print-preset shows each as a --tf file:\n",
+        DCTVOL_MAX_LIGHTS, DCTVOL_TF_MAX, DCTVOL_TF_MAX);
+    for (k = 0; tool_tf_preset_at(k, &name, &desc, NULL) == 0; k++)
+        printf("  %-13s %s\n", name, desc);
+}
+
+typedef struct options {
+    const char *in_path, *out_path;
+    uint32_t dims[3];
+    unsigned type;
+    long bits;
+    float spacing[3];
+    dctvol_camera cam;
+    const char *preset, *tf_path;
+    dctvol_render_opts ro;
+    uint32_t tile_w, tile_h;
+    int stats, alpha_out;
+    unsigned bg[3];
+} options;
+
+/* ---- option values ------------------------------------------------------------------- */
+
+/* "a,b[,c...]": between nmin and nmax finite numbers in [lo, hi]. */
+static int parse_list(const char *s, unsigned nmin, unsigned nmax, double lo, double hi,
+                      double *out, unsigned *n)
+{
+    char buf[64];
+    unsigned k = 0;
+
+    for (;;) {
+        const char *comma = strchr(s, ',');
+        size_t len = comma ? (size_t)(comma - s) : strlen(s);
+        if (k == nmax || len == 0 || len >= sizeof buf)
+            return -1;
+        memcpy(buf, s, len);
+        buf[len] = '\0';
+        if (tool_parse_double(buf, lo, hi, &out[k]) != 0)
+            return -1;
+        k++;
+        if (comma == NULL)
+            break;
+        s = comma + 1;
+    }
+    if (k < nmin)
+        return -1;
+    *n = k;
+    return 0;
+}
+
+/* "WxH", each 1..max. */
+static int parse_wh(const char *s, long max, uint32_t *w, uint32_t *h)
+{
+    char buf[32];
+    const char *x = strpbrk(s, "xX");
+    size_t len;
+    long a, b;
+
+    if (x == NULL || (len = (size_t)(x - s)) == 0 || len >= sizeof buf)
+        return -1;
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    if (buf[0] == '-' || x[1] == '-' || tool_parse_long(buf, 1, max, &a) != 0 ||
+        tool_parse_long(x + 1, 1, max, &b) != 0)
+        return -1;
+    *w = (uint32_t)a;
+    *h = (uint32_t)b;
+    return 0;
+}
+
+static void parse_options(int argc, char **argv, options *o)
+{
+    const char *v;
+    double d[4];
+    unsigned n, k;
+    int i, have_path = 0;
+
+    o->in_path = argv[1];
+    o->out_path = argv[2];
+    o->cam.width = o->cam.height = DEFAULT_SIZE;
+    o->cam.zoom = 1;
+    for (i = 3; i < argc; i++) {
+        if (tool_opt(argc, argv, &i, "--dims", &v)) {
+            if (tool_parse_dims(v, o->dims) != 0)
+                tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
+                                 (unsigned long)DCTVOL_MAX_DIM, v);
+        } else if (tool_opt(argc, argv, &i, "--type", &v)) {
+            if (tool_parse_type(v, &o->type) != 0)
+                tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
+            if (tool_parse_long(v, 1, 16, &o->bits) != 0)
+                tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
+            if (tool_parse_spacing(v, o->spacing) != 0)
+                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                                 v);
+        } else if (tool_opt(argc, argv, &i, "--view", &v)) {
+            if (parse_list(v, 2, 3, -1e6, 1e6, d, &n) != 0)
+                tool_usage_error("--view", "expected az,el or az,el,roll in degrees, not \"%s\"",
+                                 v);
+            o->cam.azimuth = (float)d[0];
+            o->cam.elevation = (float)d[1];
+            o->cam.roll = n == 3 ? (float)d[2] : 0.0f;
+        } else if (tool_opt(argc, argv, &i, "--size", &v)) {
+            if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->cam.width, &o->cam.height) != 0)
+                tool_usage_error("--size", "expected WxH, each 1..%d, not \"%s\"",
+                                 DCTVOL_MAX_IMAGE, v);
+        } else if (tool_opt(argc, argv, &i, "--zoom", &v)) {
+            if (tool_parse_double(v, 0.001, 1000, &d[0]) != 0)
+                tool_usage_error("--zoom", "expected a number in 0.001..1000, not \"%s\"", v);
+            o->cam.zoom = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--pan", &v)) {
+            if (parse_list(v, 2, 2, -1e6, 1e6, d, &n) != 0)
+                tool_usage_error("--pan", "expected x,y in pixels, not \"%s\"", v);
+            o->cam.pan[0] = (float)d[0];
+            o->cam.pan[1] = (float)d[1];
+        } else if (tool_opt(argc, argv, &i, "--step", &v)) {
+            if (tool_parse_double(v, 0.01, 100, &d[0]) != 0)
+                tool_usage_error("--step", "expected a number in 0.01..100, not \"%s\"", v);
+            o->cam.step = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--preset", &v)) {
+            if (tool_tf_preset(v) == NULL)
+                tool_usage_error("--preset", "no preset \"%s\"", v);
+            o->preset = v;
+        } else if (tool_opt(argc, argv, &i, "--tf", &v)) {
+            o->tf_path = v;
+        } else if (tool_opt(argc, argv, &i, "--dc-approx", &v)) {
+            if (parse_list(v, 2, 2, 0, 1e6, d, &n) != 0 || d[0] > 511 || d[0] != floor(d[0]))
+                tool_usage_error("--dc-approx", "expected n,sd with n in 0..511 and sd >= 0, "
+                                                "not \"%s\"",
+                                 v);
+            o->ro.dc_approx = 1;
+            o->ro.dc_n = (unsigned)d[0];
+            o->ro.dc_sd = (float)d[1];
+        } else if (tool_opt(argc, argv, &i, "--termination", &v)) {
+            if (tool_parse_double(v, 0, 1, &d[0]) != 0 || !(d[0] > 0))
+                tool_usage_error("--termination", "expected an opacity 0 < a <= 1, not \"%s\"",
+                                 v);
+            o->ro.termination = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--tile", &v)) {
+            if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->tile_w, &o->tile_h) != 0)
+                tool_usage_error("--tile", "expected WxH, each 1..%d, not \"%s\"",
+                                 DCTVOL_MAX_IMAGE, v);
+        } else if (tool_opt(argc, argv, &i, "--background", &v)) {
+            if (parse_list(v, 3, 3, 0, 255, d, &n) != 0)
+                tool_usage_error("--background", "expected R,G,B, each 0..255, not \"%s\"", v);
+            for (k = 0; k < 3; k++) {
+                if (d[k] != floor(d[k]))
+                    tool_usage_error("--background", "expected integers 0..255, not \"%s\"", v);
+                o->bg[k] = (unsigned)d[k];
+            }
+        } else if (strcmp(argv[i], "--fixed") == 0 || strcmp(argv[i], "--float") == 0) {
+            unsigned path = strcmp(argv[i], "--fixed") == 0 ? DCTVOL_PATH_FIXED : DCTVOL_PATH_FLOAT;
+            if (have_path && path != o->ro.path)
+                tool_usage_error(argv[i], "cannot be combined with --%s",
+                                 path == DCTVOL_PATH_FIXED ? "float" : "fixed");
+            o->ro.path = path;
+            have_path = 1;
+        } else if (strcmp(argv[i], "--no-skip") == 0) {
+            o->ro.no_skip = 1;
+        } else if (strcmp(argv[i], "--alpha") == 0) {
+            o->alpha_out = 1;
+        } else if (strcmp(argv[i], "--stats") == 0) {
+            o->stats = 1;
+        } else {
+            tool_usage_error(argv[i], "unknown option");
+        }
+    }
+    if (o->preset != NULL && o->tf_path != NULL)
+        tool_usage_error("--tf", "cannot be combined with --preset");
+    if (o->preset == NULL && o->tf_path == NULL)
+        o->preset = "mip";
+}
+
+/* ---- input -------------------------------------------------------------------------- */
+
+typedef struct volume {
+    int is_dcv;
+    FILE *f;           /* the .dcv */
+    tool_input in;     /* the raw or NRRD volume */
+    int in_open;
+    dctvol_source src;
+    dctvol_raw_volume raw;
+    dctvol_info info;
+} volume;
+
+static dctvol_decoder dec;
+static dctvol_renderer rend;
+
+static void close_volume(volume *vol)
+{
+    if (vol->f != NULL)
+        fclose(vol->f);
+    vol->f = NULL;
+    if (vol->in_open)
+        tool_input_close(&vol->in);
+    vol->in_open = 0;
+}
+
+/* Open o->in_path as a .dcv (by its magic number) or as a raw/NRRD volume.
+ * Prints the error and returns -1 on failure. */
+static int open_volume(const options *o, volume *vol)
+{
+    const char *path = o->in_path;
+    unsigned char magic[8];
+    int err, k;
+
+    vol->f = fopen(path, "rb");
+    if (vol->f == NULL) {
+        tool_error(path, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    vol->is_dcv = fread(magic, 1, 8, vol->f) == 8 && memcmp(magic, dcv_magic, 8) == 0;
+    if (vol->is_dcv) {
+        if (o->dims[0] || o->type || o->bits) {
+            close_volume(vol);
+            tool_usage_error(path, "is a .dcv file: --dims, --type and --bits are for raw input");
+        }
+        if ((err = dctvol_source_file(&vol->src, vol->f)) != 0 ||
+            (err = dctvol_decoder_open(&dec, &vol->src, NULL)) != 0 ||
+            (err = dctvol_decoder_info(&dec, &vol->info)) != 0) {
+            tool_error_code(path, err);
+            return -1;
+        }
+        if (o->spacing[0] > 0)
+            memcpy(vol->info.spacing, o->spacing, sizeof vol->info.spacing);
+        return 0;
+    }
+    fclose(vol->f);
+    vol->f = NULL;
+
+    if (tool_input_probe(&vol->in, path) != 0)
+        return -1;
+    vol->in_open = 1;
+    if (vol->in.is_nrrd) {
+        if ((o->dims[0] && memcmp(o->dims, vol->in.dims, sizeof o->dims) != 0) ||
+            (o->type && o->type != vol->in.type)) {
+            tool_error(path, "--dims/--type disagree with the NRRD header (%lux%lux%lu %s)",
+                       (unsigned long)vol->in.dims[0], (unsigned long)vol->in.dims[1],
+                       (unsigned long)vol->in.dims[2], tool_type_name(vol->in.type));
+            return -1;
+        }
+        if (vol->in.gzip || (vol->in.big_endian && tool_type_bytes(vol->in.type) == 2)) {
+            tool_error(path, "only raw little-endian NRRD data can be rendered in place (this "
+                             "is %s); convert it or compress it with dctvol-compress",
+                       vol->in.gzip ? "gzip-encoded" : "big-endian");
+            return -1;
+        }
+    } else {
+        if (o->dims[0] == 0 || o->type == 0) {
+            close_volume(vol);
+            tool_usage_error(path, "is not a .dcv file: a raw input needs --dims and --type");
+        }
+        memcpy(vol->in.dims, o->dims, sizeof o->dims);
+        vol->in.type = o->type;
+    }
+    if ((unsigned long)o->bits > tool_type_bits(vol->in.type)) {
+        close_volume(vol);
+        tool_usage_error("--bits", "%ld is more than %s holds", o->bits,
+                         tool_type_name(vol->in.type));
+    }
+    if (tool_input_start(&vol->in) != 0)
+        return -1;
+    if ((err = dctvol_source_file(&vol->raw.src, vol->in.f)) != 0) {
+        tool_error_code(path, err);
+        return -1;
+    }
+    vol->raw.offset = vol->in.data_offset;
+    memcpy(vol->raw.dims, vol->in.dims, sizeof vol->raw.dims);
+    vol->raw.type = vol->in.type;
+    vol->raw.bits = o->bits ? (unsigned)o->bits : tool_type_bits(vol->in.type);
+    for (k = 0; k < 3; k++) {
+        float s = o->spacing[0] > 0 ? o->spacing[k] : vol->in.spacing[k];
+        vol->raw.spacing[k] = s > 0 ? s : 1.0f;
+    }
+    if ((err = dctvol_raw_info(&vol->raw, &vol->info)) != 0) {
+        tool_error_code(path, err);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- transfer function -------------------------------------------------------------- */
+
+/* The whole of a --tf file (at most TF_FILE_MAX bytes), malloc'd. */
+static char *read_text(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    char *buf;
+    size_t n;
+
+    if (f == NULL) {
+        tool_error(path, "cannot open: %s", strerror(errno));
+        return NULL;
+    }
+    buf = (char *)malloc(TF_FILE_MAX + 1);
+    if (buf == NULL) {
+        tool_error(path, "out of memory");
+        fclose(f);
+        return NULL;
+    }
+    n = fread(buf, 1, TF_FILE_MAX + 1, f);
+    if (ferror(f)) {
+        tool_error(path, "read error");
+        n = TF_FILE_MAX + 2;
+    } else if (n > TF_FILE_MAX) {
+        tool_error(path, "longer than %u bytes: not a transfer function file", TF_FILE_MAX);
+    }
+    fclose(f);
+    if (n > TF_FILE_MAX) {
+        free(buf);
+        return NULL;
+    }
+    *len = n;
+    return buf;
+}
+
+static int load_tf(const options *o, const dctvol_info *info, dctvol_transfer *tf)
+{
+    char msg[300];
+    const char *text;
+    char *buf = NULL;
+    size_t len;
+    int rc;
+
+    if (o->tf_path != NULL) {
+        if ((buf = read_text(o->tf_path, &len)) == NULL)
+            return -1;
+        text = buf;
+    } else {
+        text = tool_tf_preset(o->preset);
+        len = strlen(text);
+    }
+    rc = tool_tf_parse_range(text, len, info->vmin, info->vmax, tf, msg, sizeof msg);
+    if (rc != 0)
+        tool_error(o->tf_path ? o->tf_path : o->preset, "%s", msg);
+    free(buf);
+    return rc;
+}
+
+/* ---- rendering ------------------------------------------------------------------------ */
+
+typedef struct frame {
+    uint8_t *img;           /* width x height x 4, the finished picture */
+    uint16_t *acc;          /* tile_w x tile_h x 4 */
+    uint32_t tile_w, tile_h;
+    uint32_t tiles;
+    dctvol_render_stats st; /* of the whole frame, all tiles */
+    double ms;
+} frame;
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+/* Render every tile into fr->img: one frame (one init, so the counters add
+ * up over the tiles), each tile cleared, rendered and finished into its rows
+ * of the picture. Prints the error and returns -1 on failure. */
+static int render_frame(const options *o, volume *vol, const dctvol_transfer *tf, frame *fr)
+{
+    const uint32_t W = o->cam.width, H = o->cam.height;
+    const size_t img_stride = (size_t)W * 4;
+    dctvol_tile tile;
+    uint32_t x0, y0;
+    double t0 = now_ms();
+    int err;
+
+    err = dctvol_render_init(&rend, &vol->info, &o->cam, tf, &o->ro);
+    if (err != 0) {
+        if (err == DCTVOL_E_TF)
+            tool_error(o->tf_path ? o->tf_path : o->preset, "%s", dctvol_strerror(err));
+        else
+            tool_error(o->in_path, "the renderer rejects the view or the options (--size, "
+                                   "--zoom, --step, --view, --dc-approx): %s",
+                       dctvol_strerror(err));
+        return -1;
+    }
+    for (y0 = 0; y0 < H; y0 += fr->tile_h) {
+        for (x0 = 0; x0 < W; x0 += fr->tile_w) {
+            tile.x0 = x0;
+            tile.y0 = y0;
+            tile.width = W - x0 < fr->tile_w ? W - x0 : fr->tile_w;
+            tile.height = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
+            tile.stride = fr->tile_w;
+            tile.rgba = fr->acc;
+            if ((err = dctvol_tile_clear(&tile)) != 0) {
+                tool_error_code(o->in_path, err);
+                return -1;
+            }
+            err = vol->is_dcv ? dctvol_render(&rend, &dec, &tile)
+                              : dctvol_render_raw(&rend, &vol->raw, &tile);
+            if (err != 0) {
+                if (vol->is_dcv)
+                    tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
+                else
+                    tool_error_code(o->in_path, err);
+                return -1;
+            }
+            err = dctvol_render_finish(&rend, &tile,
+                                       fr->img + (size_t)y0 * img_stride + (size_t)x0 * 4,
+                                       img_stride);
+            if (err != 0) {
+                tool_error_code(o->in_path, err);
+                return -1;
+            }
+            fr->tiles++;
+        }
+    }
+    fr->ms = now_ms() - t0;
+    if ((err = dctvol_render_get_stats(&rend, &fr->st)) != 0) {
+        tool_error_code(o->in_path, err);
+        return -1;
+    }
+    return 0;
+}
+
+/* The finished RGBA (colour premultiplied, i.e. over black) as RGB over the
+ * background, or as RGBA with straight colour; in place, 3 or 4 channels. */
+static unsigned convert(const options *o, uint8_t *img, size_t npix)
+{
+    size_t p;
+    unsigned c;
+
+    if (o->alpha_out) {
+        for (p = 0; p < npix; p++) {
+            uint8_t *q = img + 4 * p;
+            unsigned a = q[3];
+            for (c = 0; c < 3; c++) {
+                unsigned v = a == 0 ? 0 : (q[c] * 255u + a / 2) / a;
+                q[c] = (uint8_t)(v > 255 ? 255 : v);
+            }
+        }
+        return 4;
+    }
+    for (p = 0; p < npix; p++) {
+        const uint8_t *q = img + 4 * p;
+        uint8_t *d = img + 3 * p;
+        unsigned a = q[3], rgb[3];
+        for (c = 0; c < 3; c++) {
+            unsigned v = q[c] + ((255u - a) * o->bg[c] + 127) / 255;
+            rgb[c] = v > 255 ? 255 : v;
+        }
+        for (c = 0; c < 3; c++)
+            d[c] = (uint8_t)rgb[c];
+    }
+    return 3;
+}
+
+static void print_stats(const options *o, const volume *vol, const frame *fr)
+{
+    size_t rbytes = sizeof(dctvol_renderer), dbytes = vol->is_dcv ? sizeof(dctvol_decoder) : 0;
+    size_t tbytes = (size_t)fr->tile_w * fr->tile_h * 4 * sizeof(uint16_t);
+
+    printf("input: %s\n", vol->is_dcv ? "dcv" : "raw");
+    printf("image: %lux%lu\n", (unsigned long)o->cam.width, (unsigned long)o->cam.height);
+    printf("tile: %lux%lu\n", (unsigned long)fr->tile_w, (unsigned long)fr->tile_h);
+    printf("tiles: %lu\n", (unsigned long)fr->tiles);
+    printf("path: %s\n", o->ro.path == DCTVOL_PATH_FIXED ? "fixed" : "float");
+    printf("time_ms: %.3f\n", fr->ms);
+    printf("mb_total: %lu\n", (unsigned long)fr->st.mb_total);
+    printf("mb_read: %lu\n", (unsigned long)fr->st.mb_rendered);
+    printf("mb_rendered: %lu\n", (unsigned long)fr->st.mb_rendered);
+    printf("mb_skipped: %lu\n", (unsigned long)fr->st.mb_skipped);
+    printf("mb_culled: %lu\n", (unsigned long)fr->st.mb_culled);
+    printf("blocks_idct: %llu\n", (unsigned long long)fr->st.blocks_idct);
+    printf("blocks_dc: %llu\n", (unsigned long long)fr->st.blocks_dc);
+    printf("blocks_skipped: %llu\n", (unsigned long long)fr->st.blocks_skipped);
+    printf("samples: %llu\n", (unsigned long long)fr->st.samples);
+    printf("bytes_read: %llu\n", (unsigned long long)fr->st.bytes_read);
+    printf("renderer_bytes: %lu\n", (unsigned long)rbytes);
+    printf("decoder_bytes: %lu\n", (unsigned long)dbytes);
+    printf("tile_bytes: %lu\n", (unsigned long)tbytes);
+    printf("memory_bytes: %lu\n", (unsigned long)(rbytes + dbytes + tbytes));
+}
+
+static int print_preset(int argc, char **argv)
+{
+    const char *v, *text;
+    int i;
+
+    for (i = 1; i < argc; i++) {
+        if (tool_opt(argc, argv, &i, "--print-preset", &v)) {
+            if ((text = tool_tf_preset(v)) == NULL)
+                tool_usage_error("--print-preset", "no preset \"%s\"", v);
+            fputs(text, stdout);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static options o;
+    static volume vol;
+    static frame fr;
+    dctvol_transfer tf;
+    char msg[200];
+    size_t npix;
+    unsigned channels;
+    tool_out out;
+
+    tool_set_name(argv[0]);
+    if (tool_wants_help(argc, argv)) {
+        usage();
+        return 0;
+    }
+    if (print_preset(argc, argv))
+        return fflush(stdout) == 0 ? 0 : TOOL_EXIT_FAIL;
+    if (argc < 3 || argv[1][0] == '-' || argv[2][0] == '-')
+        tool_usage_error(NULL, "needs an input and an output file");
+    parse_options(argc, argv, &o);
+
+    if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol.info, &tf) != 0)
+        goto fail;
+
+    /* Check the view before allocating anything (render_frame starts again). */
+    if (dctvol_render_init(&rend, &vol.info, &o.cam, &tf, &o.ro) != 0) {
+        tool_error(o.in_path, "the renderer rejects the view or the options (--size, --zoom, "
+                              "--step, --view, --dc-approx)");
+        goto fail;
+    }
+    fr.tile_w = o.tile_w ? (o.tile_w < o.cam.width ? o.tile_w : o.cam.width) : o.cam.width;
+    fr.tile_h = o.tile_h ? (o.tile_h < o.cam.height ? o.tile_h : o.cam.height) : o.cam.height;
+    npix = (size_t)o.cam.width * o.cam.height;
+    if ((uint64_t)npix * 4 > SIZE_MAX / 2 ||
+        (fr.img = (uint8_t *)malloc(npix * 4)) == NULL ||
+        (fr.acc = (uint16_t *)malloc((size_t)fr.tile_w * fr.tile_h * 4 * sizeof(uint16_t))) ==
+            NULL) {
+        tool_error(o.out_path, "out of memory for a %lux%lu picture", (unsigned long)o.cam.width,
+                   (unsigned long)o.cam.height);
+        goto fail;
+    }
+
+    if (tool_out_open(&out, o.out_path) != 0)
+        goto fail;
+    if (render_frame(&o, &vol, &tf, &fr) != 0) {
+        tool_out_abort(&out);
+        goto fail;
+    }
+    channels = convert(&o, fr.img, npix);
+    if (tool_png_write_rgb8(out.f, fr.img, o.cam.width, o.cam.height, channels, msg,
+                            sizeof msg) != 0) {
+        tool_error(o.out_path, "%s", msg);
+        tool_out_abort(&out);
+        goto fail;
+    }
+    if (tool_out_commit(&out) != 0)
+        goto fail;
+    if (o.stats) {
+        print_stats(&o, &vol, &fr);
+        if (fflush(stdout) != 0) {
+            tool_error(NULL, "cannot write the statistics");
+            goto fail;
+        }
+    }
+    free(fr.img);
+    free(fr.acc);
+    close_volume(&vol);
+    return 0;
+
+fail:
+    free(fr.img);
+    free(fr.acc);
+    close_volume(&vol);
+    return TOOL_EXIT_FAIL;
+}

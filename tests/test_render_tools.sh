@@ -1,0 +1,361 @@
+#!/usr/bin/env bash
+# tests/test_render_tools.sh - end-to-end test of dctvol-render and
+# dctvol-compare.
+#
+# Run from the repository root after `make tools`:   bash tests/test_render_tools.sh
+# BIN=dir selects another directory of tool binaries (default build).
+# Makes its volumes itself (the built-in phantom), renders the .dcv and its
+# raw original with every preset and both ray-segment paths, checks that
+# tiled rendering, exact skipping and a --tf copy of a preset give identical
+# pictures, that the compressed rendering is close to the original, the
+# --stats keys, --tf parsing (errors name the line), and that every failure
+# gives a non-zero exit, one line on stderr naming the tool and no output
+# file. Prints "N passed, M failed" and exits non-zero when anything failed.
+set -eu
+
+BIN=${BIN:-build}
+for t in phantom-raw compress render compare slice; do
+    if [ ! -x "$BIN/dctvol-$t" ]; then
+        echo "test_render_tools.sh: $BIN/dctvol-$t missing (run make tools first)" >&2
+        exit 2
+    fi
+done
+W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-render.XXXXXX")
+trap 'rm -rf "$W"' EXIT
+pass=0
+fail=0
+
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() {
+    fail=$((fail + 1))
+    echo "FAIL $1"
+    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
+}
+
+# run NAME CMD...: the command must succeed.
+run() {
+    local name=$1
+    shift
+    if "$@" >"$W/out" 2>"$W/err"; then ok "$name"; else bad "$name (exit $?)"; fi
+}
+
+# must_fail NAME TOOL PATTERN OUTPUT CMD...: non-zero exit, exactly one line on
+# stderr starting "dctvol-TOOL: " and matching PATTERN (grep -E), and OUTPUT
+# (if not "-") absent along with any temporary ".OUTPUT.*" beside it.
+must_fail() {
+    local name=$1 tool=$2 pattern=$3 output=$4 rc=0
+    shift 4
+    if [ "$output" != - ]; then rm -f "$output"; fi
+    "$@" >"$W/out" 2>"$W/err" || rc=$?
+    if [ "$rc" -eq 0 ]; then bad "$name: exit status 0"; return; fi
+    if [ "$(wc -l <"$W/err")" -ne 1 ]; then bad "$name: stderr is not one line"; return; fi
+    if ! grep -q "^dctvol-$tool: " "$W/err"; then bad "$name: message format"; return; fi
+    if ! grep -Eq -- "$pattern" "$W/err"; then bad "$name: message lacks /$pattern/"; return; fi
+    if [ "$output" != - ]; then
+        if [ -e "$output" ]; then bad "$name: $output left behind"; return; fi
+        for tmp in "$(dirname "$output")/.$(basename "$output")".*; do
+            if [ -e "$tmp" ]; then bad "$name: temporary file $tmp left behind"; return; fi
+        done
+    fi
+    ok "$name"
+}
+
+# key FILE KEY: the value of "KEY: value" in FILE.
+key() { sed -n "s/^$2: //p" "$1" | head -n 1; }
+
+# ge A B: A >= B as numbers ("inf" is the largest).
+ge() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "inf") exit 0; exit !(a + 0 >= b + 0) }'; }
+
+png_sig() { [ "$(od -An -tx1 -N8 "$1" | tr -d ' \n')" = 89504e470d0a1a0a ]; }
+
+# same NAME A.png B.png: dctvol-compare must say psnr_db: inf.
+same() {
+    if "$P-compare" "$2" "$3" >"$W/cmp" 2>"$W/err" && [ "$(tail -n 1 "$W/cmp")" = "psnr_db: inf" ]; then
+        ok "$1"
+    else
+        cp "$W/cmp" "$W/err" 2>/dev/null || true
+        bad "$1"
+    fi
+}
+
+# close NAME A.png B.png DB: PSNR of the two at least DB (and printed).
+close() {
+    if "$P-compare" "$2" "$3" >"$W/cmp" 2>"$W/err"; then
+        local db
+        db=$(key "$W/cmp" psnr_db)
+        if ge "$db" "$4"; then ok "$1 ($db dB)"; else bad "$1: $db dB < $4 dB"; fi
+    else
+        bad "$1: compare failed"
+    fi
+}
+
+P="$BIN/dctvol"
+D=64x48x40 # a 3x2x2 grid of macro-blocks, the last ones shrunk
+RAW="--dims $D --type u16 --bits 12"
+S=96x80
+
+# ---- inputs ---------------------------------------------------------------------
+"$P-phantom-raw" "$W/p.raw" --dims $D
+"$P-compress" "$W/p.raw" "$W/p.dcv" $RAW --scale 0.5 --quiet
+
+# ---- help ---------------------------------------------------------------------------
+for t in render compare; do
+    if "$P-$t" --help >"$W/out" 2>"$W/err" && grep -q "^usage: dctvol-$t" "$W/out"; then
+        ok "$t --help"
+    else
+        bad "$t --help"
+    fi
+done
+if "$P-render" --help | grep -q "fraction"; then ok "render --help documents the preset units"; else bad "render --help: preset units"; fi
+
+# ---- every preset, compressed and original, both paths --------------------------------
+presets="ct-bone ct-skin ct-bone-skin mri-brain mip phantom"
+for pr in $presets; do
+    for path in float fixed; do
+        if "$P-render" "$W/p.dcv" "$W/$pr-$path.png" --preset $pr --$path --size $S --view 30,20 \
+            >"$W/out" 2>"$W/err" && png_sig "$W/$pr-$path.png"; then
+            ok "render .dcv --preset $pr --$path"
+        else
+            bad "render .dcv --preset $pr --$path"
+        fi
+        if "$P-render" "$W/p.raw" "$W/$pr-$path-raw.png" $RAW --preset $pr --$path --size $S \
+            --view 30,20 >"$W/out" 2>"$W/err" && png_sig "$W/$pr-$path-raw.png"; then
+            ok "render raw --preset $pr --$path"
+        else
+            bad "render raw --preset $pr --$path"
+        fi
+    done
+done
+# The phantom at s = 0.5 is close to its original; the fixed path close to the float one.
+close "phantom: .dcv vs original" "$W/phantom-float.png" "$W/phantom-float-raw.png" 25
+close "mip: .dcv vs original" "$W/mip-float.png" "$W/mip-float-raw.png" 30
+close "ct-bone-skin: .dcv vs original" "$W/ct-bone-skin-float.png" "$W/ct-bone-skin-float-raw.png" 25
+for pr in phantom mip ct-bone-skin; do
+    close "$pr: --fixed vs --float" "$W/$pr-fixed.png" "$W/$pr-float.png" 30
+done
+if "$P-compare" "$W/phantom-float.png" "$W/mip-float.png" >"$W/cmp" 2>"$W/err" &&
+    ! ge "$(key "$W/cmp" psnr_db)" 40; then
+    ok "different presets give different pictures"
+else
+    bad "phantom and mip pictures alike"
+fi
+
+# ---- tiles: the same picture with a 64x48 accumulation buffer ---------------------------
+for spec in "dcv phantom float" "dcv phantom fixed" "raw phantom float" "dcv mip float" \
+    "raw ct-bone-skin fixed"; do
+    read -r src pr path <<<"$spec"
+    if [ "$src" = dcv ]; then in="$W/p.dcv" extra=""; else in="$W/p.raw" extra=$RAW; fi
+    "$P-render" "$in" "$W/full.png" $extra --preset $pr --$path --size 160x120 --view 40,25,10 2>"$W/err" || true
+    "$P-render" "$in" "$W/tiled.png" $extra --preset $pr --$path --size 160x120 --view 40,25,10 \
+        --tile 64x48 2>"$W/err" || true
+    same "--tile 64x48 = whole image ($src $pr --$path)" "$W/full.png" "$W/tiled.png"
+done
+run "--tile larger than the image" "$P-render" "$W/p.dcv" "$W/t.png" --preset phantom --size $S --tile 1000x1000
+"$P-render" "$W/p.dcv" "$W/v0.png" --preset phantom --size $S
+same "--tile larger than the image = whole image" "$W/t.png" "$W/v0.png"
+"$P-render" "$W/p.dcv" "$W/t1.png" --preset phantom --size 37x23 --tile 1x1
+"$P-render" "$W/p.dcv" "$W/t2.png" --preset phantom --size 37x23
+same "--tile 1x1 = whole image" "$W/t1.png" "$W/t2.png"
+
+# ---- exact skipping, options ---------------------------------------------------------------
+for pr in phantom ct-bone-skin ct-bone; do
+    "$P-render" "$W/p.dcv" "$W/skip.png" --preset $pr --size $S --view 30,20 --stats >"$W/s1" 2>"$W/err" || true
+    "$P-render" "$W/p.dcv" "$W/noskip.png" --preset $pr --size $S --view 30,20 --no-skip --stats >"$W/s2" 2>"$W/err" || true
+    same "--no-skip = skipping ($pr)" "$W/skip.png" "$W/noskip.png"
+    if [ "$(key "$W/s2" mb_skipped)" = 0 ] && [ "$(key "$W/s2" blocks_skipped)" = 0 ]; then
+        ok "--no-skip skips nothing ($pr)"
+    else
+        bad "--no-skip: mb_skipped $(key "$W/s2" mb_skipped), blocks_skipped $(key "$W/s2" blocks_skipped)"
+    fi
+done
+run "--dc-approx 0,2" "$P-render" "$W/p.dcv" "$W/dc.png" --preset phantom --size $S --view 30,20 --dc-approx 0,2 --stats
+if ge "$(key "$W/out" blocks_dc)" 1; then ok "--dc-approx approximates blocks ($(key "$W/out" blocks_dc))"; else bad "--dc-approx: blocks_dc $(key "$W/out" blocks_dc)"; fi
+close "--dc-approx 0,2 vs exact" "$W/dc.png" "$W/phantom-float.png" 20
+run "--termination 1" "$P-render" "$W/p.dcv" "$W/term.png" --preset phantom --size $S --view 30,20 --termination 1
+close "--termination 1 vs 0.95" "$W/term.png" "$W/phantom-float.png" 25
+run "view, zoom, pan, step" "$P-render" "$W/p.dcv" "$W/v.png" --preset ct-skin --size 120x90 --view -30,45,15 --zoom 1.5 --pan 10,-5 --step 0.7
+run "--spacing 1,1,2" "$P-render" "$W/p.dcv" "$W/sp.png" --preset phantom --size $S --view 30,20 --spacing 1,1,2
+if "$P-compare" "$W/sp.png" "$W/phantom-float.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
+    ok "--spacing changes the picture"
+else
+    bad "--spacing ignored"
+fi
+run "--background 255,255,255" "$P-render" "$W/p.dcv" "$W/bg.png" --preset phantom --size $S --view 30,20 --background 255,255,255
+if "$P-compare" "$W/bg.png" "$W/phantom-float.png" >"$W/cmp" && [ "$(key "$W/cmp" max_abs_diff)" = 255 ]; then
+    ok "--background fills the empty pixels"
+else
+    bad "--background"
+fi
+run "--alpha writes RGBA" "$P-render" "$W/p.dcv" "$W/a.png" --preset phantom --size $S --view 30,20 --alpha
+if [ "$(od -An -tu1 -j25 -N1 "$W/a.png" | tr -d ' ')" = 6 ]; then ok "--alpha: PNG colour type 6"; else bad "--alpha: PNG colour type"; fi
+if [ "$(od -An -tu1 -j25 -N1 "$W/v0.png" | tr -d ' ')" = 2 ]; then ok "default: PNG colour type 2 (RGB)"; else bad "default: PNG colour type"; fi
+
+# Other types: u8 and i16 phantoms, compressed and original.
+for spec in "u8 8" "i16 12"; do
+    read -r ty bi <<<"$spec"
+    "$P-phantom-raw" "$W/q.raw" --dims 40x40x33 --type $ty --bits $bi
+    "$P-compress" "$W/q.raw" "$W/q.dcv" --dims 40x40x33 --type $ty --bits $bi --scale 0.25 --quiet
+    run "$ty/$bi .dcv" "$P-render" "$W/q.dcv" "$W/q1.png" --preset phantom --size 64x64 --view 20,30
+    run "$ty/$bi raw" "$P-render" "$W/q.raw" "$W/q2.png" --dims 40x40x33 --type $ty --bits $bi --preset phantom --size 64x64 --view 20,30
+    close "$ty/$bi: .dcv vs original" "$W/q1.png" "$W/q2.png" 20
+done
+
+# NRRD with raw little-endian data is the same original.
+{ printf 'NRRD0004\ntype: unsigned short\ndimension: 3\nsizes: 64 48 40\nencoding: raw\nendian: little\n\n'
+  cat "$W/p.raw"; } >"$W/p.nrrd"
+run "NRRD input" "$P-render" "$W/p.nrrd" "$W/n.png" --bits 12 --preset phantom --size $S --view 30,20
+same "NRRD input = raw input" "$W/n.png" "$W/phantom-float-raw.png"
+
+# ---- --stats ------------------------------------------------------------------------------------
+run "--stats" "$P-render" "$W/p.dcv" "$W/st.png" --preset ct-bone-skin --size $S --view 30,20 --tile 50x50 --stats
+missing=""
+for k in time_ms mb_total mb_read mb_rendered mb_skipped mb_culled blocks_idct blocks_dc blocks_skipped \
+    samples bytes_read renderer_bytes decoder_bytes tile_bytes memory_bytes; do
+    if ! grep -Eq "^$k: [0-9.]+$" "$W/out"; then missing="$missing $k"; fi
+done
+if [ -z "$missing" ]; then ok "--stats keys"; else bad "--stats lacks:$missing"; fi
+if [ "$(key "$W/out" tile_bytes)" = $((50 * 50 * 8)) ] && [ "$(key "$W/out" mb_total)" = 12 ] &&
+    [ "$(key "$W/out" tiles)" = 4 ]; then
+    ok "--stats: tile buffer 50x50x8 bytes, 12 macro-blocks, 4 tiles"
+else
+    bad "--stats: tile_bytes $(key "$W/out" tile_bytes), mb_total $(key "$W/out" mb_total), tiles $(key "$W/out" tiles)"
+fi
+if [ "$(key "$W/out" memory_bytes)" = $(($(key "$W/out" renderer_bytes) + $(key "$W/out" decoder_bytes) + $(key "$W/out" tile_bytes))) ]; then
+    ok "--stats: memory_bytes is the sum"
+else
+    bad "--stats: memory_bytes"
+fi
+if ge "$(key "$W/out" samples)" 1 && ge "$(key "$W/out" bytes_read)" 1 && ge "$(key "$W/out" mb_rendered)" 1; then
+    ok "--stats: samples, bytes read and macro-blocks rendered counted"
+else
+    bad "--stats: nothing counted"
+fi
+run "--stats of the original" "$P-render" "$W/p.raw" "$W/st.png" $RAW --preset mip --size $S --stats
+if [ "$(key "$W/out" decoder_bytes)" = 0 ] && [ "$(key "$W/out" input)" = raw ]; then ok "--stats: no decoder for the original"; else bad "--stats: raw decoder_bytes"; fi
+
+# ---- --tf files -------------------------------------------------------------------------------
+for pr in $presets; do
+    "$P-render" --print-preset $pr >"$W/$pr.tf"
+    "$P-render" "$W/p.dcv" "$W/tf.png" --tf "$W/$pr.tf" --size $S --view 30,20 2>"$W/err" || true
+    same "--tf copy of --preset $pr" "$W/tf.png" "$W/$pr-float.png"
+done
+cat >"$W/good.tf" <<'EOF'
+# a transfer function in voxel values (12-bit phantom: skull 4095, brain 819)
+mode composite
+
+alpha 1000  0      # below: transparent
+alpha 1100  0.7
+alpha 1400  0.7
+alpha 1500  0
+alpha 3500  0
+alpha 3900  0.1
+color 1000 1 0.5 0.2
+colour 3900 0.6 0.8 1
+gradient on 200
+shading on
+ambient 0.2
+diffuse 0.6
+specular 0.4
+shininess 30
+light 0 0 1
+light -1 1 1
+EOF
+printf 'alpha 1000 0\r\nalpha 1100 0.7\r\n' >"$W/crlf.tf"
+run "--tf good file" "$P-render" "$W/p.dcv" "$W/tf1.png" --tf "$W/good.tf" --size $S --view 30,20
+run "--tf CRLF file" "$P-render" "$W/p.dcv" "$W/tf2.png" --tf "$W/crlf.tf" --size $S
+printf 'mode mip\nmip-window 500 3000\n' >"$W/mip.tf"
+run "--tf mip with window" "$P-render" "$W/p.dcv" "$W/tf3.png" --tf "$W/mip.tf" --size $S --view 30,20
+if "$P-compare" "$W/tf3.png" "$W/mip-float.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
+    ok "mip-window changes the picture"
+else
+    bad "mip-window ignored"
+fi
+
+# bad_tf NAME LINE PATTERN TEXT: --tf with TEXT fails naming line LINE.
+bad_tf() {
+    printf '%b' "$4" >"$W/bad.tf"
+    must_fail "--tf: $1" render "bad.tf: line $2: .*$3" "$W/e.png" \
+        "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/bad.tf" --size $S
+}
+bad_tf "bad number" 3 "expected a number" 'alpha 0 0\n# comment\nalpha 1x 1\n'
+bad_tf "opacity over 1" 2 "outside 0..1" 'alpha 0 0\nalpha 10 1.5\n'
+bad_tf "values not increasing" 4 "must increase" 'alpha 0 0\n\nalpha 10 1\nalpha 10 0\n'
+bad_tf "unknown keyword" 2 "unknown keyword \"opacity\"" 'alpha 0 0\nopacity 1 1\n'
+bad_tf "missing field" 1 "color takes VALUE R G B" 'color 0 1 1\nalpha 0 1\n'
+bad_tf "no alpha point" 3 "no alpha point" '# nothing\nshading off\n'
+bad_tf "duplicate keyword" 3 "given twice \\(first on line 1\\)" 'shading on\nalpha 0 1\nshading off\n'
+bad_tf "units after a value" 2 "units must come before" 'alpha 0 1\nunits fraction\n'
+bad_tf "control byte" 2 "unexpected byte 0x00" 'alpha 0 1\nalpha 5\0 1\n'
+bad_tf "nan" 1 "expected a number" 'alpha nan 1\n'
+bad_tf "hex number" 1 "expected a number" 'alpha 0x10 1\n'
+bad_tf "zero light" 2 "must not be zero" 'alpha 0 1\nlight 0 0 0\n'
+bad_tf "five lights" 6 "more than 4 light" 'alpha 0 1\nlight 0 0 1\nlight 0 0 1\nlight 0 0 1\nlight 0 0 1\nlight 0 0 1\n'
+bad_tf "33 alpha points" 33 "more than 32 alpha" "$(for i in $(seq 1 33); do printf 'alpha %d 0.5\\n' "$i"; done)"
+bad_tf "empty mip window" 2 "LO must be below HI" 'mode mip\nmip-window 7 7\n'
+bad_tf "mode" 1 "composite or mip" 'mode xray\n'
+head -c 2000000 /dev/zero >"$W/big.tf"
+must_fail "--tf: file too large" render "big.tf: longer than" "$W/e.png" \
+    "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/big.tf"
+must_fail "--tf: missing file" render "nothing.tf: cannot open" "$W/e.png" \
+    "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/nothing.tf"
+
+# ---- errors -----------------------------------------------------------------------------------
+must_fail "missing input" render "nothing.dcv: cannot open" "$W/e.png" \
+    "$P-render" "$W/nothing.dcv" "$W/e.png"
+must_fail "bad --view" render "--view" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --view 30
+must_fail "bad --view (text)" render "--view" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --view 30,north
+must_fail "bad --view (4 angles)" render "--view" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --view 1,2,3,4
+must_fail "--size 0x0" render "--size" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --size 0x0
+must_fail "--size 100x" render "--size" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --size 100x
+must_fail "--size too large" render "--size" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --size 16385x10
+must_fail "--tile 0x8" render "--tile" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --tile 0x8
+must_fail "--zoom 0" render "--zoom" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --zoom 0
+must_fail "--step -1" render "--step" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --step -1
+must_fail "--termination 0" render "--termination" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --termination 0
+must_fail "--dc-approx 1" render "--dc-approx" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dc-approx 1
+must_fail "--dc-approx 600,1" render "--dc-approx" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dc-approx 600,1
+must_fail "unknown preset" render "no preset \"bone\"" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --preset bone
+must_fail "--preset and --tf" render "--tf" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --preset mip --tf "$W/good.tf"
+must_fail "--fixed and --float" render "--float" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --fixed --float
+must_fail "unknown option" render "--frobnicate" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --frobnicate
+must_fail "raw without --dims" render "needs --dims and --type" "$W/e.png" "$P-render" "$W/p.raw" "$W/e.png"
+must_fail "raw of the wrong size" render "is 245760 bytes, .* needs 251904" "$W/e.png" \
+    "$P-render" "$W/p.raw" "$W/e.png" --dims 64x48x41 --type u16
+must_fail "--dims with a .dcv" render "is a .dcv file" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dims $D
+must_fail "--bits over the type" render "--bits" "$W/e.png" "$P-render" "$W/p.raw" "$W/e.png" --dims $D --type u8 --bits 12
+{ printf 'NRRD0004\ntype: unsigned short\ndimension: 3\nsizes: 64 48 40\nencoding: gzip\n\n'
+  gzip -c "$W/p.raw"; } >"$W/g.nrrd"
+must_fail "gzip NRRD" render "g.nrrd: only raw little-endian" "$W/e.png" "$P-render" "$W/g.nrrd" "$W/e.png"
+must_fail "output directory missing" render "cannot create" - \
+    "$P-render" "$W/p.dcv" "$W/no/such/dir/e.png"
+size=$(wc -c <"$W/p.dcv")
+head -c $((size / 2)) "$W/p.dcv" >"$W/trunc.dcv"
+must_fail "truncated .dcv" render "trunc.dcv: " "$W/e.png" "$P-render" "$W/trunc.dcv" "$W/e.png" --preset phantom
+echo keep >"$W/keep.png"
+"$P-render" "$W/trunc.dcv" "$W/keep.png" 2>/dev/null || true
+if [ "$(cat "$W/keep.png")" = keep ]; then ok "failed run keeps the old output"; else bad "failed run clobbered the old output"; fi
+
+# ---- dctvol-compare -------------------------------------------------------------------------
+run "compare: identical" "$P-compare" "$W/v0.png" "$W/v0.png"
+if [ "$(tail -n 1 "$W/out")" = "psnr_db: inf" ] && [ "$(key "$W/out" pixels_differing)" = 0 ]; then
+    ok "compare: identical gives psnr_db: inf, last"
+else
+    bad "compare: identical"
+fi
+run "compare: different" "$P-compare" "$W/phantom-float.png" "$W/mip-float.png"
+if tail -n 1 "$W/out" | grep -Eq '^psnr_db: [0-9]+\.[0-9][0-9]$'; then ok "compare: psnr_db last, in dB"; else bad "compare: last line"; fi
+"$P-slice" "$W/p.dcv" "$W/grey.png" --axis z --index 20
+run "compare: grey PNGs" "$P-compare" "$W/grey.png" "$W/grey.png"
+run "compare: RGBA PNGs" "$P-compare" "$W/a.png" "$W/a.png"
+must_fail "compare: --min-psnr not met" compare "below --min-psnr" - \
+    "$P-compare" "$W/phantom-float.png" "$W/mip-float.png" --min-psnr 60
+must_fail "compare: size mismatch" compare "is 64x48, but .* is 96x80" - \
+    "$P-compare" "$W/v0.png" "$W/grey.png"
+must_fail "compare: not a PNG" compare "p.dcv: not a PNG" - "$P-compare" "$W/v0.png" "$W/p.dcv"
+must_fail "compare: missing file" compare "nothing.png: cannot open" - "$P-compare" "$W/nothing.png" "$W/v0.png"
+head -c 100 "$W/v0.png" >"$W/cut.png"
+must_fail "compare: truncated PNG" compare "cut.png: PNG" - "$P-compare" "$W/v0.png" "$W/cut.png"
+must_fail "compare: one file" compare "two PNG" - "$P-compare" "$W/v0.png"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
