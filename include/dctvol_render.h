@@ -132,38 +132,107 @@ typedef struct dctvol_render_stats {
     uint64_t bytes_read;      /* from the source */
 } dctvol_render_stats;
 
-/* Renderer state: private fields, here so that it has a fixed size. */
+/*
+ * Renderer state: private fields, here so that it has a fixed size (about
+ * 180 KiB; see DCTVOL_RENDERER_WORK). Nothing in it points anywhere, so it may
+ * be copied. lib/render_internal.h describes the fields.
+ */
+#define DCTVOL__MAPSEG (DCTVOL_TF_MAX + 1) /* segments of a map: below, between, above */
+#define DCTVOL__BUCKETS 256                /* value buckets of a map's segment look-up */
+
+/* A piecewise-linear map of up to 4 channels over voxel values (value - vmin). */
+typedef struct dctvol__map {
+    unsigned nseg, nch, bshift;
+    int32_t start[DCTVOL__MAPSEG + 1];      /* first value of segment j; start[nseg] = INT32_MAX */
+    float fx[DCTVOL__MAPSEG];               /* float: y = fy + (u - fx) fs */
+    float fy[DCTVOL__MAPSEG][3], fs[DCTVOL__MAPSEG][3];
+    int64_t iy[DCTVOL__MAPSEG][3];          /* fixed: y = iy + (u - start) is, Q40 */
+    int64_t is[DCTVOL__MAPSEG][3];
+    uint8_t zero[DCTVOL__MAPSEG];           /* 1: the segment is 0 in every channel */
+    uint8_t bucket[DCTVOL__BUCKETS];        /* segment of the first value of bucket u >> bshift,
+                                             * 0x80 set when the whole bucket is zero */
+} dctvol__map;
+
+typedef struct dctvol__rview {             /* integer view shared by both paths */
+    int64_t q0[3], qx[3], qy[3], qk[3];     /* sample (px, py, k): q = q0 + (px - px0) qx +
+                                             * (py - py0) qy + k qk, voxel coordinates in Q32 ... */
+    int32_t q0l[3], qxl[3], qyl[3];         /* ... plus 16 more bits of q0, qx, qy */
+    int32_t px0, py0;                       /* the pixel nearest the volume centre's projection */
+    int64_t gx[3], gy[3];                   /* k bound per pixel step, Q16 samples */
+    int64_t rq[3];                          /* floor(2^48 / |qk|), capped: brick skipping */
+    int64_t fx[4], fy[4];                   /* pixel coordinates of a voxel position, Q16 */
+    int32_t kmax;                           /* |k| of any sample in the volume is below */
+    uint8_t kind[3];                        /* per axis: 0 qk = 0, 1 linear, 2 divide per ray */
+} dctvol__rview;
+
 typedef struct dctvol_renderer {
     /* private: */
     uint32_t magic;
     uint32_t dims[3];
     unsigned type, bits, mode, path;
-    int32_t vmin, vmax;
-    uint32_t mb_count[3];
-    dctvol_render_opts opts;
+    int32_t vmin, vmax;                     /* value range of the type and bits */
+    uint32_t mb_count[3], mb_total;
+    dctvol_render_opts opts;                /* defaults filled in */
     dctvol_render_stats stats;
-    /* view, float */
-    float rot[9];             /* rows: right, up, dir (world) */
-    float spacing[3];
-    float center[3];          /* world */
-    float scale;              /* pixels per world unit */
-    float pan[2];
-    float dt;                 /* world units */
     uint32_t width, height;
     int order_sign[3], order_axes[3];
-    /* classification, float */
-    dctvol_transfer tf;
-    float alpha_unit, gfull;
-    float lights[DCTVOL_MAX_LIGHTS][3], halfv[DCTVOL_MAX_LIGHTS][3];
-    /* fixed-point view and classification */
-    int32_t fx[64];           /* private to render_fixed.c */
+    dctvol__rview v;
+    uint32_t term16;                        /* stored alpha >= term16: ray has terminated */
+    uint32_t term24;                        /* fixed path: Acc (Q24) >= term24 stops the ray */
+    float term;                             /* float path */
+    /* classification */
+    unsigned gw, shade, nlights;
+    dctvol__map amap, cmap;
+    uint16_t nzero;                         /* integer intervals of values where g_map = 0 */
+    int32_t zlo[DCTVOL__MAPSEG + 1], zhi[DCTVOL__MAPSEG + 1];
+    float f_ex, f_gfull_inv, f_amb, f_kd, f_ks, f_shin;
+    float f_grad[3];                        /* 1 / spacing */
+    float f_light[DCTVOL_MAX_LIGHTS][3], f_half[DCTVOL_MAX_LIGHTS][3];
+    int32_t i_ex16;                         /* step, Q16 (alpha correction exponent) */
+    int32_t i_shin16;                       /* shininess, Q16 */
+    int32_t i_amb, i_kd, i_ks;              /* Q16 */
+    int32_t i_grad[3];                      /* round(2^14 s_min / s), the central-difference weight */
+    uint64_t i_efull;                       /* 2^15 s_min G: |e| of full weight */
+    uint64_t i_wrecip;                      /* 2^48 / i_efull */
+    int32_t i_light[DCTVOL_MAX_LIGHTS][3], i_half[DCTVOL_MAX_LIGHTS][3]; /* Q16 */
+    uint32_t log2t[257], exp2t[257];        /* log2(1 + i/256) Q24, 2^(i/256) Q30 */
+    float mip_w0, mip_scale;                /* MIP: (value - w0) * scale in 0..1 */
+    int64_t mip_i0, mip_d1;                 /* fixed MIP: w0 - vmin and w1 - w0, Q16 */
+    int64_t mip_iscale;                     /* 65535 / ((w1 - w0) 2^16), Q40 */
+    uint32_t rsq[48];                       /* 1 / sqrt((i + 16.5) / 64), Q30 */
+    uint32_t dc_sd_q8;                      /* DC approximation: sd bound in 1/256 */
     /* one macro-block */
     dctvol_mb_info mb;
+    uint32_t mb_no;
+    int32_t c0[3], c1[3];                   /* owned cells, local */
+    int32_t v0[3], v1[3];                   /* voxels those cells use, local */
+    int64_t lo_q[3], hi_q[3];               /* sample region, global Q32, inclusive */
+    int32_t corner[3];                      /* index step to the cell's far corner (0 if L = 1) */
+    int16_t gm[3][DCTVOL_MB], gp[3][DCTVOL_MB]; /* index steps to the gradient neighbours */
+    uint16_t rowmask[DCTVOL_MB];            /* 0xffff for x in v0[0]..v1[0], else 0 */
+    uint8_t gd[3][DCTVOL_MB];               /* i+ - i-: 2 central, 1 one-sided, 0 if L = 1 */
+    float gwf[3][DCTVOL_MB];                /* float: 1 / ((i+ - i-) s), 0 if L = 1 */
+    int32_t gwi[3][DCTVOL_MB];              /* fixed: 2^15 s_min / ((i+ - i-) s) */
     dctvol_block_stats bstats[DCTVOL_MB_BLOCKS];
-    uint8_t bact[DCTVOL_MB_BLOCKS];
-    uint16_t vox[DCTVOL_MB_VOXELS];         /* value - vmin */
-    uint16_t alpha[DCTVOL_MB_VOXELS];       /* corrected opacity, 65535 = 1 */
-    uint8_t rgb[DCTVOL_MB_VOXELS][3];       /* shaded colour, not premultiplied */
+    uint8_t bact[DCTVOL_MB_BLOCKS];         /* decision per block */
+    int two_pass, mb_exact;
+    uint32_t mask[DCTVOL_MB * DCTVOL_MB];   /* per (z, y): bit x = cell (x, y, z) not transparent */
+    uint8_t brick[64];                      /* per (z/4, y/4): bit x/4 = a 4^3 brick not transparent */
+    uint16_t bmax[512];                     /* MIP: largest voxel a 4^3 brick of cells uses */
+    /* Voxel storage. The classified arrays overlap the upper part of vox;
+     * classification goes up in z and writes slice z only below slice z - 1
+     * of vox (lib/render_internal.h). */
+    union {
+        struct {
+            uint16_t alpha[DCTVOL_MB_VOXELS];     /* corrected opacity, 65535 = 1 */
+            uint8_t rgb[DCTVOL_MB_VOXELS][3];     /* shaded colour, not premultiplied */
+        } c;
+        struct {
+            uint8_t pad[102400];
+            uint16_t vox[DCTVOL_MB_VOXELS];       /* value - vmin */
+        } v;
+        uint64_t align;
+    } w;
 } dctvol_renderer;
 
 /*

@@ -1,0 +1,524 @@
+/*
+ * render.c - the renderer's API: frame set-up, the macro-block driver with
+ * exact skipping and the DC approximation (Yeo and Liu, Sections IV, VII and
+ * VIII.C; docs/RENDER.md section 5), tiles and statistics.
+ *
+ * One macro-block of a compressed file goes through these steps, each of
+ * which may end it early (docs/RENDER.md):
+ *  1. its footprint on the tile, from the geometry alone: empty, or every
+ *     pixel of it terminated -> culled, nothing read;
+ *  2. its index entry: [vmin, vmax] fully transparent -> skipped;
+ *  3. the blocks: each 8^3 block is inverse transformed, filled with its mean
+ *     because it is provably transparent (exact), or filled with its mean by
+ *     the (n, sd) DC approximation. The exact test needs the face
+ *     neighbours' ranges when gradients or shading read across blocks; the
+ *     decoder then runs twice (statistics, then values), but only when some
+ *     block of the macro-block can be transparent at all;
+ *  4. values to uint16 (value - vmin), classification, cell masks, rays.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+#include "render_internal.h"
+
+/*
+ * The statistics pass of the exact skipping entropy-decodes a macro-block's
+ * coded data a second time. It can pay only when the inverse transforms it
+ * may save cost more: DCTVOL_RENDER_IDCT_BYTES is the number of coded bytes
+ * the decoder entropy-decodes in the time of one block's inverse transform.
+ * docs/ACCURACY.md: 94 MB/s of coded data, 60-660 ns per block (AVX2), i.e.
+ * about 6-60 bytes; the default takes the middle. Raise it for processors
+ * where the IDCT is costlier (no SIMD, no fast 64-bit multiplies).
+ */
+#ifndef DCTVOL_RENDER_IDCT_BYTES
+#define DCTVOL_RENDER_IDCT_BYTES 32
+#endif
+
+static int finite(double x)
+{
+    return x == x && x - x == 0.0;
+}
+
+static int check_info(const dctvol_info *in)
+{
+    unsigned a;
+    uint64_t total = 1;
+    if (in->type < DCTVOL_U8 || in->type > DCTVOL_I16 || in->bits < 1 ||
+        in->bits > (in->type == DCTVOL_U8 ? 8u : 16u))
+        return DCTVOL_E_ARG;
+    for (a = 0; a < 3; a++) {
+        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM || !finite(in->spacing[a]) || !(in->spacing[a] > 0))
+            return DCTVOL_E_ARG;
+        if (in->mb_count[a] != dctvol_mb_count(in->dims[a]))
+            return DCTVOL_E_ARG;
+        total *= in->mb_count[a];
+    }
+    if (total != in->mb_total || total > DCTVOL_MAX_MB)
+        return DCTVOL_E_ARG;
+    {
+        int32_t shift, vmin, vmax;
+        dctvol__range(in->type, in->bits, &shift, &vmin, &vmax);
+        if (in->vmin != vmin || in->vmax != vmax)
+            return DCTVOL_E_ARG;
+    }
+    return 0;
+}
+
+int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
+                       const dctvol_transfer *tf, const dctvol_render_opts *opts)
+{
+    static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, 0.95f, 0, 0, 0.0f, 0};
+    double rot[9], step, term;
+    int err;
+    unsigned a;
+
+    if (!r)
+        return DCTVOL_E_ARG;
+    memset(r, 0, offsetof(dctvol_renderer, mb));
+    if (!info || !cam || !tf)
+        return DCTVOL_E_ARG;
+    if ((err = check_info(info)) != 0)
+        return err;
+    r->opts = opts ? *opts : defaults;
+    if (r->opts.path != DCTVOL_PATH_FLOAT && r->opts.path != DCTVOL_PATH_FIXED)
+        return DCTVOL_E_ARG;
+    if (!finite(r->opts.termination) || r->opts.termination < 0 ||
+        (r->opts.dc_approx && (!finite(r->opts.dc_sd) || r->opts.dc_sd < 0)))
+        return DCTVOL_E_ARG;
+    if (r->opts.termination == 0)
+        r->opts.termination = 0.95f;
+    for (a = 0; a < 3; a++) {
+        r->dims[a] = info->dims[a];
+        r->mb_count[a] = info->mb_count[a];
+    }
+    r->mb_total = info->mb_total;
+    r->type = info->type;
+    r->bits = info->bits;
+    r->vmin = info->vmin;
+    r->vmax = info->vmax;
+    r->path = r->opts.path;
+    if ((err = dctvol__view_init(r, info, cam, rot, &step)) != 0)
+        return err;
+    if ((err = dctvol__tf_init(r, info, tf, rot, step)) != 0)
+        return err;
+    if (r->path == DCTVOL_PATH_FIXED)
+        dctvol__fixed_tables(r);
+
+    term = r->opts.termination;
+    if (term >= 1) {
+        r->term16 = 65536;
+        r->term24 = UINT32_MAX;
+        r->term = 2.0f;
+    } else {
+        r->term16 = (uint32_t)ceil(term * 65535);
+        r->term24 = (uint32_t)ceil(term * 16777216.0);
+        r->term = (float)term;
+    }
+    {
+        double sd = r->opts.dc_sd * 256;
+        r->dc_sd_q8 = sd >= 4294967295.0 ? UINT32_MAX : (uint32_t)sd;
+    }
+    r->stats.mb_total = r->mb_total;
+    r->magic = DCTVOL__RENDER_MAGIC;
+    return 0;
+}
+
+int dctvol_tile_clear(dctvol_tile *t)
+{
+    size_t stride, y;
+    if (!t || !t->rgba || t->width < 1 || t->height < 1)
+        return DCTVOL_E_ARG;
+    stride = dctvol__tile_stride(t);
+    if (stride < t->width)
+        return DCTVOL_E_ARG;
+    for (y = 0; y < t->height; y++)
+        memset(t->rgba + y * stride * 4, 0, (size_t)t->width * 4 * sizeof(uint16_t));
+    return 0;
+}
+
+static int check_tile(const dctvol_renderer *r, const dctvol_tile *t)
+{
+    if (!t || !t->rgba || t->width < 1 || t->height < 1 || dctvol__tile_stride(t) < t->width)
+        return DCTVOL_E_ARG;
+    if (t->x0 >= r->width || t->width > r->width - t->x0 || t->y0 >= r->height || t->height > r->height - t->y0)
+        return DCTVOL_E_ARG;
+    return 0;
+}
+
+int dctvol_render_get_stats(const dctvol_renderer *r, dctvol_render_stats *out)
+{
+    if (!r || !out || r->magic != DCTVOL__RENDER_MAGIC)
+        return DCTVOL_E_ARG;
+    *out = r->stats;
+    return 0;
+}
+
+int dctvol_render_finish(const dctvol_renderer *r, const dctvol_tile *tile, uint8_t *rgba8, size_t stride)
+{
+    size_t ts, y, x;
+    if (!r || r->magic != DCTVOL__RENDER_MAGIC || !rgba8 || check_tile(r, tile) != 0)
+        return DCTVOL_E_ARG;
+    if (stride < (size_t)tile->width * 4)
+        return DCTVOL_E_ARG;
+    ts = dctvol__tile_stride(tile);
+    for (y = 0; y < tile->height; y++) {
+        const uint16_t *s = tile->rgba + y * ts * 4;
+        uint8_t *d = rgba8 + y * stride;
+        for (x = 0; x < (size_t)tile->width * 4; x++)
+            d[x] = (uint8_t)(((uint32_t)s[x] * 255u + 32767u) / 65535u);
+    }
+    return 0;
+}
+
+/* ---- one macro-block ------------------------------------------------------------ */
+
+/*
+ * Shrink the sample region to the box of the cells that are not transparent
+ * (the samples left out contribute exactly nothing) and the footprint with
+ * it. 0 if every cell is transparent.
+ */
+static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc)
+{
+    int32_t y, z, lo[3] = {DCTVOL_MB, DCTVOL_MB, DCTVOL_MB}, hi[3] = {-1, -1, -1};
+    uint32_t any = 0;
+    unsigned a;
+    dctvol__rect s;
+    for (z = r->c0[2]; z <= r->c1[2]; z++)
+        for (y = r->c0[1]; y <= r->c1[1]; y++) {
+            uint32_t m = r->mask[z * DCTVOL_MB + y];
+            if (!m)
+                continue;
+            any |= m;
+            lo[1] = y < lo[1] ? y : lo[1];
+            hi[1] = y > hi[1] ? y : hi[1];
+            lo[2] = z < lo[2] ? z : lo[2];
+            hi[2] = z > hi[2] ? z : hi[2];
+        }
+    if (!any)
+        return 0;
+    for (lo[0] = 0; !((any >> lo[0]) & 1u); lo[0]++)
+        ;
+    for (hi[0] = DCTVOL_MB - 1; !((any >> hi[0]) & 1u); hi[0]--)
+        ;
+    for (a = 0; a < 3; a++) {
+        int64_t org = r->mb.origin[a];
+        if (lo[a] > r->c0[a])
+            r->lo_q[a] = (org + lo[a]) << 32;
+        if (hi[a] < r->c1[a])
+            r->hi_q[a] = ((org + hi[a] + 1) << 32) - 1;
+    }
+    if (!dctvol__footprint(r, t, &s))
+        return 0;
+    rc->x0 = s.x0 > rc->x0 ? s.x0 : rc->x0;
+    rc->y0 = s.y0 > rc->y0 ? s.y0 : rc->y0;
+    rc->x1 = s.x1 < rc->x1 ? s.x1 : rc->x1;
+    rc->y1 = s.y1 < rc->y1 ? s.y1 : rc->y1;
+    return rc->x0 <= rc->x1 && rc->y0 <= rc->y1;
+}
+
+void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc0)
+{
+    dctvol__rect rc = *rc0;
+    if (r->mode == DCTVOL_MODE_MIP) {
+        dctvol__brick_max(r);
+        if (r->path == DCTVOL_PATH_FIXED)
+            dctvol__mip_fixed(r, t, &rc);
+        else
+            dctvol__mip_float(r, t, &rc);
+        return;
+    }
+    if (r->path == DCTVOL_PATH_FIXED)
+        dctvol__classify_fixed(r);
+    else
+        dctvol__classify_float(r);
+    dctvol__build_masks(r);
+    if (!shrink_region(r, t, &rc))
+        return;
+    if (r->path == DCTVOL_PATH_FIXED)
+        dctvol__segments_fixed(r, t, &rc);
+    else
+        dctvol__segments_float(r, t, &rc);
+}
+
+/* The value the decoder fills a block with (its rounded, clamped mean). */
+static int32_t block_mean(const dctvol_renderer *r, const dctvol_block_stats *st)
+{
+    int64_t m = st->mean_q8 >= 0 ? (st->mean_q8 + 128) / 256 : -((-(int64_t)st->mean_q8 + 127) / 256);
+    return (int32_t)(m < r->vmin ? r->vmin : m > r->vmax ? r->vmax : m);
+}
+
+/* Every value the block decodes to, and its mean, has g_map = 0. */
+static int block_transparent(const dctvol_renderer *r, const dctvol_block_stats *st)
+{
+    int32_t lo = st->lo, hi = st->hi, m = block_mean(r, st);
+    if (r->mb_exact) {
+        int32_t l2 = lo > r->mb.vmin ? lo : r->mb.vmin, h2 = hi < r->mb.vmax ? hi : r->mb.vmax;
+        if (l2 <= h2) {
+            lo = l2;
+            hi = h2;
+        }
+    }
+    lo = m < lo ? m : lo;
+    hi = m > hi ? m : hi;
+    return dctvol__zero_range(r, lo, hi);
+}
+
+static int dc_ok(const dctvol_renderer *r, const dctvol_block_stats *st)
+{
+    return r->opts.dc_approx && st->last_nz <= r->opts.dc_n && st->sd_q8 <= r->dc_sd_q8;
+}
+
+/* Single-pass decisions: exact skipping needs no neighbours, or is off. */
+static int skip_single(const dctvol_renderer *r)
+{
+    return r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && !r->gw && !r->shade;
+}
+
+static unsigned decide(void *ctx, unsigned b, const dctvol_block_stats *st)
+{
+    dctvol_renderer *r = (dctvol_renderer *)ctx;
+    unsigned act;
+    if (r->two_pass) {
+        act = r->bact[b];
+    } else {
+        act = DCTVOL__ACT_IDCT;
+        if (skip_single(r) && block_transparent(r, st))
+            act = DCTVOL__ACT_SKIP;
+        else if (dc_ok(r, st))
+            act = DCTVOL__ACT_DC;
+    }
+    if (act == DCTVOL__ACT_IDCT) {
+        r->stats.blocks_idct++;
+        return DCTVOL_BLOCK_IDCT;
+    }
+    if (act == DCTVOL__ACT_SKIP)
+        r->stats.blocks_skipped++;
+    else
+        r->stats.blocks_dc++;
+    return DCTVOL_BLOCK_MEAN;
+}
+
+/* Decisions of the two-pass mode from the statistics in r->bstats. */
+static void plan_blocks(dctvol_renderer *r)
+{
+    const unsigned nx = r->mb.size[0] / 8, ny = r->mb.size[1] / 8, nz = r->mb.size[2] / 8;
+    uint8_t tr[DCTVOL_MB_BLOCKS];
+    unsigned bx, by, bz, b;
+    for (b = 0; b < r->mb.blocks; b++)
+        tr[b] = (uint8_t)block_transparent(r, &r->bstats[b]);
+    for (bz = 0, b = 0; bz < nz; bz++)
+        for (by = 0; by < ny; by++)
+            for (bx = 0; bx < nx; bx++, b++) {
+                int ok = tr[b];
+                if (ok && bx > 0 && !tr[b - 1])
+                    ok = 0;
+                if (ok && bx + 1 < nx && !tr[b + 1])
+                    ok = 0;
+                if (ok && by > 0 && !tr[b - nx])
+                    ok = 0;
+                if (ok && by + 1 < ny && !tr[b + nx])
+                    ok = 0;
+                if (ok && bz > 0 && !tr[b - nx * ny])
+                    ok = 0;
+                if (ok && bz + 1 < nz && !tr[b + nx * ny])
+                    ok = 0;
+                r->bact[b] = ok ? DCTVOL__ACT_SKIP : dc_ok(r, &r->bstats[b]) ? DCTVOL__ACT_DC : DCTVOL__ACT_IDCT;
+            }
+}
+
+/* The decoded macro-block (file type, in vox's storage) as value - vmin. */
+static void to_u16(dctvol_renderer *r)
+{
+    uint16_t *v = r->w.v.vox;
+    size_t i;
+    if (r->type == DCTVOL_U8) {
+        const unsigned char *b = (const unsigned char *)v;
+        for (i = DCTVOL_MB_VOXELS; i-- > 0;)
+            v[i] = b[i];
+    } else if (r->type == DCTVOL_I16) {
+        const uint16_t half = (uint16_t)(1u << (r->bits - 1));
+        for (i = 0; i < DCTVOL_MB_VOXELS; i++)
+            v[i] = (uint16_t)(v[i] + half);
+    }
+}
+
+static int check_ready(const dctvol_renderer *r, uint32_t mb, const dctvol_tile *t)
+{
+    if (!r || r->magic != DCTVOL__RENDER_MAGIC)
+        return DCTVOL_E_ARG;
+    if (mb >= r->mb_total)
+        return DCTVOL_E_MB;
+    return check_tile(r, t);
+}
+
+/* Steps 1 (geometry, culling) of a macro-block; 1 when it must be read. */
+static int mb_begin(dctvol_renderer *r, uint32_t mb, const dctvol_tile *t, dctvol__rect *rc)
+{
+    dctvol__mb_setup(r, mb);
+    if (!dctvol__footprint(r, t, rc) ||
+        (r->mode == DCTVOL_MODE_COMPOSITE && dctvol__all_terminated(r, t, rc))) {
+        r->stats.mb_culled++;
+        return 0;
+    }
+    return 1;
+}
+
+static int match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec)
+{
+    dctvol_info in;
+    if (dctvol_decoder_info(dec, &in) != 0)
+        return DCTVOL_E_STATE;
+    if (in.dims[0] != r->dims[0] || in.dims[1] != r->dims[1] || in.dims[2] != r->dims[2] || in.type != r->type ||
+        in.bits != r->bits)
+        return DCTVOL_E_ARG;
+    return 0;
+}
+
+static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *t)
+{
+    dctvol__rect rc;
+    uint64_t b0 = dctvol_decoder_bytes_read(dec);
+    int err;
+    if (!mb_begin(r, mb, t, &rc))
+        return 0;
+    {
+        /* keep the geometry of mb_setup; take the entry's ranges and offsets */
+        dctvol_mb_info mi;
+        err = dctvol_mb_info_get(dec, mb, &mi);
+        r->stats.bytes_read += dctvol_decoder_bytes_read(dec) - b0;
+        if (err)
+            return err;
+        r->mb = mi;
+    }
+    /* ranges of the index and of the block statistics bound the decoded
+     * values only with the accurate IDCT */
+    r->mb_exact = dec->idct == DCTVOL_IDCT_ACCURATE;
+    if (r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && r->mb_exact &&
+        dctvol__zero_range(r, r->mb.vmin, r->mb.vmax)) {
+        r->stats.mb_skipped++;
+        return 0;
+    }
+    if (r->mode == DCTVOL_MODE_MIP && r->mb_exact) {
+        int32_t u = r->mb.vmax - r->vmin;
+        uint32_t m16 = r->path == DCTVOL_PATH_FIXED ? dctvol__mip_map_fixed(r, u) : dctvol__mip_map_float(r, u);
+        if (dctvol__mip_covered(r, t, &rc, m16)) {
+            r->stats.mb_culled++;
+            return 0;
+        }
+    }
+    r->two_pass = 0;
+    if (r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && !skip_single(r) && r->mb_exact) {
+        /* can any block be transparent? only if a zero interval meets [vmin, vmax] */
+        int32_t ulo = r->mb.vmin - r->vmin, uhi = r->mb.vmax - r->vmin;
+        unsigned k;
+        for (k = 0; k < r->nzero; k++)
+            if (r->zlo[k] <= uhi && r->zhi[k] >= ulo)
+                r->two_pass = 1;
+        /* ... and only if the pass costs less than the inverse transforms it
+         * could save at best */
+        if ((uint64_t)r->mb.ac_size + r->mb.dc_size >= (uint64_t)r->mb.blocks * DCTVOL_RENDER_IDCT_BYTES)
+            r->two_pass = 0;
+    }
+    b0 = dctvol_decoder_bytes_read(dec);
+    if (r->two_pass) {
+        err = dctvol_mb_block_stats(dec, mb, r->bstats, DCTVOL_MB_BLOCKS);
+        if (!err)
+            plan_blocks(r);
+    } else {
+        err = 0;
+    }
+    if (!err) {
+        /* without decisions to make, the decoder need not compute statistics */
+        int decisions = r->two_pass || r->opts.dc_approx || skip_single(r);
+        err = dctvol_decode_mb_ex(dec, mb, r->w.v.vox, sizeof r->w.v.vox, decisions ? decide : NULL, r);
+        if (!err && !decisions)
+            r->stats.blocks_idct += r->mb.blocks;
+    }
+    r->stats.bytes_read += dctvol_decoder_bytes_read(dec) - b0;
+    if (err)
+        return err;
+    to_u16(r);
+    dctvol__trace_mb(r, t, &rc);
+    r->stats.mb_rendered++;
+    return 0;
+}
+
+int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile)
+{
+    int err = check_ready(r, mb, tile);
+    if (err)
+        return err;
+    if (!dec)
+        return DCTVOL_E_ARG;
+    if ((err = match_decoder(r, dec)) != 0)
+        return err;
+    return render_mb(r, dec, mb, tile);
+}
+
+int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
+{
+    uint32_t k;
+    int err = check_ready(r, 0, tile);
+    if (err)
+        return err;
+    if (!dec)
+        return DCTVOL_E_ARG;
+    if ((err = match_decoder(r, dec)) != 0)
+        return err;
+    for (k = 0; k < r->mb_total; k++)
+        if ((err = render_mb(r, dec, dctvol_render_order_at(r, k), tile)) != 0)
+            return err;
+    return 0;
+}
+
+/* ---- raw volumes (render_raw.c fills vox) ---------------------------------------- */
+
+static int match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
+{
+    unsigned bits;
+    if (!v || !v->src.read)
+        return DCTVOL_E_ARG;
+    bits = v->bits ? v->bits : (v->type == DCTVOL_U8 ? 8u : 16u);
+    if (v->dims[0] != r->dims[0] || v->dims[1] != r->dims[1] || v->dims[2] != r->dims[2] || v->type != r->type ||
+        bits != r->bits)
+        return DCTVOL_E_ARG;
+    return 0;
+}
+
+static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *t)
+{
+    dctvol__rect rc;
+    int err;
+    if (!mb_begin(r, mb, t, &rc))
+        return 0;
+    if ((err = dctvol__raw_fill(r, v)) != 0)
+        return err;
+    dctvol__trace_mb(r, t, &rc);
+    r->stats.mb_rendered++;
+    return 0;
+}
+
+int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile)
+{
+    int err = check_ready(r, mb, tile);
+    if (err)
+        return err;
+    if ((err = match_raw(r, v)) != 0)
+        return err;
+    return render_mb_raw(r, v, mb, tile);
+}
+
+int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile)
+{
+    uint32_t k;
+    int err = check_ready(r, 0, tile);
+    if (err)
+        return err;
+    if ((err = match_raw(r, v)) != 0)
+        return err;
+    for (k = 0; k < r->mb_total; k++)
+        if ((err = render_mb_raw(r, v, dctvol_render_order_at(r, k), tile)) != 0)
+            return err;
+    return 0;
+}

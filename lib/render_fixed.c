@@ -1,0 +1,492 @@
+/*
+ * render_fixed.c - the integer path: classification, shading and ray
+ * segments of one macro-block with integer arithmetic only (no float, no
+ * division per sample), for processors without a floating-point unit
+ * (docs/RENDER.md sections 3-4). Only dctvol__fixed_tables, run at init,
+ * uses double precision to fill its tables.
+ *
+ * Number formats and precision:
+ *  - maps: Q40 lines per segment (render_classify.c), read out in Q16;
+ *  - gradient: e = dv * round(2^14 s_min / s) (times 2 one-sided), i.e. the
+ *    world gradient times 2^15 s_min, exact integers (|e| < 2^31);
+ *    |e| and 1/|e| from one integer reciprocal square root (table of 48
+ *    seeds, two Newton steps: relative error about 3e-7); the normal in Q16;
+ *  - opacity correction 1 - (1 - a)^step and the specular power as
+ *    2^(s log2 x), with log2 and 2^x read from 257-entry tables with linear
+ *    interpolation (errors 2.7e-6 and 1.8e-6 relative);
+ *  - voxels stored as 16-bit opacity and 8-bit colour, as in the float path;
+ *  - samples: Q16 fractions of the Q32 positions, 8 corner weights that sum
+ *    to exactly 2^16, opacity and colour sums in 32 bits, compositing in Q24
+ *    (uint64 products) within a macro-block.
+ * The image agrees with a double-precision reference to about 60 dB PSNR
+ * (docs/RENDER.md section 7).
+ */
+#include <math.h>
+#include <string.h>
+
+#include "render_internal.h"
+
+static inline unsigned clz32(uint32_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return (unsigned)__builtin_clz(x);
+#else
+    unsigned n = 0;
+    while (!(x & 0x80000000u)) {
+        x <<= 1;
+        n++;
+    }
+    return n;
+#endif
+}
+
+static inline unsigned clz64(uint64_t x)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    return (unsigned)__builtin_clzll(x);
+#else
+    return (x >> 32) ? clz32((uint32_t)(x >> 32)) : 32 + clz32((uint32_t)x);
+#endif
+}
+
+void dctvol__fixed_tables(dctvol_renderer *r)
+{
+    unsigned i;
+    for (i = 0; i <= 256; i++) {
+        r->log2t[i] = (uint32_t)(log(1.0 + i / 256.0) / log(2.0) * 16777216.0 + 0.5);
+        r->exp2t[i] = (uint32_t)(pow(2.0, i / 256.0) * 1073741824.0 + 0.5);
+    }
+    for (i = 0; i < 48; i++)
+        r->rsq[i] = (uint32_t)(1073741824.0 / sqrt((i + 16.5) / 64.0) + 0.5);
+}
+
+/* log2(x / 2^16) in Q24 (<= 0) for x in 1..65536. */
+static inline int32_t ilog2q(const dctvol_renderer *r, uint32_t x)
+{
+    unsigned n = 31u - clz32(x);
+    uint32_t m = x << (31u - n), idx = (m >> 23) & 255u, frac = m & 0x7fffffu;
+    uint32_t l = r->log2t[idx] + (uint32_t)(((uint64_t)(r->log2t[idx + 1] - r->log2t[idx]) * frac) >> 23);
+    return ((int32_t)n - 16) * (1 << 24) + (int32_t)l;
+}
+
+/* 2^(-nt / 2^24) in Q30 for nt >= 0. */
+static inline uint32_t iexp2q(const dctvol_renderer *r, uint64_t nt)
+{
+    uint32_t sh, f, idx, frac, e;
+    if (nt >= ((uint64_t)31 << 24))
+        return 0;
+    sh = (uint32_t)((nt + 0xffffffu) >> 24);
+    f = (sh << 24) - (uint32_t)nt;
+    idx = f >> 16;
+    frac = f & 0xffffu;
+    e = r->exp2t[idx] + (uint32_t)(((uint64_t)(r->exp2t[idx + 1] - r->exp2t[idx]) * frac) >> 16);
+    return e >> sh;
+}
+
+/* x^s for x in Q16 (0..65536), s = shininess in Q16; Q16 result. */
+static inline uint32_t ipow16(const dctvol_renderer *r, uint32_t x)
+{
+    uint64_t nt;
+    if (r->i_shin16 == 0)
+        return 65536;
+    if (x == 0)
+        return 0;
+    if (x >= 65536)
+        return 65536;
+    nt = ((uint64_t)(-(int64_t)ilog2q(r, x)) * (uint32_t)r->i_shin16) >> 16;
+    return (iexp2q(r, nt) + (1u << 13)) >> 14;
+}
+
+/* 1 / sqrt(m) = y 2^-30 2^(sh/2 - 32) for m > 0; returns y (Q30), sets sh. */
+static inline uint64_t irsqrt(const dctvol_renderer *r, uint64_t m, unsigned *sh_out)
+{
+    unsigned sh = clz64(m) & ~1u, it;
+    uint64_t mn = m << sh, xq = mn >> 33, y = r->rsq[(mn >> 58) - 16];
+    for (it = 0; it < 2; it++) {
+        uint64_t y2 = (y * y) >> 30, xy2 = (y2 * xq) >> 31;
+        y = (y * ((3ull << 30) - xy2)) >> 31;
+    }
+    *sh_out = sh;
+    return y;
+}
+
+/* x / 2^16 towards zero */
+static inline int64_t sdiv16(int64_t x)
+{
+    return x >= 0 ? x >> 16 : -((-x) >> 16);
+}
+
+/* Map value in Q16 (0..65536) of channel c at u in segment j. */
+static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32_t u)
+{
+    int64_t y = m->iy[j][c] + (int64_t)(u - m->start[j]) * m->is[j][c];
+    if (y <= 0)
+        return 0;
+    if (y >= ((int64_t)1 << 40))
+        return 65536;
+    return (uint32_t)((y + (1 << 23)) >> 24);
+}
+
+void dctvol__classify_fixed(dctvol_renderer *r)
+{
+    const uint16_t *vox = r->w.v.vox;
+    uint16_t *alpha = r->w.c.alpha;
+    uint8_t(*rgb)[3] = r->w.c.rgb;
+    const dctvol__map *am = &r->amap, *cm = &r->cmap;
+    const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade;
+    const uint32_t ex16 = (uint32_t)r->i_ex16;
+    int32_t x, y, z;
+    unsigned a;
+
+    for (a = 0; a < 3; a++)
+        for (x = r->v0[a]; x <= r->v1[a]; x++)
+            r->gwi[a][x] = r->gd[a][x] == 2 ? r->i_grad[a] : r->gd[a][x] == 1 ? 2 * r->i_grad[a] : 0;
+    for (z = r->v0[2]; z <= r->v1[2]; z++) {
+        for (y = r->v0[1]; y <= r->v1[1]; y++) {
+            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB;
+            uint8_t nz[DCTVOL_MB];
+            uint32_t bits = 0;
+            memset(alpha + base + r->v0[0], 0, (size_t)(r->v1[0] - r->v0[0] + 1) * sizeof *alpha);
+            r->mask[z * DCTVOL_MB + y] = 0;
+            if (!dctvol__row_flags(r, vox + base, nz))
+                continue;
+            for (x = r->v0[0]; x <= r->v1[0]; x++) {
+                const int32_t i = base + x;
+                int32_t u, e0 = 0, e1 = 0, e2 = 0;
+                unsigned j, c, sh = 0;
+                uint32_t g, a16, col[3];
+                uint64_t m2 = 0, ry = 0;
+                if (!nz[x])
+                    continue;
+                u = vox[i];
+                j = am->bucket[u >> am->bshift] & 0x7fu;
+                while (u >= am->start[j + 1])
+                    j++;
+                if (am->zero[j]) {
+                    continue;
+                }
+                g = map16(am, j, 0, u);
+                if (g == 0) {
+                    continue;
+                }
+                if (grad) {
+                    e0 = ((int32_t)vox[i + r->gp[0][x]] - (int32_t)vox[i - r->gm[0][x]]) * r->gwi[0][x];
+                    e1 = ((int32_t)vox[i + r->gp[1][y]] - (int32_t)vox[i - r->gm[1][y]]) * r->gwi[1][y];
+                    e2 = ((int32_t)vox[i + r->gp[2][z]] - (int32_t)vox[i - r->gm[2][z]]) * r->gwi[2][z];
+                    m2 = (uint64_t)((int64_t)e0 * e0) + (uint64_t)((int64_t)e1 * e1) + (uint64_t)((int64_t)e2 * e2);
+                    if (m2)
+                        ry = irsqrt(r, m2, &sh);
+                }
+                if (gw) {
+                    uint64_t mag = 0, w;
+                    if (m2) {
+                        /* sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30 */
+                        uint64_t sq = (((m2 << sh) >> 33) * ry) >> 31;
+                        unsigned h = sh >> 1;
+                        mag = h <= 2 ? sq << (2 - h) : (sq + ((uint64_t)1 << (h - 3))) >> (h - 2);
+                    }
+                    w = mag >= r->i_efull ? 65536 : (mag * r->i_wrecip) >> 32;
+                    if (w < 65536)
+                        g = (uint32_t)((g * w + 32768) >> 16);
+                    if (g == 0) {
+                        alpha[i] = 0;
+                        continue;
+                    }
+                }
+                if (g >= 65536) {
+                    a16 = 65535;
+                } else if (ex16 == 65536) {
+                    a16 = (g * 65535u + 32768u) >> 16;
+                } else {
+                    uint64_t nt = ((uint64_t)(-(int64_t)ilog2q(r, 65536u - g)) * ex16) >> 16;
+                    uint64_t a30 = (1u << 30) - iexp2q(r, nt);
+                    a16 = (uint32_t)((a30 * 65535u + (1u << 29)) >> 30);
+                }
+                if (a16 == 0)
+                    continue;
+                alpha[i] = (uint16_t)a16;
+                bits |= 1u << x;
+                j = cm->bucket[u >> cm->bshift] & 0x7fu;
+                while (u >= cm->start[j + 1])
+                    j++;
+                for (c = 0; c < 3; c++)
+                    col[c] = map16(cm, j, c, u);
+                if (shade) {
+                    int64_t k = r->i_amb, spec = 0, v;
+                    if (m2) {
+                        /* n = -e / |e| in Q16 */
+                        const unsigned s = 46u - (sh >> 1);
+                        const uint64_t half = (uint64_t)1 << (s - 1);
+                        int64_t n0 = (int64_t)(((uint64_t)(e0 < 0 ? -e0 : e0) * ry + half) >> s);
+                        int64_t n1 = (int64_t)(((uint64_t)(e1 < 0 ? -e1 : e1) * ry + half) >> s);
+                        int64_t n2 = (int64_t)(((uint64_t)(e2 < 0 ? -e2 : e2) * ry + half) >> s);
+                        int64_t diff = 0;
+                        unsigned l;
+                        n0 = e0 > 0 ? -n0 : n0;
+                        n1 = e1 > 0 ? -n1 : n1;
+                        n2 = e2 > 0 ? -n2 : n2;
+                        for (l = 0; l < r->nlights; l++) {
+                            int64_t d = n0 * r->i_light[l][0] + n1 * r->i_light[l][1] + n2 * r->i_light[l][2];
+                            int64_t h = n0 * r->i_half[l][0] + n1 * r->i_half[l][1] + n2 * r->i_half[l][2];
+                            if (d > 0)
+                                diff += (d + 32768) >> 16;
+                            spec += ipow16(r, h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u);
+                        }
+                        k += sdiv16((int64_t)r->i_kd * diff);
+                        spec = sdiv16((int64_t)r->i_ks * spec);
+                    }
+                    for (c = 0; c < 3; c++) {
+                        v = sdiv16((int64_t)col[c] * k) + spec;
+                        col[c] = v <= 0 ? 0u : v >= 65536 ? 65536u : (uint32_t)v;
+                    }
+                }
+                for (c = 0; c < 3; c++)
+                    rgb[i][c] = (uint8_t)((col[c] * 255u + 32768u) >> 16);
+            }
+            r->mask[z * DCTVOL_MB + y] = bits;
+        }
+    }
+}
+
+/* Accumulation buffer (x / 65535) to Q24 and back. */
+static inline uint32_t in24(uint16_t b)
+{
+    return (uint32_t)(((uint64_t)b * 16777472u + 32768u) >> 16);
+}
+
+static inline uint16_t out16(uint32_t x)
+{
+    uint64_t v = ((uint64_t)x * 65535u + (1u << 23)) >> 24;
+    return (uint16_t)(v > 65535 ? 65535 : v);
+}
+
+/* Corner weights of a cell from Q16 fractions; they sum to 2^16 exactly.
+ * Order: x fastest, then y, then z. */
+static inline void weights16(uint32_t fx, uint32_t fy, uint32_t fz, uint32_t w[8])
+{
+    uint32_t w11 = (uint32_t)(((uint64_t)fy * fz + 32768u) >> 16);
+    uint32_t w10 = fy - w11, w01 = fz - w11, w00 = 65536u - fy - fz + w11, h;
+    h = (uint32_t)(((uint64_t)w00 * fx + 32768u) >> 16);
+    w[0] = w00 - h;
+    w[1] = h;
+    h = (uint32_t)(((uint64_t)w10 * fx + 32768u) >> 16);
+    w[2] = w10 - h;
+    w[3] = h;
+    h = (uint32_t)(((uint64_t)w01 * fx + 32768u) >> 16);
+    w[4] = w01 - h;
+    w[5] = h;
+    h = (uint32_t)(((uint64_t)w11 * fx + 32768u) >> 16);
+    w[6] = w11 - h;
+    w[7] = h;
+}
+
+/* 2^48 / (65535 * 255), rounded: colour sums to Q24 */
+#define RGB_TO_Q24 16843266u
+
+void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+{
+    const size_t stride = dctvol__tile_stride(t);
+    const uint16_t *alpha = r->w.c.alpha;
+    const uint8_t(*rgb)[3] = (const uint8_t(*)[3])r->w.c.rgb;
+    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
+    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
+    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
+                  o2 = (int64_t)r->mb.origin[2] << 32;
+    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
+    const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
+    const uint32_t term16 = r->term16, term24 = r->term24;
+    uint64_t ns = 0;
+    int32_t px, py;
+
+    for (py = rc->y0; py <= rc->y1; py++) {
+        dctvol__ray ray;
+        uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
+        dctvol__ray_row(r, &ray, rc->x0, py);
+        for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
+            int32_t k0, k1;
+            int64_t k, lx, ly, lz;
+            uint32_t acc = 0, cr = 0, cg = 0, cb = 0;
+            int loaded = 0;
+            if (pix[3] >= term16 || !dctvol__ray_range(r, &ray, &k0, &k1))
+                continue;
+            lx = ray.p[0] + k0 * qk0 - o0;
+            ly = ray.p[1] + k0 * qk1 - o1;
+            lz = ray.p[2] + k0 * qk2 - o2;
+            for (k = k0; k <= k1;) {
+                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
+                         cz = (uint32_t)((uint64_t)lz >> 32);
+                uint32_t w[8], A, R, G, B;
+                uint64_t T, A24;
+                int32_t i;
+                unsigned n;
+                cx = cx > c1x ? c1x : cx;
+                cy = cy > c1y ? c1y : cy;
+                cz = cz > c1z ? c1z : cz;
+                if (!((r->brick[(cz >> 2) * 8 + (cy >> 2)] >> (cx >> 2)) & 1u)) {
+                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
+                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
+                    m = m1 < m ? m1 : m;
+                    m = m2 < m ? m2 : m;
+                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
+                    k += m;
+                    lx += m * qk0;
+                    ly += m * qk1;
+                    lz += m * qk2;
+                    continue;
+                }
+                if (!((r->mask[cz * DCTVOL_MB + cy] >> cx) & 1u)) {
+                    k++;
+                    lx += qk0;
+                    ly += qk1;
+                    lz += qk2;
+                    continue;
+                }
+                if (!loaded) {
+                    cr = in24(pix[0]);
+                    cg = in24(pix[1]);
+                    cb = in24(pix[2]);
+                    acc = in24(pix[3]);
+                    loaded = 1;
+                }
+                weights16((uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 16),
+                          (uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 16),
+                          (uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 16), w);
+                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
+                {
+                    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz};
+                    A = R = G = B = 0;
+                    for (n = 0; n < 8; n++) {
+                        const int32_t j = i + off[n];
+                        const uint32_t wa = (w[n] * alpha[j] + 128u) >> 8; /* Q8 * (65535 = 1) */
+                        A += wa;
+                        R += wa * rgb[j][0];
+                        G += wa * rgb[j][1];
+                        B += wa * rgb[j][2];
+                    }
+                }
+                /* acc <= 2^24 stays true: A24 is clamped to 1 (the rounding of
+                 * the eight corner terms may add a few units) */
+                T = (1u << 24) - acc;
+                A24 = ((uint64_t)A * 65537u + 32768u) >> 16;
+                A24 = A24 > (1u << 24) ? (1u << 24) : A24;
+                cr += (uint32_t)((T * (((uint64_t)R * RGB_TO_Q24 + (1u << 31)) >> 32) + (1u << 23)) >> 24);
+                cg += (uint32_t)((T * (((uint64_t)G * RGB_TO_Q24 + (1u << 31)) >> 32) + (1u << 23)) >> 24);
+                cb += (uint32_t)((T * (((uint64_t)B * RGB_TO_Q24 + (1u << 31)) >> 32) + (1u << 23)) >> 24);
+                acc += (uint32_t)((T * A24 + (1u << 23)) >> 24);
+                ns++;
+                k++;
+                lx += qk0;
+                ly += qk1;
+                lz += qk2;
+                if (acc >= term24)
+                    break;
+            }
+            if (loaded) {
+                pix[0] = out16(cr);
+                pix[1] = out16(cg);
+                pix[2] = out16(cb);
+                pix[3] = out16(acc);
+            }
+        }
+    }
+    r->stats.samples += ns;
+}
+
+/* MIP: the 16-bit value shown for a sample value v (value - vmin, Q16);
+ * monotone in v. */
+static inline uint32_t mip16(const dctvol_renderer *r, uint32_t v)
+{
+    int64_t d = (int64_t)v - r->mip_i0;
+    uint32_t m;
+    if (d <= 0)
+        return 0;
+    if (d >= r->mip_d1)
+        return 65535;
+    m = (uint32_t)((d * r->mip_iscale + ((int64_t)1 << 39)) >> 40);
+    return m > 65535 ? 65535 : m;
+}
+
+uint32_t dctvol__mip_map_fixed(const dctvol_renderer *r, int32_t u)
+{
+    return mip16(r, (uint32_t)u << 16);
+}
+
+/* Maximum intensity projection of the segments of rc. Samples in a 4^3
+ * brick whose largest voxel cannot raise the pixel are skipped. */
+void dctvol__mip_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+{
+    const size_t stride = dctvol__tile_stride(t);
+    const uint16_t *vox = r->w.v.vox;
+    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
+    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
+    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
+                  o2 = (int64_t)r->mb.origin[2] << 32;
+    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
+    const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
+    uint64_t ns = 0;
+    int32_t px, py;
+    unsigned b;
+
+    for (b = 0; b < 512; b++)
+        r->bmax[b] = (uint16_t)mip16(r, (uint32_t)r->bmax[b] << 16);
+    for (py = rc->y0; py <= rc->y1; py++) {
+        dctvol__ray ray;
+        uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
+        dctvol__ray_row(r, &ray, rc->x0, py);
+        for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
+            int32_t k0, k1;
+            int64_t k, lx, ly, lz;
+            uint32_t best = 0, cur = pix[0];
+            int any = 0;
+            if (!dctvol__ray_range(r, &ray, &k0, &k1))
+                continue;
+            lx = ray.p[0] + k0 * qk0 - o0;
+            ly = ray.p[1] + k0 * qk1 - o1;
+            lz = ray.p[2] + k0 * qk2 - o2;
+            for (k = k0; k <= k1;) {
+                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
+                         cz = (uint32_t)((uint64_t)lz >> 32), w[8], v;
+                int32_t i;
+                cx = cx > c1x ? c1x : cx;
+                cy = cy > c1y ? c1y : cy;
+                cz = cz > c1z ? c1z : cz;
+                if (r->bmax[((cz >> 2) * 8 + (cy >> 2)) * 8 + (cx >> 2)] <= cur) {
+                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
+                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
+                    m = m1 < m ? m1 : m;
+                    m = m2 < m ? m2 : m;
+                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
+                    k += m;
+                    lx += m * qk0;
+                    ly += m * qk1;
+                    lz += m * qk2;
+                    continue;
+                }
+                weights16((uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 16),
+                          (uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 16),
+                          (uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 16), w);
+                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
+                /* value in Q16: the weights sum to 2^16, voxels are below 2^16 */
+                v = w[0] * vox[i] + w[1] * vox[i + dx] + w[2] * vox[i + dy] + w[3] * vox[i + dy + dx] +
+                    w[4] * vox[i + dz] + w[5] * vox[i + dz + dx] + w[6] * vox[i + dz + dy] +
+                    w[7] * vox[i + dz + dy + dx];
+                if (v > best || !any) {
+                    uint32_t m16;
+                    best = v;
+                    any = 1;
+                    m16 = mip16(r, v);
+                    cur = m16 > cur ? m16 : cur;
+                }
+                k++;
+                lx += qk0;
+                ly += qk1;
+                lz += qk2;
+            }
+            ns += (uint64_t)(k1 - k0 + 1);
+            if (cur > pix[0])
+                pix[0] = pix[1] = pix[2] = (uint16_t)cur;
+            pix[3] = 65535;
+        }
+    }
+    r->stats.samples += ns;
+}

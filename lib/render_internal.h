@@ -1,0 +1,283 @@
+/*
+ * render_internal.h - declarations shared by the renderer's modules (not
+ * installed): render.c (API, macro-block driver, skipping), render_view.c
+ * (camera, order, footprints, ray ranges, masks), render_float.c and
+ * render_fixed.c (classification and ray segments of each path),
+ * render_raw.c (uncompressed input).
+ *
+ * Sample positions. Every sample of the frame is the integer triple
+ * (px, py, k), and its position in voxel coordinates is the integer
+ * q = p(px, py) + k qk in Q32 (int64), where p = q0 + (px - px0) qx +
+ * (py - py0) qy is computed with 16 more fraction bits and then floored: a function of
+ * (px, py, k) alone, the same number in every macro-block and in both paths. Ownership (docs/RENDER.md section 2) is
+ * tested on that number: the samples of a macro-block are those with
+ * lo_q <= q <= hi_q on every axis, where lo_q = own_lo 2^32 and
+ * hi_q = (own_hi + 1) 2^32 - 1, or (L - 1) 2^32 for the last macro-block of
+ * the axis. These boxes tile the volume's box [0, L-1]^3 without overlap, so
+ * every sample is taken exactly once. Along a ray the condition holds for a
+ * contiguous range of k: it is estimated per ray (increments along the row,
+ * conservative by one sample), then trimmed with the exact test.
+ *
+ * Voxel storage of one macro-block (dctvol_renderer.w). vox (value - vmin)
+ * starts at byte 102400; alpha (2 bytes a voxel) at byte 0, rgb (3 bytes) at
+ * byte 65536. Classification runs up in z and writes the rgb of slice z, the
+ * highest byte of which is 65536 + 3 (1024 z + 1023) + 2, while it still reads
+ * vox slices z - 1 and up, the lowest byte of which is 102400 + 2048 (z - 1):
+ * the first stays below the second for every z <= 31. So the classified
+ * arrays may overlap vox, and the state is 64 KiB smaller.
+ */
+#ifndef DCTVOL_RENDER_INTERNAL_H
+#define DCTVOL_RENDER_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dctvol_render.h"
+
+#define DCTVOL__RENDER_MAGIC 0x52445643u /* "CVDR" */
+
+/* Q32 voxel positions */
+#define DCTVOL__Q32 ((int64_t)1 << 32)
+
+/* Per-block decisions kept in bact[]. */
+#define DCTVOL__ACT_IDCT 0
+#define DCTVOL__ACT_DC 1   /* DC approximation (not exact) */
+#define DCTVOL__ACT_SKIP 2 /* provably transparent: mean, exact */
+
+typedef char dctvol__overlay_check[offsetof(dctvol_renderer, w.v.vox) - offsetof(dctvol_renderer, w) == 102400 &&
+                                           offsetof(dctvol_renderer, w.c.rgb) - offsetof(dctvol_renderer, w) == 65536
+                                       ? 1
+                                       : -1];
+
+/* Pixels [x0, x1] x [y0, y1], inclusive, in image coordinates. */
+typedef struct dctvol__rect {
+    int32_t x0, x1, y0, y1;
+} dctvol__rect;
+
+/* A ray of the current row: its position at k = 0 and its k-bound estimates. */
+typedef struct dctvol__ray {
+    int64_t p[3];          /* q at k = 0, Q32: base + floor(low / 2^16) */
+    int64_t base[3], low[3];
+    int64_t ka[3], kb[3];  /* k of lo_q and of hi_q on linear axes, Q16 */
+} dctvol__ray;
+
+/* floor(x / 2^16) without shifting a negative number. */
+static inline int64_t dctvol__floor16(int64_t x)
+{
+    return x >= 0 ? x >> 16 : -(int64_t)((uint64_t)(-(x + 1)) >> 16) - 1;
+}
+
+/* n * 2^16 / d, truncated, for d != 0 and |d| < 2^46; saturated at +-2^52
+ * when the quotient is far outside any ray's k range. */
+static inline int64_t dctvol__div16(int64_t n, int64_t d)
+{
+    int64_t q = n / d, rem = n % d;
+    if (q > ((int64_t)1 << 36))
+        return (int64_t)1 << 52;
+    if (q < -((int64_t)1 << 36))
+        return -((int64_t)1 << 52);
+    return q * 65536 + rem * 65536 / d;
+}
+
+/* Start a row at pixel (px, py). */
+static inline void dctvol__ray_row(const dctvol_renderer *r, dctvol__ray *ray, int32_t px, int32_t py)
+{
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        const int64_t dx = (int64_t)px - r->v.px0, dy = (int64_t)py - r->v.py0;
+        ray->base[a] = r->v.q0[a] + dx * r->v.qx[a] + dy * r->v.qy[a];
+        ray->low[a] = r->v.q0l[a] + dx * r->v.qxl[a] + dy * r->v.qyl[a];
+        ray->p[a] = ray->base[a] + dctvol__floor16(ray->low[a]);
+        if (r->v.kind[a] == 1) {
+            ray->ka[a] = dctvol__div16(r->lo_q[a] - ray->p[a], r->v.qk[a]);
+            ray->kb[a] = dctvol__div16(r->hi_q[a] - ray->p[a], r->v.qk[a]);
+        }
+    }
+}
+
+/* Move to the next pixel of the row. */
+static inline void dctvol__ray_next(const dctvol_renderer *r, dctvol__ray *ray)
+{
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        ray->base[a] += r->v.qx[a];
+        ray->low[a] += r->v.qxl[a];
+        ray->p[a] = ray->base[a] + dctvol__floor16(ray->low[a]);
+        ray->ka[a] += r->v.gx[a];
+        ray->kb[a] += r->v.gx[a];
+    }
+}
+
+/* Exact ownership test of sample k of the ray. */
+static inline int dctvol__ray_inside(const dctvol_renderer *r, const dctvol__ray *ray, int64_t k)
+{
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        int64_t q = ray->p[a] + k * r->v.qk[a];
+        if (q < r->lo_q[a] || q > r->hi_q[a])
+            return 0;
+    }
+    return 1;
+}
+
+/* The samples k0..k1 of the ray owned by the current macro-block; 0 if none. */
+static inline int dctvol__ray_range(const dctvol_renderer *r, const dctvol__ray *ray, int32_t *k0, int32_t *k1)
+{
+    int64_t lo = -(int64_t)r->v.kmax * 65536, hi = (int64_t)r->v.kmax * 65536, a0, b0;
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        switch (r->v.kind[a]) {
+        case 0:
+            if (ray->p[a] < r->lo_q[a] || ray->p[a] > r->hi_q[a])
+                return 0;
+            continue;
+        case 1:
+            a0 = ray->ka[a];
+            b0 = ray->kb[a];
+            break;
+        default:
+            a0 = dctvol__div16(r->lo_q[a] - ray->p[a], r->v.qk[a]);
+            b0 = dctvol__div16(r->hi_q[a] - ray->p[a], r->v.qk[a]);
+            break;
+        }
+        if (a0 > b0) {
+            int64_t t = a0;
+            a0 = b0;
+            b0 = t;
+        }
+        if (a0 > lo)
+            lo = a0;
+        if (b0 < hi)
+            hi = b0;
+    }
+    if (lo > hi + 3 * 65536)
+        return 0;
+    lo = dctvol__floor16(lo) - 1;
+    hi = dctvol__floor16(hi) + 1;
+    if (lo < -(int64_t)r->v.kmax)
+        lo = -(int64_t)r->v.kmax;
+    if (hi > (int64_t)r->v.kmax)
+        hi = r->v.kmax;
+    while (lo <= hi && !dctvol__ray_inside(r, ray, lo))
+        lo++;
+    while (hi >= lo && !dctvol__ray_inside(r, ray, hi))
+        hi--;
+    if (lo > hi)
+        return 0;
+    *k0 = (int32_t)lo;
+    *k1 = (int32_t)hi;
+    return 1;
+}
+
+/* Samples a brick may skip from local position l (Q32) on one axis; a lower
+ * bound of the samples left inside the 4^3 brick holding cell c. */
+static inline int64_t dctvol__brick_left(int64_t l, uint32_t c, int64_t qk, int64_t rq)
+{
+    int64_t d;
+    if (qk > 0)
+        d = ((int64_t)((c >> 2) + 1) << 34) - l;
+    else if (qk < 0)
+        d = l - ((int64_t)(c >> 2) << 34);
+    else
+        return INT64_MAX;
+    if (d <= 0)
+        return 0;
+    return (int64_t)(((uint64_t)d >> 16) * (uint64_t)rq >> 32);
+}
+
+/* 1 if every voxel value u (value - vmin) in [ulo, uhi] has g_map = 0. */
+static inline int dctvol__zero_u(const dctvol_renderer *r, int32_t ulo, int32_t uhi)
+{
+    unsigned k;
+    for (k = 0; k < r->nzero; k++)
+        if (r->zlo[k] <= ulo && uhi <= r->zhi[k])
+            return 1;
+    return 0;
+}
+
+/* nz[x] = 1 for the voxels v0[0] <= x <= v1[0] of a row whose value is not
+ * in a zero interval (the others are transparent); 0 if there is none.
+ * Loops of fixed length 32, which compilers vectorize. */
+static inline int dctvol__row_flags(const dctvol_renderer *r, const uint16_t *row, uint8_t nz[DCTVOL_MB])
+{
+    uint16_t lo = 65535, hi = 0;
+    uint8_t any = 0;
+    unsigned x, k;
+    for (x = 0; x < DCTVOL_MB; x++) {
+        uint16_t a = (uint16_t)(row[x] | (uint16_t)~r->rowmask[x]), b = (uint16_t)(row[x] & r->rowmask[x]);
+        lo = a < lo ? a : lo;
+        hi = b > hi ? b : hi;
+    }
+    if (dctvol__zero_u(r, lo, hi))
+        return 0;
+    for (x = 0; x < DCTVOL_MB; x++)
+        nz[x] = (uint8_t)(r->rowmask[x] & 1u);
+    for (k = 0; k < r->nzero; k++) {
+        const uint16_t zl = (uint16_t)r->zlo[k], zh = (uint16_t)r->zhi[k];
+        for (x = 0; x < DCTVOL_MB; x++)
+            nz[x] &= (uint8_t)(row[x] < zl || row[x] > zh);
+    }
+    for (x = 0; x < DCTVOL_MB; x++)
+        any |= nz[x];
+    return any;
+}
+
+/* Stride of the accumulation buffer. */
+static inline size_t dctvol__tile_stride(const dctvol_tile *t)
+{
+    return t->stride ? t->stride : t->width;
+}
+
+/* ---- render_view.c ---- */
+
+/* Camera and view: validate, fill r->v, width, height, order; world light
+ * directions (rows R, U, D of the rotation returned in rot). */
+int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam, double rot[9],
+                      double *step);
+/* Geometry of macro-block mb (no I/O): r->mb's geometry fields, cells,
+ * sample region, corner and gradient steps. */
+void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb);
+/* Pixels of the tile the current macro-block's region may cover; 0 if none. */
+int dctvol__footprint(const dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc);
+/* 1 if every pixel of rc has terminated. */
+int dctvol__all_terminated(const dctvol_renderer *r, const dctvol_tile *t, const dctvol__rect *rc);
+/* Cell and brick masks from the per-row voxel masks in r->mask. */
+void dctvol__build_masks(dctvol_renderer *r);
+/* MIP: r->bmax from vox. */
+void dctvol__brick_max(dctvol_renderer *r);
+/* MIP: 1 if no ray of rc that meets the region can change (m16: the largest
+ * value the macro-block can show). */
+int dctvol__mip_covered(const dctvol_renderer *r, const dctvol_tile *t, const dctvol__rect *rc, uint32_t m16);
+
+/* ---- render_classify.c ---- */
+
+/* Maps, zero intervals, lights: validate tf (DCTVOL_E_TF) and precompute. */
+int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const double rot[9],
+                    double step);
+/* 1 if g_map is 0 at every value in [lo, hi] (values as stored). */
+int dctvol__zero_range(const dctvol_renderer *r, int32_t lo, int32_t hi);
+
+/* ---- render_float.c / render_fixed.c ---- */
+
+void dctvol__classify_float(dctvol_renderer *r);
+void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+uint32_t dctvol__mip_map_float(const dctvol_renderer *r, int32_t u);
+
+void dctvol__fixed_tables(dctvol_renderer *r);
+void dctvol__classify_fixed(dctvol_renderer *r);
+void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+void dctvol__mip_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+uint32_t dctvol__mip_map_fixed(const dctvol_renderer *r, int32_t u);
+
+/* ---- render_raw.c ---- */
+
+/* Fill vox from the raw volume for the macro-block set up by mb_setup. */
+int dctvol__raw_fill(dctvol_renderer *r, const dctvol_raw_volume *v);
+
+/* ---- render.c ---- */
+
+/* Classify and ray-trace the macro-block in r->w.v.vox into the tile. */
+void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+
+#endif /* DCTVOL_RENDER_INTERNAL_H */
