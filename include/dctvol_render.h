@@ -134,23 +134,26 @@ typedef struct dctvol_render_stats {
 
 /*
  * Renderer state: private fields, here so that it has a fixed size (about
- * 180 KiB; see DCTVOL_RENDERER_WORK). Nothing in it points anywhere, so it may
- * be copied. lib/render_internal.h describes the fields.
+ * 185 KiB, most of it one macro-block's voxels: 64 KiB of values, 160 KiB of
+ * opacity and colour that overlap the values, see lib/render_internal.h).
+ * Nothing in it points anywhere. The caller places it (static, heap); the
+ * renderer never allocates.
  */
-#define DCTVOL__MAPSEG (DCTVOL_TF_MAX + 1) /* segments of a map: below, between, above */
+#define DCTVOL__MAPSEG (2 * DCTVOL_TF_MAX + 1) /* segments of the map: below, between, above */
 #define DCTVOL__BUCKETS 256                /* value buckets of a map's segment look-up */
+#define DCTVOL__SPEC_N 1024                /* intervals of the specular power table */
 
-/* A piecewise-linear map of up to 4 channels over voxel values (value - vmin). */
+/* The opacity and colour maps over voxel values u = value - vmin, as one
+ * piecewise-linear map of 4 channels (opacity, r, g, b). */
 typedef struct dctvol__map {
-    unsigned nseg, nch, bshift;
+    unsigned nseg, bshift;
     int32_t start[DCTVOL__MAPSEG + 1];      /* first value of segment j; start[nseg] = INT32_MAX */
     float fx[DCTVOL__MAPSEG];               /* float: y = fy + (u - fx) fs */
-    float fy[DCTVOL__MAPSEG][3], fs[DCTVOL__MAPSEG][3];
-    int64_t iy[DCTVOL__MAPSEG][3];          /* fixed: y = iy + (u - start) is, Q40 */
-    int64_t is[DCTVOL__MAPSEG][3];
-    uint8_t zero[DCTVOL__MAPSEG];           /* 1: the segment is 0 in every channel */
-    uint8_t bucket[DCTVOL__BUCKETS];        /* segment of the first value of bucket u >> bshift,
-                                             * 0x80 set when the whole bucket is zero */
+    float fy[DCTVOL__MAPSEG][4], fs[DCTVOL__MAPSEG][4];
+    int64_t iy[DCTVOL__MAPSEG][4];          /* fixed: y = iy + (u - start) is, Q40 */
+    int64_t is[DCTVOL__MAPSEG][4];
+    uint8_t zero[DCTVOL__MAPSEG];           /* 1: opacity 0 on the whole segment */
+    uint8_t bucket[DCTVOL__BUCKETS];        /* segment of the first value of bucket u >> bshift */
 } dctvol__map;
 
 typedef struct dctvol__rview {             /* integer view shared by both paths */
@@ -182,7 +185,7 @@ typedef struct dctvol_renderer {
     float term;                             /* float path */
     /* classification */
     unsigned gw, shade, nlights;
-    dctvol__map amap, cmap;
+    dctvol__map map;
     uint16_t nzero;                         /* integer intervals of values where g_map = 0 */
     int32_t zlo[DCTVOL__MAPSEG + 1], zhi[DCTVOL__MAPSEG + 1];
     float f_ex, f_gfull_inv, f_amb, f_kd, f_ks, f_shin;
@@ -190,6 +193,11 @@ typedef struct dctvol_renderer {
     float f_light[DCTVOL_MAX_LIGHTS][3], f_half[DCTVOL_MAX_LIGHTS][3];
     int32_t i_ex16;                         /* step, Q16 (alpha correction exponent) */
     int32_t i_shin16;                       /* shininess, Q16 */
+    int spec_lut;                           /* 1: x^shininess from spec (shininess <= 32) */
+    union {
+        float f[DCTVOL__SPEC_N + 2];        /* (i / N)^shininess; entry N + 1 repeats N */
+        uint32_t i[DCTVOL__SPEC_N + 2];     /* the same in Q16 */
+    } spec;
     int32_t i_amb, i_kd, i_ks;              /* Q16 */
     int32_t i_grad[3];                      /* round(2^14 s_min / s), the central-difference weight */
     uint64_t i_efull;                       /* 2^15 s_min G: |e| of full weight */
@@ -211,8 +219,6 @@ typedef struct dctvol_renderer {
     int16_t gm[3][DCTVOL_MB], gp[3][DCTVOL_MB]; /* index steps to the gradient neighbours */
     uint16_t rowmask[DCTVOL_MB];            /* 0xffff for x in v0[0]..v1[0], else 0 */
     uint8_t gd[3][DCTVOL_MB];               /* i+ - i-: 2 central, 1 one-sided, 0 if L = 1 */
-    float gwf[3][DCTVOL_MB];                /* float: 1 / ((i+ - i-) s), 0 if L = 1 */
-    int32_t gwi[3][DCTVOL_MB];              /* fixed: 2^15 s_min / ((i+ - i-) s) */
     dctvol_block_stats bstats[DCTVOL_MB_BLOCKS];
     uint8_t bact[DCTVOL_MB_BLOCKS];         /* decision per block */
     int two_pass, mb_exact;
@@ -238,25 +244,34 @@ typedef struct dctvol_renderer {
 /*
  * Check and precompute a frame: info from dctvol_decoder_info (or
  * dctvol_raw_info), camera, transfer function, options (NULL = defaults).
- * Errors: DCTVOL_E_ARG for a bad camera (zero or too large size, NaN, zero
- * zoom or step, non-orthonormal matrix), DCTVOL_E_TF for a transfer
- * function with unsorted, non-finite or out-of-range points.
+ * Resets the counters. Errors: DCTVOL_E_ARG for a bad camera (zero or too
+ * large size, NaN or infinity, negative zoom or step, non-orthonormal
+ * matrix, a view too extreme for the fixed-point sample grid), bad info or
+ * options; DCTVOL_E_TF for a transfer function with unsorted, non-finite or
+ * out-of-range points or parameters (docs/RENDER.md lists every rule).
+ * After an error r is unusable until the next successful init.
  */
 int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
                        const dctvol_transfer *tf, const dctvol_render_opts *opts);
 
 /* The k-th macro-block (file number) in front-to-back order for the view,
- * k < mb_total; independent of the data (Section V). */
+ * k < mb_total (UINT32_MAX otherwise); independent of the data (Section V):
+ * each axis of the macro-block grid in the direction of the view's
+ * component along it, so that every ray meets macro-blocks in increasing k.
+ * O(1), no table. */
 uint32_t dctvol_render_order_at(const dctvol_renderer *r, uint32_t k);
 
-/* Set a tile's accumulation buffer to transparent black. */
+/* Set a tile's accumulation buffer to transparent black (DCTVOL_E_ARG for
+ * an empty tile, a NULL buffer or a stride below the width). */
 int dctvol_tile_clear(dctvol_tile *t);
 
 /* Render one macro-block of dec into the tile. Call in the order of
- * dctvol_render_order_at (each at most once a frame). */
+ * dctvol_render_order_at (each at most once a frame). dec must hold the file
+ * r was set up for (DCTVOL_E_ARG otherwise); decoder errors are returned as
+ * they are (dctvol_decoder_error_mb tells the macro-block). */
 int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile);
 
-/* All macro-blocks in order. */
+/* All macro-blocks in order; stops at the first error. */
 int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile);
 
 /* An uncompressed volume: dims x voxels of type, little-endian, x fastest,
@@ -269,11 +284,16 @@ typedef struct dctvol_raw_volume {
     float spacing[3];
 } dctvol_raw_volume;
 
-/* A dctvol_info describing a raw volume (dims, type, bits, spacing, ranges,
- * macro-block grid), for dctvol_render_init. */
+/* A dctvol_info describing a raw volume (dims, type, bits (0 = the whole
+ * type), spacing (0 = 1), value range and level shift of the type and bits,
+ * macro-block grid; the file-format fields 0), for dctvol_render_init.
+ * DCTVOL_E_ARG or DCTVOL_E_DIMS for a bad description. */
 int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info);
 
-/* Render one macro-block / all of a raw volume, with the same code. */
+/* Render one macro-block / all of a raw volume, with the same code: the
+ * macro-block's voxels are read one row at a time through src.read (values
+ * beyond the declared bits are clamped), edge voxels repeated past the
+ * volume as the codec does. No skipping (there is no index). */
 int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile);
 int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile);
 

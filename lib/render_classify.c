@@ -3,13 +3,14 @@
  * classification and shading (docs/RENDER.md section 3; Levoy 1988, Yeo and
  * Liu eq. 1), computed once per frame in double precision.
  *
- * A map is split into segments over integer voxel values u = value - vmin:
- * segment 0 below the first point, segment j between points j-1 and j,
- * segment n above the last; u belongs to the last segment whose first value
- * ceil(x - vmin) is <= u. Each segment holds the float form (y = fy + (u - fx) fs)
- * and the fixed form (Q40: y = iy + (u - start) is) of the same line. A
- * bucket table over u >> bshift gives the segment of a bucket's first value,
- * so that a look-up is one load and rarely a step.
+ * The opacity and colour maps are merged into one map of 4 channels over the
+ * union of their points, split into segments over integer voxel values
+ * u = value - vmin: segment 0 below the first point, segment j between
+ * points j-1 and j, segment n above the last; u belongs to the last segment
+ * whose first value ceil(x - vmin) is <= u. Each segment holds the float form
+ * (y = fy + (u - fx) fs) and the fixed form (Q40: y = iy + (u - start) is) of
+ * the same lines. A bucket table over u >> bshift gives the segment of a
+ * bucket's first value, so that a look-up is one load and rarely a step.
  *
  * Zero intervals: the integer values where the opacity map is exactly 0
  * (flat zero segments, zero points, zero ends). Both paths compute exactly
@@ -39,14 +40,44 @@ static int32_t clamp32(double x, int32_t lo, int32_t hi)
     return x <= lo ? lo : x >= hi ? hi : (int32_t)x;
 }
 
-/* Build a map of nch channels from n points x[], y[][3]. */
-static void map_build(dctvol__map *m, unsigned n, const double *x, double (*y)[3], unsigned nch, int32_t vmin,
-                      int32_t vrange)
+/* A piecewise-linear map of n points at v, constant beyond the ends. */
+static double pl_eval(unsigned n, const double *x, const double *y, double v)
+{
+    unsigned j;
+    if (v <= x[0])
+        return y[0];
+    for (j = 1; j < n; j++)
+        if (v <= x[j])
+            return v == x[j] ? y[j] : y[j - 1] + (v - x[j - 1]) * ((y[j] - y[j - 1]) / (x[j] - x[j - 1]));
+    return y[n - 1];
+}
+
+/* The opacity and colour maps as one map of 4 channels over the union of
+ * their points: linear in every channel between consecutive points. */
+static void map_build(dctvol__map *m, unsigned na, const double *ax, const double *ay, unsigned nc, const double *cx,
+                      double (*cy)[3], int32_t vmin, int32_t vrange)
 {
     const double q40 = 1099511627776.0;
-    unsigned j, c, b;
+    double x[2 * DCTVOL_TF_MAX], y[2 * DCTVOL_TF_MAX][4];
+    unsigned n = 0, i = 0, k = 0, j, c, b;
+    while (i < na || k < nc) {
+        double v = k >= nc || (i < na && ax[i] <= cx[k]) ? ax[i] : cx[k];
+        if (i < na && ax[i] == v)
+            i++;
+        if (k < nc && cx[k] == v)
+            k++;
+        x[n++] = v;
+    }
+    for (j = 0; j < n; j++) {
+        double cc[DCTVOL_TF_MAX];
+        y[j][0] = pl_eval(na, ax, ay, x[j]);
+        for (c = 0; c < 3; c++) {
+            for (k = 0; k < nc; k++)
+                cc[k] = cy[k][c];
+            y[j][1 + c] = pl_eval(nc, cx, cc, x[j]);
+        }
+    }
     m->nseg = n + 1;
-    m->nch = nch;
     m->start[0] = 0;
     for (j = 1; j <= n; j++)
         m->start[j] = clamp32(ceil(x[j - 1] - vmin), 0, vrange + 1);
@@ -54,15 +85,9 @@ static void map_build(dctvol__map *m, unsigned n, const double *x, double (*y)[3
     for (j = 0; j <= n; j++) {
         int flat = j == 0 || j == n;
         unsigned p = j == 0 ? 0 : j - 1;
-        int zero = 1;
         m->fx[j] = flat ? 0.0f : (float)(x[p] - vmin);
-        for (c = 0; c < 3; c++) {
+        for (c = 0; c < 4; c++) {
             double slope = 0, y0;
-            if (c >= nch) {
-                m->fy[j][c] = m->fs[j][c] = 0;
-                m->iy[j][c] = m->is[j][c] = 0;
-                continue;
-            }
             if (!flat)
                 slope = (y[j][c] - y[p][c]) / (x[j] - x[p]);
             if (slope > 1e30)
@@ -79,10 +104,8 @@ static void map_build(dctvol__map *m, unsigned n, const double *x, double (*y)[3
             slope *= q40;
             m->is[j][c] = round64(slope > 2199023255552.0 ? 2199023255552.0 : slope < -2199023255552.0 ? -2199023255552.0
                                                                                                         : slope);
-            if (y[p][c] != 0 || (!flat && y[j][c] != 0))
-                zero = 0;
         }
-        m->zero[j] = (uint8_t)zero;
+        m->zero[j] = (uint8_t)(y[p][0] == 0 && (flat || y[j][0] == 0));
     }
     m->bshift = 0;
     while ((vrange >> m->bshift) >= DCTVOL__BUCKETS)
@@ -153,7 +176,7 @@ static void normalize(double v[3])
 int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const double rot[9],
                     double step)
 {
-    double ax[DCTVOL_TF_MAX], ay[DCTVOL_TF_MAX][3], ay1[DCTVOL_TF_MAX], cx[DCTVOL_TF_MAX], cy[DCTVOL_TF_MAX][3];
+    double ax[DCTVOL_TF_MAX], ay1[DCTVOL_TF_MAX], cx[DCTVOL_TF_MAX], cy[DCTVOL_TF_MAX][3];
     const int32_t vrange = r->vmax - r->vmin;
     double gfull, smin, e;
     unsigned j, c, a, nl;
@@ -164,8 +187,7 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
         return DCTVOL_E_TF;
     for (j = 0; j < tf->nalpha; j++) {
         ax[j] = tf->alpha[j].value;
-        ay[j][0] = ay1[j] = tf->alpha[j].alpha;
-        ay[j][1] = ay[j][2] = 0;
+        ay1[j] = tf->alpha[j].alpha;
         if (!finite(ax[j]) || !unit(ay1[j]) || (j > 0 && !(ax[j] > ax[j - 1])))
             return DCTVOL_E_TF;
     }
@@ -198,22 +220,8 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
     r->gw = tf->gradient_weight != 0;
     r->shade = tf->shading != 0;
     r->nlights = nl;
-    map_build(&r->amap, tf->nalpha, ax, ay, 1, r->vmin, vrange);
-    map_build(&r->cmap, tf->ncolor, cx, cy, 3, r->vmin, vrange);
+    map_build(&r->map, tf->nalpha, ax, ay1, tf->ncolor, cx, cy, r->vmin, vrange);
     zero_build(r, tf->nalpha, ax, ay1, vrange);
-    /* buckets that lie in one zero interval */
-    {
-        unsigned b;
-        for (b = 0; b < DCTVOL__BUCKETS; b++) {
-            int32_t u0 = (int32_t)b << r->amap.bshift, u1 = u0 + (1 << r->amap.bshift) - 1;
-            if (u0 > vrange)
-                u0 = u1 = vrange;
-            if (u1 > vrange)
-                u1 = vrange;
-            if (dctvol__zero_range(r, u0 + r->vmin, u1 + r->vmin))
-                r->amap.bucket[b] |= 0x80;
-        }
-    }
 
     /* gradient constants */
     smin = info->spacing[0];
@@ -242,6 +250,18 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
     r->i_kd = clamp32(round64(tf->diffuse * 65536.0), -(1 << 30), 1 << 30);
     r->i_ks = clamp32(round64(tf->specular * 65536.0), -(1 << 30), 1 << 30);
     r->i_shin16 = clamp32(round64(tf->shininess * 65536.0), 0, INT32_MAX);
+    /* x^shininess by linear interpolation in a table of 1025 values: the error
+     * is below s (s - 1) / (8 N^2) = 1.2e-4 for s <= 32; beyond, log and exp */
+    r->spec_lut = tf->shininess <= 32;
+    if (r->spec_lut) {
+        for (j = 0; j <= DCTVOL__SPEC_N + 1; j++) {
+            double v = pow((double)(j <= DCTVOL__SPEC_N ? j : DCTVOL__SPEC_N) / DCTVOL__SPEC_N, tf->shininess);
+            if (r->path == DCTVOL_PATH_FIXED)
+                r->spec.i[j] = (uint32_t)(v * 65536 + 0.5);
+            else
+                r->spec.f[j] = (float)v;
+        }
+    }
 
     /* lights: view space to world, half vectors with the view direction */
     for (j = 0; j < nl; j++) {

@@ -87,6 +87,14 @@ static inline uint32_t iexp2q(const dctvol_renderer *r, uint64_t nt)
 static inline uint32_t ipow16(const dctvol_renderer *r, uint32_t x)
 {
     uint64_t nt;
+    if (r->spec_lut) {
+        uint32_t i = x >> 6, f = x & 63u;
+        if (i >= DCTVOL__SPEC_N) {
+            i = DCTVOL__SPEC_N - 1;
+            f = 64;
+        }
+        return r->spec.i[i] + (((r->spec.i[i + 1] - r->spec.i[i]) * f + 32) >> 6);
+    }
     if (r->i_shin16 == 0)
         return 65536;
     if (x == 0)
@@ -116,6 +124,14 @@ static inline int64_t sdiv16(int64_t x)
     return x >= 0 ? x >> 16 : -((-x) >> 16);
 }
 
+/* Colour channel c (1..3) in Q16 at u in segment j: between points in
+ * [0, 1], so only rounding (far below 2^23 in Q40) can leave the range. */
+static inline uint32_t col16(const dctvol__map *m, unsigned j, unsigned c, int32_t u)
+{
+    int64_t y = m->iy[j][c] + (int64_t)(u - m->start[j]) * m->is[j][c] + (1 << 23);
+    return (uint32_t)((uint64_t)(y > 0 ? y : 0) >> 24);
+}
+
 /* Map value in Q16 (0..65536) of channel c at u in segment j. */
 static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32_t u)
 {
@@ -127,52 +143,70 @@ static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32
     return (uint32_t)((y + (1 << 23)) >> 24);
 }
 
+/*
+ * Opacity and shaded colour of the voxels the macro-block's cells use, in
+ * integers. As in the float path, constants are copied to locals first
+ * (byte stores may alias them).
+ */
 void dctvol__classify_fixed(dctvol_renderer *r)
 {
     const uint16_t *vox = r->w.v.vox;
     uint16_t *alpha = r->w.c.alpha;
     uint8_t(*rgb)[3] = r->w.c.rgb;
-    const dctvol__map *am = &r->amap, *cm = &r->cmap;
+    const dctvol__map *am = &r->map;
     const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade;
     const uint32_t ex16 = (uint32_t)r->i_ex16;
+    const uint64_t efull = r->i_efull, wrecip = r->i_wrecip;
+    const int64_t amb = r->i_amb, kd = r->i_kd, ks = r->i_ks;
+    const unsigned nl = r->nlights, bshift = am->bshift;
+    const int32_t x0 = r->v0[0], x1 = r->v1[0];
+    int32_t L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3], wx[DCTVOL_MB], xp[DCTVOL_MB], xm[DCTVOL_MB];
     int32_t x, y, z;
-    unsigned a;
+    unsigned l, c;
 
-    for (a = 0; a < 3; a++)
-        for (x = r->v0[a]; x <= r->v1[a]; x++)
-            r->gwi[a][x] = r->gd[a][x] == 2 ? r->i_grad[a] : r->gd[a][x] == 1 ? 2 * r->i_grad[a] : 0;
+    for (l = 0; l < nl; l++)
+        for (c = 0; c < 3; c++) {
+            L[l][c] = r->i_light[l][c];
+            Hv[l][c] = r->i_half[l][c];
+        }
+    for (x = x0; x <= x1; x++) {
+        xp[x] = r->gp[0][x];
+        xm[x] = r->gm[0][x];
+        wx[x] = r->gd[0][x] == 2 ? r->i_grad[0] : r->gd[0][x] == 1 ? 2 * r->i_grad[0] : 0;
+    }
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
+        const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
+        const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;
         for (y = r->v0[1]; y <= r->v1[1]; y++) {
-            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB;
+            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB, yp = r->gp[1][y], ym = r->gm[1][y];
+            const int32_t wy = r->gd[1][y] == 2 ? r->i_grad[1] : r->gd[1][y] == 1 ? 2 * r->i_grad[1] : 0;
             uint8_t nz[DCTVOL_MB];
             uint32_t bits = 0;
-            memset(alpha + base + r->v0[0], 0, (size_t)(r->v1[0] - r->v0[0] + 1) * sizeof *alpha);
+            memset(alpha + base + x0, 0, (size_t)(x1 - x0 + 1) * sizeof *alpha);
             r->mask[z * DCTVOL_MB + y] = 0;
             if (!dctvol__row_flags(r, vox + base, nz))
                 continue;
-            for (x = r->v0[0]; x <= r->v1[0]; x++) {
+            for (x = x0; x <= x1; x++) {
                 const int32_t i = base + x;
                 int32_t u, e0 = 0, e1 = 0, e2 = 0;
-                unsigned j, c, sh = 0;
+                unsigned j, sh = 0;
                 uint32_t g, a16, col[3];
                 uint64_t m2 = 0, ry = 0;
                 if (!nz[x])
                     continue;
                 u = vox[i];
-                j = am->bucket[u >> am->bshift] & 0x7fu;
+                j = am->bucket[u >> bshift];
                 while (u >= am->start[j + 1])
                     j++;
-                if (am->zero[j]) {
+                if (am->zero[j])
                     continue;
-                }
                 g = map16(am, j, 0, u);
-                if (g == 0) {
+                if (g == 0)
                     continue;
-                }
                 if (grad) {
-                    e0 = ((int32_t)vox[i + r->gp[0][x]] - (int32_t)vox[i - r->gm[0][x]]) * r->gwi[0][x];
-                    e1 = ((int32_t)vox[i + r->gp[1][y]] - (int32_t)vox[i - r->gm[1][y]]) * r->gwi[1][y];
-                    e2 = ((int32_t)vox[i + r->gp[2][z]] - (int32_t)vox[i - r->gm[2][z]]) * r->gwi[2][z];
+                    e0 = ((int32_t)vox[i + xp[x]] - (int32_t)vox[i - xm[x]]) * wx[x];
+                    e1 = ((int32_t)vox[i + yp] - (int32_t)vox[i - ym]) * wy;
+                    e2 = ((int32_t)vox[i + zp] - (int32_t)vox[i - zm]) * wz;
                     m2 = (uint64_t)((int64_t)e0 * e0) + (uint64_t)((int64_t)e1 * e1) + (uint64_t)((int64_t)e2 * e2);
                     if (m2)
                         ry = irsqrt(r, m2, &sh);
@@ -185,13 +219,11 @@ void dctvol__classify_fixed(dctvol_renderer *r)
                         unsigned h = sh >> 1;
                         mag = h <= 2 ? sq << (2 - h) : (sq + ((uint64_t)1 << (h - 3))) >> (h - 2);
                     }
-                    w = mag >= r->i_efull ? 65536 : (mag * r->i_wrecip) >> 32;
+                    w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
                     if (w < 65536)
                         g = (uint32_t)((g * w + 32768) >> 16);
-                    if (g == 0) {
-                        alpha[i] = 0;
+                    if (g == 0)
                         continue;
-                    }
                 }
                 if (g >= 65536) {
                     a16 = 65535;
@@ -206,13 +238,11 @@ void dctvol__classify_fixed(dctvol_renderer *r)
                     continue;
                 alpha[i] = (uint16_t)a16;
                 bits |= 1u << x;
-                j = cm->bucket[u >> cm->bshift] & 0x7fu;
-                while (u >= cm->start[j + 1])
-                    j++;
-                for (c = 0; c < 3; c++)
-                    col[c] = map16(cm, j, c, u);
+                col[0] = col16(am, j, 1, u);
+                col[1] = col16(am, j, 2, u);
+                col[2] = col16(am, j, 3, u);
                 if (shade) {
-                    int64_t k = r->i_amb, spec = 0, v;
+                    int64_t k = amb, spec = 0, v;
                     if (m2) {
                         /* n = -e / |e| in Q16 */
                         const unsigned s = 46u - (sh >> 1);
@@ -221,27 +251,31 @@ void dctvol__classify_fixed(dctvol_renderer *r)
                         int64_t n1 = (int64_t)(((uint64_t)(e1 < 0 ? -e1 : e1) * ry + half) >> s);
                         int64_t n2 = (int64_t)(((uint64_t)(e2 < 0 ? -e2 : e2) * ry + half) >> s);
                         int64_t diff = 0;
-                        unsigned l;
                         n0 = e0 > 0 ? -n0 : n0;
                         n1 = e1 > 0 ? -n1 : n1;
                         n2 = e2 > 0 ? -n2 : n2;
-                        for (l = 0; l < r->nlights; l++) {
-                            int64_t d = n0 * r->i_light[l][0] + n1 * r->i_light[l][1] + n2 * r->i_light[l][2];
-                            int64_t h = n0 * r->i_half[l][0] + n1 * r->i_half[l][1] + n2 * r->i_half[l][2];
+                        for (l = 0; l < nl; l++) {
+                            int64_t d = n0 * L[l][0] + n1 * L[l][1] + n2 * L[l][2];
+                            int64_t h = n0 * Hv[l][0] + n1 * Hv[l][1] + n2 * Hv[l][2];
                             if (d > 0)
                                 diff += (d + 32768) >> 16;
                             spec += ipow16(r, h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u);
                         }
-                        k += sdiv16((int64_t)r->i_kd * diff);
-                        spec = sdiv16((int64_t)r->i_ks * spec);
+                        k += sdiv16(kd * diff);
+                        spec = sdiv16(ks * spec);
                     }
                     for (c = 0; c < 3; c++) {
                         v = sdiv16((int64_t)col[c] * k) + spec;
-                        col[c] = v <= 0 ? 0u : v >= 65536 ? 65536u : (uint32_t)v;
+                        v = v > 0 ? v : 0;
+                        col[c] = (uint32_t)(v < 65536 ? v : 65536);
                     }
                 }
-                for (c = 0; c < 3; c++)
-                    rgb[i][c] = (uint8_t)((col[c] * 255u + 32768u) >> 16);
+                {
+                    uint8_t *o = rgb[i];
+                    o[0] = (uint8_t)((col[0] * 255u + 32768u) >> 16);
+                    o[1] = (uint8_t)((col[1] * 255u + 32768u) >> 16);
+                    o[2] = (uint8_t)((col[2] * 255u + 32768u) >> 16);
+                }
             }
             r->mask[z * DCTVOL_MB + y] = bits;
         }

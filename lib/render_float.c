@@ -4,11 +4,15 @@
  * sections 3-4; Yeo and Liu, Fig. 5 and eqs. 1-5).
  *
  * Precision: single precision throughout. The opacity correction
- * 1 - (1 - a)^step and the specular power use exp2/log2 built here from
- * short series (relative error below 3e-7), not pow(). Classified voxels are
- * stored as 16-bit opacity and 8-bit colour (shared with the fixed path);
- * samples interpolate in float and composite in float within a macro-block,
- * and the accumulation buffer is read and written once per ray segment.
+ * 1 - (1 - a)^step is g / (1 + sqrt(1 - g)) for the default step 1/2, else
+ * exp2/log2 built here from short series (relative error below 3e-7), never
+ * pow(); square roots by a Newton reciprocal square root (1e-7), x^shininess
+ * from a table for shininess <= 32 (error below 1.2e-4). Classification runs
+ * a row of 32 voxels at a time in branch-free loops that compilers vectorize.
+ * Classified voxels are stored as 16-bit opacity and 8-bit colour (shared
+ * with the fixed path); samples interpolate and composite in float within a
+ * macro-block, and the accumulation buffer is read and written once per ray
+ * segment.
  */
 #include <math.h>
 #include <string.h>
@@ -65,124 +69,205 @@ static inline float fpow01(float x, float s)
     return fexp2(s * flog2(x));
 }
 
-static inline unsigned seg_of(const dctvol__map *m, int32_t u)
-{
-    unsigned j = m->bucket[u >> m->bshift] & 0x7fu;
-    while (u >= m->start[j + 1])
-        j++;
-    return j;
-}
-
 static uint16_t to16(float x)
 {
     x = x < 0 ? 0 : x > 1 ? 1 : x;
     return (uint16_t)(x * 65535.0f + 0.5f);
 }
 
+/* 1 / sqrt(x) for x >= 0 without a branch: a first guess from the bits, then
+ * three Newton steps (relative error below 1e-7). For x = 0 it returns a
+ * large finite number, so that x / sqrt(x) = x * rsq(x) is 0 as it should. */
+static inline float rsq(float x)
+{
+    uint32_t i;
+    float y;
+    memcpy(&i, &x, sizeof i);
+    i = 0x5f375a86u - (i >> 1);
+    memcpy(&y, &i, sizeof y);
+    y = y * (1.5f - 0.5f * x * y * y);
+    y = y * (1.5f - 0.5f * x * y * y);
+    y = y * (1.5f - 0.5f * x * y * y);
+    return y;
+}
+
+/* min(x, 1), max(x, 0), written without branches so that loops of them
+ * vectorize (exact up to one rounding of 1) */
+static inline float min1(float x)
+{
+    return 0.5f * (x + 1.0f - fabsf(x - 1.0f));
+}
+
+static inline float max0(float x)
+{
+    return 0.5f * (x + fabsf(x));
+}
+
+/*
+ * Opacity and shaded colour of the voxels the macro-block's cells use. A row
+ * of 32 voxels at a time: the maps are read per voxel (a table walk), the
+ * rest in loops of fixed length 32 without branches over local arrays,
+ * which compilers vectorize at -O2 (hence the square roots by rsq: sqrtf
+ * may set errno, which stops vectorization). Constants are copied to locals
+ * first: the colour stores are byte stores, which may alias anything.
+ */
 void dctvol__classify_float(dctvol_renderer *r)
 {
     const uint16_t *vox = r->w.v.vox;
     uint16_t *alpha = r->w.c.alpha;
     uint8_t(*rgb)[3] = r->w.c.rgb;
-    const dctvol__map *am = &r->amap, *cm = &r->cmap;
-    const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade;
-    const float ex = r->f_ex, ginv = r->f_gfull_inv;
+    const dctvol__map *am = &r->map;
+    const int gw = (int)r->gw, shade = (int)r->shade, lut = r->spec_lut;
+    const float ex = r->f_ex, ginv = r->f_gfull_inv, amb = r->f_amb, kd = r->f_kd, ks = r->f_ks, shin = r->f_shin;
+    const float *spec_t = r->spec.f;
+    const unsigned nl = r->nlights, bshift = am->bshift;
+    const int32_t x0 = r->v0[0], x1 = r->v1[0];
+    float L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3], wx[DCTVOL_MB];
     int32_t x, y, z;
-    unsigned ax;
+    unsigned l, c;
 
-    for (ax = 0; ax < 3; ax++)
-        for (x = r->v0[ax]; x <= r->v1[ax]; x++)
-            r->gwf[ax][x] = r->gd[ax][x] == 2 ? 0.5f * r->f_grad[ax] : r->gd[ax][x] == 1 ? r->f_grad[ax] : 0.0f;
+    for (l = 0; l < nl; l++)
+        for (c = 0; c < 3; c++) {
+            L[l][c] = r->f_light[l][c];
+            Hv[l][c] = r->f_half[l][c];
+        }
+    for (x = 0; x < DCTVOL_MB; x++)
+        wx[x] = x < x0 || x > x1 ? 0.0f : r->gd[0][x] == 2 ? 0.5f * r->f_grad[0] : r->gd[0][x] == 1 ? r->f_grad[0] : 0.0f;
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
+        const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
+        const float wz = r->gd[2][z] == 2 ? 0.5f * r->f_grad[2] : r->gd[2][z] == 1 ? r->f_grad[2] : 0.0f;
         for (y = r->v0[1]; y <= r->v1[1]; y++) {
-            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB;
+            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB, yp = r->gp[1][y], ym = r->gm[1][y];
+            const float wy = r->gd[1][y] == 2 ? 0.5f * r->f_grad[1] : r->gd[1][y] == 1 ? r->f_grad[1] : 0.0f;
+            const uint16_t *row = vox + base, *ryp = row + yp, *rym = row - ym, *rzp = row + zp, *rzm = row - zm;
             uint8_t nz[DCTVOL_MB];
+            uint16_t t[DCTVOL_MB + 2];
+            int32_t a16[DCTVOL_MB], q[3][DCTVOL_MB];
+            float g0[DCTVOL_MB], c0[3][DCTVOL_MB], gx[DCTVOL_MB], gy[DCTVOL_MB], gz[DCTVOL_MB];
+            float iv[DCTVOL_MB], g[DCTVOL_MB], a[DCTVOL_MB], k[DCTVOL_MB], sp[DCTVOL_MB];
+            float hl[DCTVOL_MAX_LIGHTS][DCTVOL_MB];
             uint32_t bits = 0;
-            memset(alpha + base + r->v0[0], 0, (size_t)(r->v1[0] - r->v0[0] + 1) * sizeof *alpha);
             r->mask[z * DCTVOL_MB + y] = 0;
-            if (!dctvol__row_flags(r, vox + base, nz))
+            if (!dctvol__row_flags(r, row, nz)) {
+                memset(alpha + base + x0, 0, (size_t)(x1 - x0 + 1) * sizeof *alpha);
                 continue;
-            for (x = r->v0[0]; x <= r->v1[0]; x++) {
-                const int32_t i = base + x;
-                int32_t u;
-                unsigned j, c;
-                float g, gx = 0, gy = 0, gz = 0, m2 = 0, a, col[3];
-                uint16_t a16;
+            }
+            /* the maps, per voxel */
+            memset(g0, 0, sizeof g0);
+            memset(c0, 0, sizeof c0);
+            for (x = x0; x <= x1; x++) {
+                int32_t u = row[x];
+                unsigned j;
+                float f, v;
                 if (!nz[x])
                     continue;
-                u = vox[i];
-                j = am->bucket[u >> am->bshift] & 0x7fu;
+                j = am->bucket[u >> bshift];
                 while (u >= am->start[j + 1])
                     j++;
-                if (am->zero[j]) {
+                if (am->zero[j])
                     continue;
+                f = (float)u - am->fx[j];
+                v = am->fy[j][0] + f * am->fs[j][0];
+                g0[x] = v > 0 ? (v < 1 ? v : 1.0f) : 0.0f;
+                c0[0][x] = am->fy[j][1] + f * am->fs[j][1];
+                c0[1][x] = am->fy[j][2] + f * am->fs[j][2];
+                c0[2][x] = am->fy[j][3] + f * am->fs[j][3];
+            }
+            /* gradient: central differences, one-sided at the faces of the
+             * volume (fixed below at the high face: the padding voxel past it
+             * is not the repeated voxel after lossy coding) */
+            memcpy(t + 1, row, sizeof t - 2 * sizeof *t);
+            t[0] = t[1];
+            t[DCTVOL_MB + 1] = t[DCTVOL_MB];
+            for (x = 0; x < DCTVOL_MB; x++) {
+                gx[x] = ((float)t[x + 2] - (float)t[x]) * wx[x];
+                gy[x] = ((float)ryp[x] - (float)rym[x]) * wy;
+                gz[x] = ((float)rzp[x] - (float)rzm[x]) * wz;
+            }
+            if (r->gd[0][x1] == 1 && x1 > x0)
+                gx[x1] = ((float)row[x1] - (float)row[x1 - 1]) * wx[x1];
+            for (x = 0; x < DCTVOL_MB; x++)
+                iv[x] = rsq(gx[x] * gx[x] + gy[x] * gy[x] + gz[x] * gz[x]); /* 1 / |grad| */
+            if (gw) {
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    float m2 = gx[x] * gx[x] + gy[x] * gy[x] + gz[x] * gz[x];
+                    g[x] = g0[x] * min1(m2 * iv[x] * ginv);
                 }
-                g = am->fy[j][0] + ((float)u - am->fx[j]) * am->fs[j][0];
-                if (!(g > 0)) {
-                    continue;
+            } else {
+                memcpy(g, g0, sizeof g);
+            }
+            /* 1 - (1 - g)^step; for step 1/2 (the default) g / (1 + sqrt(1 - g)) */
+            if (ex == 0.5f) {
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    float w = 1.0f - g[x];
+                    a[x] = g[x] / (1.0f + w * rsq(w));
                 }
-                if (g > 1)
-                    g = 1;
-                if (grad) {
-                    gx = (float)((int32_t)vox[i + r->gp[0][x]] - (int32_t)vox[i - r->gm[0][x]]) * r->gwf[0][x];
-                    gy = (float)((int32_t)vox[i + r->gp[1][y]] - (int32_t)vox[i - r->gm[1][y]]) * r->gwf[1][y];
-                    gz = (float)((int32_t)vox[i + r->gp[2][z]] - (int32_t)vox[i - r->gm[2][z]]) * r->gwf[2][z];
-                    m2 = gx * gx + gy * gy + gz * gz;
-                }
-                if (gw) {
-                    float w = sqrtf(m2) * ginv;
-                    if (w < 1)
-                        g *= w;
-                    if (!(g > 0)) {
-                        alpha[i] = 0;
-                        continue;
-                    }
-                }
-                /* 1 - (1 - g)^step; step 1/2 (the default) is g / (1 + sqrt(1 - g)) */
-                if (g >= 1)
-                    a = 1.0f;
-                else if (ex == 0.5f)
-                    a = g / (1.0f + sqrtf(1.0f - g));
-                else if (ex == 1.0f)
-                    a = g;
-                else
-                    a = 1.0f - fexp2(ex * flog2(1.0f - g));
-                a16 = to16(a);
-                if (a16 == 0)
-                    continue;
-                alpha[i] = a16;
-                bits |= 1u << x;
-                j = seg_of(cm, u);
-                for (c = 0; c < 3; c++) {
-                    float v = cm->fy[j][c] + ((float)u - cm->fx[j]) * cm->fs[j][c];
-                    col[c] = v < 0 ? 0 : v > 1 ? 1 : v;
-                }
-                if (shade) {
-                    float diff = 0, spec = 0, k;
-                    if (m2 > 0) {
-                        float inv = 1.0f / sqrtf(m2), nx = -gx * inv, ny = -gy * inv, nzz = -gz * inv;
-                        unsigned l;
-                        for (l = 0; l < r->nlights; l++) {
-                            float d = nx * r->f_light[l][0] + ny * r->f_light[l][1] + nzz * r->f_light[l][2];
-                            float h = nx * r->f_half[l][0] + ny * r->f_half[l][1] + nzz * r->f_half[l][2];
-                            if (d > 0)
-                                diff += d;
-                            spec += fpow01(h > 0 ? h : 0, r->f_shin);
-                        }
-                        k = r->f_amb + r->f_kd * diff;
-                        spec *= r->f_ks;
-                    } else {
-                        k = r->f_amb;
-                    }
-                    for (c = 0; c < 3; c++) {
-                        float v = col[c] * k + spec;
-                        col[c] = v < 0 ? 0 : v > 1 ? 1 : v;
-                    }
-                }
-                for (c = 0; c < 3; c++)
-                    rgb[i][c] = (uint8_t)(col[c] * 255.0f + 0.5f);
+            } else if (ex == 1.0f) {
+                memcpy(a, g, sizeof a);
+            } else {
+                for (x = 0; x < DCTVOL_MB; x++)
+                    a[x] = g[x] <= 0 ? 0.0f : g[x] >= 1 ? 1.0f : 1.0f - fexp2(ex * flog2(1.0f - g[x]));
+            }
+            for (x = 0; x < DCTVOL_MB; x++)
+                a16[x] = (int32_t)(min1(max0(a[x])) * 65535.0f + 0.5f);
+            for (x = x0; x <= x1; x++) {
+                alpha[base + x] = (uint16_t)a16[x];
+                bits |= (uint32_t)(a16[x] != 0) << x;
             }
             r->mask[z * DCTVOL_MB + y] = bits;
+            if (!bits)
+                continue;
+            if (shade) {
+                /* n = -grad / |grad|; nothing from the lights where |grad| = 0 */
+                for (x = 0; x < DCTVOL_MB; x++)
+                    k[x] = 0;
+                for (l = 0; l < nl; l++)
+                    for (x = 0; x < DCTVOL_MB; x++) {
+                        float s = -iv[x];
+                        float d = s * (gx[x] * L[l][0] + gy[x] * L[l][1] + gz[x] * L[l][2]);
+                        float h = s * (gx[x] * Hv[l][0] + gy[x] * Hv[l][1] + gz[x] * Hv[l][2]);
+                        k[x] += max0(d);
+                        hl[l][x] = min1(max0(h));
+                    }
+                memset(sp, 0, sizeof sp);
+                for (l = 0; l < nl; l++) {
+                    if (lut) {
+                        /* table index and fraction in a vector loop, then the look-ups */
+                        int32_t ti[DCTVOL_MB];
+                        float tf[DCTVOL_MB];
+                        for (x = 0; x < DCTVOL_MB; x++) {
+                            float tt = hl[l][x] * (float)DCTVOL__SPEC_N; /* <= N, table has N + 2 */
+                            ti[x] = (int32_t)tt;
+                            tf[x] = tt - (float)ti[x];
+                        }
+                        for (x = x0; x <= x1; x++) {
+                            const float *e = spec_t + ti[x];
+                            sp[x] += e[0] + tf[x] * (e[1] - e[0]);
+                        }
+                    } else {
+                        for (x = x0; x <= x1; x++)
+                            if ((bits >> x) & 1u)
+                                sp[x] += fpow01(hl[l][x], shin);
+                    }
+                }
+                /* no specular term where |grad| = 0 (0^0 would be 1) */
+                for (x = 0; x < DCTVOL_MB; x++)
+                    sp[x] = gx[x] == 0 && gy[x] == 0 && gz[x] == 0 ? 0.0f : ks * sp[x];
+                for (c = 0; c < 3; c++)
+                    for (x = 0; x < DCTVOL_MB; x++)
+                        q[c][x] = (int32_t)(min1(max0(c0[c][x] * (amb + kd * k[x]) + sp[x])) * 255.0f + 0.5f);
+            } else {
+                for (c = 0; c < 3; c++)
+                    for (x = 0; x < DCTVOL_MB; x++)
+                        q[c][x] = (int32_t)(min1(max0(c0[c][x])) * 255.0f + 0.5f);
+            }
+            for (x = x0; x <= x1; x++)
+                if ((bits >> x) & 1u) {
+                    uint8_t *o = rgb[base + x];
+                    o[0] = (uint8_t)q[0][x];
+                    o[1] = (uint8_t)q[1][x];
+                    o[2] = (uint8_t)q[2][x];
+                }
         }
     }
 }
@@ -223,7 +308,6 @@ void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
                          cz = (uint32_t)((uint64_t)lz >> 32);
                 float fx, fy, fz, w[8], A, R, G, B, T;
                 int32_t i;
-                unsigned n;
                 cx = cx > c1x ? c1x : cx;
                 cy = cy > c1y ? c1y : cy;
                 cz = cz > c1z ? c1z : cz;
@@ -269,16 +353,21 @@ void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
                 }
                 i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
                 {
-                    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz};
-                    A = R = G = B = 0;
-                    for (n = 0; n < 8; n++) {
-                        const int32_t j = i + off[n];
-                        const float wa = w[n] * (float)alpha[j];
-                        A += wa;
-                        R += wa * (float)rgb[j][0];
-                        G += wa * (float)rgb[j][1];
-                        B += wa * (float)rgb[j][2];
-                    }
+                    /* the 8 corners, summed as a tree (short dependency chains) */
+                    const int32_t j1 = i + dx, j2 = i + dy, j3 = i + dx + dy, j4 = i + dz, j5 = i + dx + dz,
+                                  j6 = i + dy + dz, j7 = i + dx + dy + dz;
+                    const float a0 = w[0] * (float)alpha[i], a1 = w[1] * (float)alpha[j1],
+                                a2 = w[2] * (float)alpha[j2], a3 = w[3] * (float)alpha[j3],
+                                a4 = w[4] * (float)alpha[j4], a5 = w[5] * (float)alpha[j5],
+                                a6 = w[6] * (float)alpha[j6], a7 = w[7] * (float)alpha[j7];
+#define DCTVOL__SUM(c)                                                                                     \
+    (((a0 * (float)rgb[i][c] + a1 * (float)rgb[j1][c]) + (a2 * (float)rgb[j2][c] + a3 * (float)rgb[j3][c])) + \
+     ((a4 * (float)rgb[j4][c] + a5 * (float)rgb[j5][c]) + (a6 * (float)rgb[j6][c] + a7 * (float)rgb[j7][c])))
+                    A = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7));
+                    R = DCTVOL__SUM(0);
+                    G = DCTVOL__SUM(1);
+                    B = DCTVOL__SUM(2);
+#undef DCTVOL__SUM
                 }
                 T = 1.0f - acc;
                 cr += T * R * s2;

@@ -8,9 +8,10 @@
  * Sample positions. Every sample of the frame is the integer triple
  * (px, py, k), and its position in voxel coordinates is the integer
  * q = p(px, py) + k qk in Q32 (int64), where p = q0 + (px - px0) qx +
- * (py - py0) qy is computed with 16 more fraction bits and then floored: a function of
- * (px, py, k) alone, the same number in every macro-block and in both paths. Ownership (docs/RENDER.md section 2) is
- * tested on that number: the samples of a macro-block are those with
+ * (py - py0) qy is computed with 16 more fraction bits and then floored:
+ * a function of (px, py, k) alone, the same number in every macro-block and
+ * in both paths. Ownership (docs/RENDER.md section 2) is tested on that
+ * number: the samples of a macro-block are those with
  * lo_q <= q <= hi_q on every axis, where lo_q = own_lo 2^32 and
  * hi_q = (own_hi + 1) 2^32 - 1, or (L - 1) 2^32 for the last macro-block of
  * the axis. These boxes tile the volume's box [0, L-1]^3 without overlap, so
@@ -25,6 +26,14 @@
  * vox slices z - 1 and up, the lowest byte of which is 102400 + 2048 (z - 1):
  * the first stays below the second for every z <= 31. So the classified
  * arrays may overlap vox, and the state is 64 KiB smaller.
+ *
+ * Empty space. Classification leaves a bit mask of non-transparent voxels
+ * per row, turned into cell masks (a cell is transparent when its 8 corners
+ * are) and 4^3 bricks of cells; a ray jumps over a transparent brick in one
+ * step (a lower bound of the samples left in it, from 2^48 / |qk|), steps
+ * over a transparent cell without interpolating, and the sample region is
+ * first shrunk to the box of non-transparent cells. Samples skipped this way
+ * contribute exactly 0, so the image does not depend on it.
  */
 #ifndef DCTVOL_RENDER_INTERNAL_H
 #define DCTVOL_RENDER_INTERNAL_H
