@@ -450,12 +450,15 @@ static int load_tf(const options *o, const dctvol_info *info, dctvol_transfer *t
 /* ---- rendering ------------------------------------------------------------------------ */
 
 typedef struct frame {
-    uint8_t *img;           /* width x height x 4, the finished picture */
+    uint8_t *img;           /* width x tile_h x 4: one band of tiles of the picture */
     uint16_t *acc;          /* tile_w x tile_h x 4 */
     uint32_t tile_w, tile_h;
     uint32_t tiles;
     dctvol_render_stats st; /* of the whole frame, all tiles */
-    double ms;
+    double ms;              /* rendering time, PNG writing excluded */
+    const struct options *o;
+    struct volume *vol;
+    unsigned channels;
 } frame;
 
 static double now_ms(void)
@@ -465,19 +468,11 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
-/* Render every tile into fr->img: one frame (one init, so the counters add
- * up over the tiles), each tile cleared, rendered and finished into its rows
- * of the picture. Prints the error and returns -1 on failure. */
-static int render_frame(const options *o, volume *vol, const dctvol_transfer *tf, frame *fr)
+/* Start a frame: one init for all tiles, so the counters add up over them.
+ * Prints the error and returns -1 on failure. */
+static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, frame *fr)
 {
-    const uint32_t W = o->cam.width, H = o->cam.height;
-    const size_t img_stride = (size_t)W * 4;
-    dctvol_tile tile;
-    uint32_t x0, y0;
-    double t0 = now_ms();
-    int err;
-
-    err = dctvol_render_init(&rend, &vol->info, &o->cam, tf, &o->ro);
+    int err = dctvol_render_init(&rend, &vol->info, &o->cam, tf, &o->ro);
     if (err != 0) {
         if (err == DCTVOL_E_TF)
             tool_error(o->tf_path ? o->tf_path : o->preset, "%s", dctvol_strerror(err));
@@ -487,42 +482,73 @@ static int render_frame(const options *o, volume *vol, const dctvol_transfer *tf
                        dctvol_strerror(err));
         return -1;
     }
-    for (y0 = 0; y0 < H; y0 += fr->tile_h) {
-        for (x0 = 0; x0 < W; x0 += fr->tile_w) {
-            tile.x0 = x0;
-            tile.y0 = y0;
-            tile.width = W - x0 < fr->tile_w ? W - x0 : fr->tile_w;
-            tile.height = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
-            tile.stride = fr->tile_w;
-            tile.rgba = fr->acc;
-            if ((err = dctvol_tile_clear(&tile)) != 0) {
-                tool_error_code(o->in_path, err);
-                return -1;
-            }
-            err = vol->is_dcv ? dctvol_render(&rend, &dec, &tile)
-                              : dctvol_render_raw(&rend, &vol->raw, &tile);
-            if (err != 0) {
-                if (vol->is_dcv)
-                    tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
-                else
-                    tool_error_code(o->in_path, err);
-                return -1;
-            }
-            err = dctvol_render_finish(&rend, &tile,
-                                       fr->img + (size_t)y0 * img_stride + (size_t)x0 * 4,
-                                       img_stride);
-            if (err != 0) {
-                tool_error_code(o->in_path, err);
-                return -1;
-            }
-            fr->tiles++;
+    fr->o = o;
+    fr->vol = vol;
+    fr->tiles = 0;
+    fr->ms = 0;
+    return 0;
+}
+
+/* Render the band of tiles whose top row is y0 into fr->img, each tile
+ * cleared, rendered and finished into its rows of the band. Prints the
+ * error and returns -1 on failure. */
+static int render_band(frame *fr, uint32_t y0)
+{
+    const options *o = fr->o;
+    volume *vol = fr->vol;
+    const uint32_t W = o->cam.width, H = o->cam.height;
+    const size_t img_stride = (size_t)W * 4;
+    dctvol_tile tile;
+    uint32_t x0;
+    double t0 = now_ms();
+    int err;
+
+    for (x0 = 0; x0 < W; x0 += fr->tile_w) {
+        tile.x0 = x0;
+        tile.y0 = y0;
+        tile.width = W - x0 < fr->tile_w ? W - x0 : fr->tile_w;
+        tile.height = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
+        tile.stride = fr->tile_w;
+        tile.rgba = fr->acc;
+        if ((err = dctvol_tile_clear(&tile)) != 0) {
+            tool_error_code(o->in_path, err);
+            return -1;
         }
+        err = vol->is_dcv ? dctvol_render(&rend, &dec, &tile) : dctvol_render_raw(&rend, &vol->raw, &tile);
+        if (err != 0) {
+            if (vol->is_dcv)
+                tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
+            else
+                tool_error_code(o->in_path, err);
+            return -1;
+        }
+        err = dctvol_render_finish(&rend, &tile, fr->img + (size_t)x0 * 4, img_stride);
+        if (err != 0) {
+            tool_error_code(o->in_path, err);
+            return -1;
+        }
+        fr->tiles++;
     }
-    fr->ms = now_ms() - t0;
-    if ((err = dctvol_render_get_stats(&rend, &fr->st)) != 0) {
-        tool_error_code(o->in_path, err);
-        return -1;
+    fr->ms += now_ms() - t0;
+    return 0;
+}
+
+static unsigned convert(const options *o, uint8_t *img, size_t npix);
+
+/* tool_png_row_fn: render a band of tiles when its first row is asked for,
+ * so the picture is never whole in memory (one band of tile_h rows is). */
+static int band_row(void *ctx, uint32_t y, const uint8_t **row)
+{
+    frame *fr = (frame *)ctx;
+    const uint32_t W = fr->o->cam.width, H = fr->o->cam.height;
+    uint32_t y0 = y / fr->tile_h * fr->tile_h;
+    if (y == y0) {
+        uint32_t rows = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
+        if (render_band(fr, y0) != 0)
+            return -1;
+        fr->channels = convert(fr->o, fr->img, (size_t)W * rows);
     }
+    *row = fr->img + (size_t)(y - y0) * W * fr->channels;
     return 0;
 }
 
@@ -634,7 +660,7 @@ int main(int argc, char **argv)
     }
     fr.tile_w = o.tile_w ? (o.tile_w < o.cam.width ? o.tile_w : o.cam.width) : o.cam.width;
     fr.tile_h = o.tile_h ? (o.tile_h < o.cam.height ? o.tile_h : o.cam.height) : o.cam.height;
-    npix = (size_t)o.cam.width * o.cam.height;
+    npix = (size_t)o.cam.width * fr.tile_h;
     if ((uint64_t)npix * 4 > SIZE_MAX / 2 ||
         (fr.img = (uint8_t *)malloc(npix * 4)) == NULL ||
         (fr.acc = (uint16_t *)malloc((size_t)fr.tile_w * fr.tile_h * 4 * sizeof(uint16_t))) ==
@@ -646,16 +672,23 @@ int main(int argc, char **argv)
 
     if (tool_out_open(&out, o.out_path) != 0)
         goto fail;
-    if (render_frame(&o, &vol, &tf, &fr) != 0) {
+    if (frame_init(&o, &vol, &tf, &fr) != 0) {
         tool_out_abort(&out);
         goto fail;
     }
-    channels = convert(&o, fr.img, npix);
-    if (tool_png_write_rgb8(out.f, fr.img, o.cam.width, o.cam.height, channels, msg,
-                            sizeof msg) != 0) {
-        tool_error(o.out_path, "%s", msg);
-        tool_out_abort(&out);
-        goto fail;
+    fr.channels = o.alpha_out ? 4 : 3;
+    channels = fr.channels;
+    {
+        int w = tool_png_write_rows(out.f, o.cam.width, o.cam.height, channels, band_row, &fr, msg,
+                                    sizeof msg);
+        if (w == 0)
+            w = dctvol_render_get_stats(&rend, &fr.st) == 0 ? 0 : -2;
+        if (w != 0) {
+            if (w == -1)
+                tool_error(o.out_path, "%s", msg);
+            tool_out_abort(&out);
+            goto fail;
+        }
     }
     if (tool_out_commit(&out) != 0)
         goto fail;

@@ -176,6 +176,15 @@ int tool_png_write_gray8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, ch
  * rows top to bottom, each w * channels bytes. Returns 0, or -1 with a
  * message in msg.
  */
+/* Row source of tool_png_write_rows: point *row at row y (w * channels
+ * bytes), valid until the next call; non-zero (after printing the error)
+ * aborts the write. Rows are asked for in order y = 0, 1, ... */
+typedef int (*tool_png_row_fn)(void *ctx, uint32_t y, const uint8_t **row);
+/* Write a w x h RGB/RGBA PNG row by row, pulling the rows from a callback,
+ * so that no whole image needs to be in memory. 0, -1 with a message in
+ * msg for a PNG error, -2 when the callback failed (msg empty). */
+int tool_png_write_rows(FILE *f, uint32_t w, uint32_t h, unsigned channels, tool_png_row_fn rows,
+                        void *ctx, char *msg, size_t msg_size);
 int tool_png_write_rgb8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, unsigned channels,
                         char *msg, size_t msg_size);
 

@@ -42,24 +42,36 @@ static void set_msg(char *msg, size_t size, const char *text)
 
 /* ---- output ------------------------------------------------------------------------- */
 
-static void write_all(png_structp png, png_infop info, const uint8_t *pix, uint32_t w, uint32_t h,
-                      unsigned channels)
+typedef struct full_image {
+    const uint8_t *pix;
+    size_t row_bytes;
+} full_image;
+
+static int full_row(void *ctx, uint32_t y, const uint8_t **row)
 {
-    uint32_t y;
-    png_set_IHDR(png, info, w, h, 8, channels == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    for (y = 0; y < h; y++)
-        png_write_row(png, pix + (size_t)y * w * channels);
-    png_write_end(png, info);
+    const full_image *im = (const full_image *)ctx;
+    *row = im->pix + (size_t)y * im->row_bytes;
+    return 0;
 }
 
 int tool_png_write_rgb8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, unsigned channels,
                         char *msg, size_t msg_size)
 {
+    full_image im;
+    im.pix = pix;
+    im.row_bytes = (size_t)w * channels;
+    return tool_png_write_rows(f, w, h, channels, full_row, &im, msg, msg_size);
+}
+
+int tool_png_write_rows(FILE *f, uint32_t w, uint32_t h, unsigned channels, tool_png_row_fn rows,
+                        void *ctx, char *msg, size_t msg_size)
+{
     png_err err;
     png_structp png;
     png_infop info;
+    /* volatile: modified between setjmp and a longjmp */
+    volatile uint32_t y = 0;
+    volatile int failed = 0;
 
     err.msg = msg;
     err.size = msg_size;
@@ -91,8 +103,23 @@ int tool_png_write_rgb8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, uns
         return -1;
     }
     png_init_io(png, f);
-    write_all(png, info, pix, w, h, channels);
+    png_set_IHDR(png, info, w, h, 8, channels == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (y = 0; y < h && !failed; y++) {
+        const uint8_t *row = NULL;
+        if (rows(ctx, y, &row) != 0 || row == NULL)
+            failed = 1; /* the callback printed its error */
+        else
+            png_write_row(png, row);
+    }
+    if (!failed)
+        png_write_end(png, info);
     png_destroy_write_struct(&png, &info);
+    if (failed) {
+        set_msg(msg, msg_size, "");
+        return -2;
+    }
     return 0;
 }
 
