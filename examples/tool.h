@@ -160,7 +160,7 @@ int tool_input_start(tool_input *in);
 int tool_input_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 void tool_input_close(tool_input *in);
 
-/* ---- PNG output, tool_png.c --------------------------------------------------- */
+/* ---- PNG output, tool_render_png.c --------------------------------------------------- */
 
 /*
  * Write an 8-bit greyscale PNG of w x h pixels (rows top to bottom, each w

@@ -1,11 +1,10 @@
 /*
- * tool_render_png.c - 8-bit RGB/RGBA PNG output and PNG input through
- * libpng, for dctvol-render and dctvol-compare.
+ * tool_render_png.c - 8-bit grey, RGB and RGBA PNG output (whole images or
+ * row by row) and PNG input through libpng, for the tools.
  *
- * As in tool_png.c, libpng reports errors by longjmp to the setjmp point;
- * the error callback copies the message first. Everything that changes
- * after setjmp() lives in a separate function or in memory reached through
- * a pointer, so no local of the setjmp frame needs to be volatile.
+ * libpng reports errors by longjmp to the setjmp point; the error callback
+ * copies the message first. Locals of a setjmp frame that change after
+ * setjmp() are volatile or live in memory reached through a pointer.
  */
 #include <png.h>
 #include <setjmp.h>
@@ -54,6 +53,15 @@ static int full_row(void *ctx, uint32_t y, const uint8_t **row)
     return 0;
 }
 
+int tool_png_write_gray8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, char *msg,
+                         size_t msg_size)
+{
+    full_image im;
+    im.pix = pix;
+    im.row_bytes = w;
+    return tool_png_write_rows(f, w, h, 1, full_row, &im, msg, msg_size);
+}
+
 int tool_png_write_rgb8(FILE *f, const uint8_t *pix, uint32_t w, uint32_t h, unsigned channels,
                         char *msg, size_t msg_size)
 {
@@ -77,8 +85,8 @@ int tool_png_write_rows(FILE *f, uint32_t w, uint32_t h, unsigned channels, tool
     err.size = msg_size;
     if (msg_size > 0)
         msg[0] = '\0';
-    if (channels != 3 && channels != 4) {
-        set_msg(msg, msg_size, "PNG: 3 or 4 channels");
+    if (channels != 1 && channels != 3 && channels != 4) {
+        set_msg(msg, msg_size, "PNG: 1, 3 or 4 channels");
         return -1;
     }
     if (w == 0 || h == 0 || w > PNG_UINT_31_MAX / 4 || h > PNG_UINT_31_MAX) {
@@ -103,7 +111,8 @@ int tool_png_write_rows(FILE *f, uint32_t w, uint32_t h, unsigned channels, tool
         return -1;
     }
     png_init_io(png, f);
-    png_set_IHDR(png, info, w, h, 8, channels == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
+    png_set_IHDR(png, info, w, h, 8,
+                 channels == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     for (y = 0; y < h && !failed; y++) {

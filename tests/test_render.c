@@ -64,67 +64,12 @@ static double dmax(double a, double b)
 
 /* ---- volumes and files ------------------------------------------------------ */
 
-static int slices_i32(void *ctx, uint32_t z, uint32_t nz, void *dst)
-{
-    const tvol *t = (const tvol *)ctx;
-    size_t plane = (size_t)t->dims[0] * t->dims[1], i, n = plane * nz;
-    const int32_t *s = t->v + plane * z;
-    if (z + nz > t->dims[2])
-        return DCTVOL_E_EOF;
-    for (i = 0; i < n; i++) {
-        if (t->type == DCTVOL_U8)
-            ((uint8_t *)dst)[i] = (uint8_t)s[i];
-        else if (t->type == DCTVOL_U16)
-            ((uint16_t *)dst)[i] = (uint16_t)s[i];
-        else
-            ((int16_t *)dst)[i] = (int16_t)s[i];
-    }
-    return 0;
-}
-
-static void *h_alloc(void *ctx, size_t n)
-{
-    (void)ctx;
-    return malloc(n);
-}
-
-static void h_free(void *ctx, void *p)
-{
-    (void)ctx;
-    free(p);
-}
-
 /* t_encode with a voxel spacing. */
 static uint8_t *encode_vol(const tvol *t, const float sp[3], double s, size_t *size)
 {
-    dctvol_enc_params p;
-    dctvol_encoder_io io;
-    dctvol_mem_writer w;
-    uint64_t bound;
-    int r;
-    memset(&p, 0, sizeof p);
-    memset(&io, 0, sizeof io);
-    memcpy(p.dims, t->dims, sizeof p.dims);
-    p.type = t->type;
-    p.bits = t->bits;
-    p.scale = s;
-    if (sp)
-        memcpy(p.spacing, sp, sizeof p.spacing);
-    bound = dctvol_compress_bound(&p);
-    assert_true(bound > 0 && bound < (256u << 20));
-    w.capacity = (size_t)bound;
-    w.data = (uint8_t *)malloc(w.capacity);
-    w.size = 0;
-    io.in_ctx = (void *)(uintptr_t)t;
-    io.read_slices = slices_i32;
-    io.out_ctx = &w;
-    io.write = dctvol_mem_write;
-    io.alloc.alloc = h_alloc;
-    io.alloc.free = h_free;
-    r = dctvol_encode(&p, &io, NULL);
-    assert_int_equal(r, 0);
-    *size = w.size;
-    return w.data;
+    uint8_t *file = NULL;
+    assert_int_equal(t_encode_sp(t, sp, s, &file, size, NULL), 0);
+    return file;
 }
 
 /* A test volume: original, its file, the decoded whole volume and the info. */

@@ -31,6 +31,9 @@ int32_t tvol_max_value(const tvol *t);
 
 /* Encode t at scale s into a malloc'd buffer; returns 0 or an error. */
 int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_enc_stats *st);
+/* The same with a voxel spacing (NULL: 1, 1, 1). */
+int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, size_t *out_size,
+                dctvol_enc_stats *st);
 
 /* Decode a whole file into a malloc'd int32 volume, each voxel from its
  * owning macro-block. Returns 0 or an error. */

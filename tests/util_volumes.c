@@ -148,6 +148,12 @@ static void t_free(void *ctx, void *p)
 
 int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
 {
+    return t_encode_sp(t, NULL, s, out, out_size, st);
+}
+
+int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, size_t *out_size,
+                dctvol_enc_stats *st)
+{
     dctvol_enc_params p;
     dctvol_encoder_io io;
     dctvol_mem_writer w;
@@ -159,6 +165,8 @@ int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_en
     p.type = t->type;
     p.bits = t->bits;
     p.scale = s;
+    if (spacing)
+        memcpy(p.spacing, spacing, sizeof p.spacing);
     bound = dctvol_compress_bound(&p); /* 0 for bad parameters: encode says why */
     if (!bound)
         bound = 1024;
