@@ -13,7 +13,8 @@
 static void usage(void)
 {
     printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
-           "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--quiet]\n"
+           "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
+           "                       [--quiet]\n"
            "\n"
            "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
            "required, and the file must be exactly that long) or a NRRD file (.nrrd/.nhdr\n"
@@ -24,6 +25,9 @@ static void usage(void)
            "  --spacing x,y,z   voxel spacing (default: the NRRD header's, else 1,1,1)\n"
            "  --scale s         quantization scale, %g..%g (default 1): larger is smaller\n"
            "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection)\n"
+           "  --qbits N         make the steps for N-bit data: s x Table I x 2^(N-12)\n"
+           "                    (default: --bits, so s = 1 is the same quality at every\n"
+           "                    depth; 12 = Table I's absolute steps, the paper's)\n"
            "  --quiet           print nothing but errors\n",
            DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
 }
@@ -106,10 +110,10 @@ static void report(const job *j, const char *out_path, double s, const dctvol_en
     unsigned bits = j->p.bits ? j->p.bits : tool_type_bits(j->p.type);
     double size = (double)st->file_size, vox = (double)st->voxels;
 
-    printf("%s: %llu bytes, %lux%lux%lu %s (%u bits), s = %.6g, %lu macro-blocks\n", out_path,
-           (unsigned long long)st->file_size, (unsigned long)j->p.dims[0],
+    printf("%s: %llu bytes, %lux%lux%lu %s (%u bits), s = %.6g (steps for %u bits), %lu macro-blocks\n",
+           out_path, (unsigned long long)st->file_size, (unsigned long)j->p.dims[0],
            (unsigned long)j->p.dims[1], (unsigned long)j->p.dims[2], tool_type_name(j->p.type),
-           bits, s, (unsigned long)st->macroblocks);
+           bits, s, j->p.qbits ? j->p.qbits : bits, (unsigned long)st->macroblocks);
     printf("  ratio %.2f vs %u-bit storage, %.2f vs %u bits used; %.4f bits/voxel\n",
            vox * bytes / size, 8 * bytes, vox * bits / 8.0 / size, bits, size * 8.0 / vox);
     printf("  SNR %.2f dB (eq. 19), PSNR %.2f dB, max error %lu\n", st->snr_db, st->psnr_db,
@@ -123,7 +127,7 @@ int main(int argc, char **argv)
     uint32_t dims[3] = {0, 0, 0};
     unsigned type = 0;
     float spacing[3] = {0, 0, 0};
-    long bits = 0;
+    long bits = 0, qbits = 0;
     double scale = 1.0, target = 0;
     int have_scale = 0, have_target = 0, quiet = 0, i, k;
     size_t ws_size;
@@ -150,6 +154,9 @@ int main(int argc, char **argv)
         } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
             if (tool_parse_long(v, 1, 16, &bits) != 0)
                 tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--qbits", &v)) {
+            if (tool_parse_long(v, 1, 16, &qbits) != 0)
+                tool_usage_error("--qbits", "expected 1..16, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
             if (tool_parse_spacing(v, spacing) != 0)
                 tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
@@ -195,6 +202,10 @@ int main(int argc, char **argv)
         tool_input_close(&j.in);
         tool_usage_error("--bits", "%ld is more than %s holds", bits, tool_type_name(j.in.type));
     }
+    if (qbits && qbits + 4 < (bits ? bits : (long)tool_type_bits(j.in.type))) {
+        tool_input_close(&j.in);
+        tool_usage_error("--qbits", "%ld is more than 4 below the bits used", qbits);
+    }
     if (tool_input_start(&j.in) != 0) {
         tool_input_close(&j.in);
         return TOOL_EXIT_FAIL;
@@ -203,6 +214,7 @@ int main(int argc, char **argv)
     memcpy(j.p.dims, j.in.dims, sizeof j.p.dims);
     j.p.type = j.in.type;
     j.p.bits = (unsigned)bits;
+    j.p.qbits = (unsigned)qbits;
     for (k = 0; k < 3; k++)
         j.p.spacing[k] = spacing[0] > 0 ? spacing[k] : j.in.spacing[k];
     j.p.scale = scale;

@@ -60,6 +60,7 @@ unsigned dctvol_version(void);
 #define DCTVOL_MB_BLOCKS 64         /* 8^3 blocks in a full macro-block */
 #define DCTVOL_QPLANES 22           /* zigzag planes c = i+j+k = 0..21 (Table I) */
 #define DCTVOL_QSTEP_ONE 256        /* quantization steps are stored in 1/256 */
+#define DCTVOL_QSTEP_MAX (1u << 25) /* largest step, in 1/256 */
 
 /* Voxel storage types. */
 #define DCTVOL_U8 1
@@ -271,6 +272,12 @@ typedef struct dctvol_enc_params {
     unsigned bits;        /* bits used, 1..8 or 1..16; 0 = the whole type */
     float spacing[3];     /* voxel spacing; 0 = 1 */
     double scale;         /* s of eq. 8, DCTVOL_SCALE_MIN..MAX; 0 = 1 */
+    unsigned qbits;       /* the bit depth the steps are made for: step(c) =
+                             s * Table I(c) * 2^(qbits - 12), Table I being the
+                             paper's, for its 12-bit data. 0 = bits used, so s
+                             means the same quality at every depth; 12 = Table
+                             I's absolute steps at any depth. 0 or
+                             bits - 4 .. 16 */
 } dctvol_enc_params;
 
 typedef struct dctvol_encoder_io {

@@ -119,7 +119,7 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
     }
     for (c = 0; c < DCTVOL_QPLANES; c++) {
         in->qstep[c] = dctvol__rd32(h + DCTVOL__H_QSTEP + 4 * c);
-        if (in->qstep[c] < 1 || in->qstep[c] > (1u << 25))
+        if (in->qstep[c] < 1 || in->qstep[c] > DCTVOL_QSTEP_MAX)
             return DCTVOL_E_HEADER;
     }
     dctvol__range(in->type, in->bits, &shift, &in->vmin, &in->vmax);

@@ -75,6 +75,8 @@ static int check_params(const dctvol_enc_params *p, unsigned *bits)
             return DCTVOL_E_ARG;
     if (p->scale != 0 && !(p->scale >= DCTVOL_SCALE_MIN && p->scale <= DCTVOL_SCALE_MAX))
         return DCTVOL_E_SCALE;
+    if (p->qbits != 0 && (p->qbits > 16 || p->qbits + 4 < b))
+        return DCTVOL_E_SCALE;
     if (dctvol_mb_count(p->dims[0]) * (uint64_t)dctvol_mb_count(p->dims[1]) *
             dctvol_mb_count(p->dims[2]) > DCTVOL_MAX_MB)
         return DCTVOL_E_DIMS;
@@ -607,7 +609,7 @@ int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvo
     dctvol__range(e.type, e.bits, &e.shift, &e.vmin, &e.vmax);
     s = p->scale != 0 ? p->scale : 1.0;
     for (c = 0; c < DCTVOL_QPLANES; c++)
-        e.qstep[c] = dctvol__qstep(c, s);
+        e.qstep[c] = dctvol__qstep(c, s, p->qbits ? p->qbits : e.bits);
     for (n = 0; n < 512; n++)
         e.qeff[n] = (double)e.qstep[dctvol__plane_of[n]] / DCTVOL_QSTEP_ONE;
 

@@ -111,13 +111,20 @@ void dctvol__range(unsigned type, unsigned bits, int32_t *shift, int32_t *vmin, 
     }
 }
 
-uint32_t dctvol__qstep(unsigned c, double s)
+/* Table I times s, scaled from the paper's 12-bit data to qbits-bit data
+ * (x 2^(qbits - 12), exact in binary), in 1/256 units, rounded and kept in
+ * the format's range [1, DCTVOL_QSTEP_MAX]. */
+uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits)
 {
     double v;
-    if (c >= DCTVOL_QPLANES || !(s >= DCTVOL_SCALE_MIN && s <= DCTVOL_SCALE_MAX))
+    if (c >= DCTVOL_QPLANES || !(s >= DCTVOL_SCALE_MIN && s <= DCTVOL_SCALE_MAX) || qbits < 1 || qbits > 16)
         return 0;
-    v = (double)dctvol_qtable[c] * s * DCTVOL_QSTEP_ONE + 0.5;
-    return v < 1.0 ? 1u : (uint32_t)v;
+    v = (double)dctvol_qtable[c] * s * DCTVOL_QSTEP_ONE;
+    v = qbits >= 12 ? v * (double)(1u << (qbits - 12)) : v / (double)(1u << (12 - qbits));
+    v += 0.5;
+    if (v < 1.0)
+        return 1u;
+    return v >= (double)DCTVOL_QSTEP_MAX ? DCTVOL_QSTEP_MAX : (uint32_t)v;
 }
 
 /* ---- partition --------------------------------------------------------- */

@@ -89,7 +89,7 @@ extern const uint8_t dctvol__plane_of[512];
 void dctvol__range(unsigned type, unsigned bits, int32_t *shift, int32_t *vmin, int32_t *vmax);
 
 /* Quantization step (1/256 units) for plane c and scale s; 0 if s invalid. */
-uint32_t dctvol__qstep(unsigned c, double s);
+uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits);
 
 /* Amplitude "size" of v: bits of |v| (0 for 0). JPEG's SSSS. */
 static inline unsigned dctvol__size_of(int32_t v)

@@ -18,6 +18,7 @@ typedef struct bvol {
     uint32_t dims[3];
     unsigned type, bits;
     float spacing[3];
+    unsigned qbits; /* dctvol_enc_params.qbits: 0 = bits */
     void *data; /* host-order voxels */
     size_t bytes;
 } bvol;
@@ -55,6 +56,7 @@ static inline int bvol_load(bvol *v, const char *dir, const char *file, uint32_t
     v->dims[2] = z;
     v->type = type;
     v->bits = bits;
+    v->qbits = 0;
     v->spacing[0] = sx;
     v->spacing[1] = sy;
     v->spacing[2] = sz;
@@ -106,6 +108,7 @@ static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *si
     p.type = v->type;
     p.bits = v->bits;
     p.scale = s;
+    p.qbits = v->qbits;
     mv.voxels = v->data;
     memcpy(mv.dims, v->dims, sizeof mv.dims);
     mv.type = v->type;

@@ -98,7 +98,7 @@ int main(int argc, char **argv)
         {"pelvis_512x512x150_u16.raw", {512, 512, 150}, DCTVOL_U16, 12, {1, 1, 1}, {"ct-bone", "ct-skin", "ct-bone-skin"}},
         {"mri_ch2_181x217x181_u8.raw", {181, 217, 181}, DCTVOL_U8, 8, {1, 1, 1}, {"mri-brain", NULL, NULL}},
     };
-    static const double scales[] = {1, 2, 4, 8, 1.0 / 16};
+    static const double scales[] = {1, 2, 4, 8, 1};
     static uint8_t orig[IMG * IMG * 4], comp[IMG * IMG * 4], fixd[IMG * IMG * 4];
     double t0 = now_s();
     unsigned v;
@@ -107,7 +107,7 @@ int main(int argc, char **argv)
     printf("Fig. 13 for our data: mean PSNR (dB, RGB) of renders from the compressed volume against renders of\n"
            "the original, over %d views (azimuths 0..337.5 by 22.5, elevations -30, 0, 30, 60), %dx%d, float path\n\n",
            nviews, IMG, IMG);
-    printf("| volume | preset | ratio s=1 | s = 1 | s = 2 | s = 4 | s = 8 | min over views, s = 1 | s = 1/16 | fixed vs float, original |\n");
+    printf("| volume | preset | ratio s=1 | s = 1 | s = 2 | s = 4 | s = 8 | min over views, s = 1 | s = 1, Table I's absolute steps (qbits 12) | fixed vs float, original |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|\n");
     for (v = 0; v < 3; v++) {
         bvol bv;
@@ -117,9 +117,12 @@ int main(int argc, char **argv)
         if (bvol_load(&bv, dir, vols[v].file, vols[v].d[0], vols[v].d[1], vols[v].d[2], vols[v].type, vols[v].bits,
                       vols[v].sp[0], vols[v].sp[1], vols[v].sp[2]))
             continue;
-        for (k = 0; k < 5; k++)
+        for (k = 0; k < 5; k++) {
+            bv.qbits = k == 4 ? 12 : 0; /* the last: Table I's absolute steps */
             if (bvol_encode(&bv, scales[k], &dcv[k], &dsz[k], NULL))
                 return 1;
+        }
+        bv.qbits = 0;
         for (p = 0; p < 3 && vols[v].presets[p]; p++) {
             double sum[5] = {0, 0, 0, 0, 0}, minv = 1e9, fsum = 0;
             int w;

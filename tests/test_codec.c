@@ -232,9 +232,19 @@ static void test_constant_exact(void **state)
                 size_t size, n, q;
                 dctvol_info info;
                 int32_t *dec;
+                double s = scales[i];
                 tvol_make(&t, VOL_CONST, sizes[j][0], sizes[j][1], sizes[j][2], cases[k].type, cases[k].bits,
                           cases[k].v);
-                assert_int_equal(t_encode(&t, scales[i], &file, &size, NULL), 0);
+                /* the bound is on the absolute DC step 16 s 2^(qbits - 12):
+                 * sizes 0, 4, 8 with Table I's absolute steps, sizes 2, 6 with
+                 * steps for the bits used and s scaled to the same step */
+                if (j % 4 == 0)
+                    t.qbits = 12;
+                else
+                    s = ldexp(s, 12 - (int)t.bits);
+                if (s < DCTVOL_SCALE_MIN || s > DCTVOL_SCALE_MAX)
+                    s = scales[i], t.qbits = 12;
+                assert_int_equal(t_encode(&t, s, &file, &size, NULL), 0);
                 assert_int_equal(t_decode_all(file, size, &dec, &info), 0);
                 n = (size_t)t.dims[0] * t.dims[1] * t.dims[2];
                 for (q = 0; q < n; q++)
@@ -264,6 +274,7 @@ static void test_extreme_alphabet(void **state)
             size_t size;
             dctvol_enc_stats st;
             tvol_make(&t, VOL_CHECKER, 40, 36, 34, cases[k].type, 16, cases[k].cell);
+            t.qbits = 12; /* the finest steps 16-bit data may have: the largest symbols */
             assert_int_equal(t_encode(&t, scales[i], &file, &size, &st), 0);
             if (st.max_dc_size > max_dc)
                 max_dc = st.max_dc_size;
@@ -600,7 +611,64 @@ static void test_params_rejected(void **state)
     t.dims[0] = 10;
     t.bits = 17;
     assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_ARG);
+    t.bits = 12;
+    t.v[7] = 0;
+    t.qbits = 17;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_SCALE);
+    t.qbits = 7; /* more than 4 below the bits used */
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), DCTVOL_E_SCALE);
+    t.qbits = 8;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    free(file);
     tvol_free(&t);
+}
+
+/* Steps follow the bit depth (qbits = 0): 8-bit data and the same data
+ * times 16 as 12-bit data quantize to the same coefficients, so the coded
+ * sections have the same sizes and the stored steps differ by 16 exactly;
+ * with qbits = 12 the 8-bit file keeps Table I's absolute steps. */
+static void test_steps_follow_depth(void **state)
+{
+    static const unsigned types[] = {DCTVOL_U8, DCTVOL_I16};
+    unsigned k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        tvol a, b;
+        uint8_t *fa, *fb, *fc;
+        size_t sa, sb, sc, i;
+        dctvol_enc_stats ta, tb, tc;
+        dctvol_info ia, ib, ic;
+        int32_t *da, *db, *dc;
+        unsigned c;
+        tvol_make(&a, VOL_PHANTOM, 45, 37, 33, types[k], 8, 0);
+        tvol_make(&b, VOL_PHANTOM, 45, 37, 33, types[k] == DCTVOL_U8 ? DCTVOL_U16 : DCTVOL_I16, 12, 0);
+        for (i = 0; i < (size_t)45 * 37 * 33; i++)
+            b.v[i] = a.v[i] * 16;
+        assert_int_equal(t_encode(&a, 1.0, &fa, &sa, &ta), 0);
+        assert_int_equal(t_encode(&b, 1.0, &fb, &sb, &tb), 0);
+        a.qbits = 12;
+        assert_int_equal(t_encode(&a, 1.0, &fc, &sc, &tc), 0);
+        assert_int_equal(ta.dc_bytes, tb.dc_bytes);
+        assert_int_equal(ta.ac_bytes, tb.ac_bytes);
+        assert_int_equal(ta.zero_ac_blocks, tb.zero_ac_blocks);
+        assert_true(tc.ac_bytes < ta.ac_bytes / 2);
+        assert_int_equal(t_decode_all(fa, sa, &da, &ia), 0);
+        assert_int_equal(t_decode_all(fb, sb, &db, &ib), 0);
+        assert_int_equal(t_decode_all(fc, sc, &dc, &ic), 0);
+        for (c = 0; c < DCTVOL_QPLANES; c++) {
+            assert_int_equal((uint64_t)ia.qstep[c] * 16, ib.qstep[c]); /* Table I / 16 is exact in 1/256 */
+            assert_int_equal(ic.qstep[c], ib.qstep[c]);
+            assert_int_equal(ib.qstep[c], dctvol_qtable[c] * DCTVOL_QSTEP_ONE);
+        }
+        free(da);
+        free(db);
+        free(dc);
+        free(fa);
+        free(fb);
+        free(fc);
+        tvol_free(&a);
+        tvol_free(&b);
+    }
 }
 
 static void test_determinism_and_info(void **state)
@@ -629,8 +697,8 @@ static void test_determinism_and_info(void **state)
     assert_int_equal(info.level_shift, 128);
     assert_true(info.scale == 0.5);
     assert_true(info.spacing[0] == 1.0f && info.spacing[2] == 1.0f);
-    for (c = 0; c < DCTVOL_QPLANES; c++)
-        assert_int_equal(info.qstep[c], dctvol_qtable[c] * 128u);
+    for (c = 0; c < DCTVOL_QPLANES; c++) /* s 2^(8 - 12) Table I in 1/256 */
+        assert_int_equal(info.qstep[c], dctvol_qtable[c] * 8u);
     assert_int_equal(info.file_size, sa);
     free(a);
     free(b);
@@ -743,7 +811,7 @@ int main(void)
         cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
         cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
         cmocka_unit_test(test_determinism_and_info), cmocka_unit_test(test_fast_idct),
-        cmocka_unit_test(test_decode_mb_ex),
+        cmocka_unit_test(test_decode_mb_ex),          cmocka_unit_test(test_steps_follow_depth),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -219,10 +219,19 @@ static void test_amplitude_coding(void **state)
     assert_int_equal(dctvol__dequant(1, 383), 1);
     assert_int_equal(dctvol__dequant(-3, 4096), -48);
     assert_int_equal(dctvol__dequant((1 << 24) - 1, 1u << 25), (int64_t)((1 << 24) - 1) << 17);
-    assert_int_equal(dctvol__qstep(0, 1.0), 16 * 256);
-    assert_int_equal(dctvol__qstep(21, 0.5), 100 * 128);
-    assert_int_equal(dctvol__qstep(22, 1.0), 0);
-    assert_int_equal(dctvol__qstep(0, DCTVOL_SCALE_MIN / 2), 0);
+    /* Table I x s x 2^(qbits - 12), in 1/256 */
+    assert_int_equal(dctvol__qstep(0, 1.0, 12), 16 * 256);
+    assert_int_equal(dctvol__qstep(21, 0.5, 12), 100 * 128);
+    assert_int_equal(dctvol__qstep(0, 1.0, 8), 16 * 256 / 16);
+    assert_int_equal(dctvol__qstep(1, 1.0, 8), 12 * 256 / 16);
+    assert_int_equal(dctvol__qstep(7, 3.0, 16), 55 * 3 * 256 * 16);
+    assert_int_equal(dctvol__qstep(21, DCTVOL_SCALE_MAX, 16), DCTVOL_QSTEP_MAX);  /* clamped */
+    assert_int_equal(dctvol__qstep(1, DCTVOL_SCALE_MIN, 1), 1);                 /* 0.0234 -> 1 */
+    assert_int_equal(dctvol__qstep(2, 1.0, 5), 24);                             /* 12*256/128 */
+    assert_int_equal(dctvol__qstep(22, 1.0, 12), 0);
+    assert_int_equal(dctvol__qstep(0, DCTVOL_SCALE_MIN / 2, 12), 0);
+    assert_int_equal(dctvol__qstep(0, 1.0, 0), 0);
+    assert_int_equal(dctvol__qstep(0, 1.0, 17), 0);
 }
 
 int main(void)

@@ -44,7 +44,7 @@
 #include "util.h"
 
 #define PI 3.14159265358979323846
-#define SCALE_FINE (1.0 / 64) /* the smallest quantization scale */
+#define SCALE_FINE (1.0 / 64) /* the smallest quantization scale, with the finest qbits */
 #define NEAR_EPS 1e-4         /* a sample this close (voxels) to a face: in or out is float noise */
 
 static double urand(uint64_t *s)
@@ -84,6 +84,8 @@ typedef struct tcase {
 static void tcase_from(tcase *c, const float sp[3], double s)
 {
     int r;
+    /* SCALE_FINE: the finest steps the depth allows (qbits = bits - 4) */
+    c->t.qbits = s == SCALE_FINE && c->t.bits > 4 ? c->t.bits - 4 : 0;
     c->file = encode_vol(&c->t, sp, s, &c->size);
     r = t_decode_all(c->file, c->size, &c->dec, &c->info);
     assert_int_equal(r, 0);

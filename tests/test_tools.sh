@@ -123,8 +123,9 @@ run "round trip 128x128x96 u16/12 s=1 (the demo)" sh -c "'$P-phantom-raw' '$W/t.
     '$P-decompress' '$W/t.dcv' '$W/t.out' &&
     '$P-compare-raw' '$W/t.raw' '$W/t.out' --dims 128x128x96 --type u16 --bits 12 --max-err 250 --min-snr 37"
 
-# Bit depths below 8 are left out: Table I's absolute steps make the phantom's
-# sharp edges of such data lossy at any allowed s (1-bit: under 10 dB).
+# Bit depths below 8 are left out: a voxel of such data is either right or
+# off by a large part of its range, so the phantom's sharp edges stay lossy
+# (1-bit at s = 1: SNR 3 dB).
 for spec in "u8 8 33x17x9" "u8 8 5x3x70" "i16 12 45x37x33" "i16 16 16x16x40" "u16 16 8x8x8" \
     "u8 6 1x1x1" "u16 12 1x40x1"; do
     read -r ty bi di <<<"$spec"
@@ -133,6 +134,27 @@ for spec in "u8 8 33x17x9" "u8 8 5x3x70" "i16 12 45x37x33" "i16 16 16x16x40" "u1
         '$P-decompress' '$W/t.dcv' '$W/t.out' &&
         '$P-compare-raw' '$W/t.raw' '$W/t.out' --dims $di --type $ty --bits $bi --min-snr 18"
 done
+
+# Steps for the depth (--qbits): by default s x Table I x 2^(bits - 12); --qbits 12
+# keeps Table I's absolute steps, coarser on 8-bit data, so a smaller file.
+"$P-phantom-raw" "$W/q8.raw" --dims 40x40x40 --type u8 --bits 8
+run "compress u8 default steps" sh -c "'$P-compress' '$W/q8.raw' '$W/q8.dcv' --dims 40x40x40 --type u8 >'$W/q8.txt'"
+run "compress u8 --qbits 12" sh -c "'$P-compress' '$W/q8.raw' '$W/q12.dcv' --dims 40x40x40 --type u8 --qbits 12 >'$W/q12.txt'"
+if grep -q "(steps for 8 bits)" "$W/q8.txt" && grep -q "(steps for 12 bits)" "$W/q12.txt"; then
+    ok "compress reports the steps' depth"
+else
+    bad "compress reports the steps' depth"
+fi
+if [ "$(wc -c <"$W/q12.dcv")" -lt "$(wc -c <"$W/q8.dcv")" ] &&
+    ge "$(field "$W/q8.txt" SNR)" "$(awk -v a="$(field "$W/q12.txt" SNR)" 'BEGIN { print a + 8 }')"; then
+    ok "--qbits 12 on u8: smaller file, SNR 8+ dB lower"
+else
+    bad "--qbits 12 on u8: smaller file, SNR 8+ dB lower"
+fi
+must_fail "--qbits 3 on u8" compress "qbits" "$W/bad.dcv" "$P-compress" "$W/q8.raw" "$W/bad.dcv" \
+    --dims 40x40x40 --type u8 --qbits 3
+must_fail "--qbits 17" compress "qbits" "$W/bad.dcv" "$P-compress" "$W/q8.raw" "$W/bad.dcv" \
+    --dims 40x40x40 --type u8 --qbits 17
 
 # ---- NRRD input -------------------------------------------------------------
 "$P-compress" "$W/p16.raw" "$W/ref.dcv" --dims $D --type u16 --bits 12 --spacing 1,1,2.5 --quiet

@@ -16,6 +16,7 @@ enum vol_kind { VOL_CONST, VOL_RAMP, VOL_CHECKER, VOL_IMPULSE, VOL_NOISE, VOL_PH
 typedef struct tvol {
     uint32_t dims[3];
     unsigned type, bits;
+    unsigned qbits; /* dctvol_enc_params.qbits for t_encode (0: bits) */
     int32_t *v;
 } tvol;
 

@@ -38,6 +38,7 @@ void tvol_make(tvol *t, enum vol_kind kind, uint32_t X, uint32_t Y, uint32_t Z, 
     t->dims[2] = Z;
     t->type = type;
     t->bits = bits ? bits : (type == DCTVOL_U8 ? 8 : 16);
+    t->qbits = 0;
     t->v = (int32_t *)malloc(n * sizeof(int32_t));
     range_of(type, t->bits, &lo, &hi);
     if (kind == VOL_PHANTOM) {
@@ -164,6 +165,7 @@ int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, 
     memcpy(p.dims, t->dims, sizeof p.dims);
     p.type = t->type;
     p.bits = t->bits;
+    p.qbits = t->qbits;
     p.scale = s;
     if (spacing)
         memcpy(p.spacing, spacing, sizeof p.spacing);
