@@ -149,7 +149,7 @@ int main(int argc, char **argv)
     printf("max_abs_diff %lu differing %llu of %llu snr_db %.3f psnr_db %.3f\n",
            (unsigned long)maxdiff, (unsigned long long)differ, (unsigned long long)nvox, snr,
            psnr);
-    rc = 0;
+    rc = tool_stdout_done();
     if (max_err >= 0 && maxdiff > max_err) {
         tool_error(argv[2], "max error %lu exceeds %g", (unsigned long)maxdiff, max_err);
         rc = 1;

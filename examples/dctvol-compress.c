@@ -256,7 +256,7 @@ int main(int argc, char **argv)
     tool_input_close(&j.in);
     if (!quiet)
         report(&j, out_path, scale, &st);
-    return 0;
+    return tool_stdout_done();
 
 fail_early:
     free(j.io.workspace);

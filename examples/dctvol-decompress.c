@@ -60,7 +60,7 @@ int main(int argc, char **argv)
     dctvol_mb_info m;
     tool_out out;
     unsigned bytes;
-    uint32_t pz, lo, hi, depth = 0, mb, per_slab;
+    uint32_t pz, lo, hi, depth = 1, mb, per_slab; /* depth: the tallest slab, >= 1 */
     size_t slice;
     void *slab = NULL;
     FILE *f;

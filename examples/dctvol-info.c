@@ -151,7 +151,7 @@ int main(int argc, char **argv)
     }
     free(sizes);
     fclose(f);
-    return 0;
+    return tool_stdout_done();
 
 fail:
     free(sizes);

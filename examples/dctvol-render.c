@@ -644,7 +644,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (print_preset(argc, argv))
-        return fflush(stdout) == 0 ? 0 : TOOL_EXIT_FAIL;
+        return tool_stdout_done();
     if (argc < 3 || argv[1][0] == '-' || argv[2][0] == '-')
         tool_usage_error(NULL, "needs an input and an output file");
     parse_options(argc, argv, &o);

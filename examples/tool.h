@@ -28,6 +28,8 @@
 void tool_set_name(const char *name);
 const char *tool_name(void);
 /* "name: what: <printf message>" on stderr. */
+/* Flush stdout: 0, or TOOL_EXIT_FAIL after saying the report was lost. */
+int tool_stdout_done(void);
 void tool_error(const char *what, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
@@ -41,7 +43,7 @@ void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, ui
 /* Usage error: message and a hint to --help, then exit(TOOL_EXIT_USAGE). */
 void tool_usage_error(const char *what, const char *fmt, ...)
 #if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
+    __attribute__((format(printf, 2, 3), noreturn))
 #endif
     ;
 

@@ -554,12 +554,26 @@ int tool_input_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
     if (z > in->next_z) {
         if ((err = gz_skip(in, slice * (z - in->next_z))) != 0)
             return err;
-        in->next_z = z;
     }
     in->next_z = UINT32_MAX; /* unknown until this read succeeds */
     if ((err = gz_read_all(in, dst, total)) != 0)
         return err;
     in->next_z = z + nz;
+    if (in->next_z == in->dims[2]) {
+        /* the last slice: the stream must end here, its CRC-32 and length
+         * trailer read and checked by zlib */
+        unsigned char extra;
+        int n = gzread(in->gz, &extra, 1), zerr = Z_OK;
+        const char *m = gzerror(in->gz, &zerr);
+        if (n < 0 || zerr != Z_OK) { /* zlib reports a cut stream as 0 and Z_BUF_ERROR */
+            snprintf(in->msg, sizeof in->msg, "gzip data: %s", m && *m ? m : "read error");
+            return zerr == Z_BUF_ERROR ? DCTVOL_E_EOF : DCTVOL_E_IO;
+        }
+        if (n > 0) {
+            snprintf(in->msg, sizeof in->msg, "gzip data is longer than the volume");
+            return DCTVOL_E_IO;
+        }
+    }
     if (tool_type_bytes(in->type) == 2)
         to_host16(in, dst, (size_t)(total / 2));
     return 0;

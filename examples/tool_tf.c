@@ -50,26 +50,30 @@ typedef struct parser {
     size_t errlen;
 } parser;
 
-static int fail(parser *ps, const char *fmt, ...)
+static void fail_msg(parser *ps, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
 
-static int fail(parser *ps, const char *fmt, ...)
+/* fail(ps, fmt, ...): the message for the current line, and -1. A macro so
+ * that the -1 is visible where it is returned: the static analyzer does not
+ * follow variadic calls and would otherwise take any result as possible. */
+#define fail(...) (fail_msg(__VA_ARGS__), -1)
+
+static void fail_msg(parser *ps, const char *fmt, ...)
 {
     va_list ap;
     int n;
 
     if (ps->err == NULL || ps->errlen == 0)
-        return -1;
+        return;
     n = snprintf(ps->err, ps->errlen, "line %lu: ", ps->line);
     if (n >= 0 && (size_t)n < ps->errlen) {
         va_start(ap, fmt);
         vsnprintf(ps->err + n, ps->errlen - (size_t)n, fmt, ap);
         va_end(ap);
     }
-    return -1;
 }
 
 /* A field as a printable, bounded C string (fields hold printable ASCII). */
@@ -77,6 +81,7 @@ static const char *quote(const field *f, char buf[QUOTE_MAX + 4])
 {
     size_t n = f->n > QUOTE_MAX ? QUOTE_MAX : f->n;
     memcpy(buf, f->p, n);
+    /* cppcheck-suppress knownConditionTrueFalse ; true when f->n > QUOTE_MAX (cppcheck misreads the ?:) */
     if (n < f->n) {
         memcpy(buf + n, "...", 3);
         n += 3;

@@ -48,6 +48,15 @@ void tool_error(const char *what, const char *fmt, ...)
     va_end(ap);
 }
 
+int tool_stdout_done(void)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        tool_error(NULL, "cannot write to standard output: %s", errno ? strerror(errno) : "write error");
+        return TOOL_EXIT_FAIL;
+    }
+    return 0;
+}
+
 void tool_error_code(const char *what, int err)
 {
     tool_error(what, "%s", dctvol_strerror(err));

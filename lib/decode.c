@@ -32,7 +32,7 @@ static int src_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
     r = dec->src.read(dec->src.ctx, off, dst, len);
     if (r == 0)
         return 0;
-    return (r == DCTVOL_E_EOF || r < 0) ? r : DCTVOL_E_IO;
+    return r < 0 ? r : DCTVOL_E_IO;
 }
 
 /* ---- header ------------------------------------------------------------------ */
@@ -483,15 +483,17 @@ static int decode_blocks(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, b
     for (bz = 0; bz < mi->size[2] / 8; bz++)
         for (by = 0; by < mi->size[1] / 8; by++)
             for (bx = 0; bx < mi->size[0] / 8; bx++, b++) {
-                unsigned last;
-                int64_t ss_ac, f0;
+                unsigned last = 0;    /* last and ss_ac are set by decode_ac before */
+                int64_t ss_ac = 0, f0; /* any use; zeroed for gcc -Wmaybe-uninitialized */
                 for (k = 0; k < nnz; k++)
                     dec->coef[dec->nzpos[k]] = 0;
                 nnz = 0;
                 r = decode_dc(dec, &dcbr, &pred);
                 if (!r)
                     r = decode_ac(dec, &acbr, &nnz, &last, &ss_ac);
-                if (!r && acbr.err)
+                /* a failed read of the AC segment wins over whatever the
+                 * zero bits shifted in after it decoded to */
+                if (acbr.err)
                     r = acbr.err;
                 if (!r && (dctvol__br_overrun(&dcbr) || dctvol__br_overrun(&acbr)))
                     r = DCTVOL_E_SEGMENT;
@@ -834,7 +836,9 @@ int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count)
         if (!r)
             r = parse_entry(in, mb, e, &mi);
         if (!r)
+            /* cppcheck-suppress uninitStructMember ; parse_entry returned 0: mi is set */
             r = window_get(dec, &wd, mi.dc_offset, mi.dc_size, in->ac_offset, &seg);
+        /* cppcheck-suppress uninitvar ; as above, mi is read only when r == 0 */
         if (!r && dctvol_crc32(0, seg, mi.dc_size) != mi.dc_crc)
             r = DCTVOL_E_CRC;
         if (r) {
