@@ -124,7 +124,7 @@ static int parse_spacings(const char *v, float sp[3])
             continue;
         }
         d = strtod(v, &e);
-        if (e == v || !isfinite(d))
+        if (e == v || !(fabs(d) < 1e30)) /* the encoder's limit; also no inf as float */
             return -1;
         sp[k] = (float)fabs(d);
         v = e;
@@ -146,13 +146,15 @@ static int parse_directions(const char *v, float sp[3])
         for (c = 0; c < 3; c++) {
             char *e;
             double d = strtod(v, &e);
-            if (e == v || !isfinite(d))
+            if (e == v || !(fabs(d) < 1e30))
                 return -1;
             sum += d * d;
             v = skip_blanks(e);
             if (*v++ != (c < 2 ? ',' : ')'))
                 return -1;
         }
+        if (!(sqrt(sum) < 1e30))
+            return -1;
         sp[k] = (float)sqrt(sum);
     }
     return *skip_blanks(v) == '\0' ? 0 : -1;

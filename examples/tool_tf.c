@@ -26,7 +26,7 @@
 #define QUOTE_MAX 24     /* longest token quoted in a message */
 #define VALUE_LIMIT 1e7  /* |voxel value| in value units */
 #define FRAC_LIMIT 100.0 /* |fraction| in fraction units */
-#define GRAD_LIMIT 1e9   /* FULL in value units per world unit */
+#define GRAD_LIMIT DCTVOL_TF_BIG /* FULL in value units per world unit */
 #define LIGHT_LIMIT 1e6  /* |light component| */
 
 /* Keywords that may be given once. */
@@ -274,6 +274,8 @@ static int gradient_line(parser *ps, const field *a, size_t n)
         }
         if (ps->first_value == 0)
             ps->first_value = ps->line;
+        if (g != 0 && !(g >= DCTVOL_TF_EPS && g <= DCTVOL_TF_BIG))
+            return fail(ps, "gradient FULL must be 0 or %g..%g value units", DCTVOL_TF_EPS, DCTVOL_TF_BIG);
     }
     ps->tf.gradient_full = (float)g;
     return 0;
@@ -336,8 +338,8 @@ static int line_fields(parser *ps, const field *f, size_t n)
             position(ps, &a[0], "mip-window", &lo) != 0 ||
             position(ps, &a[1], "mip-window", &hi) != 0)
             return -1;
-        if (!(lo < hi))
-            return fail(ps, "mip-window: LO must be below HI");
+        if (!((double)hi - lo >= DCTVOL_TF_EPS))
+            return fail(ps, "mip-window: LO must be below HI by %g at least", DCTVOL_TF_EPS);
         ps->tf.mip_window[0] = lo;
         ps->tf.mip_window[1] = hi;
         return 0;

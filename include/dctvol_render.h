@@ -57,6 +57,9 @@ extern "C" {
 
 #define DCTVOL_TF_MAX 32          /* points of each piecewise-linear map */
 #define DCTVOL_MAX_LIGHTS 4
+#define DCTVOL_TF_SHADE_MAX 16384.0  /* |ambient|, |diffuse|, |specular|, shininess at most */
+#define DCTVOL_TF_BIG 16777216.0     /* |mip_window[i]| and gradient_full at most (2^24) */
+#define DCTVOL_TF_EPS (1.0 / 65536)  /* gradient_full (if not 0) and the MIP window's width at least */
 #define DCTVOL_MAX_IMAGE 16384    /* largest image edge */
 
 #define DCTVOL_MODE_COMPOSITE 0   /* emission-absorption, front to back */
@@ -93,13 +96,15 @@ typedef struct dctvol_transfer {
     unsigned ncolor;                        /* 1..DCTVOL_TF_MAX, values strictly increasing */
     dctvol_color_point color[DCTVOL_TF_MAX];
     int gradient_weight;                    /* eq. 1 on (1) or off (0) */
-    float gradient_full;                    /* |grad| of full weight; 0 = (vmax - vmin) / 8 */
+    float gradient_full;                    /* |grad| of full weight; 0 = (vmax - vmin) / 8;
+                                             * else DCTVOL_TF_EPS..DCTVOL_TF_BIG */
     int shading;                            /* 1: Blinn-Phong, 0: none */
-    float ambient, diffuse, specular, shininess;
+    float ambient, diffuse, specular, shininess; /* |.| <= DCTVOL_TF_SHADE_MAX, shininess >= 0 */
     unsigned nlights;                       /* 0 = one light from the viewer */
     float light[DCTVOL_MAX_LIGHTS][3];      /* directions towards the lights, view space:
                                              * x right, y up, z towards the viewer */
-    float mip_window[2];                    /* MIP: values shown black..white; 0, 0 = value range */
+    float mip_window[2];                    /* MIP: values shown black..white; 0, 0 = value range;
+                                             * |w| <= DCTVOL_TF_BIG, w[1] - w[0] >= DCTVOL_TF_EPS */
 } dctvol_transfer;
 
 typedef struct dctvol_render_opts {

@@ -116,8 +116,8 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
         r->term = (float)term;
     }
     {
-        double sd = r->opts.dc_sd * 256;
-        r->dc_sd_q8 = sd >= 4294967295.0 ? UINT32_MAX : (uint32_t)sd;
+        double sd = r->opts.dc_approx ? r->opts.dc_sd * 256.0 : 0; /* dc_sd checked only then */
+        r->dc_sd_q8 = sd >= 4294967295.0 ? UINT32_MAX : sd > 0 ? (uint32_t)sd : 0;
     }
     r->stats.mb_total = r->mb_total;
     r->magic = DCTVOL__RENDER_MAGIC;
@@ -303,7 +303,7 @@ static unsigned decide(void *ctx, unsigned b, const dctvol_block_stats *st)
 static void plan_blocks(dctvol_renderer *r)
 {
     const unsigned nx = r->mb.size[0] / 8, ny = r->mb.size[1] / 8, nz = r->mb.size[2] / 8;
-    uint8_t tr[DCTVOL_MB_BLOCKS];
+    uint8_t tr[DCTVOL_MB_BLOCKS] = {0}; /* all set below (blocks = nx ny nz); zeroed for the analyzers */
     unsigned bx, by, bz, b;
     for (b = 0; b < r->mb.blocks; b++)
         tr[b] = (uint8_t)block_transparent(r, &r->bstats[b]);

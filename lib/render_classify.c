@@ -60,6 +60,8 @@ static void map_build(dctvol__map *m, unsigned na, const double *ax, const doubl
     const double q40 = 1099511627776.0;
     double x[2 * DCTVOL_TF_MAX], y[2 * DCTVOL_TF_MAX][4];
     unsigned n = 0, i = 0, k = 0, j, c, b;
+    if (na < 1 || nc < 1)
+        return; /* not reached: dctvol__tf_init checked both (said for the analyzers) */
     while (i < na || k < nc) {
         double v = k >= nc || (i < na && ax[i] <= cx[k]) ? ax[i] : cx[k];
         if (i < na && ax[i] == v)
@@ -100,6 +102,12 @@ static void map_build(dctvol__map *m, unsigned na, const double *ax, const doubl
             y0 = flat ? y[p][c] : y[p][c] + ((double)m->start[j] - (x[p] - vmin)) * slope;
             if (!flat && y[p][c] == 0 && y[j][c] == 0)
                 y0 = 0;
+            /* a segment with no integer value in it is never evaluated, and
+             * its y0 may be anything: kept where y0 * 2^40 fits int64 */
+            if (y0 > 4194304.0)
+                y0 = 4194304.0;
+            if (y0 < -4194304.0)
+                y0 = -4194304.0;
             m->iy[j][c] = round64(y0 * q40);
             slope *= q40;
             m->is[j][c] = round64(slope > 2199023255552.0 ? 2199023255552.0 : slope < -2199023255552.0 ? -2199023255552.0
@@ -165,6 +173,11 @@ static int unit(double x)
     return finite(x) && x >= 0 && x <= 1;
 }
 
+static int in_range(double x, double lo, double hi)
+{
+    return x >= lo && x <= hi; /* false for NaN */
+}
+
 static void normalize(double v[3])
 {
     double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -201,11 +214,19 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
                 return DCTVOL_E_TF;
         }
     }
-    if (!finite(tf->gradient_full) || tf->gradient_full < 0 || !finite(tf->ambient) || !finite(tf->diffuse) ||
-        !finite(tf->specular) || !finite(tf->shininess) || tf->shininess < 0 || tf->nlights > DCTVOL_MAX_LIGHTS ||
-        !finite(tf->mip_window[0]) || !finite(tf->mip_window[1]))
+    /* the ranges both paths represent (RENDER.md): the fixed path holds the
+     * shading terms in Q16 int32, gradient_full's reciprocal and the MIP
+     * window's in float and Q24 */
+    if (!finite(tf->gradient_full) || !(tf->gradient_full == 0 || in_range(tf->gradient_full, DCTVOL_TF_EPS, DCTVOL_TF_BIG)) ||
+        !in_range(tf->ambient, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
+        !in_range(tf->diffuse, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
+        !in_range(tf->specular, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
+        !in_range(tf->shininess, 0, DCTVOL_TF_SHADE_MAX) || tf->nlights > DCTVOL_MAX_LIGHTS ||
+        !in_range(tf->mip_window[0], -DCTVOL_TF_BIG, DCTVOL_TF_BIG) ||
+        !in_range(tf->mip_window[1], -DCTVOL_TF_BIG, DCTVOL_TF_BIG))
         return DCTVOL_E_TF;
-    if ((tf->mip_window[0] != 0 || tf->mip_window[1] != 0) && !(tf->mip_window[1] > tf->mip_window[0]))
+    if ((tf->mip_window[0] != 0 || tf->mip_window[1] != 0) &&
+        !((double)tf->mip_window[1] - tf->mip_window[0] >= DCTVOL_TF_EPS))
         return DCTVOL_E_TF;
     nl = tf->nlights ? tf->nlights : 1;
     for (j = 0; j < tf->nlights; j++) {

@@ -71,7 +71,7 @@ static inline float fpow01(float x, float s)
 
 static uint16_t to16(float x)
 {
-    x = x < 0 ? 0 : x > 1 ? 1 : x;
+    x = !(x > 0) ? 0 : x > 1 ? 1 : x; /* NaN to 0 */
     return (uint16_t)(x * 65535.0f + 0.5f);
 }
 

@@ -2127,6 +2127,17 @@ static void test_invalid_tf(void **state)
         case 13: tf.ncolor = 0; break;
         case 14: tf.nalpha = DCTVOL_TF_MAX + 1; break;
         case 15: tf.ncolor = DCTVOL_TF_MAX + 1; break;
+        /* beyond the ranges both paths represent (found by fuzz_render) */
+        case 16: tf.gradient_full = 1e-40f; break;
+        case 17: tf.gradient_full = 1e20f; break;
+        case 18: tf.ambient = 1e20f; break;
+        case 19: tf.specular = -(float)DCTVOL_TF_SHADE_MAX * 2; break;
+        case 20: tf.shininess = 1e9f; break;
+        case 21: tf.shininess = -1; break;
+        case 22: tf.mip_window[0] = 0; tf.mip_window[1] = 1e-40f; break;
+        case 23: tf.mip_window[0] = -1e30f; tf.mip_window[1] = 1; break;
+        case 24: tf.mip_window[0] = 5; tf.mip_window[1] = 5; break;
+        case 25: tf.diffuse = NAN; break;
         default: goto done;
         }
         if (dctvol_render_init(&g_r, &info, &cam, &tf, NULL) != DCTVOL_E_TF) {
@@ -2135,6 +2146,22 @@ static void test_invalid_tf(void **state)
         }
     }
 done:
+    /* the edges of those ranges are valid, in both paths; and a dc_sd that
+     * is not a number is not looked at unless dc_approx is on */
+    for (k = 0; k < 2; k++) {
+        dctvol_render_opts o;
+        opts_make(&o, k ? DCTVOL_PATH_FIXED : DCTVOL_PATH_FLOAT, 0);
+        o.dc_sd = NAN;
+        tf = good;
+        tf.gradient_full = (float)DCTVOL_TF_EPS;
+        tf.ambient = (float)DCTVOL_TF_SHADE_MAX;
+        tf.shininess = (float)DCTVOL_TF_SHADE_MAX;
+        tf.mip_window[0] = -(float)DCTVOL_TF_BIG;
+        tf.mip_window[1] = (float)DCTVOL_TF_BIG;
+        assert_int_equal(dctvol_render_init(&g_r, &info, &cam, &tf, &o), 0);
+        o.dc_approx = 1;
+        assert_true(dctvol_render_init(&g_r, &info, &cam, &tf, &o) < 0);
+    }
     /* the largest tables are valid */
     tf = good;
     tf.nalpha = DCTVOL_TF_MAX;

@@ -1,0 +1,188 @@
+/*
+ * fuzz_nrrd.c - the NRRD reader of dctvol-compress (examples/tool_nrrd.c):
+ * tool_input_probe (header parser), then for a header it accepts and a
+ * small enough volume tool_input_start and tool_input_read_slices (raw and
+ * gzip data, attached or detached, line and byte skips, both byte orders).
+ *
+ * Input: the whole NRRD file. The reader takes a path, not a FILE*, and
+ * opens the detached data file a header names, so the input is written to
+ * a file in a private temporary directory (made and removed in each
+ * execution) and the reader's fopen/open are
+ * redirected (by macros, tool_nrrd.c being compiled into this file) to
+ * wrappers that open that one file and nothing else: a header naming
+ * /dev/zero or ../secret gets "cannot open", as for a missing file. Its
+ * messages go to a buffer instead of stderr (tool_error is redirected the
+ * same way).
+ *
+ * Checks: a header accepted gives dims, type and a data file; slices read
+ * back fail only with the documented codes, with a message when they fail
+ * for a data reason.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+#include <zlib.h>
+
+/* tool.h is read with tool_error renamed: the messages of tool_nrrd.c come
+ * here, not to stderr. */
+#define tool_error fuzz_nrrd_error
+#include "tool.h"
+
+#include "fuzz_common.h"
+
+#define NRRD_MAX_INPUT (1u << 18)
+#define VOLUME_MAX (1u << 20)    /* bytes of voxels read back at most */
+#define SKIP_MAX (1u << 20)      /* gzip bytes skipped at most */
+#define SLICE_BUF (1u << 18)
+
+static char dir_path[512];
+static char file_path[600];
+static uint8_t slices[SLICE_BUF];
+static char last_msg[600];
+
+void fuzz_nrrd_error(const char *what, const char *fmt, ...)
+{
+    va_list ap;
+    char text[512];
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    snprintf(last_msg, sizeof last_msg, "%s: %s", what ? what : "", text);
+}
+
+static int allowed(const char *path)
+{
+    return file_path[0] != '\0' && strcmp(path, file_path) == 0;
+}
+
+static FILE *fuzz_fopen(const char *path, const char *mode)
+{
+    if (!allowed(path)) {
+        errno = ENOENT;
+        return NULL;
+    }
+    return fopen(path, mode);
+}
+
+static int fuzz_open_fd(const char *path, int flags)
+{
+    if (!allowed(path)) {
+        errno = ENOENT;
+        return -1;
+    }
+    return open(path, flags);
+}
+
+#define fopen fuzz_fopen
+#define open fuzz_open_fd
+#include "tool_nrrd.c"
+#undef open
+#undef fopen
+
+/* The directory lives for one execution only (the fuzzers end a process
+ * without running atexit handlers). */
+static void cleanup(void)
+{
+    if (file_path[0])
+        unlink(file_path);
+    if (dir_path[0])
+        rmdir(dir_path);
+    file_path[0] = dir_path[0] = '\0';
+}
+
+static void setup(void)
+{
+    const char *tmp = getenv("TMPDIR");
+    if (tmp == NULL || tmp[0] == '\0' || strlen(tmp) > 400)
+        tmp = "/tmp";
+    snprintf(dir_path, sizeof dir_path, "%s/dctvol-fuzz-nrrd-XXXXXX", tmp);
+    if (mkdtemp(dir_path) == NULL) {
+        perror("fuzz_nrrd: mkdtemp");
+        abort();
+    }
+    snprintf(file_path, sizeof file_path, "%s/in.nrrd", dir_path);
+}
+
+static void write_input(const uint8_t *data, size_t size)
+{
+    FILE *f = fopen(file_path, "wb");
+    if (f == NULL || (size > 0 && fwrite(data, 1, size, f) != size) || fclose(f) != 0) {
+        perror("fuzz_nrrd: writing the input");
+        abort();
+    }
+}
+
+static void read_back(tool_input *in)
+{
+    uint64_t slice = (uint64_t)in->dims[0] * in->dims[1] * tool_type_bytes(in->type);
+    uint32_t Z = in->dims[2], z, nz;
+    int err;
+
+    if (slice == 0 || slice > SLICE_BUF)
+        return;
+    nz = (uint32_t)(SLICE_BUF / slice);
+    /* the last slice first (a gzip stream skips forward), then in order,
+     * then the first again (a gzip stream rewinds) */
+    err = tool_input_read_slices(in, Z - 1, 1, slices);
+    FUZZ_CHECK(err == 0 || err == DCTVOL_E_EOF || err == DCTVOL_E_IO);
+    if (err)
+        FUZZ_CHECK(in->msg[0] != '\0' && memchr(in->msg, '\0', sizeof in->msg) != NULL);
+    for (z = 0; z < Z; z += nz) {
+        uint32_t n = Z - z < nz ? Z - z : nz;
+        err = tool_input_read_slices(in, z, n, slices);
+        FUZZ_CHECK(err == 0 || err == DCTVOL_E_EOF || err == DCTVOL_E_IO);
+        if (err)
+            break;
+    }
+    (void)tool_input_read_slices(in, 0, 1, slices);
+    /* outside the volume */
+    FUZZ_CHECK(tool_input_read_slices(in, Z, 1, slices) == DCTVOL_E_ARG);
+    FUZZ_CHECK(tool_input_read_slices(in, 0, Z + 1, slices) == DCTVOL_E_ARG);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    tool_input in;
+    uint64_t bytes;
+    int rc;
+
+    if (size > NRRD_MAX_INPUT)
+        return 0;
+    setup();
+    write_input(data, size);
+    last_msg[0] = '\0';
+    rc = tool_input_probe(&in, file_path);
+    FUZZ_CHECK(rc == 0 || rc == -1);
+    if (rc != 0) {
+        FUZZ_CHECK(last_msg[0] != '\0');
+        tool_input_close(&in);
+        cleanup();
+        return 0;
+    }
+    FUZZ_CHECK(in.is_nrrd);
+    FUZZ_CHECK(in.type >= DCTVOL_U8 && in.type <= DCTVOL_I16);
+    FUZZ_CHECK(in.dims[0] >= 1 && in.dims[1] >= 1 && in.dims[2] >= 1);
+    FUZZ_CHECK(in.dims[0] <= DCTVOL_MAX_DIM && in.dims[1] <= DCTVOL_MAX_DIM && in.dims[2] <= DCTVOL_MAX_DIM);
+    FUZZ_CHECK(in.data_path != NULL);
+    FUZZ_CHECK(in.spacing[0] >= 0 && in.spacing[1] >= 0 && in.spacing[2] >= 0);
+    if (tool_volume_bytes(in.dims, in.type, &bytes) == 0 && bytes <= VOLUME_MAX && in.skip <= SKIP_MAX) {
+        last_msg[0] = '\0';
+        if (tool_input_start(&in) == 0)
+            read_back(&in);
+        else
+            FUZZ_CHECK(last_msg[0] != '\0');
+    }
+    tool_input_close(&in);
+    cleanup();
+    return 0;
+}

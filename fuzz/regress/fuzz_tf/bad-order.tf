@@ -1,0 +1,2 @@
+alpha 2 0
+alpha 1 1

@@ -1,0 +1,2 @@
+mode mip
+mip-window 0 1e-40
