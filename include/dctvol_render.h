@@ -57,6 +57,8 @@ extern "C" {
 
 #define DCTVOL_TF_MAX 32          /* points of each piecewise-linear map */
 #define DCTVOL_MAX_LIGHTS 4
+#define DCTVOL_RENDER_SPACING_MIN 1e-12f /* voxel spacing the renderer accepts, each axis */
+#define DCTVOL_RENDER_SPACING_MAX 1e12f
 #define DCTVOL_TF_SHADE_MAX 16384.0  /* |ambient|, |diffuse|, |specular|, shininess at most */
 #define DCTVOL_TF_BIG 16777216.0     /* |mip_window[i]| and gradient_full at most (2^24) */
 #define DCTVOL_TF_EPS (1.0 / 65536)  /* gradient_full (if not 0) and the MIP window's width at least */

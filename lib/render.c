@@ -48,7 +48,10 @@ static int check_info(const dctvol_info *in)
         in->bits > (in->type == DCTVOL_U8 ? 8u : 16u))
         return DCTVOL_E_ARG;
     for (a = 0; a < 3; a++) {
-        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM || !finite(in->spacing[a]) || !(in->spacing[a] > 0))
+        /* spacing within 1e-12..1e12 keeps the float gradients (1 / spacing
+         * per level) and their squares finite */
+        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM || !(in->spacing[a] >= DCTVOL_RENDER_SPACING_MIN) ||
+            !(in->spacing[a] <= DCTVOL_RENDER_SPACING_MAX))
             return DCTVOL_E_ARG;
         if (in->mb_count[a] != dctvol_mb_count(in->dims[a]))
             return DCTVOL_E_ARG;
@@ -120,6 +123,12 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
         r->dc_sd_q8 = sd >= 4294967295.0 ? UINT32_MAX : sd > 0 ? (uint32_t)sd : 0;
     }
     r->stats.mb_total = r->mb_total;
+    /* Sampling reads the classified colour at all 8 corners of a cell, those
+     * of transparent voxels with weight 0, but classification writes it only
+     * where the opacity is not 0: clear the voxel storage once, so that a
+     * renderer placed in uninitialised memory (malloc) never reads
+     * uninitialised bytes. The picture does not depend on them. */
+    memset(&r->w, 0, sizeof r->w);
     r->magic = DCTVOL__RENDER_MAGIC;
     return 0;
 }

@@ -253,7 +253,8 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
         r->f_grad[a] = (float)(1.0 / info->spacing[a]);
         r->i_grad[a] = (int32_t)round64(16384.0 * smin / info->spacing[a]);
     }
-    gfull = tf->gradient_full > 0 ? tf->gradient_full : (double)vrange / 8;
+    /* a constant volume (vrange 0) has no gradient: any G will do but 0 */
+    gfull = tf->gradient_full > 0 ? tf->gradient_full : vrange > 0 ? (double)vrange / 8 : 1.0;
     r->f_gfull_inv = (float)(1.0 / gfull);
     e = 32768.0 * smin * gfull;
     r->i_efull = e >= 4e18 ? (uint64_t)4e18 : e < 1 ? 1 : (uint64_t)ceil(e);

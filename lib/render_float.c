@@ -92,10 +92,18 @@ static inline float rsq(float x)
 }
 
 /* min(x, 1), max(x, 0), written without branches so that loops of them
- * vectorize (exact up to one rounding of 1) */
+ * vectorize: exact up to one rounding of 1 for |x| < 2^24 (beyond, min1
+ * gives 0 or 2), max0 always exact (x + |x| is 2x or 0) */
 static inline float min1(float x)
 {
     return 0.5f * (x + 1.0f - fabsf(x - 1.0f));
+}
+
+/* min(x, 1) for any finite x (a compare and a blend, which gcc -O2
+ * vectorizes in fewer loops): for |grad| / G, up to about 2^74 */
+static inline float min1_any(float x)
+{
+    return x < 1.0f ? x : 1.0f;
 }
 
 static inline float max0(float x)
@@ -191,7 +199,7 @@ void dctvol__classify_float(dctvol_renderer *r)
             if (gw) {
                 for (x = 0; x < DCTVOL_MB; x++) {
                     float m2 = gx[x] * gx[x] + gy[x] * gy[x] + gz[x] * gz[x];
-                    g[x] = g0[x] * min1(m2 * iv[x] * ginv);
+                    g[x] = g0[x] * min1_any(m2 * iv[x] * ginv);
                 }
             } else {
                 memcpy(g, g0, sizeof g);
