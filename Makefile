@@ -272,7 +272,7 @@ $(foreach h,$(FUZZ_HARNESSES),$(eval $(call FUZZ_HARNESS_RULES,$(h))))
 #                       (TSAN_CC=clang TSAN_BUILD=build-tsan-clang for clang's)
 #   make coverage       gcov line and branch coverage of lib/ (tests/coverage.sh), in $(COV_BUILD)/
 # Debian 12 packages: cppcheck clang-tidy valgrind; gcc's TSan runtime (libtsan2) comes
-# with gcc, clang's with libclang-rt-14-dev (a dependency of clang). ANALYZE_CC: gcc >= 12.
+# with gcc; clang's is libclang-rt-14-dev (only recommended by clang: name it). ANALYZE_CC: gcc >= 12.
 .PHONY: analyze cppcheck clang-tidy gcc-analyzer valgrind valgrind-build valgrind-tools tsan coverage
 
 CPPCHECK      ?= cppcheck
@@ -307,7 +307,8 @@ clang-tidy: $(ANALYZE_SRC:%.c=$(ANALYZE_DIR)/tidy/%.ok) ## clang-tidy (.clang-ti
 $(ANALYZE_DIR)/tidy/%.ok: %.c .clang-tidy $(ANALYZE_HDRS)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  TIDY    $<")
-	$(Q)$(CLANG_TIDY) --quiet $(if $(filter lib/%,$<),--checks=$(TIDY_LIB_CHECKS)) $< -- $(TIDY_FLAGS)
+	$(Q)$(CLANG_TIDY) --quiet $(if $(filter lib/%,$<),--checks=$(TIDY_LIB_CHECKS)) $< -- $(TIDY_FLAGS) \
+	  >$@.log 2>&1; rc=$$?; grep -v '^[0-9]* warnings* generated\.$$' $@.log || true; exit $$rc
 	@touch $@
 
 gcc-analyzer: $(ANALYZE_SRC:%.c=$(ANALYZE_DIR)/fanalyzer/%.o) ## gcc -fanalyzer -Werror over lib/ and examples/
@@ -323,7 +324,10 @@ $(BUILD)/tests/test_threads: override LDFLAGS += -pthread
 # valgrind: memcheck over every unit test, each in its own job (make -j2).
 VG_FLAGS      ?= --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
                  --track-origins=yes -q
-VG_TESTS      := $(TEST_SRC:tests/%.c=%)
+# VG_SKIP: unit tests to leave out (default none; test_faults alone takes ~15 min
+# under memcheck on 2 cores, the rest together ~7 min with -j2).
+VG_SKIP       ?=
+VG_TESTS      := $(filter-out $(VG_SKIP),$(TEST_SRC:tests/%.c=%))
 VG_RUNS       := $(VG_TESTS:%=valgrind-run-%)
 VG_DIMS       := 40x36x30
 .PHONY: $(VG_RUNS)
@@ -332,7 +336,7 @@ valgrind: $(VG_RUNS) valgrind-tools ## every unit test and a chain of tool runs 
 	@echo "valgrind: $(words $(VG_TESTS)) unit tests and the tool runs are clean"
 
 valgrind-build:
-	+$(Q)$(MAKE) --no-print-directory BUILD=$(VG_BUILD) OPT="-O1 -g" SAN= \
+	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(VG_BUILD) OPT="-O1 -g" SAN= \
 	  $(VG_TESTS:%=$(VG_BUILD)/tests/%) tools
 
 $(VG_RUNS): valgrind-run-%: valgrind-build
@@ -366,7 +370,7 @@ valgrind-tools: valgrind-build
 	echo "  ok      tools: 11 runs clean, the truncated file fails with exit $$rc"
 
 tsan: ## tests/test_threads under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
-	+$(Q)$(MAKE) --no-print-directory BUILD=$(TSAN_BUILD) CC=$(TSAN_CC) OPT="-O1 -g" SAN=-fsanitize=thread \
+	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(TSAN_BUILD) CC=$(TSAN_CC) OPT="-O1 -g" SAN=-fsanitize=thread \
 	  $(TSAN_BUILD)/tests/test_threads
 	@echo "  TSAN    $(TSAN_BUILD)/tests/test_threads ($(TSAN_CC))"
 	$(Q)TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 $(TSAN_OPTIONS)" $(TSAN_BUILD)/tests/test_threads

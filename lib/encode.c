@@ -35,7 +35,6 @@ typedef struct enc {
     uint8_t *acseg;                /* one macro-block's AC segment */
     uint8_t *slab_index;           /* index entries of one slab of macro-blocks */
     uint8_t *slab_dc;              /* DC segments of one slab */
-    size_t slab_dc_cap;
 
     uint64_t dcfreq[DCTVOL_DC_SYMBOLS], acfreq[DCTVOL_AC_SYMBOLS];
     uint8_t dclen[DCTVOL_DC_SYMBOLS], aclen[DCTVOL_AC_SYMBOLS];

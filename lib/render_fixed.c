@@ -53,6 +53,7 @@ void dctvol__fixed_tables(dctvol_renderer *r)
 {
     unsigned i;
     for (i = 0; i <= 256; i++) {
+        /* cppcheck-suppress unpreciseMathCall ; 1 + i/256 is exact in double and the result is rounded to Q24 */
         r->log2t[i] = (uint32_t)(log(1.0 + i / 256.0) / log(2.0) * 16777216.0 + 0.5);
         r->exp2t[i] = (uint32_t)(pow(2.0, i / 256.0) * 1073741824.0 + 0.5);
     }

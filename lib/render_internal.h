@@ -100,6 +100,8 @@ static inline void dctvol__ray_row(const dctvol_renderer *r, dctvol__ray *ray, i
         if (r->v.kind[a] == 1) {
             ray->ka[a] = dctvol__div16(r->lo_q[a] - ray->p[a], r->v.qk[a]);
             ray->kb[a] = dctvol__div16(r->hi_q[a] - ray->p[a], r->v.qk[a]);
+        } else {
+            ray->ka[a] = ray->kb[a] = 0; /* unused, but dctvol__ray_next adds to them */
         }
     }
 }

@@ -343,7 +343,7 @@ void dctvol__build_masks(dctvol_renderer *r)
     xbits = (r->c1[0] - r->c0[0] == 31 ? 0xffffffffu : ((1u << (r->c1[0] - r->c0[0] + 1)) - 1u)) << r->c0[0];
     for (z = 0; z < DCTVOL_MB; z++) {
         for (y = 0; y < DCTVOL_MB; y++) {
-            uint32_t m = 0;
+            uint32_t m;
             if (z >= r->c0[2] && z <= r->c1[2] && y >= r->c0[1] && y <= r->c1[1]) {
                 const uint32_t *row = mk + z * DCTVOL_MB + y;
                 m = row[0] | row[oy] | row[oz * DCTVOL_MB] | row[oz * DCTVOL_MB + oy];
@@ -400,6 +400,7 @@ void dctvol__brick_max(dctvol_renderer *r)
                 if ((y >> 2) < 8)
                     ym[y >> 2][b] = rm[b] > ym[y >> 2][b] ? rm[b] : ym[y >> 2][b];
                 if (y > 0 && (y & 3) == 0)
+                    /* cppcheck-suppress negativeIndex ; y > 0 and y % 4 == 0 give y >= 4 */
                     ym[(y >> 2) - 1][b] = rm[b] > ym[(y >> 2) - 1][b] ? rm[b] : ym[(y >> 2) - 1][b];
             }
         }

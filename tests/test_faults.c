@@ -484,6 +484,24 @@ static int teardown(void **state)
 
 /* ---- decoder and renderer faults -------------------------------------------- */
 
+/* DCTVOL_FAULT_STRIDE=n (default 1: every k) samples every fault loop for
+ * slow builds (valgrind): k up to 16, the last three and every n-th. */
+static unsigned env_stride(void)
+{
+    static unsigned v;
+    if (v == 0) {
+        const char *e = getenv("DCTVOL_FAULT_STRIDE");
+        long n = e ? strtol(e, NULL, 10) : 1;
+        v = n >= 1 && n <= 1000000 ? (unsigned)n : 1;
+    }
+    return v;
+}
+
+static int skip_k(unsigned k, unsigned n, unsigned stride)
+{
+    return stride > 1 && k > 16 && k + 3 <= n && k % stride != 0;
+}
+
 /*
  * Every k = 1 .. N + 1 of every mode for one operation; modes is a bit set.
  * With stride > 1, k past 16 and before N - 2 only every stride-th. Returns
@@ -510,7 +528,7 @@ static unsigned fault_op(const fixture *f, int op, uint32_t arg, unsigned modes,
             continue;
         for (k = 1; k <= n + 1; k++) {
             int ok = 1, want = k <= n ? mode_expect(mode) : 0;
-            if (stride > 1 && k > 16 && k + 3 <= n && k % stride != 0)
+            if (skip_k(k, n, stride * env_stride()))
                 continue;
             if (op != OP_OPEN && !raw) {
                 fsrc_arm(&s, 0, M_IO);
@@ -895,6 +913,8 @@ static void test_encoder_faults(void **state)
                     break; /* one way to cancel */
                 for (k = 1; k <= n + 1; k++) {
                     int ok = 1, want = k <= n ? enc_expect(cat, mode) : 0;
+                    if (skip_k(k, n, env_stride()))
+                        continue;
                     arm_enc(&j, cat, k, mode);
                     j.a.calls = j.a.frees = j.a.bad_frees = 0;
                     r = enc_run(f, &j, cat, &st);
