@@ -201,11 +201,15 @@ fi
 # ---- signals while writing ----------------------------------------------------------------
 # A large picture rendered band by band is written for seconds: kill the tool
 # while its temporary file exists. Background jobs of a script ignore SIGINT,
-# so SIGTERM and SIGHUP.
+# so SIGTERM and SIGHUP. A signal ignored when the script started (nohup,
+# some CI runners) stays ignored in the tool, which then rightly does not
+# react to it: env --default-signal (coreutils 8.31) restores the default.
+reset_sig=()
+if env --default-signal=TERM,HUP true 2>/dev/null; then reset_sig=(env --default-signal=TERM,HUP); fi
 for sig in TERM HUP; do
     printf 'keep me\n' >"$W/out/sig.png"
     ls -A "$W/out" | LC_ALL=C sort >"$W/before"
-    "$P-render" "$W/p.dcv" "$W/out/sig.png" --size 3000x3000 --step 0.1 --tile 3000x16 --preset phantom \
+    "${reset_sig[@]}" "$P-render" "$W/p.dcv" "$W/out/sig.png" --size 3000x3000 --step 0.1 --tile 3000x16 --preset phantom \
         >/dev/null 2>"$W/err" &
     pid=$!
     seen=""
