@@ -156,6 +156,19 @@ must_fail "--qbits 3 on u8" compress "qbits" "$W/bad.dcv" "$P-compress" "$W/q8.r
 must_fail "--qbits 17" compress "qbits" "$W/bad.dcv" "$P-compress" "$W/q8.raw" "$W/bad.dcv" \
     --dims 40x40x40 --type u8 --qbits 17
 
+# ---- dctvol-phantom: the phantom compressed without a raw file ----------------
+# It must write the very file that phantom-raw + compress write.
+for spec in "u16 12 45x37x33 1" "i16 16 33x17x70 0.5" "u8 8 64x1x9 2"; do
+    read -r ty bi di sc <<<"$spec"
+    run "phantom $ty/$bi $di s=$sc = phantom-raw + compress" sh -c "'$P-phantom' '$W/ph.dcv' --dims $di --type $ty --bits $bi --scale $sc --quiet &&
+        '$P-phantom-raw' '$W/ph.raw' --dims $di --type $ty --bits $bi &&
+        '$P-compress' '$W/ph.raw' '$W/ph2.dcv' --dims $di --type $ty --bits $bi --scale $sc --quiet &&
+        cmp '$W/ph.dcv' '$W/ph2.dcv'"
+done
+must_fail "phantom without --dims" phantom "dims" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv"
+must_fail "phantom --bits 9 for u8" phantom "bits" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --type u8 --bits 9
+must_fail "phantom into a missing directory" phantom "." "$W/nodir/x.dcv" "$P-phantom" "$W/nodir/x.dcv" --dims 8x8x8
+
 # ---- NRRD input -------------------------------------------------------------
 "$P-compress" "$W/p16.raw" "$W/ref.dcv" --dims $D --type u16 --bits 12 --spacing 1,1,2.5 --quiet
 nrrd_head() { # encoding endian [extra line]

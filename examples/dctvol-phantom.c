@@ -1,0 +1,141 @@
+/*
+ * dctvol-phantom - compress the built-in 3D Shepp-Logan phantom
+ * (dctvol_phantom_read_slices) of any size straight into a .dcv: the
+ * encoder pulls the slices it needs from the procedural phantom, so the raw
+ * volume is never stored, in memory or on disk (the encoder's workspace is
+ * 32 slices).
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tool.h"
+
+static void usage(void)
+{
+    printf("usage: dctvol-phantom OUT.dcv --dims XxYxZ [--type u8|u16|i16] [--bits N]\n"
+           "                      [--scale s] [--spacing x,y,z] [--quiet]\n"
+           "\n"
+           "Compresses the built-in 3D Shepp-Logan head phantom (as dctvol-phantom-raw\n"
+           "writes it) without storing it raw: memory is the encoder's workspace, 32\n"
+           "slices of X*Y 16-bit values, whatever Z.\n"
+           "\n"
+           "  --dims XxYxZ   size in voxels (required)\n"
+           "  --type T       u8, u16 (default) or i16\n"
+           "  --bits N       bits used, 1..8 or 1..16 (default 8 for u8, else 12)\n"
+           "  --scale s      quantization scale, %g..%g (default 1)\n"
+           "  --spacing x,y,z voxel spacing (default 1,1,1)\n"
+           "  --quiet        print nothing but errors\n",
+           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
+}
+
+int main(int argc, char **argv)
+{
+    static dctvol_phantom ph;
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    dctvol_enc_stats st;
+    tool_progress prog;
+    tool_out out;
+    const char *out_path, *v;
+    uint32_t dims[3] = {0, 0, 0};
+    unsigned type = DCTVOL_U16;
+    long bits = -1;
+    double scale = 1.0;
+    float spacing[3] = {0, 0, 0};
+    size_t ws_size;
+    int i, err, quiet = 0;
+
+    tool_set_name(argv[0]);
+    if (tool_wants_help(argc, argv)) {
+        usage();
+        return 0;
+    }
+    if (argc < 2 || argv[1][0] == '-')
+        tool_usage_error(NULL, "missing output file");
+    out_path = argv[1];
+    for (i = 2; i < argc; i++) {
+        if (tool_opt(argc, argv, &i, "--dims", &v)) {
+            if (tool_parse_dims(v, dims) != 0)
+                tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
+                                 (unsigned long)DCTVOL_MAX_DIM, v);
+        } else if (tool_opt(argc, argv, &i, "--type", &v)) {
+            if (tool_parse_type(v, &type) != 0)
+                tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
+            if (tool_parse_long(v, 1, 16, &bits) != 0)
+                tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--scale", &v)) {
+            if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)
+                tool_usage_error("--scale", "expected a number in %g..%g, not \"%s\"",
+                                 DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, v);
+        } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
+            if (tool_parse_spacing(v, spacing) != 0)
+                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                                 v);
+        } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
+            quiet = 1;
+        } else {
+            tool_usage_error(argv[i], "unknown option");
+        }
+    }
+    if (dims[0] == 0)
+        tool_usage_error("--dims", "is required");
+    if (bits < 0)
+        bits = type == DCTVOL_U8 ? 8 : 12;
+    if ((unsigned long)bits > tool_type_bits(type))
+        tool_usage_error("--bits", "%ld is more than %s holds", bits, tool_type_name(type));
+
+    memcpy(ph.dims, dims, sizeof ph.dims);
+    ph.type = type;
+    ph.bits = (unsigned)bits;
+    memset(&p, 0, sizeof p);
+    memcpy(p.dims, dims, sizeof p.dims);
+    memcpy(p.spacing, spacing, sizeof p.spacing);
+    p.type = type;
+    p.bits = (unsigned)bits;
+    p.scale = scale;
+    ws_size = dctvol_encoder_workspace_size(&p);
+    if (ws_size == 0) {
+        tool_error(out_path, "%s", dctvol_strerror(DCTVOL_E_DIMS));
+        return TOOL_EXIT_FAIL;
+    }
+    memset(&io, 0, sizeof io);
+    io.workspace = malloc(ws_size);
+    io.workspace_size = ws_size;
+    if (io.workspace == NULL) {
+        tool_error(out_path, "out of memory (%llu bytes of workspace)", (unsigned long long)ws_size);
+        return TOOL_EXIT_FAIL;
+    }
+    io.in_ctx = &ph;
+    io.read_slices = dctvol_phantom_read_slices;
+    io.progress = tool_progress_cb;
+    io.progress_ctx = &prog;
+    tool_progress_init(&prog, quiet, "compressing the phantom");
+    if (tool_out_open(&out, out_path) != 0) {
+        free(io.workspace);
+        return TOOL_EXIT_FAIL;
+    }
+    io.out_ctx = out.f;
+    io.write = dctvol_file_write;
+    err = dctvol_encode(&p, &io, &st);
+    tool_progress_end(&prog);
+    free(io.workspace);
+    if (err != 0) {
+        tool_error_code(out_path, err);
+        tool_out_abort(&out);
+        return TOOL_EXIT_FAIL;
+    }
+    if (tool_out_commit(&out) != 0)
+        return TOOL_EXIT_FAIL;
+    if (!quiet) {
+        double vox = (double)st.voxels;
+        printf("%s: %llu bytes, %lux%lux%lu %s (%ld bits), s = %g, %lu macro-blocks, %.4f bits/voxel\n",
+               out_path, (unsigned long long)st.file_size, (unsigned long)dims[0], (unsigned long)dims[1],
+               (unsigned long)dims[2], tool_type_name(type), bits, scale, (unsigned long)st.macroblocks,
+               8.0 * (double)st.file_size / vox);
+        printf("  SNR %.2f dB (eq. 19), PSNR %.2f dB, max error %lu; workspace %llu bytes\n", st.snr_db,
+               st.psnr_db, (unsigned long)st.max_err, (unsigned long long)ws_size);
+    }
+    return tool_stdout_done();
+}
