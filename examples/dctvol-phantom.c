@@ -55,17 +55,9 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "missing output file");
     out_path = argv[1];
     for (i = 2; i < argc; i++) {
-        if (tool_opt(argc, argv, &i, "--dims", &v)) {
-            if (tool_parse_dims(v, dims) != 0)
-                tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
-                                 (unsigned long)DCTVOL_MAX_DIM, v);
-        } else if (tool_opt(argc, argv, &i, "--type", &v)) {
-            if (tool_parse_type(v, &type) != 0)
-                tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
-        } else if (tool_opt(argc, argv, &i, "--bits", &v)) {
-            if (tool_parse_long(v, 1, 16, &bits) != 0)
-                tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
-        } else if (tool_opt(argc, argv, &i, "--scale", &v)) {
+        if (tool_phantom_opt(argc, argv, &i, dims, &type, &bits))
+            continue;
+        if (tool_opt(argc, argv, &i, "--scale", &v)) {
             if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)
                 tool_usage_error("--scale", "expected a number in %g..%g, not \"%s\"",
                                  DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, v);
@@ -79,12 +71,7 @@ int main(int argc, char **argv)
             tool_usage_error(argv[i], "unknown option");
         }
     }
-    if (dims[0] == 0)
-        tool_usage_error("--dims", "is required");
-    if (bits < 0)
-        bits = type == DCTVOL_U8 ? 8 : 12;
-    if ((unsigned long)bits > tool_type_bits(type))
-        tool_usage_error("--bits", "%ld is more than %s holds", bits, tool_type_name(type));
+    tool_phantom_check(dims, type, &bits);
 
     memcpy(ph.dims, dims, sizeof ph.dims);
     ph.type = type;

@@ -57,6 +57,13 @@ int tool_wants_help(int argc, char **argv);
  */
 int tool_opt(int argc, char **argv, int *i, const char *name, const char **value);
 
+/* The phantom's options, shared by dctvol-phantom and dctvol-phantom-raw:
+ * tool_phantom_opt takes --dims, --type or --bits at argv[*i] (1 if it did,
+ * exits on a bad value); tool_phantom_check then requires --dims and fills
+ * the default bits (8 for u8, else 12). Start with type DCTVOL_U16, bits -1. */
+int tool_phantom_opt(int argc, char **argv, int *i, uint32_t dims[3], unsigned *type, long *bits);
+void tool_phantom_check(const uint32_t dims[3], unsigned type, long *bits);
+
 /* ---- strict parsing, tool_util.c: 0 on success, -1 on any malformation - */
 
 /* "XxYxZ", each 1..DCTVOL_MAX_DIM, no sign, no space, nothing after. */

@@ -48,6 +48,34 @@ void tool_error(const char *what, const char *fmt, ...)
     va_end(ap);
 }
 
+int tool_phantom_opt(int argc, char **argv, int *i, uint32_t dims[3], unsigned *type, long *bits)
+{
+    const char *v;
+    if (tool_opt(argc, argv, i, "--dims", &v)) {
+        if (tool_parse_dims(v, dims) != 0)
+            tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"", (unsigned long)DCTVOL_MAX_DIM, v);
+    } else if (tool_opt(argc, argv, i, "--type", &v)) {
+        if (tool_parse_type(v, type) != 0)
+            tool_usage_error("--type", "expected u8, u16 or i16, not \"%s\"", v);
+    } else if (tool_opt(argc, argv, i, "--bits", &v)) {
+        if (tool_parse_long(v, 1, 16, bits) != 0)
+            tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
+void tool_phantom_check(const uint32_t dims[3], unsigned type, long *bits)
+{
+    if (dims[0] == 0)
+        tool_usage_error("--dims", "is required");
+    if (*bits < 0)
+        *bits = type == DCTVOL_U8 ? 8 : 12;
+    if ((unsigned long)*bits > tool_type_bits(type))
+        tool_usage_error("--bits", "%ld is more than %s holds", *bits, tool_type_name(type));
+}
+
 int tool_stdout_done(void)
 {
     if (fflush(stdout) != 0 || ferror(stdout)) {
