@@ -60,6 +60,8 @@ int main(int argc, char **argv)
     ph.type = type;
     ph.bits = (unsigned)bits;
     slice_vox = (size_t)dims[0] * dims[1];
+    if (slice_vox == 0) /* not reached: tool_phantom_check requires --dims (said for the analyzers) */
+        return TOOL_EXIT_USAGE;
     buf = malloc(slice_vox * tool_type_bytes(type));
     if (buf == NULL) {
         tool_error(out_path, "out of memory");
