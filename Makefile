@@ -378,3 +378,8 @@ tsan: ## tests/test_threads under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
 coverage: ## gcov line and branch coverage of lib/ from all the tests (tests/coverage.sh)
 	+$(Q)MAKE="$(MAKE)" bash tests/coverage.sh $(COV_BUILD)
 # ==== analysis ======================================================== end ====
+
+# ==== sections kept in mk/*.mk (one file per subject) =====================
+# mk/NAME.mk adds targets of one subject (HTTP source, cross builds, ...);
+# each file says what it needs.
+include $(sort $(wildcard mk/*.mk))
