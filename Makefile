@@ -73,6 +73,7 @@ test: $(TEST_BIN) tools check-heap ## build and run every unit test
 	echo "== tests/test_tools.sh"; BIN=$(BUILD) bash tests/test_tools.sh || fail=1; \
 	echo "== tests/test_render_tools.sh"; BIN=$(BUILD) bash tests/test_render_tools.sh || fail=1; \
 	echo "== tests/test_tools_faults.sh"; BIN=$(BUILD) bash tests/test_tools_faults.sh || fail=1; \
+	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
 	echo "== fuzz/regress replay"; $(MAKE) --no-print-directory fuzz-replay || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"

@@ -2,40 +2,98 @@
  * dctvol-decompress - decode a whole .dcv volume back to raw little-endian
  * voxels. Macro-blocks are decoded one at a time in file order; each voxel
  * is taken from the macro-block that owns it (eq. 13-14: own_lo..own_hi of
- * dctvol_mb_info), and a slab of owned slices (at most 32 x X x Y voxels) is
- * written out when its last macro-block is done: memory stays bounded by one
- * slab, whatever the depth of the volume.
+ * dctvol_mb_info).
+ *
+ * Output. A regular output file is written positionally: the owned voxels of
+ * a run of macro-blocks along x (one row of the grid, or a part of it that
+ * fits ROW_BUF_MAX bytes) are gathered and written where they belong, so
+ * memory does not depend on the size of the volume. A pipe, a device or
+ * standard output ("-") needs raster order (x fastest, slice by slice): a
+ * slab of owned slices (at most 32 x X x Y voxels) is gathered and written
+ * when its last macro-block is done, so memory is one slab whatever the
+ * depth of the volume.
+ *
+ * Input. A .dcv file is read positionally. Standard input ("-"), a pipe, a
+ * FIFO or a socket is read once, front to back, through tool_stream.h: the
+ * index and DC section are spooled (memory, or a temporary file when large)
+ * and the AC section streams through a forward window.
  */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <unistd.h>
 
 #include "tool.h"
+#include "tool_stream.h"
+
+/* Largest gathering buffer of the positional writer (4 MiB): a whole row of
+ * macro-blocks fits for X up to 2234 (u16) or 4496 (u8), so that each slice
+ * of the row is one write; wider rows are cut into runs of macro-blocks. */
+#ifndef ROW_BUF_MAX
+#define ROW_BUF_MAX (4u << 20)
+#endif
+/* Owned voxels of a macro-block along an axis: 30 for the first of several,
+ * 29 for the others (a lone macro-block owns up to 32). */
+#define OWN_MAX (DCTVOL_MB_STRIDE + 1)
 
 static void usage(void)
 {
-    printf("usage: dctvol-decompress IN.dcv OUT.raw\n"
+    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|-\n"
            "\n"
            "Decodes every macro-block of IN.dcv and writes the volume as a headerless raw\n"
            "file: X*Y*Z voxels of the file's type, x fastest, little-endian (use\n"
-           "dctvol-info to see the dimensions and type).\n");
+           "dctvol-info to see the dimensions and type).\n"
+           "\n"
+           "IN \"-\" reads the .dcv from standard input, once and front to back (a pipe,\n"
+           "FIFO or socket given by name is read the same way): the index and DC section\n"
+           "(about 1-3%% of the file) are kept in memory up to 1 MiB, beyond that in a\n"
+           "temporary file in $TMPDIR, removed at once. OUT \"-\" writes to standard output.\n"
+           "\n"
+           "Memory: writing a regular file takes at most a few MiB whatever the volume;\n"
+           "writing a pipe, device or standard output needs raster order, hence one slab\n"
+           "of up to 32 slices (32*X*Y voxels). See docs/STREAMING.md.\n");
 }
 
-/* The owned box lies inside the macro-block and inside slab [zlo, zhi]. */
-static int geometry_ok(const dctvol_mb_info *m, const uint32_t dims[3], uint32_t zlo, uint32_t zhi)
+/* Most voxels along an axis of L voxels (n macro-blocks) that runs of `run`
+ * consecutive macro-blocks own. */
+static uint32_t max_owned(uint32_t L, uint32_t n, uint32_t run)
 {
+    uint32_t i, lo, hi, end, dummy, most = 1;
+    for (i = 0; i < n; i += run) {
+        end = i + run < n ? i + run : n;
+        dctvol_mb_owned(L, i, &lo, &dummy);
+        dctvol_mb_owned(L, end - 1, &dummy, &hi);
+        if (hi - lo + 1 > most)
+            most = hi - lo + 1;
+    }
+    return most;
+}
+
+/* A box of voxels in memory, x fastest: [x0, x0+w) x [y0, y0+h) x [z0, z0+d). */
+typedef struct box {
+    void *buf;
+    uint32_t x0, y0, z0, w, h, d;
+} box;
+
+/* The owned box lies inside the macro-block and inside b. */
+static int geometry_ok(const dctvol_mb_info *m, const uint32_t dims[3], const box *b)
+{
+    const uint32_t lo[3] = {b->x0, b->y0, b->z0}, ext[3] = {b->w, b->h, b->d};
     int k;
     for (k = 0; k < 3; k++)
         if (m->own_lo[k] > m->own_hi[k] || m->own_hi[k] >= dims[k] ||
             m->own_lo[k] < m->origin[k] || m->own_hi[k] - m->origin[k] >= m->size[k] ||
-            m->size[k] > DCTVOL_MB)
+            m->size[k] > DCTVOL_MB || m->own_lo[k] < lo[k] || m->own_hi[k] - lo[k] >= ext[k])
             return 0;
-    return m->own_lo[2] >= zlo && m->own_hi[2] <= zhi;
+    return 1;
 }
 
-/* Copy the owned part of a decoded macro-block into the slab (slices zlo..). */
-static void place(const dctvol_mb_info *m, const void *mb, void *slab, const uint32_t dims[3],
-                  uint32_t zlo, unsigned bytes)
+/* Copy the owned part of a decoded macro-block into the box. */
+static void place(const dctvol_mb_info *m, const void *mb, const box *b, unsigned bytes)
 {
     size_t row = (size_t)(m->own_hi[0] - m->own_lo[0] + 1) * bytes;
     uint32_t y, z;
@@ -45,95 +103,248 @@ static void place(const dctvol_mb_info *m, const void *mb, void *slab, const uin
                               DCTVOL_MB +
                           (m->own_lo[0] - m->origin[0])) *
                          bytes;
-            size_t dst = (((size_t)(z - zlo) * dims[1] + y) * dims[0] + m->own_lo[0]) * bytes;
-            memcpy((unsigned char *)slab + dst, (const unsigned char *)mb + src, row);
+            size_t dst = (((size_t)(z - b->z0) * b->h + (y - b->y0)) * b->w + (m->own_lo[0] - b->x0)) *
+                         bytes;
+            memcpy((unsigned char *)b->buf + dst, (const unsigned char *)mb + src, row);
         }
+}
+
+/* pwrite all of n bytes at off: 0, or -1 with errno set. */
+static int put_at(int fd, const void *p, size_t n, uint64_t off)
+{
+    const unsigned char *c = (const unsigned char *)p;
+    while (n > 0) {
+        ssize_t w;
+        if ((uint64_t)(off_t)off != off || (off_t)off < 0) {
+            errno = EFBIG; /* a 32-bit off_t */
+            return -1;
+        }
+        w = pwrite(fd, c, n, (off_t)off);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0) {
+            if (w == 0)
+                errno = EIO;
+            return -1;
+        }
+        c += w;
+        n -= (size_t)w;
+        off += (uint64_t)w;
+    }
+    return 0;
+}
+
+/* Write box b (converted to little-endian in place) where it belongs in a raw
+ * file of dims: one write per slice when b spans whole rows, else per row. */
+static int write_box(int fd, box *b, const uint32_t dims[3], unsigned type, unsigned bytes)
+{
+    size_t rowb = (size_t)b->w * bytes;
+    uint32_t y, z;
+    tool_host_to_le(b->buf, (size_t)b->w * b->h * b->d, type);
+    for (z = 0; z < b->d; z++) {
+        const unsigned char *p = (const unsigned char *)b->buf + (size_t)z * b->h * rowb;
+        uint64_t off = (((uint64_t)(b->z0 + z) * dims[1] + b->y0) * dims[0] + b->x0) * bytes;
+        if (b->w == dims[0]) {
+            if (put_at(fd, p, rowb * b->h, off) != 0)
+                return -1;
+            continue;
+        }
+        for (y = 0; y < b->h; y++, p += rowb, off += (uint64_t)dims[0] * bytes)
+            if (put_at(fd, p, rowb, off) != 0)
+                return -1;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
 {
     static dctvol_decoder dec;
     static uint16_t mbuf[DCTVOL_MB_VOXELS]; /* one macro-block, either type */
-    const char *in_path, *out_path;
+    static tool_stream ts;
+    const char *in_path, *out_path, *in_name;
     dctvol_source src;
     dctvol_info info;
     dctvol_mb_info m;
     tool_out out;
+    box b;
     unsigned bytes;
-    uint32_t pz, lo, hi, depth = 1, mb, per_slab; /* depth: the tallest slab, >= 1 */
-    size_t slice;
-    void *slab = NULL;
-    FILE *f;
-    int err;
+    uint32_t pz, py, px, px_end, lo, hi, depth = 1, mb, group, k;
+    size_t bufsize;
+    FILE *f = NULL, *of;
+    int err, streaming = 0, positional, to_stdout, rc = TOOL_EXIT_FAIL;
+    uint64_t vol_bytes;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
         usage();
         return 0;
     }
-    if (argc != 3 || argv[1][0] == '-' || argv[2][0] == '-')
-        tool_usage_error(NULL, "needs an input and an output file");
+    if (argc != 3 || (argv[1][0] == '-' && argv[1][1] != '\0') ||
+        (argv[2][0] == '-' && argv[2][1] != '\0'))
+        tool_usage_error(NULL, "needs an input and an output file (or -)");
     in_path = argv[1];
     out_path = argv[2];
+    to_stdout = strcmp(out_path, "-") == 0;
+    ts.spool_fd = -1;
+    memset(&b, 0, sizeof b);
 
-    f = fopen(in_path, "rb");
-    if (f == NULL) {
-        tool_error(in_path, "cannot open");
-        return TOOL_EXIT_FAIL;
-    }
-    if ((err = dctvol_source_file(&src, f)) != 0 ||
-        (err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
-        (err = dctvol_decoder_info(&dec, &info)) != 0) {
-        tool_error_code(in_path, err);
-        fclose(f);
-        return TOOL_EXIT_FAIL;
-    }
-    bytes = tool_type_bytes(info.type);
-    for (pz = 0; pz < info.mb_count[2]; pz++) {
-        dctvol_mb_owned(info.dims[2], pz, &lo, &hi);
-        if (hi - lo + 1 > depth)
-            depth = hi - lo + 1;
-    }
-    slice = (size_t)info.dims[0] * info.dims[1];
-    if (slice > SIZE_MAX / bytes / depth || (slab = malloc(slice * bytes * depth)) == NULL) {
-        tool_error(in_path, "out of memory for a slab of %lu slices", (unsigned long)depth);
-        fclose(f);
-        return TOOL_EXIT_FAIL;
-    }
-    if (tool_out_open(&out, out_path) != 0)
-        goto fail_in;
-
-    per_slab = info.mb_count[0] * info.mb_count[1];
-    for (pz = 0; pz < info.mb_count[2]; pz++) {
-        dctvol_mb_owned(info.dims[2], pz, &lo, &hi);
-        /* File order is x fastest, then y, then z: slab pz is one run of it. */
-        for (mb = pz * per_slab; mb < (pz + 1) * per_slab; mb++) {
-            if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0 ||
-                (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
-                tool_error_decoder(in_path, &dec, err, mb);
-                goto fail;
-            }
-            if (!geometry_ok(&m, info.dims, lo, hi)) {
-                tool_error(in_path, "macro-block %lu: owned voxels outside the slab",
-                           (unsigned long)mb);
-                goto fail;
-            }
-            place(&m, mbuf, slab, info.dims, lo, bytes);
+    if (strcmp(in_path, "-") == 0) {
+        in_name = "stdin";
+        streaming = 1;
+        if (tool_stream_init(&ts, 0, in_name) != 0)
+            goto fail_stream;
+    } else {
+        in_name = in_path;
+        f = fopen(in_path, "rb");
+        if (f == NULL) {
+            tool_error(in_path, "cannot open");
+            return TOOL_EXIT_FAIL;
         }
-        tool_host_to_le(slab, slice * (hi - lo + 1), info.type);
-        if (fwrite(slab, bytes, slice * (hi - lo + 1), out.f) != slice * (hi - lo + 1)) {
-            tool_error(out_path, "write failed");
+        if (tool_stream_wanted(fileno(f))) {
+            streaming = 1;
+            if (tool_stream_init(&ts, fileno(f), in_name) != 0)
+                goto fail_stream;
+        }
+    }
+    if (streaming)
+        tool_stream_source(&ts, &src);
+    else if ((err = dctvol_source_file(&src, f)) != 0) {
+        tool_error_code(in_name, err);
+        goto done;
+    }
+    if ((err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
+        (err = dctvol_decoder_info(&dec, &info)) != 0) {
+        if (streaming && ts.msg[0])
+            goto fail_stream;
+        tool_error_code(in_name, err);
+        goto done;
+    }
+    if (streaming && tool_stream_layout(&ts, &info) != 0)
+        goto fail_stream;
+    bytes = tool_type_bytes(info.type);
+    if (tool_volume_bytes(info.dims, info.type, &vol_bytes) != 0) {
+        tool_error(in_name, "volume too large");
+        goto done;
+    }
+
+    if (to_stdout) {
+        of = stdout;
+        positional = 0;
+        out.f = NULL;
+        out.tmp = NULL;
+    } else {
+        if (tool_out_open(&out, out_path) != 0)
+            goto done;
+        of = out.f;
+        positional = out.tmp != NULL; /* a regular file of our own */
+    }
+
+    /* The box: a run of up to `group` macro-blocks of a grid row
+     * (positional), or a slab of whole slices. */
+    depth = max_owned(info.dims[2], info.mb_count[2], 1);
+    if (positional) {
+        uint32_t height = max_owned(info.dims[1], info.mb_count[1], 1);
+        group = (uint32_t)(ROW_BUF_MAX / ((size_t)OWN_MAX * height * depth * bytes));
+        if (group < 1)
+            group = 1;
+        if (group > info.mb_count[0])
+            group = info.mb_count[0];
+        bufsize = (size_t)max_owned(info.dims[0], info.mb_count[0], group) * height * depth * bytes;
+    } else {
+        size_t slice = (size_t)info.dims[0] * info.dims[1];
+        group = info.mb_count[0];
+        if (slice > SIZE_MAX / bytes / depth) {
+            tool_error(in_name, "out of memory for a slab of %lu slices", (unsigned long)depth);
             goto fail;
         }
+        bufsize = slice * bytes * depth;
     }
-    free(slab);
-    fclose(f);
-    return tool_out_commit(&out) == 0 ? 0 : TOOL_EXIT_FAIL;
+    b.buf = malloc(bufsize);
+    if (b.buf == NULL) {
+        tool_error(in_name, "out of memory for %s of %lu bytes", positional ? "a row" : "a slab",
+                   (unsigned long)bufsize);
+        goto fail;
+    }
 
+    for (pz = 0; pz < info.mb_count[2]; pz++) {
+        dctvol_mb_owned(info.dims[2], pz, &lo, &hi);
+        b.z0 = lo;
+        b.d = hi - lo + 1;
+        if (!positional) {
+            b.x0 = b.y0 = 0;
+            b.w = info.dims[0];
+            b.h = info.dims[1];
+        }
+        /* File order is x fastest, then y, then z. */
+        for (py = 0; py < info.mb_count[1]; py++) {
+            for (px = 0; px < info.mb_count[0]; px = px_end) {
+                px_end = px + group < info.mb_count[0] ? px + group : info.mb_count[0];
+                if (positional) {
+                    uint32_t xlo, xhi, ylo, yhi, dummy;
+                    dctvol_mb_owned(info.dims[0], px, &xlo, &dummy);
+                    dctvol_mb_owned(info.dims[0], px_end - 1, &dummy, &xhi);
+                    dctvol_mb_owned(info.dims[1], py, &ylo, &yhi);
+                    b.x0 = xlo;
+                    b.w = xhi - xlo + 1;
+                    b.y0 = ylo;
+                    b.h = yhi - ylo + 1;
+                }
+                for (k = px; k < px_end; k++) {
+                    mb = (pz * info.mb_count[1] + py) * info.mb_count[0] + k;
+                    if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0 ||
+                        (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
+                        if (streaming && ts.msg[0])
+                            tool_error(in_name, "macro-block %lu: %s", (unsigned long)mb, ts.msg);
+                        else
+                            tool_error_decoder(in_name, &dec, err, mb);
+                        goto fail;
+                    }
+                    if (!geometry_ok(&m, info.dims, &b)) {
+                        tool_error(in_name, "macro-block %lu: owned voxels outside the slab",
+                                   (unsigned long)mb);
+                        goto fail;
+                    }
+                    place(&m, mbuf, &b, bytes);
+                }
+                if (positional && write_box(fileno(of), &b, info.dims, info.type, bytes) != 0) {
+                    tool_error(out_path, "write failed: %s", strerror(errno));
+                    goto fail;
+                }
+            }
+        }
+        if (!positional) {
+            size_t n = (size_t)info.dims[0] * info.dims[1] * b.d;
+            tool_host_to_le(b.buf, n, info.type);
+            if (fwrite(b.buf, bytes, n, of) != n) {
+                tool_error(to_stdout ? "stdout" : out_path, "write failed");
+                goto fail;
+            }
+        }
+    }
+    free(b.buf);
+    memset(&b, 0, sizeof b);
+    if (to_stdout) {
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            tool_error("stdout", "write failed: %s", strerror(errno));
+            goto done;
+        }
+        rc = 0;
+    } else {
+        rc = tool_out_commit(&out) == 0 ? 0 : TOOL_EXIT_FAIL;
+    }
+    goto done;
+
+fail_stream:
+    tool_error(in_name, "%s", ts.msg);
+    goto done;
 fail:
-    tool_out_abort(&out);
-fail_in:
-    free(slab);
-    fclose(f);
-    return TOOL_EXIT_FAIL;
+    if (!to_stdout)
+        tool_out_abort(&out);
+    free(b.buf);
+done:
+    if (streaming)
+        tool_stream_close(&ts);
+    if (f != NULL)
+        fclose(f);
+    return rc;
 }
