@@ -70,6 +70,22 @@ extern "C" {
 #define DCTVOL_PATH_FLOAT 0       /* floating-point ray segments */
 #define DCTVOL_PATH_FIXED 1       /* integer-only ray segments and classification */
 
+/*
+ * DCTVOL_NO_FLOAT: define it to 1 (-DDCTVOL_NO_FLOAT) when compiling the
+ * library AND every file that includes this header, for processors without
+ * an FPU. The float path is compiled out (init then fails with
+ * DCTVOL_E_ARG for DCTVOL_PATH_FLOAT), and so are the float fields of the
+ * renderer state (it is smaller, so the macro must be the same everywhere).
+ * The decoder and the fixed path contain no floating-point operation at
+ * all: the float fields of the structs below are only read as IEEE-754
+ * binary32 bit patterns (docs/EMBEDDED.md), so a caller may still fill them
+ * with float constants. The fixed path uses that same integer set-up in
+ * every configuration: its images are bit-identical on every host.
+ */
+#ifndef DCTVOL_NO_FLOAT
+#define DCTVOL_NO_FLOAT 0
+#endif
+
 typedef struct dctvol_camera {
     float azimuth, elevation, roll; /* degrees; used when use_matrix is 0 */
     int use_matrix;                 /* 1: the rows of matrix are image right, image up
@@ -155,8 +171,10 @@ typedef struct dctvol_render_stats {
 typedef struct dctvol__map {
     unsigned nseg, bshift;
     int32_t start[DCTVOL__MAPSEG + 1];      /* first value of segment j; start[nseg] = INT32_MAX */
+#if !DCTVOL_NO_FLOAT
     float fx[DCTVOL__MAPSEG];               /* float: y = fy + (u - fx) fs */
     float fy[DCTVOL__MAPSEG][4], fs[DCTVOL__MAPSEG][4];
+#endif
     int64_t iy[DCTVOL__MAPSEG][4];          /* fixed: y = iy + (u - start) is, Q40 */
     int64_t is[DCTVOL__MAPSEG][4];
     uint8_t zero[DCTVOL__MAPSEG];           /* 1: opacity 0 on the whole segment */
@@ -189,20 +207,26 @@ typedef struct dctvol_renderer {
     dctvol__rview v;
     uint32_t term16;                        /* stored alpha >= term16: ray has terminated */
     uint32_t term24;                        /* fixed path: Acc (Q24) >= term24 stops the ray */
+#if !DCTVOL_NO_FLOAT
     float term;                             /* float path */
+#endif
     /* classification */
     unsigned gw, shade, nlights;
     dctvol__map map;
     uint16_t nzero;                         /* integer intervals of values where g_map = 0 */
     int32_t zlo[DCTVOL__MAPSEG + 1], zhi[DCTVOL__MAPSEG + 1];
+#if !DCTVOL_NO_FLOAT
     float f_ex, f_gfull_inv, f_amb, f_kd, f_ks, f_shin;
     float f_grad[3];                        /* 1 / spacing */
     float f_light[DCTVOL_MAX_LIGHTS][3], f_half[DCTVOL_MAX_LIGHTS][3];
+#endif
     int32_t i_ex16;                         /* step, Q16 (alpha correction exponent) */
     int32_t i_shin16;                       /* shininess, Q16 */
     int spec_lut;                           /* 1: x^shininess from spec (shininess <= 32) */
     union {
+#if !DCTVOL_NO_FLOAT
         float f[DCTVOL__SPEC_N + 2];        /* (i / N)^shininess; entry N + 1 repeats N */
+#endif
         uint32_t i[DCTVOL__SPEC_N + 2];     /* the same in Q16 */
     } spec;
     int32_t i_amb, i_kd, i_ks;              /* Q16 */
@@ -211,7 +235,9 @@ typedef struct dctvol_renderer {
     uint64_t i_wrecip;                      /* 2^48 / i_efull */
     int32_t i_light[DCTVOL_MAX_LIGHTS][3], i_half[DCTVOL_MAX_LIGHTS][3]; /* Q16 */
     uint32_t log2t[257], exp2t[257];        /* log2(1 + i/256) Q24, 2^(i/256) Q30 */
+#if !DCTVOL_NO_FLOAT
     float mip_w0, mip_scale;                /* MIP: (value - w0) * scale in 0..1 */
+#endif
     int64_t mip_i0, mip_d1;                 /* fixed MIP: w0 - vmin and w1 - w0, Q16 */
     int64_t mip_iscale;                     /* 65535 / ((w1 - w0) 2^16), Q40 */
     uint32_t rsq[48];                       /* 1 / sqrt((i + 16.5) / 64), Q30 */
@@ -254,7 +280,8 @@ typedef struct dctvol_renderer {
  * Resets the counters. Errors: DCTVOL_E_ARG for a bad camera (zero or too
  * large size, NaN or infinity, negative zoom or step, non-orthonormal
  * matrix, a view too extreme for the fixed-point sample grid), bad info or
- * options; DCTVOL_E_TF for a transfer function with unsorted, non-finite or
+ * options (and DCTVOL_PATH_FLOAT when built with DCTVOL_NO_FLOAT);
+ * DCTVOL_E_TF for a transfer function with unsorted, non-finite or
  * out-of-range points or parameters (docs/RENDER.md lists every rule).
  * After an error r is unusable until the next successful init.
  */

@@ -113,7 +113,9 @@ void dctvol__range(unsigned type, unsigned bits, int32_t *shift, int32_t *vmin, 
 
 /* Table I times s, scaled from the paper's 12-bit data to qbits-bit data
  * (x 2^(qbits - 12), exact in binary), in 1/256 units, rounded and kept in
- * the format's range [1, DCTVOL_QSTEP_MAX]. */
+ * the format's range [1, DCTVOL_QSTEP_MAX]. Encoder side: compiled out in
+ * the float-free configuration (docs/EMBEDDED.md). */
+#if !defined(DCTVOL_NO_FLOAT) || !DCTVOL_NO_FLOAT
 uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits)
 {
     double v;
@@ -126,6 +128,7 @@ uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits)
         return 1u;
     return v >= (double)DCTVOL_QSTEP_MAX ? DCTVOL_QSTEP_MAX : (uint32_t)v;
 }
+#endif
 
 /* ---- partition --------------------------------------------------------- */
 

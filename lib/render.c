@@ -16,7 +16,6 @@
  *     block of the macro-block can be transparent at all;
  *  4. values to uint16 (value - vmin), classification, cell masks, rays.
  */
-#include <math.h>
 #include <string.h>
 
 #include "internal.h"
@@ -35,23 +34,29 @@
 #define DCTVOL_RENDER_IDCT_BYTES 32
 #endif
 
-static int finite(double x)
+/* f as a number, 0 if it is finite and within [lo, hi] (read as bits, no
+ * floating-point arithmetic: docs/EMBEDDED.md) */
+static int get_float(float f, dctvol__xf lo, dctvol__xf hi, dctvol__xf *out)
 {
-    return x == x && x - x == 0.0;
+    if (dctvol__xf_f32(f, out) || dctvol__xf_cmp(*out, lo) < 0 || dctvol__xf_cmp(*out, hi) > 0)
+        return -1;
+    return 0;
 }
 
 static int check_info(const dctvol_info *in)
 {
     unsigned a;
     uint64_t total = 1;
+    dctvol__xf smin, smax, sp;
+    (void)dctvol__xf_f32(DCTVOL_RENDER_SPACING_MIN, &smin);
+    (void)dctvol__xf_f32(DCTVOL_RENDER_SPACING_MAX, &smax);
     if (in->type < DCTVOL_U8 || in->type > DCTVOL_I16 || in->bits < 1 ||
         in->bits > (in->type == DCTVOL_U8 ? 8u : 16u))
         return DCTVOL_E_ARG;
     for (a = 0; a < 3; a++) {
         /* spacing within 1e-12..1e12 keeps the float gradients (1 / spacing
          * per level) and their squares finite */
-        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM || !(in->spacing[a] >= DCTVOL_RENDER_SPACING_MIN) ||
-            !(in->spacing[a] <= DCTVOL_RENDER_SPACING_MAX))
+        if (in->dims[a] < 1 || in->dims[a] > DCTVOL_MAX_DIM || get_float(in->spacing[a], smin, smax, &sp))
             return DCTVOL_E_ARG;
         if (in->mb_count[a] != dctvol_mb_count(in->dims[a]))
             return DCTVOL_E_ARG;
@@ -72,7 +77,8 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
                        const dctvol_transfer *tf, const dctvol_render_opts *opts)
 {
     static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, 0.95f, 0, 0, 0.0f, 0};
-    double rot[9], step, term;
+    const dctvol__xf zero = dctvol__xf_i(0);
+    dctvol__xf rot[9], step, term, sd = zero;
     int err;
     unsigned a;
 
@@ -84,13 +90,21 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     if ((err = check_info(info)) != 0)
         return err;
     r->opts = opts ? *opts : defaults;
+#if DCTVOL_NO_FLOAT
+    if (r->opts.path != DCTVOL_PATH_FIXED) /* the float path is compiled out */
+        return DCTVOL_E_ARG;
+#else
     if (r->opts.path != DCTVOL_PATH_FLOAT && r->opts.path != DCTVOL_PATH_FIXED)
         return DCTVOL_E_ARG;
-    if (!finite(r->opts.termination) || r->opts.termination < 0 ||
-        (r->opts.dc_approx && (!finite(r->opts.dc_sd) || r->opts.dc_sd < 0)))
+#endif
+    /* finite and >= 0 */
+    if (dctvol__xf_f32(r->opts.termination, &term) || dctvol__xf_sign(term) < 0 ||
+        (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))
         return DCTVOL_E_ARG;
-    if (r->opts.termination == 0)
+    if (dctvol__xf_sign(term) == 0) {
         r->opts.termination = 0.95f;
+        (void)dctvol__xf_f32(r->opts.termination, &term);
+    }
     for (a = 0; a < 3; a++) {
         r->dims[a] = info->dims[a];
         r->mb_count[a] = info->mb_count[a];
@@ -108,20 +122,24 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     if (r->path == DCTVOL_PATH_FIXED)
         dctvol__fixed_tables(r);
 
-    term = r->opts.termination;
-    if (term >= 1) {
+    if (dctvol__xf_cmp(term, dctvol__xf_i(1)) >= 0) {
         r->term16 = 65536;
         r->term24 = UINT32_MAX;
+#if !DCTVOL_NO_FLOAT
         r->term = 2.0f;
+#endif
     } else {
-        r->term16 = (uint32_t)ceil(term * 65535);
-        r->term24 = (uint32_t)ceil(term * 16777216.0);
-        r->term = (float)term;
+        r->term16 = (uint32_t)dctvol__xf_ceil(dctvol__xf_mul(term, dctvol__xf_i(65535)));
+        r->term24 = (uint32_t)dctvol__xf_ceil(dctvol__xf_ldexp(term, 24));
+#if !DCTVOL_NO_FLOAT
+        r->term = r->opts.termination;
+#endif
     }
-    {
-        double sd = r->opts.dc_approx ? r->opts.dc_sd * 256.0 : 0; /* dc_sd checked only then */
-        r->dc_sd_q8 = sd >= 4294967295.0 ? UINT32_MAX : sd > 0 ? (uint32_t)sd : 0;
-    }
+    /* dc_sd checked only with dc_approx */
+    sd = r->opts.dc_approx ? dctvol__xf_ldexp(sd, 8) : zero;
+    r->dc_sd_q8 = dctvol__xf_cmp(sd, dctvol__xf_i(4294967295)) >= 0 ? UINT32_MAX
+                  : dctvol__xf_sign(sd) > 0                          ? (uint32_t)dctvol__xf_floor(sd)
+                                                                    : 0;
     r->stats.mb_total = r->mb_total;
     /* Sampling reads the classified colour at all 8 corners of a cell, those
      * of transparent voxels with weight 0, but classification writes it only
@@ -231,23 +249,30 @@ void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc
     dctvol__rect rc = *rc0;
     if (r->mode == DCTVOL_MODE_MIP) {
         dctvol__brick_max(r);
-        if (r->path == DCTVOL_PATH_FIXED)
-            dctvol__mip_fixed(r, t, &rc);
-        else
+#if !DCTVOL_NO_FLOAT
+        if (r->path != DCTVOL_PATH_FIXED) {
             dctvol__mip_float(r, t, &rc);
+            return;
+        }
+#endif
+        dctvol__mip_fixed(r, t, &rc);
         return;
     }
-    if (r->path == DCTVOL_PATH_FIXED)
-        dctvol__classify_fixed(r);
-    else
+#if !DCTVOL_NO_FLOAT
+    if (r->path != DCTVOL_PATH_FIXED)
         dctvol__classify_float(r);
+    else
+#endif
+        dctvol__classify_fixed(r);
     dctvol__build_masks(r);
     if (!shrink_region(r, t, &rc))
         return;
-    if (r->path == DCTVOL_PATH_FIXED)
-        dctvol__segments_fixed(r, t, &rc);
-    else
+#if !DCTVOL_NO_FLOAT
+    if (r->path != DCTVOL_PATH_FIXED)
         dctvol__segments_float(r, t, &rc);
+    else
+#endif
+        dctvol__segments_fixed(r, t, &rc);
 }
 
 /* The value the decoder fills a block with (its rounded, clamped mean). */
@@ -410,7 +435,11 @@ static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvo
     }
     if (r->mode == DCTVOL_MODE_MIP && r->mb_exact) {
         int32_t u = r->mb.vmax - r->vmin;
+#if DCTVOL_NO_FLOAT
+        uint32_t m16 = dctvol__mip_map_fixed(r, u);
+#else
         uint32_t m16 = r->path == DCTVOL_PATH_FIXED ? dctvol__mip_map_fixed(r, u) : dctvol__mip_map_float(r, u);
+#endif
         if (dctvol__mip_covered(r, t, &rc, m16)) {
             r->stats.mb_culled++;
             return 0;

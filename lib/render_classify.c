@@ -1,7 +1,10 @@
 /*
  * render_classify.c - transfer function checks and the constants of
  * classification and shading (docs/RENDER.md section 3; Levoy 1988, Yeo and
- * Liu eq. 1), computed once per frame in double precision.
+ * Liu eq. 1), computed once per frame with the integer-only numbers of
+ * render_fixmath.c (the same bits on every host); the float path's own
+ * constants are those numbers converted to float (pow in double for its
+ * specular table), compiled out with DCTVOL_NO_FLOAT.
  *
  * The opacity and colour maps are merged into one map of 4 channels over the
  * union of their points, split into segments over integer voxel values
@@ -20,58 +23,80 @@
  * values lies inside one interval; when it does, every voxel in it
  * classifies to alpha 0 in either path, so skipping changes no bit.
  */
-#include <math.h>
 #include <string.h>
 
 #include "render_internal.h"
+#if !DCTVOL_NO_FLOAT
+#include <math.h>
+#endif
 
-static int finite(double x)
+typedef dctvol__xf X;
+
+#define XI dctvol__xf_i
+#define XQ dctvol__xf_q
+#define ADD dctvol__xf_add
+#define SUB dctvol__xf_sub
+#define MUL dctvol__xf_mul
+#define DIV dctvol__xf_div
+#define CMP dctvol__xf_cmp
+#define LDX dctvol__xf_ldexp
+#define SGN dctvol__xf_sign
+
+#if !DCTVOL_NO_FLOAT
+static double to_d(X a)
 {
-    return x == x && x - x == 0.0;
+    return ldexp((double)a.m, a.e);
 }
+#endif
 
-static int64_t round64(double x)
-{
-    return (int64_t)(x < 0 ? x - 0.5 : x + 0.5);
-}
-
-static int32_t clamp32(double x, int32_t lo, int32_t hi)
+static int32_t clamp32(int64_t x, int32_t lo, int32_t hi)
 {
     return x <= lo ? lo : x >= hi ? hi : (int32_t)x;
 }
 
+static X clampx(X x, X lim)
+{
+    if (CMP(x, lim) > 0)
+        return lim;
+    if (CMP(x, dctvol__xf_neg(lim)) < 0)
+        return dctvol__xf_neg(lim);
+    return x;
+}
+
 /* A piecewise-linear map of n points at v, constant beyond the ends. */
-static double pl_eval(unsigned n, const double *x, const double *y, double v)
+static X pl_eval(unsigned n, const X *x, const X *y, X v)
 {
     unsigned j;
-    if (v <= x[0])
+    if (CMP(v, x[0]) <= 0)
         return y[0];
     for (j = 1; j < n; j++)
-        if (v <= x[j])
-            return v == x[j] ? y[j] : y[j - 1] + (v - x[j - 1]) * ((y[j] - y[j - 1]) / (x[j] - x[j - 1]));
+        if (CMP(v, x[j]) <= 0)
+            return CMP(v, x[j]) == 0 ? y[j]
+                                     : ADD(y[j - 1], MUL(SUB(v, x[j - 1]), DIV(SUB(y[j], y[j - 1]), SUB(x[j], x[j - 1]))));
     return y[n - 1];
 }
 
 /* The opacity and colour maps as one map of 4 channels over the union of
  * their points: linear in every channel between consecutive points. */
-static void map_build(dctvol__map *m, unsigned na, const double *ax, const double *ay, unsigned nc, const double *cx,
-                      double (*cy)[3], int32_t vmin, int32_t vrange)
+static void map_build(dctvol__map *m, unsigned na, const X *ax, const X *ay, unsigned nc, const X *cx, X (*cy)[3],
+                      int32_t vmin, int32_t vrange)
 {
-    const double q40 = 1099511627776.0;
-    double x[2 * DCTVOL_TF_MAX], y[2 * DCTVOL_TF_MAX][4];
+    const X big = MUL(XI(1000000000000000), XI(1000000000000000)); /* 1e30 */
+    const X lim22 = XQ(1, -22), lim41 = XQ(1, -41), xvmin = XI(vmin);
+    X x[2 * DCTVOL_TF_MAX], y[2 * DCTVOL_TF_MAX][4];
     unsigned n = 0, i = 0, k = 0, j, c, b;
     if (na < 1 || nc < 1)
         return; /* not reached: dctvol__tf_init checked both (said for the analyzers) */
     while (i < na || k < nc) {
-        double v = k >= nc || (i < na && ax[i] <= cx[k]) ? ax[i] : cx[k];
-        if (i < na && ax[i] == v)
+        X v = k >= nc || (i < na && CMP(ax[i], cx[k]) <= 0) ? ax[i] : cx[k];
+        if (i < na && CMP(ax[i], v) == 0)
             i++;
-        if (k < nc && cx[k] == v)
+        if (k < nc && CMP(cx[k], v) == 0)
             k++;
         x[n++] = v;
     }
     for (j = 0; j < n; j++) {
-        double cc[DCTVOL_TF_MAX];
+        X cc[DCTVOL_TF_MAX];
         y[j][0] = pl_eval(na, ax, ay, x[j]);
         for (c = 0; c < 3; c++) {
             for (k = 0; k < nc; k++)
@@ -82,38 +107,32 @@ static void map_build(dctvol__map *m, unsigned na, const double *ax, const doubl
     m->nseg = n + 1;
     m->start[0] = 0;
     for (j = 1; j <= n; j++)
-        m->start[j] = clamp32(ceil(x[j - 1] - vmin), 0, vrange + 1);
+        m->start[j] = clamp32(dctvol__xf_ceil(SUB(x[j - 1], xvmin)), 0, vrange + 1);
     m->start[n + 1] = INT32_MAX;
     for (j = 0; j <= n; j++) {
         int flat = j == 0 || j == n;
         unsigned p = j == 0 ? 0 : j - 1;
-        m->fx[j] = flat ? 0.0f : (float)(x[p] - vmin);
+#if !DCTVOL_NO_FLOAT
+        m->fx[j] = flat ? 0.0f : (float)to_d(SUB(x[p], xvmin));
+#endif
         for (c = 0; c < 4; c++) {
-            double slope = 0, y0;
+            X slope = XI(0), y0;
             if (!flat)
-                slope = (y[j][c] - y[p][c]) / (x[j] - x[p]);
-            if (slope > 1e30)
-                slope = 1e30;
-            if (slope < -1e30)
-                slope = -1e30;
-            m->fy[j][c] = (float)y[p][c];
-            m->fs[j][c] = (float)slope;
+                slope = clampx(DIV(SUB(y[j][c], y[p][c]), SUB(x[j], x[p])), big);
+#if !DCTVOL_NO_FLOAT
+            m->fy[j][c] = (float)to_d(y[p][c]);
+            m->fs[j][c] = (float)to_d(slope);
+#endif
             /* the fixed line at its first integer value */
-            y0 = flat ? y[p][c] : y[p][c] + ((double)m->start[j] - (x[p] - vmin)) * slope;
-            if (!flat && y[p][c] == 0 && y[j][c] == 0)
-                y0 = 0;
+            y0 = flat ? y[p][c] : ADD(y[p][c], MUL(SUB(XI(m->start[j]), SUB(x[p], xvmin)), slope));
+            if (!flat && SGN(y[p][c]) == 0 && SGN(y[j][c]) == 0)
+                y0 = XI(0);
             /* a segment with no integer value in it is never evaluated, and
              * its y0 may be anything: kept where y0 * 2^40 fits int64 */
-            if (y0 > 4194304.0)
-                y0 = 4194304.0;
-            if (y0 < -4194304.0)
-                y0 = -4194304.0;
-            m->iy[j][c] = round64(y0 * q40);
-            slope *= q40;
-            m->is[j][c] = round64(slope > 2199023255552.0 ? 2199023255552.0 : slope < -2199023255552.0 ? -2199023255552.0
-                                                                                                        : slope);
+            m->iy[j][c] = dctvol__xf_round(LDX(clampx(y0, lim22), 40));
+            m->is[j][c] = dctvol__xf_round(clampx(LDX(slope, 40), lim41));
         }
-        m->zero[j] = (uint8_t)(y[p][0] == 0 && (flat || y[j][0] == 0));
+        m->zero[j] = (uint8_t)(SGN(y[p][0]) == 0 && (flat || SGN(y[j][0]) == 0));
     }
     m->bshift = 0;
     while ((vrange >> m->bshift) >= DCTVOL__BUCKETS)
@@ -127,23 +146,19 @@ static void map_build(dctvol__map *m, unsigned na, const double *ax, const doubl
 }
 
 /* Integer zero intervals of the opacity map. */
-static void zero_build(dctvol_renderer *r, unsigned n, const double *x, const double *y, int32_t vrange)
+static void zero_build(dctvol_renderer *r, unsigned n, const X *x, const X *y, int32_t vrange)
 {
-    double lo[2 * DCTVOL_TF_MAX + 2], hi[2 * DCTVOL_TF_MAX + 2];
-    unsigned k = 0, j, i;
-    const double inf = 1e300;
+    const X xvmin = XI(r->vmin);
+    unsigned j;
+    r->nzero = 0;
     /* real intervals, in increasing order of their start */
     for (j = 0; j < n; j++) {
-        if (y[j] != 0)
-            continue;
-        lo[k] = j == 0 ? -inf : x[j];
-        hi[k] = j + 1 == n ? inf : (y[j + 1] == 0 ? x[j + 1] : x[j]);
-        k++;
-    }
-    r->nzero = 0;
-    for (i = 0; i < k; i++) {
-        double a = lo[i] <= -inf ? 0 : ceil(lo[i] - r->vmin), b = hi[i] >= inf ? vrange : floor(hi[i] - r->vmin);
+        int64_t a, b;
         int32_t ia, ib;
+        if (SGN(y[j]) != 0)
+            continue;
+        a = j == 0 ? 0 : dctvol__xf_ceil(SUB(x[j], xvmin));
+        b = j + 1 == n ? vrange : dctvol__xf_floor(SUB(SGN(y[j + 1]) == 0 ? x[j + 1] : x[j], xvmin));
         if (a < 0)
             a = 0;
         if (b > vrange)
@@ -168,30 +183,27 @@ int dctvol__zero_range(const dctvol_renderer *r, int32_t lo, int32_t hi)
     return dctvol__zero_u(r, lo - r->vmin, hi - r->vmin);
 }
 
-static int unit(double x)
+/* f as a number in [lo, hi]; 0 if it is not (NaN and infinities are not) */
+static int get_in(float f, X lo, X hi, X *out)
 {
-    return finite(x) && x >= 0 && x <= 1;
+    return dctvol__xf_f32(f, out) == 0 && CMP(*out, lo) >= 0 && CMP(*out, hi) <= 0;
 }
 
-static int in_range(double x, double lo, double hi)
+static void normalize(X v[3])
 {
-    return x >= lo && x <= hi; /* false for NaN */
-}
-
-static void normalize(double v[3])
-{
-    double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const X n = dctvol__xf_sqrt(ADD(ADD(MUL(v[0], v[0]), MUL(v[1], v[1])), MUL(v[2], v[2])));
+    const int ok = CMP(n, DIV(XI(1), XI(1000000000000))) > 0; /* 1e-12 */
     unsigned a;
     for (a = 0; a < 3; a++)
-        v[a] = n > 1e-12 ? v[a] / n : 0;
+        v[a] = ok ? DIV(v[a], n) : XI(0);
 }
 
-int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const double rot[9],
-                    double step)
+int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const X rot[9], X step)
 {
-    double ax[DCTVOL_TF_MAX], ay1[DCTVOL_TF_MAX], cx[DCTVOL_TF_MAX], cy[DCTVOL_TF_MAX][3];
+    const X zero = XI(0), one = XI(1), eps = XQ(1, 16), tbig = XQ(1, -24), smax = XI(16384), lim = XI(4000000000000000000);
+    X ax[DCTVOL_TF_MAX], ay1[DCTVOL_TF_MAX], cx[DCTVOL_TF_MAX], cy[DCTVOL_TF_MAX][3];
+    X gfull, smin, e, amb, kd, ks, shin, mw[2], sp[3];
     const int32_t vrange = r->vmax - r->vmin;
-    double gfull, smin, e;
     unsigned j, c, a, nl;
 
     if (tf->mode != DCTVOL_MODE_COMPOSITE && tf->mode != DCTVOL_MODE_MIP)
@@ -199,41 +211,38 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
     if (tf->nalpha < 1 || tf->nalpha > DCTVOL_TF_MAX || tf->ncolor < 1 || tf->ncolor > DCTVOL_TF_MAX)
         return DCTVOL_E_TF;
     for (j = 0; j < tf->nalpha; j++) {
-        ax[j] = tf->alpha[j].value;
-        ay1[j] = tf->alpha[j].alpha;
-        if (!finite(ax[j]) || !unit(ay1[j]) || (j > 0 && !(ax[j] > ax[j - 1])))
+        if (dctvol__xf_f32(tf->alpha[j].value, &ax[j]) || !get_in(tf->alpha[j].alpha, zero, one, &ay1[j]) ||
+            (j > 0 && CMP(ax[j], ax[j - 1]) <= 0))
             return DCTVOL_E_TF;
     }
     for (j = 0; j < tf->ncolor; j++) {
-        cx[j] = tf->color[j].value;
-        if (!finite(cx[j]) || (j > 0 && !(cx[j] > cx[j - 1])))
+        if (dctvol__xf_f32(tf->color[j].value, &cx[j]) || (j > 0 && CMP(cx[j], cx[j - 1]) <= 0))
             return DCTVOL_E_TF;
-        for (c = 0; c < 3; c++) {
-            cy[j][c] = tf->color[j].rgb[c];
-            if (!unit(cy[j][c]))
+        for (c = 0; c < 3; c++)
+            if (!get_in(tf->color[j].rgb[c], zero, one, &cy[j][c]))
                 return DCTVOL_E_TF;
-        }
     }
     /* the ranges both paths represent (RENDER.md): the fixed path holds the
      * shading terms in Q16 int32, gradient_full's reciprocal and the MIP
      * window's in float and Q24 */
-    if (!finite(tf->gradient_full) || !(tf->gradient_full == 0 || in_range(tf->gradient_full, DCTVOL_TF_EPS, DCTVOL_TF_BIG)) ||
-        !in_range(tf->ambient, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
-        !in_range(tf->diffuse, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
-        !in_range(tf->specular, -DCTVOL_TF_SHADE_MAX, DCTVOL_TF_SHADE_MAX) ||
-        !in_range(tf->shininess, 0, DCTVOL_TF_SHADE_MAX) || tf->nlights > DCTVOL_MAX_LIGHTS ||
-        !in_range(tf->mip_window[0], -DCTVOL_TF_BIG, DCTVOL_TF_BIG) ||
-        !in_range(tf->mip_window[1], -DCTVOL_TF_BIG, DCTVOL_TF_BIG))
+    if (dctvol__xf_f32(tf->gradient_full, &gfull) || !(SGN(gfull) == 0 || (CMP(gfull, eps) >= 0 && CMP(gfull, tbig) <= 0)) ||
+        !get_in(tf->ambient, dctvol__xf_neg(smax), smax, &amb) || !get_in(tf->diffuse, dctvol__xf_neg(smax), smax, &kd) ||
+        !get_in(tf->specular, dctvol__xf_neg(smax), smax, &ks) || !get_in(tf->shininess, zero, smax, &shin) ||
+        tf->nlights > DCTVOL_MAX_LIGHTS || !get_in(tf->mip_window[0], dctvol__xf_neg(tbig), tbig, &mw[0]) ||
+        !get_in(tf->mip_window[1], dctvol__xf_neg(tbig), tbig, &mw[1]))
         return DCTVOL_E_TF;
-    if ((tf->mip_window[0] != 0 || tf->mip_window[1] != 0) &&
-        !((double)tf->mip_window[1] - tf->mip_window[0] >= DCTVOL_TF_EPS))
+    if ((SGN(mw[0]) != 0 || SGN(mw[1]) != 0) && CMP(SUB(mw[1], mw[0]), eps) < 0)
         return DCTVOL_E_TF;
     nl = tf->nlights ? tf->nlights : 1;
     for (j = 0; j < tf->nlights; j++) {
-        for (a = 0; a < 3; a++)
-            if (!finite(tf->light[j][a]))
+        X l;
+        int nonzero = 0;
+        for (a = 0; a < 3; a++) {
+            if (dctvol__xf_f32(tf->light[j][a], &l))
                 return DCTVOL_E_TF;
-        if (tf->light[j][0] == 0 && tf->light[j][1] == 0 && tf->light[j][2] == 0)
+            nonzero |= SGN(l) != 0;
+        }
+        if (!nonzero)
             return DCTVOL_E_TF;
     }
 
@@ -244,80 +253,101 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
     map_build(&r->map, tf->nalpha, ax, ay1, tf->ncolor, cx, cy, r->vmin, vrange);
     zero_build(r, tf->nalpha, ax, ay1, vrange);
 
-    /* gradient constants */
-    smin = info->spacing[0];
+    /* gradient constants (spacings checked by render_init) */
+    for (a = 0; a < 3; a++)
+        if (dctvol__xf_f32(info->spacing[a], &sp[a]))
+            return DCTVOL_E_ARG;
+    smin = sp[0];
     for (a = 1; a < 3; a++)
-        if (info->spacing[a] < smin)
-            smin = info->spacing[a];
+        if (CMP(sp[a], smin) < 0)
+            smin = sp[a];
     for (a = 0; a < 3; a++) {
+#if !DCTVOL_NO_FLOAT
         r->f_grad[a] = (float)(1.0 / info->spacing[a]);
-        r->i_grad[a] = (int32_t)round64(16384.0 * smin / info->spacing[a]);
+#endif
+        r->i_grad[a] = (int32_t)dctvol__xf_round(DIV(MUL(XI(16384), smin), sp[a]));
     }
     /* a constant volume (vrange 0) has no gradient: any G will do but 0 */
-    gfull = tf->gradient_full > 0 ? tf->gradient_full : vrange > 0 ? (double)vrange / 8 : 1.0;
-    r->f_gfull_inv = (float)(1.0 / gfull);
-    e = 32768.0 * smin * gfull;
-    r->i_efull = e >= 4e18 ? (uint64_t)4e18 : e < 1 ? 1 : (uint64_t)ceil(e);
+    if (SGN(gfull) == 0)
+        gfull = vrange > 0 ? XQ(vrange, 3) : one;
+    e = MUL(MUL(XI(32768), smin), gfull);
+    r->i_efull = CMP(e, lim) >= 0 ? (uint64_t)4000000000000000000 : CMP(e, one) < 0 ? 1 : (uint64_t)dctvol__xf_ceil(e);
     {
-        double w = 281474976710656.0 / e;
-        r->i_wrecip = w >= 4e18 ? (uint64_t)4e18 : (uint64_t)w;
+        X w = DIV(XQ(1, -48), e);
+        r->i_wrecip = CMP(w, lim) >= 0 ? (uint64_t)4000000000000000000 : (uint64_t)dctvol__xf_floor(w);
     }
-    r->f_ex = (float)step;
-    r->i_ex16 = (int32_t)round64(step * 65536);
+    r->i_ex16 = (int32_t)dctvol__xf_round(LDX(step, 16));
+    r->i_amb = clamp32(dctvol__xf_round(LDX(amb, 16)), -(1 << 30), 1 << 30);
+    r->i_kd = clamp32(dctvol__xf_round(LDX(kd, 16)), -(1 << 30), 1 << 30);
+    r->i_ks = clamp32(dctvol__xf_round(LDX(ks, 16)), -(1 << 30), 1 << 30);
+    r->i_shin16 = clamp32(dctvol__xf_round(LDX(shin, 16)), 0, INT32_MAX);
+#if !DCTVOL_NO_FLOAT
+    r->f_gfull_inv = (float)(1.0 / to_d(gfull));
+    r->f_ex = (float)to_d(step);
     r->f_amb = tf->ambient;
     r->f_kd = tf->diffuse;
     r->f_ks = tf->specular;
     r->f_shin = tf->shininess;
-    r->i_amb = clamp32(round64(tf->ambient * 65536.0), -(1 << 30), 1 << 30);
-    r->i_kd = clamp32(round64(tf->diffuse * 65536.0), -(1 << 30), 1 << 30);
-    r->i_ks = clamp32(round64(tf->specular * 65536.0), -(1 << 30), 1 << 30);
-    r->i_shin16 = clamp32(round64(tf->shininess * 65536.0), 0, INT32_MAX);
+#endif
     /* x^shininess by linear interpolation in a table of 1025 values: the error
      * is below s (s - 1) / (8 N^2) = 1.2e-4 for s <= 32; beyond, log and exp */
-    r->spec_lut = tf->shininess <= 32;
+    r->spec_lut = CMP(shin, XI(32)) <= 0;
     if (r->spec_lut) {
         for (j = 0; j <= DCTVOL__SPEC_N + 1; j++) {
-            double v = pow((double)(j <= DCTVOL__SPEC_N ? j : DCTVOL__SPEC_N) / DCTVOL__SPEC_N, tf->shininess);
-            if (r->path == DCTVOL_PATH_FIXED)
-                r->spec.i[j] = (uint32_t)(v * 65536 + 0.5);
-            else
-                r->spec.f[j] = (float)v;
+            const unsigned i = j <= DCTVOL__SPEC_N ? j : DCTVOL__SPEC_N;
+#if !DCTVOL_NO_FLOAT
+            if (r->path != DCTVOL_PATH_FIXED) {
+                r->spec.f[j] = (float)pow((double)i / DCTVOL__SPEC_N, tf->shininess);
+                continue;
+            }
+#endif
+            {
+                X v = dctvol__xf_pow(XQ(i, 10), shin); /* DCTVOL__SPEC_N = 2^10 */
+                r->spec.i[j] = (uint32_t)dctvol__xf_floor(ADD(LDX(v, 16), XQ(1, 1)));
+            }
         }
     }
 
     /* lights: view space to world, half vectors with the view direction */
     for (j = 0; j < nl; j++) {
-        double l[3] = {0, 0, 1}, w[3], h[3];
+        X l[3], w[3], h[3];
+        l[0] = l[1] = zero;
+        l[2] = one;
         if (tf->nlights)
             for (a = 0; a < 3; a++)
-                l[a] = tf->light[j][a];
+                (void)dctvol__xf_f32(tf->light[j][a], &l[a]); /* finite: checked above */
         for (a = 0; a < 3; a++)
-            w[a] = l[0] * rot[a] + l[1] * rot[3 + a] - l[2] * rot[6 + a];
+            w[a] = SUB(ADD(MUL(l[0], rot[a]), MUL(l[1], rot[3 + a])), MUL(l[2], rot[6 + a]));
         normalize(w);
         for (a = 0; a < 3; a++)
-            h[a] = w[a] - rot[6 + a];
+            h[a] = SUB(w[a], rot[6 + a]);
         normalize(h);
         for (a = 0; a < 3; a++) {
-            r->f_light[j][a] = (float)w[a];
-            r->f_half[j][a] = (float)h[a];
-            r->i_light[j][a] = (int32_t)round64(w[a] * 65536);
-            r->i_half[j][a] = (int32_t)round64(h[a] * 65536);
+#if !DCTVOL_NO_FLOAT
+            r->f_light[j][a] = (float)to_d(w[a]);
+            r->f_half[j][a] = (float)to_d(h[a]);
+#endif
+            r->i_light[j][a] = (int32_t)dctvol__xf_round(LDX(w[a], 16));
+            r->i_half[j][a] = (int32_t)dctvol__xf_round(LDX(h[a], 16));
         }
     }
 
     /* MIP window */
     {
-        double w0 = tf->mip_window[0], w1 = tf->mip_window[1], sc;
-        if (w0 == 0 && w1 == 0) {
-            w0 = r->vmin;
-            w1 = r->vmax;
+        X w0 = mw[0], w1 = mw[1], d, sc;
+        if (SGN(w0) == 0 && SGN(w1) == 0) {
+            w0 = XI(r->vmin);
+            w1 = XI(r->vmax);
         }
-        r->mip_w0 = (float)(w0 - r->vmin);
-        r->mip_scale = (float)(1.0 / (w1 - w0));
-        r->mip_i0 = round64((w0 - r->vmin) * 65536);
-        r->mip_d1 = (int64_t)ceil((w1 - w0) * 65536);
-        sc = 65535.0 * 16777216.0 / (w1 - w0);
-        r->mip_iscale = sc > 4e18 ? (int64_t)4e18 : round64(sc);
+        d = SUB(w1, w0);
+#if !DCTVOL_NO_FLOAT
+        r->mip_w0 = (float)to_d(SUB(w0, XI(r->vmin)));
+        r->mip_scale = (float)(1.0 / to_d(d));
+#endif
+        r->mip_i0 = dctvol__xf_round(LDX(SUB(w0, XI(r->vmin)), 16));
+        r->mip_d1 = dctvol__xf_ceil(LDX(d, 16));
+        sc = DIV(XI((int64_t)65535 << 24), d);
+        r->mip_iscale = CMP(sc, lim) > 0 ? (int64_t)4000000000000000000 : dctvol__xf_round(sc);
     }
     return 0;
 }

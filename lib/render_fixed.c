@@ -2,8 +2,10 @@
  * render_fixed.c - the integer path: classification, shading and ray
  * segments of one macro-block with integer arithmetic only (no float, no
  * division per sample), for processors without a floating-point unit
- * (docs/RENDER.md sections 3-4). Only dctvol__fixed_tables, run at init,
- * uses double precision to fill its tables.
+ * (docs/RENDER.md sections 3-4). Its set-up (render_view.c,
+ * render_classify.c, dctvol__fixed_tables here) is integer-only too
+ * (render_fixmath.c), so the same file, camera and transfer function give
+ * the same image bits on every host.
  *
  * Number formats and precision:
  *  - maps: Q40 lines per segment (render_classify.c), read out in Q16;
@@ -21,7 +23,6 @@
  * The image agrees with a double-precision reference to about 60 dB PSNR
  * (docs/RENDER.md section 7).
  */
-#include <math.h>
 #include <string.h>
 
 #include "render_internal.h"
@@ -51,14 +52,19 @@ static inline unsigned clz64(uint64_t x)
 
 void dctvol__fixed_tables(dctvol_renderer *r)
 {
+    const dctvol__xf half = dctvol__xf_q(1, 1);
     unsigned i;
     for (i = 0; i <= 256; i++) {
-        /* cppcheck-suppress unpreciseMathCall ; 1 + i/256 is exact in double and the result is rounded to Q24 */
-        r->log2t[i] = (uint32_t)(log(1.0 + i / 256.0) / log(2.0) * 16777216.0 + 0.5);
-        r->exp2t[i] = (uint32_t)(pow(2.0, i / 256.0) * 1073741824.0 + 0.5);
+        /* log2(1 + i/256) in Q24 and 2^(i/256) in Q30, rounded */
+        dctvol__xf l = dctvol__xf_log2(dctvol__xf_q(256 + i, 8)), e = dctvol__xf_exp2(dctvol__xf_q(i, 8));
+        r->log2t[i] = (uint32_t)dctvol__xf_floor(dctvol__xf_add(dctvol__xf_ldexp(l, 24), half));
+        r->exp2t[i] = (uint32_t)dctvol__xf_floor(dctvol__xf_add(dctvol__xf_ldexp(e, 30), half));
     }
-    for (i = 0; i < 48; i++)
-        r->rsq[i] = (uint32_t)(1073741824.0 / sqrt((i + 16.5) / 64.0) + 0.5);
+    for (i = 0; i < 48; i++) {
+        /* 2^30 / sqrt((i + 16.5) / 64) = 2^30 / sqrt((2i + 33) / 128), rounded */
+        dctvol__xf q = dctvol__xf_div(dctvol__xf_q(1, -30), dctvol__xf_sqrt(dctvol__xf_q(2 * i + 33, 7)));
+        r->rsq[i] = (uint32_t)dctvol__xf_floor(dctvol__xf_add(q, half));
+    }
 }
 
 /* log2(x / 2^16) in Q24 (<= 0) for x in 1..65536. */

@@ -14,10 +14,15 @@
  * macro-block, and the accumulation buffer is read and written once per ray
  * segment.
  */
-#include <math.h>
 #include <string.h>
 
 #include "render_internal.h"
+
+#if DCTVOL_NO_FLOAT
+/* compiled out (docs/EMBEDDED.md); ISO C wants a declaration in a file */
+typedef int dctvol__no_float_path;
+#else
+#include <math.h>
 
 /* log2(x) for a normal x > 0: exponent, then atanh series of the mantissa
  * brought into [sqrt(1/2), sqrt(2)) (error below 1e-7). */
@@ -495,3 +500,5 @@ void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
     }
     r->stats.samples += ns;
 }
+
+#endif /* !DCTVOL_NO_FLOAT */

@@ -239,12 +239,46 @@ static inline size_t dctvol__tile_stride(const dctvol_tile *t)
     return t->stride ? t->stride : t->width;
 }
 
+/* ---- render_fixmath.c: integer-only numbers for the set-up ---- */
+
+/* m 2^e: m = 0 (e = 0) or 2^61 <= |m| < 2^62; every operation rounds to 62
+ * bits (relative error below 2^-61). No floating point. */
+typedef struct dctvol__xf {
+    int64_t m;
+    int32_t e;
+} dctvol__xf;
+
+/* The exact value of a float from its bit pattern; -1 for NaN or infinity. */
+int dctvol__xf_f32(float f, dctvol__xf *out);
+dctvol__xf dctvol__xf_i(int64_t v);           /* v */
+dctvol__xf dctvol__xf_q(int64_t v, int frac); /* v / 2^frac */
+dctvol__xf dctvol__xf_ldexp(dctvol__xf a, int k);
+dctvol__xf dctvol__xf_neg(dctvol__xf a);
+dctvol__xf dctvol__xf_abs(dctvol__xf a);
+int dctvol__xf_sign(dctvol__xf a);
+int dctvol__xf_cmp(dctvol__xf a, dctvol__xf b); /* exact: -1, 0, 1 */
+dctvol__xf dctvol__xf_add(dctvol__xf a, dctvol__xf b);
+dctvol__xf dctvol__xf_sub(dctvol__xf a, dctvol__xf b);
+dctvol__xf dctvol__xf_mul(dctvol__xf a, dctvol__xf b);
+dctvol__xf dctvol__xf_div(dctvol__xf a, dctvol__xf b); /* 0 if b = 0 */
+dctvol__xf dctvol__xf_sqrt(dctvol__xf a);              /* 0 if a <= 0 */
+/* to int64: floor, ceil, round half away from zero; saturated at +-(2^63-1) */
+int64_t dctvol__xf_floor(dctvol__xf a);
+int64_t dctvol__xf_ceil(dctvol__xf a);
+int64_t dctvol__xf_round(dctvol__xf a);
+/* sin and cos of an angle in degrees (absolute error below 2^-59) */
+void dctvol__xf_sincos_deg(dctvol__xf deg, dctvol__xf *s, dctvol__xf *c);
+dctvol__xf dctvol__xf_log2(dctvol__xf a);                 /* a > 0; absolute error below 2^-57 */
+dctvol__xf dctvol__xf_exp2(dctvol__xf t);                 /* |t| < 2^20; relative error below 2^-57 */
+dctvol__xf dctvol__xf_pow(dctvol__xf x, dctvol__xf s);    /* x >= 0, s >= 0 */
+
 /* ---- render_view.c ---- */
 
-/* Camera and view: validate, fill r->v, width, height, order; world light
- * directions (rows R, U, D of the rotation returned in rot). */
-int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam, double rot[9],
-                      double *step);
+/* Camera and view: validate, fill r->v, width, height, order; the rows R, U,
+ * D of the rotation in rot and the step (units of the smallest spacing),
+ * for the lights and the opacity correction. Integer arithmetic only. */
+int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam, dctvol__xf rot[9],
+                      dctvol__xf *step);
 /* Geometry of macro-block mb (no I/O): r->mb's geometry fields, cells,
  * sample region, corner and gradient steps. */
 void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb);
@@ -263,17 +297,19 @@ int dctvol__mip_covered(const dctvol_renderer *r, const dctvol_tile *t, const dc
 /* ---- render_classify.c ---- */
 
 /* Maps, zero intervals, lights: validate tf (DCTVOL_E_TF) and precompute. */
-int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const double rot[9],
-                    double step);
+int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_transfer *tf, const dctvol__xf rot[9],
+                    dctvol__xf step);
 /* 1 if g_map is 0 at every value in [lo, hi] (values as stored). */
 int dctvol__zero_range(const dctvol_renderer *r, int32_t lo, int32_t hi);
 
 /* ---- render_float.c / render_fixed.c ---- */
 
+#if !DCTVOL_NO_FLOAT
 void dctvol__classify_float(dctvol_renderer *r);
 void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
 void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
 uint32_t dctvol__mip_map_float(const dctvol_renderer *r, int32_t u);
+#endif
 
 void dctvol__fixed_tables(dctvol_renderer *r);
 void dctvol__classify_fixed(dctvol_renderer *r);

@@ -10,11 +10,6 @@
 #include "internal.h"
 #include "render_internal.h"
 
-static int finite(double x)
-{
-    return x == x && x - x == 0.0;
-}
-
 int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info)
 {
     unsigned a, bits;
@@ -30,10 +25,11 @@ int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info)
     for (a = 0; a < 3; a++) {
         if (v->dims[a] < 1 || v->dims[a] > DCTVOL_MAX_DIM)
             return DCTVOL_E_DIMS;
-        if (!finite(v->spacing[a]) || v->spacing[a] < 0)
+        dctvol__xf s; /* finite and >= 0, read as bits (no floating-point arithmetic) */
+        if (dctvol__xf_f32(v->spacing[a], &s) || dctvol__xf_sign(s) < 0)
             return DCTVOL_E_ARG;
         info->dims[a] = v->dims[a];
-        info->spacing[a] = v->spacing[a] > 0 ? v->spacing[a] : 1.0f;
+        info->spacing[a] = dctvol__xf_sign(s) > 0 ? v->spacing[a] : 1.0f;
         info->mb_count[a] = dctvol_mb_count(v->dims[a]);
         total *= info->mb_count[a];
     }

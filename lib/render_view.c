@@ -2,116 +2,121 @@
  * render_view.c - camera, macro-block order (Yeo and Liu, Section V),
  * footprints and sample regions of macro-blocks (eqs. 13-14), cell masks.
  *
- * The camera is turned into integer form once, in double precision, at
- * init (docs/RENDER.md section 1): the sample (px, py, k) lies at voxel
- * coordinates q = q0 + px qx + py qy + k qk, Q32 (2^-32 voxel, about 1e-9
- * of a voxel per term from rounding), and a voxel position q projects to
- * pixel coordinates fx0 + sum q_a fx_a (Q16). Everything per macro-block
- * and per ray is integer arithmetic on these numbers, shared by the float
- * and the fixed path, so that both take the same samples in the same
- * macro-blocks. Init rejects views whose numbers would not fit in 63 bits
- * (docs/RENDER.md section 6).
+ * The camera is turned into integer form once, at init (docs/RENDER.md
+ * section 1), with the integer-only numbers of render_fixmath.c (62-bit
+ * mantissas, no floating point, the same bits on every host): the sample
+ * (px, py, k) lies at voxel coordinates q = q0 + px qx + py qy + k qk, Q32
+ * (2^-32 voxel, about 1e-9 of a voxel per term from rounding), and a voxel
+ * position q projects to pixel coordinates fx0 + sum q_a fx_a (Q16).
+ * Everything per macro-block and per ray is integer arithmetic on these
+ * numbers, shared by the float and the fixed path, so that both take the
+ * same samples in the same macro-blocks. Init rejects views whose numbers
+ * would not fit in 63 bits (docs/RENDER.md section 6).
  */
-#include <math.h>
 #include <string.h>
 
 #include "render_internal.h"
 
-static int finite(double x)
-{
-    return x == x && x - x == 0.0;
-}
+typedef dctvol__xf X;
 
-/* round(x) as int64 for |x| < 2^62 */
-static int64_t round64(double x)
-{
-    return (int64_t)(x < 0 ? x - 0.5 : x + 0.5);
-}
+#define XI dctvol__xf_i
+#define XQ dctvol__xf_q
+#define ADD dctvol__xf_add
+#define SUB dctvol__xf_sub
+#define MUL dctvol__xf_mul
+#define DIV dctvol__xf_div
+#define ABS dctvol__xf_abs
+#define CMP dctvol__xf_cmp
+#define LDX dctvol__xf_ldexp
 
 /* x = h + l / 2^16 with h = floor(x), 0 <= l < 2^16, for |x| < 2^62 */
-static void split48(double x, int64_t *h, int32_t *l)
+static void split48(X x, int64_t *h, int32_t *l)
 {
-    double f = floor(x), lo = floor((x - f) * 65536.0 + 0.5);
-    *h = (int64_t)f;
-    if (lo >= 65536.0) {
-        lo -= 65536.0;
-        *h += 1;
+    int64_t f = dctvol__xf_floor(x), lo = dctvol__xf_floor(ADD(LDX(SUB(x, XI(f)), 16), XQ(1, 1)));
+    if (lo >= 65536) {
+        lo -= 65536;
+        f += 1;
     }
+    *h = f;
     *l = (int32_t)lo;
 }
 
-static double dot3(const double *a, const double *b)
+static X dot3(const X *a, const X *b)
 {
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    return ADD(ADD(MUL(a[0], b[0]), MUL(a[1], b[1])), MUL(a[2], b[2]));
 }
 
-int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam, double rot[9],
-                      double *step_out)
+int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam, X rot[9],
+                      X *step_out)
 {
-    const double lim62 = 4611686018427387904.0; /* 2^62 */
-    const double q32 = 4294967296.0, q16 = 65536.0;
-    double s[3], c[3], ext[3], diam, smin, zoom, step, scale, dt, u0, v0, kmax, m;
-    double *R = rot, *U = rot + 3, *D = rot + 6;
+    const X lim62 = XQ(1, -62), one = XI(1), half = XQ(1, 1);
+    X s[3], c[3], ext[3], diam, smin, zoom, step, scale, dt, u0, v0, m, kmaxx, pan[2];
+    X *R = rot, *U = rot + 3, *D = rot + 6;
     uint32_t W = cam->width, H = cam->height;
+    int64_t kmax;
     unsigned a, b, i;
 
     if (W < 1 || W > DCTVOL_MAX_IMAGE || H < 1 || H > DCTVOL_MAX_IMAGE)
         return DCTVOL_E_ARG;
-    if (!finite(cam->zoom) || cam->zoom < 0 || !finite(cam->step) || cam->step < 0 || !finite(cam->pan[0]) ||
-        !finite(cam->pan[1]))
+    if (dctvol__xf_f32(cam->zoom, &zoom) || dctvol__xf_sign(zoom) < 0 || dctvol__xf_f32(cam->step, &step) ||
+        dctvol__xf_sign(step) < 0 || dctvol__xf_f32(cam->pan[0], &pan[0]) || dctvol__xf_f32(cam->pan[1], &pan[1]))
         return DCTVOL_E_ARG;
     if (cam->use_matrix) {
-        for (i = 0; i < 9; i++) {
-            if (!finite(cam->matrix[i]))
+        const X tol = DIV(one, XI(1000));
+        for (i = 0; i < 9; i++)
+            if (dctvol__xf_f32(cam->matrix[i], &rot[i]))
                 return DCTVOL_E_ARG;
-            rot[i] = cam->matrix[i];
-        }
         for (a = 0; a < 3; a++)
             for (b = 0; b < 3; b++)
-                if (fabs(dot3(rot + 3 * a, rot + 3 * b) - (a == b)) > 1e-3)
+                if (CMP(ABS(SUB(dot3(rot + 3 * a, rot + 3 * b), XI(a == b))), tol) > 0)
                     return DCTVOL_E_ARG;
     } else {
-        double az, el, rl, R0[3], U0[3];
-        if (!finite(cam->azimuth) || !finite(cam->elevation) || !finite(cam->roll))
+        X az, el, rl, sa, ca, se, ce, sr, cr, R0[3], U0[3];
+        if (dctvol__xf_f32(cam->azimuth, &az) || dctvol__xf_f32(cam->elevation, &el) ||
+            dctvol__xf_f32(cam->roll, &rl))
             return DCTVOL_E_ARG;
-        az = cam->azimuth * (3.14159265358979323846 / 180);
-        el = cam->elevation * (3.14159265358979323846 / 180);
-        rl = cam->roll * (3.14159265358979323846 / 180);
-        D[0] = -sin(az) * cos(el);
-        D[1] = cos(az) * cos(el);
-        D[2] = sin(el);
-        R0[0] = cos(az);
-        R0[1] = sin(az);
-        R0[2] = 0;
-        U0[0] = sin(az) * sin(el);
-        U0[1] = -cos(az) * sin(el);
-        U0[2] = cos(el);
+        dctvol__xf_sincos_deg(az, &sa, &ca);
+        dctvol__xf_sincos_deg(el, &se, &ce);
+        dctvol__xf_sincos_deg(rl, &sr, &cr);
+        D[0] = dctvol__xf_neg(MUL(sa, ce));
+        D[1] = MUL(ca, ce);
+        D[2] = se;
+        R0[0] = ca;
+        R0[1] = sa;
+        R0[2] = XI(0);
+        U0[0] = MUL(sa, se);
+        U0[1] = dctvol__xf_neg(MUL(ca, se));
+        U0[2] = ce;
         for (a = 0; a < 3; a++) {
-            R[a] = cos(rl) * R0[a] + sin(rl) * U0[a];
-            U[a] = -sin(rl) * R0[a] + cos(rl) * U0[a];
+            R[a] = ADD(MUL(cr, R0[a]), MUL(sr, U0[a]));
+            U[a] = SUB(MUL(cr, U0[a]), MUL(sr, R0[a]));
         }
     }
-    zoom = cam->zoom > 0 ? cam->zoom : 1.0;
-    step = cam->step > 0 ? cam->step : 0.5;
-    if (step > 16384)
+    zoom = dctvol__xf_sign(zoom) > 0 ? zoom : one;
+    step = dctvol__xf_sign(step) > 0 ? step : half;
+    if (CMP(step, XI(16384)) > 0)
         return DCTVOL_E_ARG;
 
     for (a = 0; a < 3; a++) {
-        s[a] = info->spacing[a];
-        ext[a] = (double)(info->dims[a] - 1) * s[a];
-        c[a] = ext[a] / 2;
+        if (dctvol__xf_f32(info->spacing[a], &s[a])) /* checked by render_init: not reached */
+            return DCTVOL_E_ARG;
+        ext[a] = MUL(XI((int64_t)info->dims[a] - 1), s[a]);
+        c[a] = LDX(ext[a], -1);
     }
-    smin = s[0] < s[1] ? s[0] : s[1];
-    smin = smin < s[2] ? smin : s[2];
-    diam = sqrt(dot3(ext, ext));
-    if (diam == 0)
-        diam = 1;
-    scale = zoom * (W < H ? W : H) / diam;
-    dt = step * smin;
-    if (!finite(scale) || !(scale > 0))
+    smin = CMP(s[0], s[1]) < 0 ? s[0] : s[1];
+    smin = CMP(smin, s[2]) < 0 ? smin : s[2];
+    diam = dctvol__xf_sqrt(dot3(ext, ext));
+    if (diam.m == 0)
+        diam = one;
+    scale = DIV(MUL(zoom, XI(W < H ? W : H)), diam);
+    dt = MUL(step, smin);
+    if (dctvol__xf_sign(scale) <= 0 || dctvol__xf_sign(dt) <= 0)
         return DCTVOL_E_ARG;
-    kmax = floor(diam / (2 * dt)) + 2;
-    if (!(kmax <= 1073741824.0))
+    kmaxx = DIV(diam, LDX(dt, 1));
+    if (CMP(kmaxx, XQ(1, -30)) > 0)
+        return DCTVOL_E_ARG;
+    kmax = dctvol__xf_floor(kmaxx) + 2;
+    if (kmax > 1073741824)
         return DCTVOL_E_ARG;
     r->v.kmax = (int32_t)kmax;
 
@@ -120,25 +125,26 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
      * (pcx, pcy) in the image, so that u or v is exactly 0 there when pcx or
      * pcy is a whole number (a ray in the plane of a one-voxel-thick volume). */
     {
-        double pcx = W / 2.0 + cam->pan[0] - 0.5, pcy = H / 2.0 + cam->pan[1] - 0.5;
-        double x0 = floor(pcx + 0.5), y0 = floor(pcy + 0.5);
-        x0 = x0 < 0 ? 0 : x0 > W - 1 ? W - 1 : x0;
-        y0 = y0 < 0 ? 0 : y0 > H - 1 ? H - 1 : y0;
+        X pcx = SUB(ADD(XQ(W, 1), pan[0]), half), pcy = SUB(ADD(XQ(H, 1), pan[1]), half);
+        int64_t x0 = dctvol__xf_floor(ADD(pcx, half)), y0 = dctvol__xf_floor(ADD(pcy, half));
+        x0 = x0 < 0 ? 0 : x0 > (int64_t)W - 1 ? (int64_t)W - 1 : x0;
+        y0 = y0 < 0 ? 0 : y0 > (int64_t)H - 1 ? (int64_t)H - 1 : y0;
         r->v.px0 = (int32_t)x0;
         r->v.py0 = (int32_t)y0;
-        u0 = (x0 - pcx) / scale;
-        v0 = (pcy - y0) / scale;
+        u0 = DIV(SUB(XI(x0), pcx), scale);
+        v0 = DIV(SUB(pcy, XI(y0)), scale);
     }
     for (a = 0; a < 3; a++) {
-        double q0 = (double)(info->dims[a] - 1) / 2 + (u0 * R[a] + v0 * U[a]) / s[a];
-        double qx = R[a] / (scale * s[a]), qy = -U[a] / (scale * s[a]), qk = dt * D[a] / s[a];
-        m = (fabs(q0) + W * fabs(qx) + H * fabs(qy) + (kmax + 2) * fabs(qk)) * q32;
-        if (!(m < lim62) || !(fabs(qk) * q32 < 70368744177664.0)) /* 2^46 */
+        const X ss = MUL(scale, s[a]);
+        X q0 = ADD(XQ((int64_t)info->dims[a] - 1, 1), DIV(ADD(MUL(u0, R[a]), MUL(v0, U[a])), s[a]));
+        X qx = DIV(R[a], ss), qy = dctvol__xf_neg(DIV(U[a], ss)), qk = DIV(MUL(dt, D[a]), s[a]);
+        m = ADD(ADD(ABS(q0), MUL(XI(W), ABS(qx))), ADD(MUL(XI(H), ABS(qy)), MUL(XI(kmax + 2), ABS(qk))));
+        if (CMP(LDX(m, 32), lim62) >= 0 || CMP(LDX(ABS(qk), 32), XQ(1, -46)) >= 0)
             return DCTVOL_E_ARG;
-        split48(q0 * q32, &r->v.q0[a], &r->v.q0l[a]);
-        split48(qx * q32, &r->v.qx[a], &r->v.qxl[a]);
-        split48(qy * q32, &r->v.qy[a], &r->v.qyl[a]);
-        r->v.qk[a] = round64(qk * q32);
+        split48(LDX(q0, 32), &r->v.q0[a], &r->v.q0l[a]);
+        split48(LDX(qx, 32), &r->v.qx[a], &r->v.qxl[a]);
+        split48(LDX(qy, 32), &r->v.qy[a], &r->v.qyl[a]);
+        r->v.qk[a] = dctvol__xf_round(LDX(qk, 32));
         r->v.gx[a] = r->v.gy[a] = 0;
         r->v.rq[a] = 0;
         if (r->v.qk[a] == 0) {
@@ -146,13 +152,15 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
             continue;
         }
         {
-            double k = (double)r->v.qk[a], gx = -(double)r->v.qx[a] * q16 / k, gy = -(double)r->v.qy[a] * q16 / k;
-            double rq = floor(281474976710656.0 / fabs(k)); /* 2^48 / |qk| */
-            r->v.rq[a] = rq > 17592186044416.0 ? (int64_t)17592186044416 : (int64_t)rq; /* 2^44 cap */
-            if (fabs(k) >= 4096 && fabs(gx) * W + fabs(gy) * H < 1125899906842624.0) { /* 2^50 */
+            const int64_t k = r->v.qk[a];
+            const uint64_t ak = k < 0 ? (uint64_t)(-k) : (uint64_t)k;
+            const uint64_t rq = ak ? ((uint64_t)1 << 48) / ak : 0; /* floor(2^48 / |qk|); qk != 0 here */
+            X gx = DIV(XQ(-r->v.qx[a], -16), XI(k)), gy = DIV(XQ(-r->v.qy[a], -16), XI(k));
+            r->v.rq[a] = rq > ((uint64_t)1 << 44) ? (int64_t)1 << 44 : (int64_t)rq; /* 2^44 cap */
+            if (ak >= 4096 && CMP(ADD(MUL(ABS(gx), XI(W)), MUL(ABS(gy), XI(H))), XQ(1, -50)) < 0) {
                 r->v.kind[a] = 1;
-                r->v.gx[a] = round64(gx);
-                r->v.gy[a] = round64(gy);
+                r->v.gx[a] = dctvol__xf_round(gx);
+                r->v.gy[a] = dctvol__xf_round(gy);
             } else {
                 r->v.kind[a] = 2;
             }
@@ -161,21 +169,23 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
 
     /* pixel coordinates of voxel position q: centre of pixel px is at px */
     {
-        double cr = dot3(c, R), cu = dot3(c, U), mx, my;
-        double fx0 = W / 2.0 + cam->pan[0] - 0.5 - scale * cr, fy0 = H / 2.0 + cam->pan[1] - 0.5 + scale * cu;
-        mx = fabs(fx0);
-        my = fabs(fy0);
+        const X lim60 = XQ(1, -60);
+        X cr = dot3(c, R), cu = dot3(c, U), mx, my;
+        X fx0 = SUB(SUB(ADD(XQ(W, 1), pan[0]), half), MUL(scale, cr));
+        X fy0 = ADD(SUB(ADD(XQ(H, 1), pan[1]), half), MUL(scale, cu));
+        mx = ABS(fx0);
+        my = ABS(fy0);
         for (a = 0; a < 3; a++) {
-            mx += fabs(scale * s[a] * R[a]) * info->dims[a];
-            my += fabs(scale * s[a] * U[a]) * info->dims[a];
+            mx = ADD(mx, MUL(ABS(MUL(MUL(scale, s[a]), R[a])), XI(info->dims[a])));
+            my = ADD(my, MUL(ABS(MUL(MUL(scale, s[a]), U[a])), XI(info->dims[a])));
         }
-        if (!(mx * q16 < lim62 / 4) || !(my * q16 < lim62 / 4))
+        if (CMP(LDX(mx, 16), lim60) >= 0 || CMP(LDX(my, 16), lim60) >= 0)
             return DCTVOL_E_ARG;
-        r->v.fx[3] = round64(fx0 * q16);
-        r->v.fy[3] = round64(fy0 * q16);
+        r->v.fx[3] = dctvol__xf_round(LDX(fx0, 16));
+        r->v.fy[3] = dctvol__xf_round(LDX(fy0, 16));
         for (a = 0; a < 3; a++) {
-            r->v.fx[a] = round64(scale * s[a] * R[a] * q16);
-            r->v.fy[a] = round64(-scale * s[a] * U[a] * q16);
+            r->v.fx[a] = dctvol__xf_round(LDX(MUL(MUL(scale, s[a]), R[a]), 16));
+            r->v.fy[a] = -dctvol__xf_round(LDX(MUL(MUL(scale, s[a]), U[a]), 16));
         }
     }
 
@@ -184,10 +194,10 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     {
         int ax[3] = {0, 1, 2}, t;
         for (a = 0; a < 3; a++)
-            r->order_sign[a] = D[a] >= 0 ? 1 : -1;
+            r->order_sign[a] = dctvol__xf_sign(D[a]) >= 0 ? 1 : -1;
         for (a = 0; a < 2; a++)
             for (b = a + 1; b < 3; b++)
-                if (fabs(D[ax[b]]) > fabs(D[ax[a]])) {
+                if (CMP(ABS(D[ax[b]]), ABS(D[ax[a]])) > 0) {
                     t = ax[a];
                     ax[a] = ax[b];
                     ax[b] = t;
