@@ -64,7 +64,7 @@ $(BUILD)/tests/%: tests/%.c $(TEST_UTIL) $(LIB_A) $(wildcard tests/*.h)
 $(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples/*.h)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALLCFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm -o $@
+	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm -o $@
 
 test: $(TEST_BIN) tools check-heap ## build and run every unit test
 	@fail=0; for t in $(TEST_BIN); do \
@@ -132,7 +132,7 @@ clean: ## remove build/
 	rm -rf $(BUILD)
 
 help: ## this list
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+	@grep -hE '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
 
 # ==== fuzzing (fuzz/, issue 4) ==================================== begin ====
 # This section belongs with fuzz/ (README there); the rest of the Makefile is
@@ -308,7 +308,7 @@ clang-tidy: $(ANALYZE_SRC:%.c=$(ANALYZE_DIR)/tidy/%.ok) ## clang-tidy (.clang-ti
 $(ANALYZE_DIR)/tidy/%.ok: %.c .clang-tidy $(ANALYZE_HDRS)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  TIDY    $<")
-	$(Q)$(CLANG_TIDY) --quiet $(if $(filter lib/%,$<),--checks=$(TIDY_LIB_CHECKS)) $< -- $(TIDY_FLAGS) \
+	$(Q)$(CLANG_TIDY) --quiet $(if $(filter lib/%,$<),--checks=$(TIDY_LIB_CHECKS)) $< -- $(TIDY_FLAGS) $(if $(filter examples/%,$<),$(TOOL_CFLAGS)) \
 	  >$@.log 2>&1; rc=$$?; grep -v '^[0-9]* warnings* generated\.$$' $@.log || true; exit $$rc
 	@touch $@
 
@@ -317,7 +317,7 @@ gcc-analyzer: $(ANALYZE_SRC:%.c=$(ANALYZE_DIR)/fanalyzer/%.o) ## gcc -fanalyzer 
 $(ANALYZE_DIR)/fanalyzer/%.o: %.c $(ANALYZE_HDRS)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  ANALYZE $<")
-	$(Q)$(ANALYZE_CC) $(FANALYZER_FLAGS) -c $< -o $@
+	$(Q)$(ANALYZE_CC) $(FANALYZER_FLAGS) $(if $(filter examples/%,$<),$(TOOL_CFLAGS)) -c $< -o $@
 
 # The threads test needs POSIX threads (in every build, not only here).
 $(BUILD)/tests/test_threads: override LDFLAGS += -pthread

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "tool.h"
+#include "tool_http.h"
 
 static void usage(void)
 {
@@ -18,7 +19,8 @@ static void usage(void)
            "macro-block index and, unless --summary, one line per macro-block: number,\n"
            "grid position, size, coded bytes (DC + AC), CRCs and value range [vmin,vmax].\n"
            "Nothing is decoded (index entries only) unless --check is given, which decodes\n"
-           "every macro-block and fails on the first error.\n");
+           "every macro-block and fails on the first error. IN may be an http:// or\n"
+           "https:// URL (docs/REMOTE.md).\n");
 }
 
 static int cmp_u32(const void *a, const void *b)
@@ -56,13 +58,12 @@ int main(int argc, char **argv)
     static uint16_t mbuf[DCTVOL_MB_VOXELS];
     const char *path;
     int summary = 0, check = 0, i, err;
-    dctvol_source src;
+    tool_dcv_input in;
     dctvol_info h;
     dctvol_mb_info m;
     uint32_t mb, *sizes = NULL, full = 0;
     uint64_t dc_min = UINT64_MAX, dc_max = 0, ac_min = UINT64_MAX, ac_max = 0;
     int32_t lo = INT32_MAX, hi = INT32_MIN;
-    FILE *f;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
@@ -81,16 +82,12 @@ int main(int argc, char **argv)
             tool_usage_error(argv[i], "unknown option");
     }
 
-    f = fopen(path, "rb");
-    if (f == NULL) {
-        tool_error(path, "cannot open");
+    if (tool_dcv_open(&in, path) != 0)
         return TOOL_EXIT_FAIL;
-    }
-    if ((err = dctvol_source_file(&src, f)) != 0 ||
-        (err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
+    if ((err = dctvol_decoder_open(&dec, &in.src, NULL)) != 0 ||
         (err = dctvol_decoder_info(&dec, &h)) != 0) {
         tool_error_code(path, err);
-        fclose(f);
+        tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
     print_header(path, &h);
@@ -98,7 +95,7 @@ int main(int argc, char **argv)
     sizes = (uint32_t *)malloc((size_t)h.mb_total * sizeof *sizes);
     if (sizes == NULL) {
         tool_error(path, "out of memory");
-        fclose(f);
+        tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
     if (!summary)
@@ -150,11 +147,11 @@ int main(int argc, char **argv)
         printf("check      all %lu macro-blocks decode\n", (unsigned long)h.mb_total);
     }
     free(sizes);
-    fclose(f);
+    tool_dcv_close(&in);
     return tool_stdout_done();
 
 fail:
     free(sizes);
-    fclose(f);
+    tool_dcv_close(&in);
     return TOOL_EXIT_FAIL;
 }

@@ -1,6 +1,7 @@
 /*
- * dctvol-phantom-raw - write the built-in 3D Shepp-Logan phantom
- * (dctvol_phantom_read_slices) as a headerless little-endian raw volume.
+ * dctvol-phantom-raw - write a built-in phantom (the 3D Shepp-Logan head,
+ * dctvol_phantom_read_slices, or the CT-like head, dctvol_ct_phantom_read_
+ * slices) as a headerless little-endian raw volume.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,22 +9,67 @@
 
 #include "tool.h"
 
+/* --kind, --noise and --seed (the same in dctvol-phantom and -raw). */
+typedef struct phantom_kind {
+    int ct;        /* 0 Shepp-Logan, 1 CT-like */
+    int noise;     /* dctvol_ct_phantom.noise: 0 default, -1 none */
+    uint32_t seed;
+    const char *ct_opt; /* --noise or --seed if given */
+} phantom_kind;
+
+static int kind_opt(int argc, char **argv, int *i, phantom_kind *k)
+{
+    const char *v;
+    long n;
+    if (tool_opt(argc, argv, i, "--kind", &v)) {
+        if (strcmp(v, "ct") == 0)
+            k->ct = 1;
+        else if (strcmp(v, "shepp") == 0)
+            k->ct = 0;
+        else
+            tool_usage_error("--kind", "expected shepp or ct, not \"%s\"", v);
+    } else if (tool_opt(argc, argv, i, "--noise", &v)) {
+        if (tool_parse_long(v, 0, 4095, &n) != 0)
+            tool_usage_error("--noise", "expected 0..4095 HU, not \"%s\"", v);
+        k->noise = n == 0 ? -1 : (int)n;
+        k->ct_opt = "--noise";
+    } else if (tool_opt(argc, argv, i, "--seed", &v)) {
+        if (tool_parse_long(v, 0, 2147483647L, &n) != 0)
+            tool_usage_error("--seed", "expected 0..2147483647, not \"%s\"", v);
+        k->seed = (uint32_t)n;
+        k->ct_opt = "--seed";
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
 static void usage(void)
 {
-    printf("usage: dctvol-phantom-raw OUT.raw --dims XxYxZ [--type u8|u16|i16] [--bits N]\n"
+    printf("usage: dctvol-phantom-raw OUT.raw --dims XxYxZ [--kind shepp|ct] [--type u8|u16|i16]\n"
+           "                          [--bits N] [--noise HU] [--seed N]\n"
            "\n"
-           "Writes the built-in 3D Shepp-Logan head phantom as a raw volume: X*Y*Z voxels,\n"
-           "x fastest, little-endian. It fills the whole box (stretched to its aspect).\n"
+           "Writes a built-in head phantom as a raw volume: X*Y*Z voxels, x fastest,\n"
+           "little-endian. It fills the whole box (stretched to its aspect).\n"
            "\n"
            "  --dims XxYxZ   size in voxels (required)\n"
+           "  --kind K       shepp (default): the 3D Shepp-Logan head phantom; ct: a\n"
+           "                 CT-like head (skin, fat, skull, brain, ventricles, vessels,\n"
+           "                 a bone rod), Hounsfield units + 1024 at 12 bits, with noise\n"
+           "  --noise HU     ct: amplitude of the uniform noise, 0..4095 HU (default %d)\n"
+           "  --seed N       ct: seed of the noise, 0..2147483647 (default 0)\n"
            "  --type T       u8, u16 (default) or i16\n"
            "  --bits N       bits used, 1..8 or 1..16 (default 8 for u8, else 12);\n"
-           "                 background 0 (i16: the lowest value), skull the highest\n");
+           "                 shepp: background 0 (i16: the lowest value), skull the\n"
+           "                 highest\n",
+           DCTVOL_CT_NOISE);
 }
 
 int main(int argc, char **argv)
 {
     dctvol_phantom ph;
+    dctvol_ct_phantom ct;
+    phantom_kind kind = {0, 0, 0, NULL};
     const char *out_path;
     uint32_t dims[3] = {0, 0, 0};
     unsigned type = DCTVOL_U16;
@@ -44,10 +90,12 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "missing output file");
     out_path = argv[1];
     for (i = 2; i < argc; i++) {
-        if (!tool_phantom_opt(argc, argv, &i, dims, &type, &bits))
+        if (!tool_phantom_opt(argc, argv, &i, dims, &type, &bits) && !kind_opt(argc, argv, &i, &kind))
             tool_usage_error(argv[i], "unknown option");
     }
     tool_phantom_check(dims, type, &bits);
+    if (kind.ct_opt != NULL && !kind.ct)
+        tool_usage_error(kind.ct_opt, "is for --kind ct");
     if (tool_volume_bytes(dims, type, &total) != 0 ||
         (uint64_t)dims[0] * dims[1] > SIZE_MAX / tool_type_bytes(type)) {
         tool_error(out_path, "volume too large");
@@ -59,6 +107,11 @@ int main(int argc, char **argv)
     ph.dims[2] = dims[2];
     ph.type = type;
     ph.bits = (unsigned)bits;
+    memcpy(ct.dims, dims, sizeof ct.dims);
+    ct.type = type;
+    ct.bits = (unsigned)bits;
+    ct.noise = kind.noise;
+    ct.seed = kind.seed;
     slice_vox = (size_t)dims[0] * dims[1];
     if (slice_vox == 0) /* not reached: tool_phantom_check requires --dims (said for the analyzers) */
         return TOOL_EXIT_USAGE;
@@ -72,7 +125,8 @@ int main(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     }
     for (z = 0; z < dims[2]; z++) {
-        err = dctvol_phantom_read_slices(&ph, z, 1, buf);
+        err = kind.ct ? dctvol_ct_phantom_read_slices(&ct, z, 1, buf)
+                      : dctvol_phantom_read_slices(&ph, z, 1, buf);
         if (err != 0) {
             tool_error_code(out_path, err);
             goto fail;

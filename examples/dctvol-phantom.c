@@ -1,9 +1,9 @@
 /*
- * dctvol-phantom - compress the built-in 3D Shepp-Logan phantom
- * (dctvol_phantom_read_slices) of any size straight into a .dcv: the
- * encoder pulls the slices it needs from the procedural phantom, so the raw
- * volume is never stored, in memory or on disk (the encoder's workspace is
- * 32 slices).
+ * dctvol-phantom - compress a built-in phantom (the 3D Shepp-Logan head,
+ * dctvol_phantom_read_slices, or the CT-like head, dctvol_ct_phantom_read_
+ * slices) of any size straight into a .dcv: the encoder pulls the slices it
+ * needs from the procedural phantom, so the raw volume is never stored, in
+ * memory or on disk (the encoder's workspace is 32 slices).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,27 +11,69 @@
 
 #include "tool.h"
 
+/* --kind, --noise and --seed (the same in dctvol-phantom and -raw). */
+typedef struct phantom_kind {
+    int ct;        /* 0 Shepp-Logan, 1 CT-like */
+    int noise;     /* dctvol_ct_phantom.noise: 0 default, -1 none */
+    uint32_t seed;
+    const char *ct_opt; /* --noise or --seed if given */
+} phantom_kind;
+
+static int kind_opt(int argc, char **argv, int *i, phantom_kind *k)
+{
+    const char *v;
+    long n;
+    if (tool_opt(argc, argv, i, "--kind", &v)) {
+        if (strcmp(v, "ct") == 0)
+            k->ct = 1;
+        else if (strcmp(v, "shepp") == 0)
+            k->ct = 0;
+        else
+            tool_usage_error("--kind", "expected shepp or ct, not \"%s\"", v);
+    } else if (tool_opt(argc, argv, i, "--noise", &v)) {
+        if (tool_parse_long(v, 0, 4095, &n) != 0)
+            tool_usage_error("--noise", "expected 0..4095 HU, not \"%s\"", v);
+        k->noise = n == 0 ? -1 : (int)n;
+        k->ct_opt = "--noise";
+    } else if (tool_opt(argc, argv, i, "--seed", &v)) {
+        if (tool_parse_long(v, 0, 2147483647L, &n) != 0)
+            tool_usage_error("--seed", "expected 0..2147483647, not \"%s\"", v);
+        k->seed = (uint32_t)n;
+        k->ct_opt = "--seed";
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
 static void usage(void)
 {
-    printf("usage: dctvol-phantom OUT.dcv --dims XxYxZ [--type u8|u16|i16] [--bits N]\n"
-           "                      [--scale s] [--spacing x,y,z] [--quiet]\n"
+    printf("usage: dctvol-phantom OUT.dcv --dims XxYxZ [--kind shepp|ct] [--type u8|u16|i16]\n"
+           "                      [--bits N] [--noise HU] [--seed N] [--scale s]\n"
+           "                      [--spacing x,y,z] [--quiet]\n"
            "\n"
-           "Compresses the built-in 3D Shepp-Logan head phantom (as dctvol-phantom-raw\n"
-           "writes it) without storing it raw: memory is the encoder's workspace, 32\n"
-           "slices of X*Y 16-bit values, whatever Z.\n"
+           "Compresses a built-in phantom (as dctvol-phantom-raw writes it) without\n"
+           "storing it raw: memory is the encoder's workspace, 32 slices of X*Y 16-bit\n"
+           "values, whatever Z.\n"
            "\n"
            "  --dims XxYxZ   size in voxels (required)\n"
+           "  --kind K       shepp (default): the 3D Shepp-Logan head; ct: a CT-like head\n"
+           "                 in Hounsfield units + 1024 with noise\n"
+           "  --noise HU     ct: amplitude of the uniform noise, 0..4095 HU (default %d)\n"
+           "  --seed N       ct: seed of the noise, 0..2147483647 (default 0)\n"
            "  --type T       u8, u16 (default) or i16\n"
            "  --bits N       bits used, 1..8 or 1..16 (default 8 for u8, else 12)\n"
            "  --scale s      quantization scale, %g..%g (default 1)\n"
            "  --spacing x,y,z voxel spacing (default 1,1,1)\n"
            "  --quiet        print nothing but errors\n",
-           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
+           DCTVOL_CT_NOISE, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
 }
 
 int main(int argc, char **argv)
 {
     static dctvol_phantom ph;
+    static dctvol_ct_phantom ct;
+    phantom_kind kind = {0, 0, 0, NULL};
     dctvol_enc_params p;
     dctvol_encoder_io io;
     dctvol_enc_stats st;
@@ -55,7 +97,8 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "missing output file");
     out_path = argv[1];
     for (i = 2; i < argc; i++) {
-        if (tool_phantom_opt(argc, argv, &i, dims, &type, &bits))
+        if (tool_phantom_opt(argc, argv, &i, dims, &type, &bits) ||
+            kind_opt(argc, argv, &i, &kind))
             continue;
         if (tool_opt(argc, argv, &i, "--scale", &v)) {
             if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)
@@ -72,10 +115,17 @@ int main(int argc, char **argv)
         }
     }
     tool_phantom_check(dims, type, &bits);
+    if (kind.ct_opt != NULL && !kind.ct)
+        tool_usage_error(kind.ct_opt, "is for --kind ct");
 
     memcpy(ph.dims, dims, sizeof ph.dims);
     ph.type = type;
     ph.bits = (unsigned)bits;
+    memcpy(ct.dims, dims, sizeof ct.dims);
+    ct.type = type;
+    ct.bits = (unsigned)bits;
+    ct.noise = kind.noise;
+    ct.seed = kind.seed;
     memset(&p, 0, sizeof p);
     memcpy(p.dims, dims, sizeof p.dims);
     memcpy(p.spacing, spacing, sizeof p.spacing);
@@ -94,8 +144,8 @@ int main(int argc, char **argv)
         tool_error(out_path, "out of memory (%llu bytes of workspace)", (unsigned long long)ws_size);
         return TOOL_EXIT_FAIL;
     }
-    io.in_ctx = &ph;
-    io.read_slices = dctvol_phantom_read_slices;
+    io.in_ctx = kind.ct ? (void *)&ct : (void *)&ph;
+    io.read_slices = kind.ct ? dctvol_ct_phantom_read_slices : dctvol_phantom_read_slices;
     io.progress = tool_progress_cb;
     io.progress_ctx = &prog;
     tool_progress_init(&prog, quiet, "compressing the phantom");

@@ -7,9 +7,14 @@
  * The image is rendered tile by tile when --tile asks: for each tile the
  * accumulation buffer (4 x uint16 per pixel, of the tile's size only) is
  * cleared, every macro-block is rendered into it front to back, and it is
- * finished straight into its rows of the 8-bit RGBA picture. The memory
- * the renderer itself needs is the renderer and decoder states plus that
- * tile buffer; --stats prints it.
+ * finished into 8-bit rows of the picture, which go to the PNG writer row
+ * by row. With one tile across, the rows are finished from the tile when
+ * the writer asks for them; with several, a band of tiles must be complete
+ * before its first row can go, so the band's 8-bit rows are either kept in
+ * memory (W x tile_h x 4 bytes) or, when that is over BAND_MEMORY_MAX or
+ * --spill asks, written to an anonymous temporary file and read back a row
+ * at a time. The memory the renderer itself needs is the renderer and
+ * decoder states plus the tile buffer; --stats prints it.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -19,11 +24,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "dctvol_render.h"
 #include "tool.h"
+#include "tool_http.h"
 
 #define TF_FILE_MAX (1u << 20)  /* largest --tf file */
+#define BAND_MEMORY_MAX (1u << 20) /* larger bands of tiles go to a temporary file */
 #define DEFAULT_SIZE 512
 
 static const unsigned char dcv_magic[8] = {0x89, 'D', 'C', 'V', '\r', '\n', 0x1a, '\n'};
@@ -40,6 +48,8 @@ static void usage(void)
         "a time) or an uncompressed volume, the \"original\": headerless little-endian\n"
         "raw data with --dims and --type, or a NRRD file with raw little-endian data.\n"
         "Parallel projection; writes an 8-bit RGB PNG (the picture over --background).\n"
+        "A .dcv may also be an http:// or https:// URL (docs/REMOTE.md); --stats then adds\n"
+        "http_requests, http_bytes (fetched) and the other http_* counters.\n"
         "\n"
         "Input (raw volumes only, except --spacing):\n"
         "  --dims XxYxZ --type u8|u16|i16   size and voxel type of a raw volume\n"
@@ -72,6 +82,9 @@ static void usage(void)
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
         "  --tile WxH          render tile by tile with an accumulation buffer of WxH\n"
         "                      pixels only (the picture is the same)\n"
+        "  --spill, --no-spill with several tiles across, keep each finished band of\n"
+        "                      tiles in a temporary file (--spill) or in memory\n"
+        "                      (--no-spill); default: a file if the band is over 1 MiB\n"
         "Output:\n"
         "  --background R,G,B  0..255 each (default 0,0,0)\n"
         "  --alpha             write RGBA (coverage as alpha, colour not premultiplied)\n"
@@ -80,7 +93,9 @@ static void usage(void)
         "                      mb_rendered, mb_skipped, mb_culled (macro-block counts\n"
         "                      add up over the tiles), blocks_idct, blocks_dc,\n"
         "                      blocks_skipped, samples, bytes_read, renderer_bytes,\n"
-        "                      decoder_bytes, tile_bytes and memory_bytes (their sum)\n"
+        "                      decoder_bytes, tile_bytes and memory_bytes (their sum),\n"
+        "                      band (none, memory or file), band_bytes (8-bit rows\n"
+        "                      in memory) and spill_bytes (written to the file)\n"
         "\n");
     printf(
         "Transfer function files: one \"keyword arguments\" a line, # starts a comment:\n"
@@ -125,6 +140,7 @@ typedef struct options {
     dctvol_render_opts ro;
     uint32_t tile_w, tile_h;
     int stats, alpha_out;
+    int spill;            /* -1 never, 0 auto, 1 always */
     unsigned bg[3];
 } options;
 
@@ -269,6 +285,8 @@ static void parse_options(int argc, char **argv, options *o)
             o->ro.no_skip = 1;
         } else if (strcmp(argv[i], "--alpha") == 0) {
             o->alpha_out = 1;
+        } else if (strcmp(argv[i], "--spill") == 0 || strcmp(argv[i], "--no-spill") == 0) {
+            o->spill = argv[i][2] == 's' ? 1 : -1;
         } else if (strcmp(argv[i], "--stats") == 0) {
             o->stats = 1;
         } else {
@@ -286,6 +304,7 @@ static void parse_options(int argc, char **argv, options *o)
 typedef struct volume {
     int is_dcv;
     FILE *f;           /* the .dcv */
+    tool_dcv_input url; /* or the .dcv at an http(s):// URL */
     tool_input in;     /* the raw or NRRD volume */
     int in_open;
     dctvol_source src;
@@ -304,6 +323,7 @@ static void close_volume(volume *vol)
     if (vol->in_open)
         tool_input_close(&vol->in);
     vol->in_open = 0;
+    tool_dcv_close(&vol->url);
 }
 
 /* Open o->in_path as a .dcv (by its magic number) or as a raw/NRRD volume.
@@ -314,19 +334,30 @@ static int open_volume(const options *o, volume *vol)
     unsigned char magic[8];
     int err, k;
 
-    vol->f = fopen(path, "rb");
-    if (vol->f == NULL) {
-        tool_error(path, "cannot open: %s", strerror(errno));
-        return -1;
+    if (tool_is_url(path)) {
+        /* only .dcv files over HTTP (the decoder checks the magic number) */
+        if (tool_dcv_open(&vol->url, path) != 0)
+            return -1;
+        vol->is_dcv = 1;
+        vol->src = vol->url.src;
+    } else {
+        vol->f = fopen(path, "rb");
+        if (vol->f == NULL) {
+            tool_error(path, "cannot open: %s", strerror(errno));
+            return -1;
+        }
+        vol->is_dcv = fread(magic, 1, 8, vol->f) == 8 && memcmp(magic, dcv_magic, 8) == 0;
+        if (vol->is_dcv && (err = dctvol_source_file(&vol->src, vol->f)) != 0) {
+            tool_error_code(path, err);
+            return -1;
+        }
     }
-    vol->is_dcv = fread(magic, 1, 8, vol->f) == 8 && memcmp(magic, dcv_magic, 8) == 0;
     if (vol->is_dcv) {
         if (o->dims[0] || o->type || o->bits) {
             close_volume(vol);
             tool_usage_error(path, "is a .dcv file: --dims, --type and --bits are for raw input");
         }
-        if ((err = dctvol_source_file(&vol->src, vol->f)) != 0 ||
-            (err = dctvol_decoder_open(&dec, &vol->src, NULL)) != 0 ||
+        if ((err = dctvol_decoder_open(&dec, &vol->src, NULL)) != 0 ||
             (err = dctvol_decoder_info(&dec, &vol->info)) != 0) {
             tool_error_code(path, err);
             return -1;
@@ -449,11 +480,19 @@ static int load_tf(const options *o, const dctvol_info *info, dctvol_transfer *t
 
 /* ---- rendering ------------------------------------------------------------------------ */
 
+/* Where the finished 8-bit rows wait for the PNG writer. */
+enum { BAND_NONE, BAND_MEMORY, BAND_FILE };
+
 typedef struct frame {
-    uint8_t *img;           /* width x tile_h x 4: one band of tiles of the picture */
+    uint8_t *img;           /* BAND_MEMORY: width x tile_h x 4, one band of tiles of the
+                             * picture; otherwise one row, width x 4 */
     uint16_t *acc;          /* tile_w x tile_h x 4 */
     uint32_t tile_w, tile_h;
     uint32_t tiles;
+    int band;               /* BAND_NONE: one tile across, rows finished from acc */
+    FILE *spill;            /* BAND_FILE: the band's rows, width x channels bytes each */
+    dctvol_tile cur;        /* BAND_NONE: the tile whose rows are being finished */
+    uint64_t spill_bytes;   /* written to it */
     dctvol_render_stats st; /* of the whole frame, all tiles */
     double ms;              /* rendering time, PNG writing excluded */
     const struct options *o;
@@ -489,66 +528,141 @@ static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, 
     return 0;
 }
 
-/* Render the band of tiles whose top row is y0 into fr->img, each tile
- * cleared, rendered and finished into its rows of the band. Prints the
- * error and returns -1 on failure. */
-static int render_band(frame *fr, uint32_t y0)
+static unsigned convert(const options *o, uint8_t *img, size_t npix);
+
+/* Clear the tile at (x0, y0) of fr->acc and render the volume into it.
+ * Prints the error and returns -1 on failure. */
+static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
 {
     const options *o = fr->o;
     volume *vol = fr->vol;
-    const uint32_t W = o->cam.width, H = o->cam.height;
-    const size_t img_stride = (size_t)W * 4;
-    dctvol_tile tile;
-    uint32_t x0;
-    double t0 = now_ms();
     int err;
 
-    for (x0 = 0; x0 < W; x0 += fr->tile_w) {
-        tile.x0 = x0;
-        tile.y0 = y0;
-        tile.width = W - x0 < fr->tile_w ? W - x0 : fr->tile_w;
-        tile.height = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
-        tile.stride = fr->tile_w;
-        tile.rgba = fr->acc;
-        if ((err = dctvol_tile_clear(&tile)) != 0) {
-            tool_error_code(o->in_path, err);
-            return -1;
-        }
-        err = vol->is_dcv ? dctvol_render(&rend, &dec, &tile) : dctvol_render_raw(&rend, &vol->raw, &tile);
-        if (err != 0) {
-            if (vol->is_dcv)
-                tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
-            else
-                tool_error_code(o->in_path, err);
-            return -1;
-        }
-        err = dctvol_render_finish(&rend, &tile, fr->img + (size_t)x0 * 4, img_stride);
-        if (err != 0) {
-            tool_error_code(o->in_path, err);
-            return -1;
-        }
-        fr->tiles++;
+    tile->x0 = x0;
+    tile->y0 = y0;
+    tile->width = o->cam.width - x0 < fr->tile_w ? o->cam.width - x0 : fr->tile_w;
+    tile->height = o->cam.height - y0 < fr->tile_h ? o->cam.height - y0 : fr->tile_h;
+    tile->stride = fr->tile_w;
+    tile->rgba = fr->acc;
+    if ((err = dctvol_tile_clear(tile)) != 0) {
+        tool_error_code(o->in_path, err);
+        return -1;
     }
-    fr->ms += now_ms() - t0;
+    err = vol->is_dcv ? dctvol_render(&rend, &dec, tile) : dctvol_render_raw(&rend, &vol->raw, tile);
+    if (err != 0) {
+        if (vol->is_dcv)
+            tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
+        else
+            tool_error_code(o->in_path, err);
+        return -1;
+    }
+    fr->tiles++;
     return 0;
 }
 
-static unsigned convert(const options *o, uint8_t *img, size_t npix);
+/* Rows r0..r0+n-1 of the rendered tile as 8-bit RGBA at dst (rows stride
+ * bytes apart): the tile finished is a view of those rows only. */
+static int finish_rows(frame *fr, const dctvol_tile *tile, uint32_t r0, uint32_t n, uint8_t *dst,
+                       size_t stride)
+{
+    dctvol_tile rows = *tile;
+    int err;
 
-/* tool_png_row_fn: render a band of tiles when its first row is asked for,
- * so the picture is never whole in memory (one band of tile_h rows is). */
+    rows.y0 = tile->y0 + r0;
+    rows.height = n;
+    rows.rgba = tile->rgba + (size_t)r0 * tile->stride * 4;
+    if ((err = dctvol_render_finish(&rend, &rows, dst, stride)) != 0) {
+        tool_error_code(fr->o->in_path, err);
+        return -1;
+    }
+    return 0;
+}
+
+/* The spill file's I/O, all of len bytes at off, or -1 with the error
+ * printed. */
+static int spill_io(frame *fr, int write, uint8_t *buf, size_t len, uint64_t off)
+{
+    int fd = fileno(fr->spill);
+    while (len > 0) {
+        ssize_t n = write ? pwrite(fd, buf, len, (off_t)off) : pread(fd, buf, len, (off_t)off);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            tool_error(fr->o->out_path, "temporary file of the picture: %s",
+                       n < 0 ? strerror(errno) : "short read");
+            return -1;
+        }
+        buf += n;
+        len -= (size_t)n;
+        off += (uint64_t)n;
+        if (write)
+            fr->spill_bytes += (uint64_t)n;
+    }
+    return 0;
+}
+
+/* Render the band of tiles whose top row is y0 (several tiles across):
+ * each tile finished into its rows of fr->img (BAND_MEMORY) or, a row at a
+ * time through fr->img, converted to the output's channels and written to
+ * its place in the spill file (BAND_FILE). */
+static int render_band(frame *fr, uint32_t y0)
+{
+    const uint32_t W = fr->o->cam.width;
+    const unsigned ch = fr->o->alpha_out ? 4 : 3;
+    dctvol_tile tile;
+    uint32_t x0, r;
+
+    for (x0 = 0; x0 < W; x0 += fr->tile_w) {
+        if (render_tile(fr, x0, y0, &tile) != 0)
+            return -1;
+        if (fr->band == BAND_MEMORY) {
+            if (finish_rows(fr, &tile, 0, tile.height, fr->img + (size_t)x0 * 4, (size_t)W * 4) != 0)
+                return -1;
+            continue;
+        }
+        for (r = 0; r < tile.height; r++) {
+            if (finish_rows(fr, &tile, r, 1, fr->img, (size_t)tile.width * 4) != 0)
+                return -1;
+            convert(fr->o, fr->img, tile.width);
+            if (spill_io(fr, 1, fr->img, (size_t)tile.width * ch, ((uint64_t)r * W + x0) * ch) != 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* tool_png_row_fn: render the band of tiles that holds row y when its first
+ * row is asked for, then give its rows one by one, so the picture is never
+ * whole in memory. With one tile across the tile is the band, and each row
+ * is finished from it on demand. */
 static int band_row(void *ctx, uint32_t y, const uint8_t **row)
 {
     frame *fr = (frame *)ctx;
     const uint32_t W = fr->o->cam.width, H = fr->o->cam.height;
+    const unsigned ch = fr->o->alpha_out ? 4 : 3;
     uint32_t y0 = y / fr->tile_h * fr->tile_h;
+    double t0 = now_ms();
+    int rc = 0;
+
     if (y == y0) {
-        uint32_t rows = H - y0 < fr->tile_h ? H - y0 : fr->tile_h;
-        if (render_band(fr, y0) != 0)
-            return -1;
-        fr->channels = convert(fr->o, fr->img, (size_t)W * rows);
+        if (fr->band == BAND_NONE)
+            rc = render_tile(fr, 0, y0, &fr->cur);
+        else
+            rc = render_band(fr, y0);
+        if (rc == 0 && fr->band == BAND_MEMORY)
+            convert(fr->o, fr->img, (size_t)W * (H - y0 < fr->tile_h ? H - y0 : fr->tile_h));
     }
-    *row = fr->img + (size_t)(y - y0) * W * fr->channels;
+    if (rc == 0 && fr->band == BAND_NONE) {
+        rc = finish_rows(fr, &fr->cur, y - y0, 1, fr->img, (size_t)W * 4);
+        if (rc == 0)
+            convert(fr->o, fr->img, W);
+    }
+    if (rc == 0 && fr->band == BAND_FILE)
+        rc = spill_io(fr, 0, fr->img, (size_t)W * ch, (uint64_t)(y - y0) * W * ch);
+    fr->ms += now_ms() - t0;
+    if (rc != 0)
+        return -1;
+    *row = fr->img + (fr->band == BAND_MEMORY ? (size_t)(y - y0) * W * ch : 0);
     return 0;
 }
 
@@ -609,6 +723,10 @@ static void print_stats(const options *o, const volume *vol, const frame *fr)
     printf("decoder_bytes: %lu\n", (unsigned long)dbytes);
     printf("tile_bytes: %lu\n", (unsigned long)tbytes);
     printf("memory_bytes: %lu\n", (unsigned long)(rbytes + dbytes + tbytes));
+    printf("band: %s\n", fr->band == BAND_NONE ? "none" : fr->band == BAND_MEMORY ? "memory" : "file");
+    printf("band_bytes: %lu\n", (unsigned long)((size_t)o->cam.width * 4 * (fr->band == BAND_MEMORY ? fr->tile_h : 1)));
+    printf("spill_bytes: %llu\n", (unsigned long long)fr->spill_bytes);
+    tool_dcv_print_stats(&vol->url, stdout);
 }
 
 static int print_preset(int argc, char **argv)
@@ -660,7 +778,17 @@ int main(int argc, char **argv)
     }
     fr.tile_w = o.tile_w ? (o.tile_w < o.cam.width ? o.tile_w : o.cam.width) : o.cam.width;
     fr.tile_h = o.tile_h ? (o.tile_h < o.cam.height ? o.tile_h : o.cam.height) : o.cam.height;
-    npix = (size_t)o.cam.width * fr.tile_h;
+    if (fr.tile_w >= o.cam.width)
+        fr.band = BAND_NONE;
+    else if (o.spill > 0 || (o.spill == 0 && (uint64_t)o.cam.width * fr.tile_h * 4 > BAND_MEMORY_MAX))
+        fr.band = BAND_FILE;
+    else
+        fr.band = BAND_MEMORY;
+    npix = (size_t)o.cam.width * (fr.band == BAND_MEMORY ? fr.tile_h : 1);
+    if (fr.band == BAND_FILE && (fr.spill = tmpfile()) == NULL) {
+        tool_error(o.out_path, "cannot create a temporary file for the picture: %s", strerror(errno));
+        goto fail;
+    }
     if ((uint64_t)npix * 4 > SIZE_MAX / 2 ||
         (fr.img = (uint8_t *)malloc(npix * 4)) == NULL ||
         (fr.acc = (uint16_t *)malloc((size_t)fr.tile_w * fr.tile_h * 4 * sizeof(uint16_t))) ==
@@ -701,12 +829,16 @@ int main(int argc, char **argv)
     }
     free(fr.img);
     free(fr.acc);
+    if (fr.spill != NULL)
+        fclose(fr.spill);
     close_volume(&vol);
     return 0;
 
 fail:
     free(fr.img);
     free(fr.acc);
+    if (fr.spill != NULL)
+        fclose(fr.spill);
     close_volume(&vol);
     return TOOL_EXIT_FAIL;
 }

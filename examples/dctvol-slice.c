@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "tool.h"
+#include "tool_http.h"
 
 static void usage(void)
 {
@@ -20,7 +21,8 @@ static void usage(void)
            "X x Z image and axis x a Y x Z image; image row 0 is y = 0 (axis z) or z = 0.\n"
            "Values L - W/2 .. L + W/2 map to black .. white; the default window is the\n"
            "file's declared value range [vmin, vmax]. Only the macro-blocks the slice\n"
-           "crosses are decoded.\n");
+           "crosses are decoded.\n"
+           "IN may be an http:// or https:// URL (docs/REMOTE.md).\n");
 }
 
 static int32_t voxel(const void *buf, unsigned type, size_t k)
@@ -40,14 +42,13 @@ int main(int argc, char **argv)
     long axis = -1, index = -1;
     double window = 0, level = 0, lo, scale;
     int have_w = 0, have_l = 0, i, err;
-    dctvol_source src;
+    tool_dcv_input in;
     dctvol_info h;
     dctvol_mb_info m;
     uint32_t g, r, mb, ua, va, wimg, himg, u, w, p[3];
     uint8_t *img = NULL;
     char msg[200];
     tool_out out;
-    FILE *f;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
@@ -81,22 +82,18 @@ int main(int argc, char **argv)
     if (axis < 0 || index < 0)
         tool_usage_error(NULL, "--axis and --index are required");
 
-    f = fopen(in_path, "rb");
-    if (f == NULL) {
-        tool_error(in_path, "cannot open");
+    if (tool_dcv_open(&in, in_path) != 0)
         return TOOL_EXIT_FAIL;
-    }
-    if ((err = dctvol_source_file(&src, f)) != 0 ||
-        (err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
+    if ((err = dctvol_decoder_open(&dec, &in.src, NULL)) != 0 ||
         (err = dctvol_decoder_info(&dec, &h)) != 0) {
         tool_error_code(in_path, err);
-        fclose(f);
+        tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
     if ((uint32_t)index >= h.dims[axis]) {
         tool_error(in_path, "--index %ld is outside 0..%lu of axis %c", index,
                    (unsigned long)h.dims[axis] - 1, (int)('x' + axis));
-        fclose(f);
+        tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
     /* Image axes: u across (columns), v down (rows). */
@@ -107,7 +104,7 @@ int main(int argc, char **argv)
     if ((uint64_t)wimg * himg > SIZE_MAX || (img = (uint8_t *)malloc((size_t)wimg * himg)) == NULL) {
         tool_error(in_path, "out of memory for a %lux%lu image", (unsigned long)wimg,
                    (unsigned long)himg);
-        fclose(f);
+        tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
     if (!have_w)
@@ -162,11 +159,11 @@ int main(int argc, char **argv)
         goto fail;
     }
     free(img);
-    fclose(f);
+    tool_dcv_close(&in);
     return tool_out_commit(&out) == 0 ? 0 : TOOL_EXIT_FAIL;
 
 fail:
     free(img);
-    fclose(f);
+    tool_dcv_close(&in);
     return TOOL_EXIT_FAIL;
 }

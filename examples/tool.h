@@ -35,7 +35,16 @@ void tool_error(const char *what, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
-/* "name: what: <dctvol_strerror(err)>". */
+/* A source callback's reason for failing (HTTP: "file changed on the
+ * server", ...), kept until the tool reports the error that follows: the
+ * next tool_error_code / tool_error_decoder of DCTVOL_E_IO or DCTVOL_E_EOF
+ * prints it instead of the generic text, so the error is one line. */
+void tool_source_error(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+/* "name: what: <dctvol_strerror(err)>" (or the source's reason, above). */
 void tool_error_code(const char *what, int err);
 /* As tool_error_code, naming the macro-block of a decoder data error
  * (dctvol_decoder_error_mb), or else mb unless it is UINT32_MAX. */

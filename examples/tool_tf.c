@@ -546,6 +546,32 @@ static const preset presets[] = {
     {"mip", "maximum intensity projection, the value range black to white",
      "# mip: maximum intensity projection, the whole value range black..white\n"
      "mode mip\n"},
+    {"ct-phantom", "the CT-like phantom: translucent skull, vessels and the bone rod",
+     "# ct-phantom: the CT-like phantom of dctvol-phantom-raw --kind ct (HU + 1024\n"
+     "# at 12 bits: vessels 300 and 350 HU = 0.32..0.34, skull 1100 HU = 0.52,\n"
+     "# rod 1400 HU = 0.59; the noise is +-20 HU = +-0.005)\n"
+     "units fraction\n"
+     "alpha 0.316 0\n"
+     "alpha 0.321 0.9\n"
+     "alpha 0.342 0.9\n"
+     "alpha 0.347 0\n"
+     "alpha 0.47 0\n"
+     "alpha 0.50 0.05\n"
+     "alpha 0.54 0.05\n"
+     "alpha 0.56 0\n"
+     "alpha 0.575 0\n"
+     "alpha 0.585 0.95\n"
+     "color 0.32 0.90 0.15 0.10\n"
+     "color 0.345 0.90 0.15 0.10\n"
+     "color 0.48 0.60 0.75 1.00\n"
+     "color 0.55 0.60 0.75 1.00\n"
+     "color 0.58 1.00 0.98 0.92\n"
+     "gradient on 0.04\n"
+     "shading on\n"
+     "ambient 0.3\n"
+     "diffuse 0.7\n"
+     "specular 0.3\n"
+     "shininess 24\n"},
     {"phantom", "the built-in phantom: translucent skull, opaque inner parts",
      "# phantom: the Shepp-Logan phantom of dctvol-phantom-raw (skull at 1,\n"
      "# brain 0.2, ellipsoid 5 and the small tumours 0.3, ventricles 0)\n"

@@ -85,9 +85,33 @@ int tool_stdout_done(void)
     return 0;
 }
 
+static char source_reason[400];
+
+void tool_source_error(const char *fmt, ...)
+{
+    va_list ap;
+    if (source_reason[0] != '\0')
+        return; /* the first reason is the cause */
+    va_start(ap, fmt);
+    vsnprintf(source_reason, sizeof source_reason, fmt, ap);
+    va_end(ap);
+}
+
+/* The text of err: the source's reason for an I/O error if it gave one. */
+static const char *error_text(int err)
+{
+    static char text[sizeof source_reason];
+    if ((err == DCTVOL_E_IO || err == DCTVOL_E_EOF) && source_reason[0] != '\0') {
+        memcpy(text, source_reason, sizeof text);
+        source_reason[0] = '\0';
+        return text;
+    }
+    return dctvol_strerror(err);
+}
+
 void tool_error_code(const char *what, int err)
 {
-    tool_error(what, "%s", dctvol_strerror(err));
+    tool_error(what, "%s", error_text(err));
 }
 
 void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, uint32_t mb)
@@ -96,9 +120,9 @@ void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, ui
     if (bad != UINT32_MAX)
         mb = bad;
     if (mb != UINT32_MAX)
-        tool_error(what, "macro-block %lu: %s", (unsigned long)mb, dctvol_strerror(err));
+        tool_error(what, "macro-block %lu: %s", (unsigned long)mb, error_text(err));
     else
-        tool_error(what, "%s", dctvol_strerror(err));
+        tool_error(what, "%s", error_text(err));
 }
 
 void tool_usage_error(const char *what, const char *fmt, ...)

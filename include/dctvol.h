@@ -257,6 +257,28 @@ typedef struct dctvol_phantom {
 } dctvol_phantom;
 int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
+/*
+ * Built-in CT-like test volume: a head of nested ellipsoid shells (skin,
+ * fat, skull, grey and white matter) with ventricles, a lesion, three
+ * contrast-filled vessels and a hollow bone rod along the axes, in
+ * Hounsfield units (air -1000, water 0) stored as HU + 1024 at 12 bits
+ * (scaled by (2^bits - 1) / 4095 at other depths; offset by -2^(bits-1)
+ * for i16), plus uniform noise of +-noise HU from an integer hash of the
+ * voxel's (x, y, z) and seed, so any slab order gives the same voxels.
+ * lib/phantom.c gives the geometry. A dctvol_slices_fn; ctx is a
+ * dctvol_ct_phantom (zero fields but dims and type mean default). Uses
+ * floating point (encoder side only).
+ */
+#define DCTVOL_CT_NOISE 20 /* default noise amplitude, HU */
+typedef struct dctvol_ct_phantom {
+    uint32_t dims[3];
+    unsigned type;       /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
+    unsigned bits;       /* 0 = the whole type */
+    int noise;           /* amplitude in HU: 0 = DCTVOL_CT_NOISE, < 0 = none */
+    uint32_t seed;       /* of the noise */
+} dctvol_ct_phantom;
+int dctvol_ct_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+
 /* ---- encoder --------------------------------------------------------------- */
 
 typedef struct dctvol_allocator {

@@ -1,5 +1,7 @@
 /*
- * phantom.c - the built-in test volume: a 3D Shepp-Logan head phantom.
+ * phantom.c - the built-in test volumes: a 3D Shepp-Logan head phantom
+ * (dctvol_phantom_read_slices) and a CT-like head (dctvol_ct_phantom_read_
+ * slices, described with its table further down).
  *
  * Ten ellipsoids with additive densities. The 2D ellipses are those of Shepp
  * and Logan (IEEE Trans. Nucl. Sci. 21, 1974) as listed by Kak and Slaney,
@@ -115,40 +117,52 @@ static int inside(const ell *e, double x, double y, double z)
     return u * u + v * v + w * w <= 1.0;
 }
 
+/* The checks both phantoms make of their context and a request for slices
+ * z..z+nz-1: 0 with the depth used in *bits, or DCTVOL_E_ARG. */
+static int check_request(const uint32_t dims[3], unsigned type, unsigned bits_in, uint32_t z,
+                         uint32_t nz, unsigned *bits)
+{
+    unsigned tbits;
+    if (type == DCTVOL_U8)
+        tbits = 8;
+    else if (type == DCTVOL_U16 || type == DCTVOL_I16)
+        tbits = 16;
+    else
+        return DCTVOL_E_ARG;
+    *bits = bits_in ? bits_in : tbits;
+    if (*bits > tbits)
+        return DCTVOL_E_ARG;
+    if (dims[0] == 0 || dims[1] == 0 || dims[2] == 0 || dims[0] > DCTVOL_MAX_DIM ||
+        dims[1] > DCTVOL_MAX_DIM || dims[2] > DCTVOL_MAX_DIM)
+        return DCTVOL_E_ARG;
+    if (nz == 0)
+        return 0;
+    if (z >= dims[2] || nz > dims[2] - z)
+        return DCTVOL_E_ARG;
+    /* The caller's buffer holds nz*X*Y voxels; that count must be a size_t. */
+    if ((uint64_t)dims[0] * dims[1] > (uint64_t)SIZE_MAX / nz)
+        return DCTVOL_E_ARG;
+    return 0;
+}
+
 int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
 {
     const dctvol_phantom *ph = (const dctvol_phantom *)ctx;
     ell e[NELL];
-    unsigned bits, tbits;
+    unsigned bits;
     uint32_t X, Y, Z, i, j, k;
     int64_t full;
     int32_t offset;
     size_t n = 0;
+    int err;
 
     if (ph == NULL || dst == NULL)
         return DCTVOL_E_ARG;
-    if (ph->type == DCTVOL_U8)
-        tbits = 8;
-    else if (ph->type == DCTVOL_U16 || ph->type == DCTVOL_I16)
-        tbits = 16;
-    else
-        return DCTVOL_E_ARG;
-    bits = ph->bits ? ph->bits : tbits;
-    if (bits > tbits)
-        return DCTVOL_E_ARG;
+    if ((err = check_request(ph->dims, ph->type, ph->bits, z, nz, &bits)) != 0 || nz == 0)
+        return err;
     X = ph->dims[0];
     Y = ph->dims[1];
     Z = ph->dims[2];
-    if (X == 0 || Y == 0 || Z == 0 || X > DCTVOL_MAX_DIM || Y > DCTVOL_MAX_DIM ||
-        Z > DCTVOL_MAX_DIM)
-        return DCTVOL_E_ARG;
-    if (nz == 0)
-        return 0;
-    if (z >= Z || nz > Z - z)
-        return DCTVOL_E_ARG;
-    /* The caller's buffer holds nz*X*Y voxels; that count must be a size_t. */
-    if ((uint64_t)X * Y > (uint64_t)SIZE_MAX / nz)
-        return DCTVOL_E_ARG;
 
     for (i = 0; i < NELL; i++)
         prepare(&e[i], ellipsoids[i]);
@@ -183,6 +197,143 @@ int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
                     d = 10;
                 /* round(d/10 * full), halves up */
                 v = (int32_t)((2 * d * full + 10) / 20) + offset;
+                if (ph->type == DCTVOL_U8)
+                    ((uint8_t *)dst)[n] = (uint8_t)v;
+                else if (ph->type == DCTVOL_U16)
+                    ((uint16_t *)dst)[n] = (uint16_t)v;
+                else
+                    ((int16_t *)dst)[n] = (int16_t)v;
+            }
+        }
+    }
+    return 0;
+}
+
+/* ---- the CT-like phantom ------------------------------------------------------ */
+
+/*
+ * A head in Hounsfield units, on the same sampling grid as the Shepp-Logan
+ * phantom (the normalized cube [-1, 1]^3 stretched to the box, voxel centres
+ * at x = (2i+1-X)/X, y = -(2j+1-Y)/Y, z = (2k+1-Z)/Z). Objects are axis
+ * aligned; a point takes the value of the first object of the table that
+ * contains it, air (-1000 HU) if none does. An ellipsoid with centre c and
+ * semi-axes s contains p when sum_w ((p_w - c_w) / s_w)^2 <= 1; a cylinder
+ * along axis w when that sum over the two other axes is <= 1 and
+ * |p_w - c_w| <= s_w. The nested ellipsoids come last, innermost first, so
+ * each is a shell around the next: skin 0.02 thick, fat 0.04, skull 0.06.
+ *
+ * Voxel value: v = clamp(HU + n + 1024, 0, 4095), n the noise, scaled to
+ * round(v * (2^bits - 1) / 4095), halves up (exactly HU + n + 1024 at 12
+ * bits), and offset by -2^(bits-1) for DCTVOL_I16. The noise n is uniform
+ * in [-A, A] (A = the context's noise): hash(i, j, k, seed) mod (2A + 1)
+ * minus A, the hash being the "lowbias32" integer mixer (C. Wellons) of
+ * mix(j ^ mix(k + mix(seed))) + i * 0x9e3779b9.
+ */
+enum { CT_ELLIPSOID = -1, CT_ALONG_X = 0, CT_ALONG_Y = 1, CT_ALONG_Z = 2 };
+
+typedef struct ct_object {
+    int axis;      /* CT_ELLIPSOID or the cylinder's axis */
+    int hu;
+    double c[3], s[3];
+} ct_object;
+
+#define CT_AIR (-1000)
+#define CT_NOBJ 13
+static const ct_object ct_objects[CT_NOBJ] = {
+    {CT_ALONG_X, 250, {0.0, -0.30, -0.75}, {0.23, 0.040, 0.040}},   /* marrow of the rod */
+    {CT_ALONG_X, 1400, {0.0, -0.30, -0.75}, {0.25, 0.070, 0.070}},  /* bone rod */
+    {CT_ALONG_Z, 350, {-0.30, -0.35, -0.30}, {0.035, 0.035, 0.50}}, /* vessels */
+    {CT_ALONG_Z, 350, {0.30, -0.35, -0.30}, {0.035, 0.035, 0.50}},
+    {CT_ALONG_Y, 300, {0.0, 0.10, 0.45}, {0.025, 0.50, 0.025}},
+    {CT_ELLIPSOID, 150, {0.35, -0.20, 0.25}, {0.08, 0.08, 0.08}},   /* lesion */
+    {CT_ELLIPSOID, 8, {-0.12, 0.10, 0.05}, {0.07, 0.20, 0.25}},     /* ventricles */
+    {CT_ELLIPSOID, 8, {0.12, 0.10, 0.05}, {0.07, 0.20, 0.25}},
+    {CT_ELLIPSOID, 28, {0, 0, 0}, {0.60, 0.62, 0.64}},              /* white matter */
+    {CT_ELLIPSOID, 40, {0, 0, 0}, {0.78, 0.80, 0.82}},              /* grey matter */
+    {CT_ELLIPSOID, 1100, {0, 0, 0}, {0.84, 0.86, 0.88}},            /* skull */
+    {CT_ELLIPSOID, -90, {0, 0, 0}, {0.88, 0.90, 0.92}},             /* fat */
+    {CT_ELLIPSOID, 40, {0, 0, 0}, {0.90, 0.92, 0.94}},              /* skin */
+};
+
+static uint32_t mix32(uint32_t h)
+{
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    return h;
+}
+
+static double sq(double v)
+{
+    return v * v;
+}
+
+int dctvol_ct_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    const dctvol_ct_phantom *ph = (const dctvol_ct_phantom *)ctx;
+    unsigned bits, m;
+    uint32_t X, Y, Z, i, j, k, hs, span;
+    int64_t full;
+    int32_t offset, amp;
+    size_t n = 0;
+    int err;
+
+    if (ph == NULL || dst == NULL)
+        return DCTVOL_E_ARG;
+    if (ph->noise > 4095)
+        return DCTVOL_E_ARG;
+    if ((err = check_request(ph->dims, ph->type, ph->bits, z, nz, &bits)) != 0 || nz == 0)
+        return err;
+    X = ph->dims[0];
+    Y = ph->dims[1];
+    Z = ph->dims[2];
+    full = (int64_t)((1u << bits) - 1u);
+    offset = ph->type == DCTVOL_I16 ? -(int32_t)(1u << (bits - 1)) : 0;
+    amp = ph->noise == 0 ? DCTVOL_CT_NOISE : ph->noise < 0 ? 0 : ph->noise;
+    span = 2u * (uint32_t)amp + 1u;
+    hs = mix32(ph->seed);
+
+    for (k = z; k < z + nz; k++) {
+        double zc = ((double)(2 * (int64_t)k + 1) - Z) / Z;
+        uint32_t hz = mix32(k + hs);
+        for (j = 0; j < Y; j++) {
+            double yc = -(((double)(2 * (int64_t)j + 1) - Y) / Y);
+            uint32_t hyz = mix32(j ^ hz);
+            /* The part of each object's test that is the same along the row:
+             * inside when (x - cx)^2 * inv[m] + t[m] <= 1. */
+            double t[CT_NOBJ], inv[CT_NOBJ], cx[CT_NOBJ];
+            unsigned idx[CT_NOBJ], live = 0;
+            for (m = 0; m < CT_NOBJ; m++) {
+                const ct_object *o = &ct_objects[m];
+                double dy = sq((yc - o->c[1]) / o->s[1]), dz = sq((zc - o->c[2]) / o->s[2]);
+                double tm = o->axis == CT_ELLIPSOID ? dy + dz
+                          : o->axis == CT_ALONG_X ? dy + dz
+                          : o->axis == CT_ALONG_Y ? (dy <= 1.0 ? dz : 2.0)
+                          : (dz <= 1.0 ? dy : 2.0);
+                if (tm > 1.0)
+                    continue;
+                idx[live] = m;
+                cx[live] = o->c[0];
+                inv[live] = 1.0 / (o->s[0] * o->s[0]);
+                t[live] = o->axis == CT_ALONG_X ? 0.0 : tm;
+                live++;
+            }
+            for (i = 0; i < X; i++, n++) {
+                double xc = ((double)(2 * (int64_t)i + 1) - X) / X;
+                int32_t hu = CT_AIR, v;
+                unsigned q;
+                for (q = 0; q < live; q++)
+                    if (sq(xc - cx[q]) * inv[q] + t[q] <= 1.0) {
+                        hu = ct_objects[idx[q]].hu;
+                        break;
+                    }
+                if (amp > 0)
+                    hu += (int32_t)(mix32(hyz + i * 0x9e3779b9u) % span) - amp;
+                v = hu + 1024;
+                v = v < 0 ? 0 : v > 4095 ? 4095 : v;
+                v = (int32_t)((2 * v * full + 4095) / 8190) + offset;
                 if (ph->type == DCTVOL_U8)
                     ((uint8_t *)dst)[n] = (uint8_t)v;
                 else if (ph->type == DCTVOL_U16)

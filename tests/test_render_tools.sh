@@ -109,7 +109,7 @@ done
 if "$P-render" --help | grep -q "fraction"; then ok "render --help documents the preset units"; else bad "render --help: preset units"; fi
 
 # ---- every preset, compressed and original, both paths --------------------------------
-presets="ct-bone ct-skin ct-bone-skin mri-brain mip phantom"
+presets="ct-bone ct-skin ct-bone-skin mri-brain mip phantom ct-phantom"
 for pr in $presets; do
     for path in float fixed; do
         if "$P-render" "$W/p.dcv" "$W/$pr-$path.png" --preset $pr --$path --size $S --view 30,20 \
@@ -156,6 +156,34 @@ same "--tile larger than the image = whole image" "$W/t.png" "$W/v0.png"
 "$P-render" "$W/p.dcv" "$W/t1.png" --preset phantom --size 37x23 --tile 1x1
 "$P-render" "$W/p.dcv" "$W/t2.png" --preset phantom --size 37x23
 same "--tile 1x1 = whole image" "$W/t1.png" "$W/t2.png"
+
+# ---- bands of tiles kept in memory or spilled to a temporary file ---------------------------
+# The same pixels (decoded, and the same PNG bytes: one encoder, the same rows).
+for extra in "" "--alpha" "--fixed --background 10,20,30"; do
+    "$P-render" "$W/p.dcv" "$W/bm.png" --preset ct-bone-skin --size 160x120 --view 40,25,10 --tile 64x48 --no-spill $extra --stats >"$W/bm.txt"
+    "$P-render" "$W/p.dcv" "$W/bf.png" --preset ct-bone-skin --size 160x120 --view 40,25,10 --tile 64x48 --spill $extra --stats >"$W/bf.txt"
+    "$P-render" "$W/p.dcv" "$W/bw.png" --preset ct-bone-skin --size 160x120 --view 40,25,10 $extra
+    same "--spill = --no-spill ($extra)" "$W/bf.png" "$W/bm.png"
+    same "--spill = whole image ($extra)" "$W/bf.png" "$W/bw.png"
+    run "--spill: the same PNG bytes ($extra)" cmp "$W/bf.png" "$W/bm.png"
+done
+if [ "$(key "$W/bf.txt" band)" = file ] && [ "$(key "$W/bf.txt" spill_bytes)" = $((160 * 120 * 3)) ] &&
+    [ "$(key "$W/bm.txt" band)" = memory ] && [ "$(key "$W/bm.txt" spill_bytes)" = 0 ] &&
+    [ "$(key "$W/bm.txt" band_bytes)" = $((160 * 48 * 4)) ]; then
+    ok "--stats: band file, 160x120x3 bytes spilled; band memory, 160x48x4 bytes"
+else
+    bad "--stats: band $(key "$W/bf.txt" band) spill_bytes $(key "$W/bf.txt" spill_bytes), band $(key "$W/bm.txt" band) band_bytes $(key "$W/bm.txt" band_bytes)"
+fi
+# By default a band over 1 MiB goes to the file; one tile across needs no band.
+"$P-render" "$W/p.dcv" "$W/ba.png" --preset ct-bone-skin --size 700x400 --tile 350x400 --stats >"$W/ba.txt"
+"$P-render" "$W/p.dcv" "$W/bb.png" --preset ct-bone-skin --size 700x400 --tile 700x40 --stats >"$W/bb.txt"
+same "auto band (file) = one tile across" "$W/ba.png" "$W/bb.png"
+if [ "$(key "$W/ba.txt" band)" = file ] && [ "$(key "$W/bb.txt" band)" = none ] &&
+    [ "$(key "$W/bb.txt" band_bytes)" = $((700 * 4)) ]; then
+    ok "--stats: 700x400x4 bytes of band go to a file, one tile across keeps one row"
+else
+    bad "--stats: band $(key "$W/ba.txt" band), $(key "$W/bb.txt" band) $(key "$W/bb.txt" band_bytes)"
+fi
 
 # ---- exact skipping, options ---------------------------------------------------------------
 for pr in phantom ct-bone-skin ct-bone; do

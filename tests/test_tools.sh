@@ -165,6 +165,20 @@ for spec in "u16 12 45x37x33 1" "i16 16 33x17x70 0.5" "u8 8 64x1x9 2"; do
         '$P-compress' '$W/ph.raw' '$W/ph2.dcv' --dims $di --type $ty --bits $bi --scale $sc --quiet &&
         cmp '$W/ph.dcv' '$W/ph2.dcv'"
 done
+# The CT-like phantom likewise (default noise, and another noise and seed).
+for spec in "u16 12 45x37x33 1 " "i16 12 33x40x35 2 --noise 100 --seed 9"; do
+    read -r ty bi di sc ex <<<"$spec"
+    run "phantom --kind ct $ty/$bi $di $ex = phantom-raw + compress" sh -c "'$P-phantom' '$W/ph.dcv' --kind ct --dims $di --type $ty --bits $bi --scale $sc $ex --quiet &&
+        '$P-phantom-raw' '$W/ph.raw' --kind ct --dims $di --type $ty --bits $bi $ex &&
+        '$P-compress' '$W/ph.raw' '$W/ph2.dcv' --dims $di --type $ty --bits $bi --scale $sc --quiet &&
+        cmp '$W/ph.dcv' '$W/ph2.dcv'"
+done
+run "phantom-raw --kind ct is not --kind shepp" sh -c "'$P-phantom-raw' '$W/ct.raw' --kind ct --dims 20x20x20 &&
+    '$P-phantom-raw' '$W/sh.raw' --kind shepp --dims 20x20x20 && '$P-phantom-raw' '$W/df.raw' --dims 20x20x20 &&
+    cmp -s '$W/sh.raw' '$W/df.raw' && ! cmp -s '$W/ct.raw' '$W/sh.raw'"
+must_fail "phantom --kind mri" phantom "kind" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --kind mri
+must_fail "phantom --seed without --kind ct" phantom "kind ct" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --seed 3
+must_fail "phantom --noise 4096" phantom "noise" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --kind ct --noise 4096
 must_fail "phantom without --dims" phantom "dims" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv"
 must_fail "phantom --bits 9 for u8" phantom "bits" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --type u8 --bits 9
 must_fail "phantom into a missing directory" phantom "." "$W/nodir/x.dcv" "$P-phantom" "$W/nodir/x.dcv" --dims 8x8x8
