@@ -484,6 +484,15 @@ static int teardown(void **state)
 
 /* ---- decoder and renderer faults -------------------------------------------- */
 
+/* DCTVOL_TEST_QUICK=1 skips the encoder's fault loops, the slowest (cross
+ * builds under qemu-user, mk/cross.mk: the decoder's and renderer's run). */
+static void skip_if_quick(void)
+{
+    const char *e = getenv("DCTVOL_TEST_QUICK");
+    if (e && e[0] == '1')
+        skip();
+}
+
 /* DCTVOL_FAULT_STRIDE=n (default 1: every k) samples every fault loop for
  * slow builds (valgrind): k up to 16, the last three and every n-th. */
 static unsigned env_stride(void)
@@ -849,6 +858,7 @@ static void test_encoder_faults(void **state)
     unsigned fk, before = g_injected, per_cat[E_N] = {0, 0, 0, 0, 0};
     clock_t t0 = clock();
     (void)state;
+    skip_if_quick();
     for (fk = 0; fk < fx_count; fk++) {
         const fixture *f = &fx_all[fk];
         encjob j;

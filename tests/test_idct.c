@@ -29,12 +29,22 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <math.h>
 
 #include <cmocka.h>
 
 #include "internal.h"
+
+/* DCTVOL_TEST_QUICK=1 skips the slowest tests (cross builds under qemu-user,
+ * mk/cross.mk; test_golden shows there that the IDCT gives the host's bits). */
+static void skip_if_quick(void)
+{
+    const char *e = getenv("DCTVOL_TEST_QUICK");
+    if (e && e[0] == '1')
+        skip();
+}
 
 /* The reference copy of the IDCT: no shortcuts, portable shifts, renamed. */
 #define DCTVOL_IDCT_NO_SHORTCUTS
@@ -233,6 +243,7 @@ static void test_ieee1180_3d(void **state)
     unsigned r;
     int sign;
     (void)state;
+    skip_if_quick();
 
     printf("| range | bits | sign | variant | peak | worst pos. MSE | overall MSE | "
            "worst pos. mean | overall mean |\n|---|---|---|---|---|---|---|---|---|\n");

@@ -47,6 +47,15 @@
 #define SCALE_FINE (1.0 / 64) /* the smallest quantization scale, with the finest qbits */
 #define NEAR_EPS 1e-4         /* a sample this close (voxels) to a face: in or out is float noise */
 
+/* DCTVOL_TEST_QUICK=1 skips the slowest tests (cross builds under qemu-user,
+ * mk/cross.mk; test_golden shows there that the fixed-point renderer gives the host's bits). */
+static void skip_if_quick(void)
+{
+    const char *e = getenv("DCTVOL_TEST_QUICK");
+    if (e && e[0] == '1')
+        skip();
+}
+
 static double urand(uint64_t *s)
 {
     return (double)(t_rand(s) >> 11) * (1.0 / 9007199254740992.0);
@@ -1112,6 +1121,7 @@ static void test_seam_free(void **state)
     size_t vi;
     int32_t worst_overlap = 0;
     (void)state;
+    skip_if_quick();
     figs_init(&ffl);
     figs_init(&ffx);
     figs_init(&fsh);
@@ -1173,6 +1183,7 @@ static void test_seam_lossy_figures(void **state)
     unsigned view;
     int32_t dis;
     (void)state;
+    skip_if_quick();
     figs_init(&ffl);
     figs_init(&ffx);
     figs_init(&cfl);
@@ -1355,6 +1366,7 @@ static void test_slab_analytic(void **state)
     unsigned si, exact = 0, total = 0, skipped = 0;
     int worst[2] = {0, 0};
     (void)state;
+    skip_if_quick();
     for (si = 0; si < 2; si++) {
         tcase c;
         unsigned view;
@@ -1456,6 +1468,7 @@ static void test_opaque_box(void **state)
     uint64_t rs = 8;
     unsigned si, n255 = 0, n0 = 0, nfree = 0;
     (void)state;
+    skip_if_quick();
     for (si = 0; si < 3; si++) {
         tcase c;
         unsigned view;
@@ -1928,6 +1941,7 @@ static void test_raw(void **state)
     size_t vi;
     figs ffl, ffx;
     (void)state;
+    skip_if_quick();
     figs_init(&ffl);
     figs_init(&ffx);
     for (vi = 0; vi < sizeof vols / sizeof vols[0]; vi++) {
