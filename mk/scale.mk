@@ -12,8 +12,8 @@
 # SCALE_URL=http://host/dir renders the same files from a server that holds them
 # (a 1024x1024 one-tile-across step "http"). tests/plot_scaling.c draws
 # SCALE_DIR/medians.txt as SCALE_PLOT, docs/scaling.png by default
-# (`make scaling-plot`). Build with HTTP=0 for the memory figures: linking libcurl
-# alone adds about 6 MB to every tool's resident size. A quick check that it all
+# (`make scaling-plot`). The tools load libcurl only for a URL, so the default
+# build gives the local memory figures (HTTP=0 gives the same). A quick check that it all
 # works: make scaling SCALE_SIZES="32 64" SCALE_RUNS=1 (half a minute).
 SCALE_DIR ?= /tmp/dctvol-scaling
 SCALE_SIZES ?= 256 512 1024
