@@ -9,41 +9,6 @@
 
 #include "tool.h"
 
-/* --kind, --noise and --seed (the same in dctvol-phantom and -raw). */
-typedef struct phantom_kind {
-    int ct;        /* 0 Shepp-Logan, 1 CT-like */
-    int noise;     /* dctvol_ct_phantom.noise: 0 default, -1 none */
-    uint32_t seed;
-    const char *ct_opt; /* --noise or --seed if given */
-} phantom_kind;
-
-static int kind_opt(int argc, char **argv, int *i, phantom_kind *k)
-{
-    const char *v;
-    long n;
-    if (tool_opt(argc, argv, i, "--kind", &v)) {
-        if (strcmp(v, "ct") == 0)
-            k->ct = 1;
-        else if (strcmp(v, "shepp") == 0)
-            k->ct = 0;
-        else
-            tool_usage_error("--kind", "expected shepp or ct, not \"%s\"", v);
-    } else if (tool_opt(argc, argv, i, "--noise", &v)) {
-        if (tool_parse_long(v, 0, 4095, &n) != 0)
-            tool_usage_error("--noise", "expected 0..4095 HU, not \"%s\"", v);
-        k->noise = n == 0 ? -1 : (int)n;
-        k->ct_opt = "--noise";
-    } else if (tool_opt(argc, argv, i, "--seed", &v)) {
-        if (tool_parse_long(v, 0, 2147483647L, &n) != 0)
-            tool_usage_error("--seed", "expected 0..2147483647, not \"%s\"", v);
-        k->seed = (uint32_t)n;
-        k->ct_opt = "--seed";
-    } else {
-        return 0;
-    }
-    return 1;
-}
-
 static void usage(void)
 {
     printf("usage: dctvol-phantom-raw OUT.raw --dims XxYxZ [--kind shepp|ct] [--type u8|u16|i16]\n"
@@ -69,7 +34,7 @@ int main(int argc, char **argv)
 {
     dctvol_phantom ph;
     dctvol_ct_phantom ct;
-    phantom_kind kind = {0, 0, 0, NULL};
+    tool_phantom_kind kind = {0, 0, 0, NULL};
     const char *out_path;
     uint32_t dims[3] = {0, 0, 0};
     unsigned type = DCTVOL_U16;
@@ -90,12 +55,11 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "missing output file");
     out_path = argv[1];
     for (i = 2; i < argc; i++) {
-        if (!tool_phantom_opt(argc, argv, &i, dims, &type, &bits) && !kind_opt(argc, argv, &i, &kind))
+        if (!tool_phantom_opt(argc, argv, &i, dims, &type, &bits) && !tool_phantom_kind_opt(argc, argv, &i, &kind))
             tool_usage_error(argv[i], "unknown option");
     }
     tool_phantom_check(dims, type, &bits);
-    if (kind.ct_opt != NULL && !kind.ct)
-        tool_usage_error(kind.ct_opt, "is for --kind ct");
+    tool_phantom_kind_check(&kind);
     if (tool_volume_bytes(dims, type, &total) != 0 ||
         (uint64_t)dims[0] * dims[1] > SIZE_MAX / tool_type_bytes(type)) {
         tool_error(out_path, "volume too large");

@@ -11,41 +11,6 @@
 
 #include "tool.h"
 
-/* --kind, --noise and --seed (the same in dctvol-phantom and -raw). */
-typedef struct phantom_kind {
-    int ct;        /* 0 Shepp-Logan, 1 CT-like */
-    int noise;     /* dctvol_ct_phantom.noise: 0 default, -1 none */
-    uint32_t seed;
-    const char *ct_opt; /* --noise or --seed if given */
-} phantom_kind;
-
-static int kind_opt(int argc, char **argv, int *i, phantom_kind *k)
-{
-    const char *v;
-    long n;
-    if (tool_opt(argc, argv, i, "--kind", &v)) {
-        if (strcmp(v, "ct") == 0)
-            k->ct = 1;
-        else if (strcmp(v, "shepp") == 0)
-            k->ct = 0;
-        else
-            tool_usage_error("--kind", "expected shepp or ct, not \"%s\"", v);
-    } else if (tool_opt(argc, argv, i, "--noise", &v)) {
-        if (tool_parse_long(v, 0, 4095, &n) != 0)
-            tool_usage_error("--noise", "expected 0..4095 HU, not \"%s\"", v);
-        k->noise = n == 0 ? -1 : (int)n;
-        k->ct_opt = "--noise";
-    } else if (tool_opt(argc, argv, i, "--seed", &v)) {
-        if (tool_parse_long(v, 0, 2147483647L, &n) != 0)
-            tool_usage_error("--seed", "expected 0..2147483647, not \"%s\"", v);
-        k->seed = (uint32_t)n;
-        k->ct_opt = "--seed";
-    } else {
-        return 0;
-    }
-    return 1;
-}
-
 static void usage(void)
 {
     printf("usage: dctvol-phantom OUT.dcv --dims XxYxZ [--kind shepp|ct] [--type u8|u16|i16]\n"
@@ -73,7 +38,7 @@ int main(int argc, char **argv)
 {
     static dctvol_phantom ph;
     static dctvol_ct_phantom ct;
-    phantom_kind kind = {0, 0, 0, NULL};
+    tool_phantom_kind kind = {0, 0, 0, NULL};
     dctvol_enc_params p;
     dctvol_encoder_io io;
     dctvol_enc_stats st;
@@ -98,7 +63,7 @@ int main(int argc, char **argv)
     out_path = argv[1];
     for (i = 2; i < argc; i++) {
         if (tool_phantom_opt(argc, argv, &i, dims, &type, &bits) ||
-            kind_opt(argc, argv, &i, &kind))
+            tool_phantom_kind_opt(argc, argv, &i, &kind))
             continue;
         if (tool_opt(argc, argv, &i, "--scale", &v)) {
             if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)
@@ -115,8 +80,7 @@ int main(int argc, char **argv)
         }
     }
     tool_phantom_check(dims, type, &bits);
-    if (kind.ct_opt != NULL && !kind.ct)
-        tool_usage_error(kind.ct_opt, "is for --kind ct");
+    tool_phantom_kind_check(&kind);
 
     memcpy(ph.dims, dims, sizeof ph.dims);
     ph.type = type;

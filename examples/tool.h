@@ -72,6 +72,18 @@ int tool_opt(int argc, char **argv, int *i, const char *name, const char **value
  * the default bits (8 for u8, else 12). Start with type DCTVOL_U16, bits -1. */
 int tool_phantom_opt(int argc, char **argv, int *i, uint32_t dims[3], unsigned *type, long *bits);
 void tool_phantom_check(const uint32_t dims[3], unsigned type, long *bits);
+/* --kind shepp|ct, --noise HU and --seed N of the phantom tools:
+ * tool_phantom_kind_opt takes one at argv[*i] (1 if it did, exits on a bad
+ * value); tool_phantom_kind_check refuses --noise/--seed without --kind ct.
+ * Start with {0, 0, 0, NULL}. */
+typedef struct tool_phantom_kind {
+    int ct;             /* 0 Shepp-Logan, 1 CT-like */
+    int noise;          /* dctvol_ct_phantom.noise: 0 default, -1 none */
+    uint32_t seed;
+    const char *ct_opt; /* --noise or --seed if given */
+} tool_phantom_kind;
+int tool_phantom_kind_opt(int argc, char **argv, int *i, tool_phantom_kind *k);
+void tool_phantom_kind_check(const tool_phantom_kind *k);
 
 /* ---- strict parsing, tool_util.c: 0 on success, -1 on any malformation - */
 

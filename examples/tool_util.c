@@ -66,6 +66,39 @@ int tool_phantom_opt(int argc, char **argv, int *i, uint32_t dims[3], unsigned *
     return 1;
 }
 
+int tool_phantom_kind_opt(int argc, char **argv, int *i, tool_phantom_kind *k)
+{
+    const char *v;
+    long n;
+    if (tool_opt(argc, argv, i, "--kind", &v)) {
+        if (strcmp(v, "ct") == 0)
+            k->ct = 1;
+        else if (strcmp(v, "shepp") == 0)
+            k->ct = 0;
+        else
+            tool_usage_error("--kind", "expected shepp or ct, not \"%s\"", v);
+    } else if (tool_opt(argc, argv, i, "--noise", &v)) {
+        if (tool_parse_long(v, 0, 4095, &n) != 0)
+            tool_usage_error("--noise", "expected 0..4095 HU, not \"%s\"", v);
+        k->noise = n == 0 ? -1 : (int)n;
+        k->ct_opt = "--noise";
+    } else if (tool_opt(argc, argv, i, "--seed", &v)) {
+        if (tool_parse_long(v, 0, 2147483647L, &n) != 0)
+            tool_usage_error("--seed", "expected 0..2147483647, not \"%s\"", v);
+        k->seed = (uint32_t)n;
+        k->ct_opt = "--seed";
+    } else {
+        return 0;
+    }
+    return 1;
+}
+
+void tool_phantom_kind_check(const tool_phantom_kind *k)
+{
+    if (k->ct_opt != NULL && !k->ct)
+        tool_usage_error(k->ct_opt, "is for --kind ct");
+}
+
 void tool_phantom_check(const uint32_t dims[3], unsigned type, long *bits)
 {
     if (dims[0] == 0)
