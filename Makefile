@@ -66,7 +66,7 @@ $(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm -o $@
 
-test: $(TEST_BIN) tools check-heap ## build and run every unit test
+test: $(TEST_BIN) tools $(LIB_A) check-heap ## build and run every unit test
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; $$t || fail=1; \
 	done; \
@@ -74,6 +74,7 @@ test: $(TEST_BIN) tools check-heap ## build and run every unit test
 	echo "== tests/test_render_tools.sh"; BIN=$(BUILD) bash tests/test_render_tools.sh || fail=1; \
 	echo "== tests/test_tools_faults.sh"; BIN=$(BUILD) bash tests/test_tools_faults.sh || fail=1; \
 	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
+	echo "== tests/readme_examples.sh"; BIN=$(BUILD) CC=$(CC) WARN="$(WARN)" SAN="$(SAN)" bash tests/readme_examples.sh || fail=1; \
 	echo "== fuzz/regress replay"; $(MAKE) --no-print-directory fuzz-replay || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"

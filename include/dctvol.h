@@ -19,9 +19,30 @@
  *    A callback returns 0 only when it did all that was asked.
  *  - This header needs only <stdint.h> and <stddef.h>. FILE* and file
  *    descriptor helpers are in dctvol_stdio.h.
- *  - Thread safety: no global mutable state. One dctvol_decoder must not be
- *    used by two threads at once; distinct decoders on one source may, if the
- *    source callback is itself thread-safe.
+ *  - Thread safety (tests/test_threads.c checks it under ThreadSanitizer,
+ *    `make tsan`):
+ *    . The library has no global mutable state: no writable static data, no
+ *      lazy initialisation (the x86-64 AVX2 choice reads the CPU model the C
+ *      runtime sets up before main). Every function is reentrant;
+ *      dctvol_strerror() and dctvol_version() return constants.
+ *    . One object, one thread at a time: a dctvol_decoder, a dctvol_renderer,
+ *      a tile's buffer and a dctvol_mem_writer are changed by the calls that
+ *      take them, so each needs its own thread or an external lock.
+ *      dctvol_render_mb() and dctvol_render() use the decoder they are given
+ *      for the duration of the call: the renderer and that decoder are both
+ *      busy. The renderer keeps no pointer to the decoder, so several
+ *      renderers may use one decoder in turn.
+ *    . Shared read-only, between any number of threads: the bytes of a file
+ *      in memory and ONE dctvol_mem_reader over them (dctvol_mem_read only
+ *      reads it); a dctvol_source whose read callback is thread-safe, e.g.
+ *      dctvol_fd_read on ONE descriptor (pread), but not dctvol_file_read on
+ *      one FILE*; the const structs given to open and init (dctvol_limits,
+ *      dctvol_info, camera, transfer function, options), which are only read
+ *      during the call and not kept. Results are plain values.
+ *    . Encoders: concurrent dctvol_encode() calls are independent when each
+ *      has its own workspace (or allocator hooks that are thread-safe, such
+ *      as malloc) and its own output; their input context may be shared if
+ *      the slice callback only reads it (dctvol_phantom, dctvol_mem_volume).
  */
 #ifndef DCTVOL_H
 #define DCTVOL_H
@@ -31,6 +52,33 @@
 
 #ifdef __cplusplus
 extern "C" {
+#endif
+
+/* ---- export macro -------------------------------------------------------- */
+
+/*
+ * DCTVOL_API marks every public function and object. The shared library is
+ * compiled with -fvisibility=hidden (and DCTVOL_BUILD), so these are all it
+ * exports; the dctvol__* internals stay hidden. Under _WIN32 define
+ * DCTVOL_SHARED when using (or building, with DCTVOL_BUILD) a DLL (untested).
+ * A user may predefine DCTVOL_API (e.g. empty) to override all of this.
+ * An installed libdctvol (make install, docs/LINKING.md) is always the
+ * default configuration: a program linking it must not define
+ * DCTVOL_IO_BUF, DCTVOL_HUFF_LUT_BITS or DCTVOL_NO_FLOAT, which change the
+ * sizes of dctvol_decoder and dctvol_renderer (build from source for those).
+ */
+#ifndef DCTVOL_API
+#if defined(_WIN32) && defined(DCTVOL_SHARED)
+#ifdef DCTVOL_BUILD
+#define DCTVOL_API __declspec(dllexport)
+#else
+#define DCTVOL_API __declspec(dllimport)
+#endif
+#elif defined(__GNUC__)
+#define DCTVOL_API __attribute__((visibility("default")))
+#else
+#define DCTVOL_API
+#endif
 #endif
 
 /* ---- versions ---------------------------------------------------------- */
@@ -43,7 +91,7 @@ extern "C" {
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
 /* Library version, DCTVOL_VERSION_NUMBER of the compiled library. */
-unsigned dctvol_version(void);
+DCTVOL_API unsigned dctvol_version(void);
 
 /* Version of the .dcv file format written; the decoder accepts this major. */
 #define DCTVOL_FORMAT_MAJOR 1
@@ -137,24 +185,24 @@ enum dctvol_error {
 };
 
 /* A static string naming the code (never NULL; "unknown error" if unknown). */
-const char *dctvol_strerror(int err);
+DCTVOL_API const char *dctvol_strerror(int err);
 
 /* ---- partition: eqs. 10, 12-14 and Section VI.C, one axis at a time -------- */
 
 /* Macro-blocks along an axis of L voxels (L >= 1): max(1, ceil((L-3)/29)). */
-uint32_t dctvol_mb_count(uint32_t L);
+DCTVOL_API uint32_t dctvol_mb_count(uint32_t L);
 /* First global voxel of macro-block i (eq. 12 with r = 0): 29*i. */
-uint32_t dctvol_mb_origin(uint32_t i);
+DCTVOL_API uint32_t dctvol_mb_origin(uint32_t i);
 /* Edge of macro-block i along the axis: the smallest multiple of 8 that covers
  * voxels origin..L-1, at most 32 (Section VI.C). */
-uint32_t dctvol_mb_size(uint32_t L, uint32_t i);
+DCTVOL_API uint32_t dctvol_mb_size(uint32_t L, uint32_t i);
 /* eq. 12: global position of local voxel r of macro-block i. */
-uint32_t dctvol_local_to_global(uint32_t i, uint32_t r);
+DCTVOL_API uint32_t dctvol_local_to_global(uint32_t i, uint32_t r);
 /* eq. 13: the macro-block that owns global voxel x (x < L) and its local
  * index; a voxel useful to two macro-blocks belongs to the higher index. */
-void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r);
+DCTVOL_API void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r);
 /* eq. 14: global range [lo, hi] of the voxels owned by macro-block i. */
-void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi);
+DCTVOL_API void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi);
 
 /* ---- transforms on one 8x8x8 block ----------------------------------------- */
 /*
@@ -163,8 +211,8 @@ void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi);
  * orthonormal 3D DCT-II of eq. 6-7 and its inverse. Voxel values are
  * level-shifted (centred on 0).
  */
-void dctvol_fdct_double(const double in[512], double out[512]);
-void dctvol_idct_double(const double in[512], double out[512]);
+DCTVOL_API void dctvol_fdct_double(const double in[512], double out[512]);
+DCTVOL_API void dctvol_idct_double(const double in[512], double out[512]);
 
 /*
  * Integer IDCT, the decoder's default: integer coefficients in, voxels out,
@@ -174,17 +222,17 @@ void dctvol_idct_double(const double in[512], double out[512]);
  * after quantization; otherwise DCTVOL_E_COEF and out is not written.
  * docs/ACCURACY.md gives its accuracy against dctvol_idct_double.
  */
-int dctvol_idct_fixed(const int32_t coef[512], int16_t out[512], unsigned bits);
+DCTVOL_API int dctvol_idct_fixed(const int32_t coef[512], int16_t out[512], unsigned bits);
 
 /* Faster, less precise variant with the same contract; see docs/ACCURACY.md. */
-int dctvol_idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
+DCTVOL_API int dctvol_idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
 
 /* ---- zigzag and quantization (Section III.A) -------------------------------- */
 
 /* Natural index (k*8+j)*8+i of the n-th coefficient in 3D zigzag order. */
-extern const uint16_t dctvol_zigzag[512];
+DCTVOL_API extern const uint16_t dctvol_zigzag[512];
 /* Table I: step q(c) for c = i+j+k = 0..21. */
-extern const uint8_t dctvol_qtable[DCTVOL_QPLANES];
+DCTVOL_API extern const uint8_t dctvol_qtable[DCTVOL_QPLANES];
 
 /* ---- I/O callbacks ------------------------------------------------------------ */
 
@@ -222,9 +270,9 @@ typedef struct dctvol_mem_reader {
     const uint8_t *data;
     size_t size;
 } dctvol_mem_reader;
-int dctvol_mem_read(void *ctx, uint64_t offset, void *dst, size_t len);
+DCTVOL_API int dctvol_mem_read(void *ctx, uint64_t offset, void *dst, size_t len);
 /* Fill src to read from memory through m (both must outlive the use). */
-void dctvol_source_memory(dctvol_source *src, dctvol_mem_reader *m, const void *data, size_t size);
+DCTVOL_API void dctvol_source_memory(dctvol_source *src, dctvol_mem_reader *m, const void *data, size_t size);
 
 typedef struct dctvol_mem_writer {
     uint8_t *data;    /* caller buffer */
@@ -232,14 +280,14 @@ typedef struct dctvol_mem_writer {
     size_t size;      /* highest offset written so far */
 } dctvol_mem_writer;
 /* Writes into data[0..capacity); DCTVOL_E_NOSPACE beyond it. */
-int dctvol_mem_write(void *ctx, uint64_t offset, const void *src, size_t len);
+DCTVOL_API int dctvol_mem_write(void *ctx, uint64_t offset, const void *src, size_t len);
 
 typedef struct dctvol_mem_volume {
     const void *voxels;   /* dims[0]*dims[1]*dims[2] voxels, x fastest */
     uint32_t dims[3];
     unsigned type;        /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
 } dctvol_mem_volume;
-int dctvol_mem_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+DCTVOL_API int dctvol_mem_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
 /*
  * Built-in test volume: the 3D Shepp-Logan head phantom (the ten
@@ -255,7 +303,7 @@ typedef struct dctvol_phantom {
     unsigned type;       /* DCTVOL_U8, DCTVOL_U16, DCTVOL_I16 */
     unsigned bits;       /* 0 = the whole type */
 } dctvol_phantom;
-int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+DCTVOL_API int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
 /*
  * Built-in CT-like test volume: a head of nested ellipsoid shells (skin,
@@ -277,7 +325,7 @@ typedef struct dctvol_ct_phantom {
     int noise;           /* amplitude in HU: 0 = DCTVOL_CT_NOISE, < 0 = none */
     uint32_t seed;       /* of the noise */
 } dctvol_ct_phantom;
-int dctvol_ct_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+DCTVOL_API int dctvol_ct_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
 /* ---- encoder --------------------------------------------------------------- */
 
@@ -337,18 +385,18 @@ typedef struct dctvol_enc_stats {
 
 /* Workspace bytes dctvol_encode() needs for these parameters (0 if invalid).
  * It grows with dims[0]*dims[1], not with dims[2]. */
-size_t dctvol_encoder_workspace_size(const dctvol_enc_params *p);
+DCTVOL_API size_t dctvol_encoder_workspace_size(const dctvol_enc_params *p);
 
 /* Largest possible .dcv size for these parameters (0 if invalid). */
-uint64_t dctvol_compress_bound(const dctvol_enc_params *p);
+DCTVOL_API uint64_t dctvol_compress_bound(const dctvol_enc_params *p);
 
 /*
  * Compress a volume: three passes over the input (symbol statistics, DC
  * section sizes, coding), writing the file through io->write. stats may be
  * NULL. Returns 0 or a DCTVOL_E_* code; on error the output is incomplete.
  */
-int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io,
-                  dctvol_enc_stats *stats);
+DCTVOL_API int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io,
+                             dctvol_enc_stats *stats);
 
 /* ---- decoder ---------------------------------------------------------------- */
 
@@ -442,16 +490,16 @@ typedef struct dctvol_decoder {
  * Read and check the header, the Huffman tables and the section layout of
  * src. src is copied; its ctx must outlive the decoder. lim may be NULL.
  */
-int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dctvol_limits *lim);
+DCTVOL_API int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dctvol_limits *lim);
 
 /* Copy of the header information (after a successful open). */
-int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info);
+DCTVOL_API int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info);
 
 /* Read and check the index entry of macro-block mb (file order: x fastest). */
-int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out);
+DCTVOL_API int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out);
 
 /* Macro-block number of grid position (px, py, pz). */
-uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, uint32_t pz);
+DCTVOL_API uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, uint32_t pz);
 
 /*
  * Decode macro-block mb into dst: DCTVOL_MB_VOXELS voxels of the file's
@@ -463,7 +511,7 @@ uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, ui
  * dctvol_decoder_error_mb() tells which macro-block failed and dst holds
  * garbage; the decoder stays usable for other macro-blocks.
  */
-int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes);
+DCTVOL_API int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes);
 
 /* Per-block decisions of dctvol_decode_mb_ex. */
 #define DCTVOL_BLOCK_IDCT 0  /* inverse transform, as dctvol_decode_mb */
@@ -474,12 +522,12 @@ int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_byt
 typedef unsigned (*dctvol_block_fn)(void *ctx, unsigned b, const dctvol_block_stats *st);
 
 /* dctvol_decode_mb with a decision per block (decide may be NULL: all IDCT). */
-int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes, dctvol_block_fn decide,
-                        void *ctx);
+DCTVOL_API int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes, dctvol_block_fn decide,
+                                   void *ctx);
 
 /* Transform-domain statistics of the blocks of mb, in block raster order
  * within the macro-block (x fastest); n >= its block count. */
-int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *out, size_t n);
+DCTVOL_API int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *out, size_t n);
 
 /*
  * DC-only preview: a volume of pdims = ceil(dims/8) voxels, x fastest, where
@@ -487,7 +535,7 @@ int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *
  * holds global voxel (min(8u+4, X-1), ...) in the macro-block that owns it.
  * Reads the DC section only. count >= pdims product.
  */
-int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
+DCTVOL_API int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
 
 /* IDCT used by dctvol_decode_mb. */
 #define DCTVOL_IDCT_ACCURATE 0  /* dctvol_idct_fixed: within 1 of the exact IDCT (default) */
@@ -496,17 +544,17 @@ int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
                                  * dctvol_block_stats are the whole value range, since no
                                  * rigorous error bound is known for it */
 /* Select the IDCT; DCTVOL_E_ARG for an unknown kind. */
-int dctvol_decoder_set_idct(dctvol_decoder *dec, unsigned kind);
+DCTVOL_API int dctvol_decoder_set_idct(dctvol_decoder *dec, unsigned kind);
 
 /* The macro-block involved in the last data error (index entry or coded
  * data), or UINT32_MAX (none yet, or the error was in the header). */
-uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec);
+DCTVOL_API uint32_t dctvol_decoder_error_mb(const dctvol_decoder *dec);
 
 /* Source bytes and read calls so far (for measurements). */
-uint64_t dctvol_decoder_bytes_read(const dctvol_decoder *dec);
+DCTVOL_API uint64_t dctvol_decoder_bytes_read(const dctvol_decoder *dec);
 
 /* CRC-32 (IEEE 802.3, reflected, as zlib's crc32) of len bytes, continuing crc. */
-uint32_t dctvol_crc32(uint32_t crc, const void *data, size_t len);
+DCTVOL_API uint32_t dctvol_crc32(uint32_t crc, const void *data, size_t len);
 
 #ifdef __cplusplus
 }

@@ -15,6 +15,16 @@
  * dctvol_render_order_at() gives. The same ray-segment code renders an
  * uncompressed raw volume through dctvol_render_raw() ("original").
  *
+ * Threads (see also the top of dctvol.h): a dctvol_renderer and a tile are
+ * used by one thread at a time, and during dctvol_render_mb() /
+ * dctvol_render() so is the decoder passed in; give each thread its own
+ * renderer, decoder and tile buffer (or its own tiles of one image: tiles
+ * that do not overlap are distinct memory). The camera, transfer function,
+ * options and dctvol_info given to init are only read during init and may
+ * be shared by all threads, as may a dctvol_raw_volume whose source read
+ * callback is thread-safe. Nothing in the renderer points to the decoder, so
+ * renderers may take turns on one decoder.
+ *
  * Geometry. Voxel (x, y, z) sits at world position (x sx, y sy, z sz), s the
  * voxel spacing. Parallel projection. With azimuth = elevation = roll = 0
  * the view direction is +y, image right is +x and image up is +z; azimuth
@@ -285,28 +295,28 @@ typedef struct dctvol_renderer {
  * out-of-range points or parameters (docs/RENDER.md lists every rule).
  * After an error r is unusable until the next successful init.
  */
-int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
-                       const dctvol_transfer *tf, const dctvol_render_opts *opts);
+DCTVOL_API int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
+                                  const dctvol_transfer *tf, const dctvol_render_opts *opts);
 
 /* The k-th macro-block (file number) in front-to-back order for the view,
  * k < mb_total (UINT32_MAX otherwise); independent of the data (Section V):
  * each axis of the macro-block grid in the direction of the view's
  * component along it, so that every ray meets macro-blocks in increasing k.
  * O(1), no table. */
-uint32_t dctvol_render_order_at(const dctvol_renderer *r, uint32_t k);
+DCTVOL_API uint32_t dctvol_render_order_at(const dctvol_renderer *r, uint32_t k);
 
 /* Set a tile's accumulation buffer to transparent black (DCTVOL_E_ARG for
  * an empty tile, a NULL buffer or a stride below the width). */
-int dctvol_tile_clear(dctvol_tile *t);
+DCTVOL_API int dctvol_tile_clear(dctvol_tile *t);
 
 /* Render one macro-block of dec into the tile. Call in the order of
  * dctvol_render_order_at (each at most once a frame). dec must hold the file
  * r was set up for (DCTVOL_E_ARG otherwise); decoder errors are returned as
  * they are (dctvol_decoder_error_mb tells the macro-block). */
-int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile);
+DCTVOL_API int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile);
 
 /* All macro-blocks in order; stops at the first error. */
-int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile);
+DCTVOL_API int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile);
 
 /* An uncompressed volume: dims x voxels of type, little-endian, x fastest,
  * at offset in src ("original" rendering). */
@@ -322,23 +332,23 @@ typedef struct dctvol_raw_volume {
  * type), spacing (0 = 1), value range and level shift of the type and bits,
  * macro-block grid; the file-format fields 0), for dctvol_render_init.
  * DCTVOL_E_ARG or DCTVOL_E_DIMS for a bad description. */
-int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info);
+DCTVOL_API int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info);
 
 /* Render one macro-block / all of a raw volume, with the same code: the
  * macro-block's voxels are read one row at a time through src.read (values
  * beyond the declared bits are clamped), edge voxels repeated past the
  * volume as the codec does. No skipping (there is no index). */
-int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile);
-int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile);
+DCTVOL_API int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile);
+DCTVOL_API int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile);
 
 /* The tile as 8-bit RGBA, rows of stride bytes: the image composited over
  * black (colour premultiplied) and its coverage as alpha. MIP tiles give
  * grey levels with alpha 255 where a ray met the volume. docs/RENDER.md
  * fixes every rule of the rendering. */
-int dctvol_render_finish(const dctvol_renderer *r, const dctvol_tile *tile, uint8_t *rgba8, size_t stride);
+DCTVOL_API int dctvol_render_finish(const dctvol_renderer *r, const dctvol_tile *tile, uint8_t *rgba8, size_t stride);
 
 /* Counters of the frame so far. */
-int dctvol_render_get_stats(const dctvol_renderer *r, dctvol_render_stats *out);
+DCTVOL_API int dctvol_render_get_stats(const dctvol_renderer *r, dctvol_render_stats *out);
 
 #ifdef __cplusplus
 }

@@ -31,7 +31,7 @@ extern "C" {
  * platform's off_t cannot hold). The stream must be seekable and opened for
  * reading ("rb"); its position afterwards is unspecified.
  */
-int dctvol_file_read(void *ctx, uint64_t offset, void *dst, size_t len);
+DCTVOL_API int dctvol_file_read(void *ctx, uint64_t offset, void *dst, size_t len);
 
 /*
  * dctvol_read_fn over a file descriptor (ctx points to an int holding the
@@ -39,7 +39,7 @@ int dctvol_file_read(void *ctx, uint64_t offset, void *dst, size_t len);
  * return values as dctvol_file_read. Does not move the descriptor's offset,
  * so it may serve several decoders on several threads at once.
  */
-int dctvol_fd_read(void *ctx, uint64_t offset, void *dst, size_t len);
+DCTVOL_API int dctvol_fd_read(void *ctx, uint64_t offset, void *dst, size_t len);
 
 /*
  * Fill src to read from the seekable stream f through dctvol_file_read, with
@@ -48,14 +48,14 @@ int dctvol_fd_read(void *ctx, uint64_t offset, void *dst, size_t len);
  * DCTVOL_E_ARG for NULL arguments, DCTVOL_E_IO when the length cannot be
  * found (e.g. a pipe).
  */
-int dctvol_source_file(dctvol_source *src, FILE *f);
+DCTVOL_API int dctvol_source_file(dctvol_source *src, FILE *f);
 
 /*
  * Fill src to read from the descriptor *fd through dctvol_fd_read, with
  * src->size from fstat() (0 when it is not a regular file). fd must outlive
  * every use of src. Returns 0, DCTVOL_E_ARG or DCTVOL_E_IO.
  */
-int dctvol_source_fd(dctvol_source *src, int *fd);
+DCTVOL_API int dctvol_source_fd(dctvol_source *src, int *fd);
 
 /*
  * dctvol_write_fn over a FILE* (ctx is the FILE*) opened for writing ("wb"):
@@ -64,7 +64,7 @@ int dctvol_source_fd(dctvol_source *src, int *fd);
  * caller still has to fflush/fclose the stream and check for errors there:
  * a buffered write can fail late.
  */
-int dctvol_file_write(void *ctx, uint64_t offset, const void *src, size_t len);
+DCTVOL_API int dctvol_file_write(void *ctx, uint64_t offset, const void *src, size_t len);
 
 /*
  * A headerless raw volume in a file, for dctvol_raw_read_slices: voxels of
@@ -87,7 +87,7 @@ typedef struct dctvol_raw_file {
  * range outside the volume (or sizes that overflow), DCTVOL_E_EOF when the
  * file is shorter than the volume, DCTVOL_E_IO on a read error.
  */
-int dctvol_raw_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+DCTVOL_API int dctvol_raw_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 
 #ifdef __cplusplus
 }

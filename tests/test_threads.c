@@ -11,8 +11,9 @@
  * IDCTs, read the index entries, the block statistics and the DC preview,
  * and render every view (float and fixed paths, composite, MIP, the DC
  * approximation) from the .dcv and from the raw original (dctvol_render_raw
- * on one shared memory source), each thread in its own order. Every result
- * must be bit-identical to the single-threaded one computed first.
+ * on one shared memory source), each thread in its own order, all with ONE
+ * shared const camera, transfer function and options struct per view. Every
+ * result must be bit-identical to the single-threaded one computed first.
  *
  * The first test starts its threads before anything else in the process has
  * called the library: each encodes the same phantom (one shared
@@ -22,6 +23,9 @@
  * use, a cached CPU-feature dispatch), the threads would be the ones to
  * initialise it, concurrently, and ThreadSanitizer would report the race.
  * It must therefore stay the first test of the group.
+ *
+ * The last test has the threads render the bands of ONE image into one
+ * shared accumulation buffer and one shared output (each its own tile).
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -305,28 +309,48 @@ static void make_tf(dctvol_transfer *tf, const view *v, double lo, double hi)
     tf->shininess = 10;
 }
 
-/* Render view v into out: from dec when raw is NULL, else from the raw volume. */
-static int render_view(worker_mem *m, const dctvol_info *info, const dctvol_raw_volume *raw, const view *v,
+/*
+ * The camera, transfer function and options of every view: made once by
+ * main() before any thread starts, then only read, by every thread at once
+ * (the header says the structs given to init may be shared). Made without
+ * calling the library, for the cold start; the value range is that of
+ * BITS-bit u16 data, which render_view checks against the info.
+ */
+static dctvol_camera g_cam[NVIEWS];
+static dctvol_transfer g_tf[NVIEWS];
+static dctvol_render_opts g_opt[NVIEWS];
+
+static void make_views(void)
+{
+    unsigned k;
+    for (k = 0; k < NVIEWS; k++) {
+        make_camera(&g_cam[k], &views[k]);
+        make_tf(&g_tf[k], &views[k], 0, (double)((1u << BITS) - 1));
+        memset(&g_opt[k], 0, sizeof g_opt[k]);
+        g_opt[k].path = views[k].path;
+        g_opt[k].dc_approx = views[k].dc_approx;
+        g_opt[k].dc_n = 9;
+        g_opt[k].dc_sd = 40;
+    }
+}
+
+/* Render view k into out: from dec when raw is NULL, else from the raw volume. */
+static int render_view(worker_mem *m, const dctvol_info *info, const dctvol_raw_volume *raw, unsigned k,
                        uint8_t *out)
 {
-    dctvol_camera cam;
-    dctvol_transfer tf;
-    dctvol_render_opts o;
+    const dctvol_camera *cam = &g_cam[k];
+    const dctvol_transfer *tf = &g_tf[k];
+    const dctvol_render_opts *o = &g_opt[k];
     dctvol_tile t;
     int r;
 
-    make_camera(&cam, v);
-    make_tf(&tf, v, info->vmin, info->vmax);
-    memset(&o, 0, sizeof o);
-    o.path = v->path;
-    o.dc_approx = v->dc_approx;
-    o.dc_n = 9;
-    o.dc_sd = 40;
+    if (info->vmin != 0 || info->vmax != (int32_t)((1u << BITS) - 1))
+        return DCTVOL_E_STATE;
     memset(&t, 0, sizeof t);
     t.width = IMG;
     t.height = IMG;
     t.rgba = m->tile;
-    r = dctvol_render_init(m->rend, info, &cam, &tf, &o);
+    r = dctvol_render_init(m->rend, info, cam, tf, o);
     if (!r)
         r = dctvol_tile_clear(&t);
     if (!r)
@@ -379,7 +403,7 @@ static int compute(results *res, worker_mem *m, const dctvol_source *src, const 
         r = dctvol_decode_dc_preview(m->dec, res->preview, res->preview_n);
     for (v = 0; v < NVIEWS && !r; v++) {
         const unsigned i = (v + start) % NVIEWS;
-        r = render_view(m, &info, NULL, &views[i], res->img[i]);
+        r = render_view(m, &info, NULL, i, res->img[i]);
     }
     if (raw_src != NULL && !r) {
         dctvol_raw_volume rv;
@@ -394,7 +418,7 @@ static int compute(results *res, worker_mem *m, const dctvol_source *src, const 
         r = dctvol_raw_info(&rv, &rinfo);
         for (v = 0; v < NVIEWS && !r; v++) {
             const unsigned i = (v + 3 * start) % NVIEWS;
-            r = render_view(m, &rinfo, &rv, &views[i], res->img_raw[i]);
+            r = render_view(m, &rinfo, &rv, i, res->img_raw[i]);
         }
     }
     return r;
@@ -589,11 +613,117 @@ static void test_shared_sources(void **state)
     free(sh.raw);
 }
 
+/*
+ * One image, one accumulation buffer and one 8-bit output for all threads:
+ * thread i renders the i-th band of rows with its own decoder and renderer
+ * (one shared memory reader, the shared const views), writing only its own
+ * tile of the shared buffers. The image must be the single-threaded one.
+ */
+typedef struct band {
+    const dctvol_mem_reader *mem;
+    uint16_t *acc;               /* the whole image's accumulation buffer, shared */
+    uint8_t *img;                /* the whole image's RGBA8, shared */
+    unsigned id, view;
+    pthread_barrier_t *start;
+    int err;
+} band;
+
+static void *band_main(void *arg)
+{
+    band *b = (band *)arg;
+    const uint32_t h = IMG / NTHREADS, y0 = b->id * h;
+    worker_mem m;
+    dctvol_source src;
+    dctvol_info info;
+    dctvol_tile t;
+    int r;
+
+    mem_alloc(&m);
+    src.ctx = (void *)(uintptr_t)b->mem; /* dctvol_mem_read only reads it */
+    src.read = dctvol_mem_read;
+    src.size = b->mem->size;
+    memset(&t, 0, sizeof t);
+    t.x0 = 0;
+    t.y0 = y0;
+    t.width = IMG;
+    t.height = h;
+    t.stride = IMG;
+    t.rgba = b->acc + (size_t)y0 * IMG * 4;
+    pthread_barrier_wait(b->start);
+    r = dctvol_decoder_open(m.dec, &src, NULL);
+    if (!r)
+        r = dctvol_decoder_info(m.dec, &info);
+    if (!r)
+        r = dctvol_render_init(m.rend, &info, &g_cam[b->view], &g_tf[b->view], &g_opt[b->view]);
+    if (!r)
+        r = dctvol_tile_clear(&t);
+    if (!r)
+        r = dctvol_render(m.rend, m.dec, &t);
+    if (!r)
+        r = dctvol_render_finish(m.rend, &t, b->img + (size_t)y0 * IMG * 4, (size_t)IMG * 4);
+    b->err = r;
+    mem_free(&m);
+    return NULL;
+}
+
+static void test_tiles_one_buffer(void **state)
+{
+    static shared sh;
+    worker_mem m;
+    dctvol_source src;
+    uint16_t *acc = (uint16_t *)xmalloc((size_t)IMG * IMG * 4 * sizeof(uint16_t));
+    uint8_t *img = (uint8_t *)xmalloc((size_t)IMG * IMG * 4);
+    pthread_barrier_t start;
+    unsigned v, i;
+    (void)state;
+
+    assert_int_equal(IMG % NTHREADS, 0);
+    memset(&sh, 0, sizeof sh);
+    phantom_init(&sh.ph);
+    assert_int_equal(encode_phantom(&sh.ph, &sh.dcv, &sh.dcv_size), 0);
+    sh.mem.data = sh.dcv;
+    sh.mem.size = sh.dcv_size;
+    mem_alloc(&m);
+    src.ctx = &sh.mem;
+    src.read = dctvol_mem_read;
+    src.size = sh.mem.size;
+    assert_int_equal(compute(&sh.ref, &m, &src, NULL, 0), 0); /* whole images, one thread */
+    mem_free(&m);
+    for (v = 0; v < NVIEWS; v++) {
+        pthread_t th[NTHREADS];
+        band b[NTHREADS];
+        memset(img, 0, (size_t)IMG * IMG * 4);
+        assert_int_equal(pthread_barrier_init(&start, NULL, NTHREADS), 0);
+        for (i = 0; i < NTHREADS; i++) {
+            b[i].mem = &sh.mem;
+            b[i].acc = acc;
+            b[i].img = img;
+            b[i].id = i;
+            b[i].view = v;
+            b[i].start = &start;
+            b[i].err = 0;
+            assert_int_equal(pthread_create(&th[i], NULL, band_main, &b[i]), 0);
+        }
+        for (i = 0; i < NTHREADS; i++)
+            assert_int_equal(pthread_join(th[i], NULL), 0);
+        assert_int_equal(pthread_barrier_destroy(&start), 0);
+        for (i = 0; i < NTHREADS; i++)
+            assert_int_equal(b[i].err, 0);
+        assert_memory_equal(img, sh.ref.img[v], (size_t)IMG * IMG * 4);
+    }
+    results_free(&sh.ref);
+    free(sh.dcv);
+    free(acc);
+    free(img);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cold_start), /* must stay first: see the top of the file */
         cmocka_unit_test(test_shared_sources),
+        cmocka_unit_test(test_tiles_one_buffer),
     };
+    make_views();
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
