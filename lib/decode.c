@@ -678,23 +678,6 @@ static int64_t floor_div256(int64_t v)
     return v >= 0 ? v / 256 : -((-v + 255) / 256);
 }
 
-static uint64_t isqrt64(uint64_t v)
-{
-    uint64_t r = 0, bit = (uint64_t)1 << 62;
-    while (bit > v)
-        bit >>= 2;
-    while (bit) {
-        if (v >= r + bit) {
-            v -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-        bit >>= 2;
-    }
-    return r;
-}
-
 /* Stats of the block in dec->coef (nzpos lists its non-zero AC positions). */
 static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, int64_t ss_ac,
                         dctvol_block_stats *o)
@@ -714,7 +697,7 @@ static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, 
     }
     dev_q8 = (dev_q24 + 0xffffu) >> 16;
     o->mean_q8 = (int32_t)mean_q8;
-    o->sd_q8 = (uint32_t)isqrt64((uint64_t)ss_ac * 128u);
+    o->sd_q8 = (uint32_t)dctvol__isqrt64((uint64_t)ss_ac * 128u);
     /* +1/256 for the rounding of mean_q8 */
     lo = floor_div256(mean_q8 - (int64_t)dev_q8 - DCTVOL__IDCT_ERR_Q8 - 1);
     hi = -floor_div256(-(mean_q8 + (int64_t)dev_q8 + DCTVOL__IDCT_ERR_Q8 + 1));

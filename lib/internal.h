@@ -12,6 +12,25 @@
 
 /* ---- little-endian field access (any host) ---------------------------- */
 
+/* floor(sqrt(v)), exact for every 64-bit v (bit-by-bit square root; used by
+ * the decoder's block statistics and the renderer's integer set-up). */
+static inline uint64_t dctvol__isqrt64(uint64_t v)
+{
+    uint64_t r = 0, bit = (uint64_t)1 << 62;
+    while (bit > v)
+        bit >>= 2;
+    while (bit) {
+        if (v >= r + bit) {
+            v -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+        bit >>= 2;
+    }
+    return r;
+}
+
 static inline uint16_t dctvol__rd16(const uint8_t *p)
 {
     return (uint16_t)(p[0] | (p[1] << 8));

@@ -145,6 +145,17 @@ static int check_request(const uint32_t dims[3], unsigned type, unsigned bits_in
     return 0;
 }
 
+/* Store voxel n of a slice buffer of the given type (v already in range). */
+static void put_voxel(void *dst, size_t n, unsigned type, int32_t v)
+{
+    if (type == DCTVOL_U8)
+        ((uint8_t *)dst)[n] = (uint8_t)v;
+    else if (type == DCTVOL_U16)
+        ((uint16_t *)dst)[n] = (uint16_t)v;
+    else
+        ((int16_t *)dst)[n] = (int16_t)v;
+}
+
 int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
 {
     const dctvol_phantom *ph = (const dctvol_phantom *)ctx;
@@ -197,12 +208,7 @@ int dctvol_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
                     d = 10;
                 /* round(d/10 * full), halves up */
                 v = (int32_t)((2 * d * full + 10) / 20) + offset;
-                if (ph->type == DCTVOL_U8)
-                    ((uint8_t *)dst)[n] = (uint8_t)v;
-                else if (ph->type == DCTVOL_U16)
-                    ((uint16_t *)dst)[n] = (uint16_t)v;
-                else
-                    ((int16_t *)dst)[n] = (int16_t)v;
+                put_voxel(dst, n, ph->type, v);
             }
         }
     }
@@ -334,12 +340,7 @@ int dctvol_ct_phantom_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
                 v = hu + 1024;
                 v = v < 0 ? 0 : v > 4095 ? 4095 : v;
                 v = (int32_t)((2 * v * full + 4095) / 8190) + offset;
-                if (ph->type == DCTVOL_U8)
-                    ((uint8_t *)dst)[n] = (uint8_t)v;
-                else if (ph->type == DCTVOL_U16)
-                    ((uint16_t *)dst)[n] = (uint16_t)v;
-                else
-                    ((int16_t *)dst)[n] = (int16_t)v;
+                put_voxel(dst, n, ph->type, v);
             }
         }
     }

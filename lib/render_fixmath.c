@@ -31,6 +31,7 @@
  */
 #include <string.h>
 
+#include "internal.h"
 #include "render_internal.h"
 
 #define TOP ((uint64_t)1 << 62)
@@ -202,23 +203,6 @@ dctvol__xf dctvol__xf_div(dctvol__xf a, dctvol__xf b)
     return norm(q, (a.m < 0) != (b.m < 0), a.e - b.e - 62);
 }
 
-static uint64_t isqrt64(uint64_t v)
-{
-    uint64_t r = 0, bit = (uint64_t)1 << 62;
-    while (bit > v)
-        bit >>= 2;
-    while (bit) {
-        if (v >= r + bit) {
-            v -= r + bit;
-            r = (r >> 1) + bit;
-        } else {
-            r >>= 1;
-        }
-        bit >>= 2;
-    }
-    return r;
-}
-
 dctvol__xf dctvol__xf_sqrt(dctvol__xf a)
 {
     uint64_t m;
@@ -233,7 +217,7 @@ dctvol__xf dctvol__xf_sqrt(dctvol__xf a)
         m <<= 1;
         e--;
     }
-    g = norm(isqrt64(m), 0, e / 2);
+    g = norm(dctvol__isqrt64(m), 0, e / 2);
     for (i = 0; i < 3; i++)
         g = dctvol__xf_ldexp(dctvol__xf_add(g, dctvol__xf_div(a, g)), -1);
     return g;

@@ -43,6 +43,7 @@
 #include "dctvol.h"
 #include "dctvol_render.h"
 #include "dctvol_stdio.h"
+#include "util.h"
 
 #define NTHREADS 4
 #define ROUNDS 2            /* each thread's rounds; the source alternates */
@@ -122,18 +123,6 @@ static void *xmalloc(size_t n)
     return p;
 }
 
-static void *enc_alloc(void *ctx, size_t size)
-{
-    (void)ctx;
-    return malloc(size);
-}
-
-static void enc_free(void *ctx, void *p)
-{
-    (void)ctx;
-    free(p);
-}
-
 static void phantom_init(dctvol_phantom *ph)
 {
     memset(ph, 0, sizeof *ph);
@@ -144,41 +133,16 @@ static void phantom_init(dctvol_phantom *ph)
     ph->bits = BITS;
 }
 
-/* Encode the phantom into a malloc'd buffer. */
+/* Encode the phantom into a malloc'd buffer (tests/util_volumes.c). */
 static int encode_phantom(const dctvol_phantom *ph, uint8_t **out, size_t *size)
 {
     dctvol_enc_params p;
-    dctvol_encoder_io io;
-    dctvol_mem_writer w;
-    uint64_t bound;
-    int r;
-
     memset(&p, 0, sizeof p);
-    memset(&io, 0, sizeof io);
     memcpy(p.dims, ph->dims, sizeof p.dims);
     p.type = ph->type;
     p.bits = ph->bits;
     p.scale = 1;
-    bound = dctvol_compress_bound(&p);
-    if (bound == 0 || bound > ((uint64_t)1 << 30))
-        return DCTVOL_E_ARG;
-    w.capacity = (size_t)bound;
-    w.data = (uint8_t *)xmalloc(w.capacity);
-    w.size = 0;
-    io.in_ctx = (void *)(uintptr_t)ph; /* read only: dctvol_phantom_read_slices takes it as const */
-    io.read_slices = dctvol_phantom_read_slices;
-    io.out_ctx = &w;
-    io.write = dctvol_mem_write;
-    io.alloc.alloc = enc_alloc;
-    io.alloc.free = enc_free;
-    r = dctvol_encode(&p, &io, NULL);
-    if (r) {
-        free(w.data);
-        return r;
-    }
-    *out = w.data;
-    *size = w.size;
-    return 0;
+    return t_encode_slices(&p, dctvol_phantom_read_slices, ph, out, size, NULL);
 }
 
 static void mem_alloc(worker_mem *m)

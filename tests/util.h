@@ -36,6 +36,11 @@ int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_en
 int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, size_t *out_size,
                 dctvol_enc_stats *st);
 
+/* Encode through any slice reader (ctx only read) into a malloc'd buffer;
+ * the encoder's memory from malloc, so it may run in several threads. */
+int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, const void *ctx,
+                    uint8_t **out, size_t *out_size, dctvol_enc_stats *st);
+
 /* Decode a whole file into a malloc'd int32 volume, each voxel from its
  * owning macro-block. Returns 0 or an error. */
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);

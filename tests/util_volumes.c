@@ -156,12 +156,7 @@ int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, 
                 dctvol_enc_stats *st)
 {
     dctvol_enc_params p;
-    dctvol_encoder_io io;
-    dctvol_mem_writer w;
-    uint64_t bound;
-    int r;
     memset(&p, 0, sizeof p);
-    memset(&io, 0, sizeof io);
     memcpy(p.dims, t->dims, sizeof p.dims);
     p.type = t->type;
     p.bits = t->bits;
@@ -169,19 +164,30 @@ int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, 
     p.scale = s;
     if (spacing)
         memcpy(p.spacing, spacing, sizeof p.spacing);
-    bound = dctvol_compress_bound(&p); /* 0 for bad parameters: encode says why */
+    return t_encode_slices(&p, tvol_slices, t, out, out_size, st);
+}
+
+int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, const void *ctx,
+                    uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
+{
+    dctvol_encoder_io io;
+    dctvol_mem_writer w;
+    uint64_t bound;
+    int r;
+    memset(&io, 0, sizeof io);
+    bound = dctvol_compress_bound(p); /* 0 for bad parameters: encode says why */
     if (!bound)
         bound = 1024;
     w.capacity = (size_t)(bound < (64u << 20) ? bound : (64u << 20));
     w.data = (uint8_t *)malloc(w.capacity);
     w.size = 0;
-    io.in_ctx = (void *)(uintptr_t)t;
-    io.read_slices = tvol_slices;
+    io.in_ctx = (void *)(uintptr_t)ctx; /* read only: the slice readers take it as const */
+    io.read_slices = read_slices;
     io.out_ctx = &w;
     io.write = dctvol_mem_write;
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
-    r = dctvol_encode(&p, &io, st);
+    r = dctvol_encode(p, &io, st);
     if (r) {
         free(w.data);
         return r;
