@@ -38,8 +38,13 @@ TOOL_SRC  := $(sort $(wildcard examples/dctvol-*.c))
 TOOL_BIN  := $(TOOL_SRC:examples/%.c=$(BUILD)/%)
 TOOL_UTIL := $(wildcard examples/tool_*.c)
 PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
+# The parallel module (lib/thread*.c, include/dctvol_thread.h) runs on POSIX
+# threads (-lpthread, not -pthread: that defines _REENTRANT, which changes
+# glibc's feature macros in files compiled and linked in one command);
+# -DDCTVOL_NO_THREADS in CFLAGS builds it serial (THREAD_LIBS= then).
+THREAD_LIBS ?= -lpthread
 
-.PHONY: all lib tools test bench eval bench-render eval-render demo clean help check-heap
+.PHONY: all lib tools test bench eval bench-render eval-render demo clean help check-heap check-threads
 
 all: lib tools ## library and tools
 
@@ -59,14 +64,14 @@ $(LIB_A): $(LIB_OBJ)
 $(BUILD)/tests/%: tests/%.c $(TEST_UTIL) $(LIB_A) $(wildcard tests/*.h)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALLCFLAGS) -Itests $< $(TEST_UTIL) $(LIB_A) $(LDFLAGS) -lcmocka -lz -lm -o $@
+	$(Q)$(CC) $(ALLCFLAGS) -Itests $< $(TEST_UTIL) $(LIB_A) $(LDFLAGS) -lcmocka -lz -lm $(THREAD_LIBS) -o $@
 
 $(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples/*.h)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm -o $@
+	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm $(THREAD_LIBS) -o $@
 
-test: $(TEST_BIN) tools $(LIB_A) check-heap ## build and run every unit test
+test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every unit test
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; $$t || fail=1; \
 	done; \
@@ -90,24 +95,34 @@ check-heap: $(LIB_OBJ) ## prove the decoder objects reference no malloc/free
 	if [ $$bad -ne 0 ]; then exit 1; fi; \
 	echo "check-heap: $(words $(HEAP_FREE)) decoder objects reference no malloc/calloc/realloc/free"
 
+# Only the parallel module may create threads or take locks: every other
+# object of lib/ is checked with nm for pthread references.
+THREAD_OBJ := $(filter $(BUILD)/obj/lib/thread%.o,$(LIB_OBJ))
+check-threads: $(LIB_OBJ) ## prove that only lib/thread*.c reference POSIX threads
+	@bad=0; for o in $(filter-out $(THREAD_OBJ),$(LIB_OBJ)); do \
+	  if nm -u $$o | grep -q 'pthread_'; then echo "thread reference in $$o:"; nm -u $$o | grep pthread_; bad=1; fi; \
+	done; \
+	if [ $$bad -ne 0 ]; then exit 1; fi; \
+	echo "check-threads: $(words $(filter-out $(THREAD_OBJ),$(LIB_OBJ))) objects of lib/ outside the parallel module reference no pthread_*"
+
 BENCH_HDRS := $(wildcard tests/bench*.h)
 
 $(BUILD)/bench: tests/bench.c $(BENCH_HDRS) $(LIB_A)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm $(THREAD_LIBS) -o $@
 
 $(BUILD)/eval: tests/eval.c $(BENCH_HDRS) $(LIB_A)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -o $@
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm $(THREAD_LIBS) -o $@
 
 # Render benchmarks use the tools' transfer-function presets (examples/tool_tf.c).
 $(BUILD)/bench-render: tests/bench_render.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm -o $@
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm $(THREAD_LIBS) -o $@
 
 $(BUILD)/eval-render: tests/eval_render.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm -o $@
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm $(THREAD_LIBS) -o $@
 
 bench-render: $(BUILD)/bench-render ## render benchmarks: Tables VIII and X, paths (../shared/data)
 	$(BUILD)/bench-render $(DATA)

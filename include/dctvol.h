@@ -83,10 +83,10 @@ extern "C" {
 
 /* ---- versions ---------------------------------------------------------- */
 
-#define DCTVOL_VERSION_MAJOR 0
-#define DCTVOL_VERSION_MINOR 1
+#define DCTVOL_VERSION_MAJOR 1
+#define DCTVOL_VERSION_MINOR 0
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "0.1.0"
+#define DCTVOL_VERSION_STRING "1.0.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 

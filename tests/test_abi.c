@@ -55,8 +55,8 @@
 #include "dctvol_render.h"
 
 /* The version this table describes. */
-#define ABI_VERSION_MAJOR 0
-#define ABI_VERSION_MINOR 1
+#define ABI_VERSION_MAJOR 1
+#define ABI_VERSION_MINOR 0
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -65,7 +65,8 @@
  * new version's line here (test_version prints the value to add).
  */
 #define ABI_HISTORY(X) \
-    X(0, 1, 0x6a5aaa6fe0cb9520)
+    X(0, 1, 0x6a5aaa6fe0cb9520) \
+    X(1, 0, 0x6a5aaa6fe0cb9520)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190032
