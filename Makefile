@@ -85,8 +85,9 @@ test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every
 	echo "make test: all test binaries passed"
 
 # The decoder's objects must not reference the heap (issue 2): they are
-# listed in HEAP_FREE and checked with nm.
-HEAP_FREE := $(filter-out $(BUILD)/obj/lib/encode.o $(BUILD)/obj/lib/stdio.o $(BUILD)/obj/lib/huffbuild.o,$(LIB_OBJ))
+# listed in HEAP_FREE and checked with nm. The encoder, the stdio adapters
+# and the optional parallel module (lib/thread*.c) may allocate.
+HEAP_FREE := $(filter-out $(BUILD)/obj/lib/encode.o $(BUILD)/obj/lib/stdio.o $(BUILD)/obj/lib/huffbuild.o $(BUILD)/obj/lib/thread%.o,$(LIB_OBJ))
 check-heap: $(LIB_OBJ) ## prove the decoder objects reference no malloc/free
 	@bad=0; for o in $(HEAP_FREE); do \
 	  if nm -u $$o | grep -Eq '\b(malloc|calloc|realloc|free|aligned_alloc|posix_memalign)\b'; then \
@@ -285,7 +286,7 @@ $(foreach h,$(FUZZ_HARNESSES),$(eval $(call FUZZ_HARNESS_RULES,$(h))))
 #   make gcc-analyzer   gcc -fanalyzer -Werror, a job per file
 #   make -j2 valgrind   every unit test (tests/test_*.c) and a chain of tool runs under
 #                       memcheck, built in $(VG_BUILD)/ with -O1 -g
-#   make tsan           tests/test_threads under ThreadSanitizer, built in $(TSAN_BUILD)/
+#   make tsan           tests/test_threads and tests/test_thread_* under ThreadSanitizer, in $(TSAN_BUILD)/
 #                       (TSAN_CC=clang TSAN_BUILD=build-tsan-clang for clang's)
 #   make coverage       gcov line and branch coverage of lib/ (tests/coverage.sh), in $(COV_BUILD)/
 # Debian 12 packages: cppcheck clang-tidy valgrind; gcc's TSan runtime (libtsan2) comes
@@ -386,11 +387,16 @@ valgrind-tools: valgrind-build
 	if [ $$rc -eq 0 ] || [ $$rc -eq 99 ]; then cat $$d/log; echo "valgrind: truncated file: exit $$rc"; exit 1; fi; \
 	echo "  ok      tools: 11 runs clean, the truncated file fails with exit $$rc"
 
-tsan: ## tests/test_threads under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
+# TSAN_TESTS: the unit tests that run threads (the parallel module's and
+# the thread-safety test of the cores).
+TSAN_TESTS ?= $(filter test_threads test_thread_%,$(TEST_SRC:tests/%.c=%))
+tsan: ## the threaded unit tests (TSAN_TESTS) under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
 	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(TSAN_BUILD) CC=$(TSAN_CC) OPT="-O1 -g" SAN=-fsanitize=thread \
-	  $(TSAN_BUILD)/tests/test_threads
-	@echo "  TSAN    $(TSAN_BUILD)/tests/test_threads ($(TSAN_CC))"
-	$(Q)TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 $(TSAN_OPTIONS)" $(TSAN_BUILD)/tests/test_threads
+	  $(TSAN_TESTS:%=$(TSAN_BUILD)/tests/%)
+	$(Q)for t in $(TSAN_TESTS); do \
+	  echo "  TSAN    $(TSAN_BUILD)/tests/$$t ($(TSAN_CC))"; \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 $(TSAN_OPTIONS)" $(TSAN_BUILD)/tests/$$t || exit 1; \
+	done
 
 coverage: ## gcov line and branch coverage of lib/ from all the tests (tests/coverage.sh)
 	+$(Q)MAKE="$(MAKE)" bash tests/coverage.sh $(COV_BUILD)

@@ -163,6 +163,8 @@ typedef struct dctvol_render_stats {
     uint64_t blocks_skipped;  /* 8^3 blocks not transformed: provably transparent */
     uint64_t samples;         /* ray samples composited */
     uint64_t bytes_read;      /* from the source */
+    uint32_t mb_cached;       /* of mb_rendered: taken from a dctvol_mb_cache, not decoded */
+    uint32_t reserved;
 } dctvol_render_stats;
 
 /*
@@ -349,6 +351,95 @@ DCTVOL_API int dctvol_render_finish(const dctvol_renderer *r, const dctvol_tile 
 
 /* Counters of the frame so far. */
 DCTVOL_API int dctvol_render_get_stats(const dctvol_renderer *r, dctvol_render_stats *out);
+
+/* ---- frame reuse: a cache of decoded macro-blocks (lib/cache.c) ------------------- */
+
+/*
+ * A cache of decoded macro-blocks in memory the caller gives, so that later
+ * frames of the same file (another camera, another transfer function) skip
+ * the entropy decoding and the inverse transforms of the macro-blocks it
+ * holds. It keeps, per macro-block, its index entry, the transform-domain
+ * statistics of its blocks and the voxels (value - vmin, 16 bits) of every
+ * block that was inverse transformed; blocks that a frame filled with their
+ * mean (provably transparent, or the DC approximation) are marked, so that
+ * a later frame that needs their voxels decodes the macro-block again. A
+ * rendering from the cache is the same picture, bit for bit, as without
+ * it; only the counters of work (mb_cached, blocks_*, bytes_read) differ.
+ *
+ * Memory: the caller's `bytes` hold everything (about 1,060 bytes per 8^3
+ * block of a macro-block, plus a small table per entry); nothing is
+ * allocated and nothing points outside it. dctvol_cache_bytes() says how
+ * much holds a whole file. When it is full, the least recently used entry
+ * that the current frame has not used is replaced; entries the current
+ * frame used are kept, so a turntable larger than the budget keeps a
+ * stable part of it instead of replacing everything every frame. Call
+ * dctvol_cache_frame() at the start of each frame.
+ *
+ * A cache serves one file at a time: the first render with it binds it to
+ * the decoder's file (dimensions, type, bits, size, index offset, IDCT);
+ * a render with another file empties it first. It is used by one thread
+ * at a time, unless lock callbacks are set (dctvol_cache_set_lock; the
+ * parallel module does this for its workers).
+ */
+typedef struct dctvol_cache_stats {
+    uint64_t hits, misses;    /* look-ups that found / did not find a usable entry */
+    uint64_t inserts, evictions;
+    uint64_t bytes_total;     /* the caller's buffer, as given */
+    uint64_t bytes_used;      /* of the block storage, in use now */
+    uint32_t entries;         /* macro-blocks held */
+    uint32_t capacity_blocks; /* 8^3 blocks it can hold */
+} dctvol_cache_stats;
+
+typedef struct dctvol_mb_cache {
+    /* private: */
+    uint32_t magic;
+    uint32_t nchunks, nentries, hash_mask;
+    uint8_t *chunks;          /* nchunks x DCTVOL__CACHE_CHUNK bytes */
+    uint32_t *chunk_next;
+    uint32_t *hash;           /* entry + 1 or 0, open addressing */
+    void *entries;
+    uint32_t free_chunk, nfree, free_entry;
+    uint32_t lru_head, lru_tail;
+    uint32_t epoch;
+    int bound;
+    uint32_t id_dims[3];
+    uint32_t id_type, id_bits, id_idct, id_mbs;
+    uint64_t id_size, id_index;
+    dctvol_cache_stats st;
+    void (*lock)(void *ctx);
+    void (*unlock)(void *ctx);
+    void *lock_ctx;
+} dctvol_mb_cache;
+
+/* Bytes of cache memory that hold every macro-block of the file described
+ * by info (0 if info is not valid); a budget above it is not used. */
+DCTVOL_API uint64_t dctvol_cache_bytes(const dctvol_info *info);
+
+/* Lay the cache out in mem[0..bytes) (any alignment; at least one macro-
+ * block's worth is useful, less is accepted and caches nothing). The
+ * memory must outlive the cache; it is not freed. DCTVOL_E_ARG for NULL
+ * c, or NULL mem with bytes > 0. */
+DCTVOL_API int dctvol_cache_init(dctvol_mb_cache *c, void *mem, size_t bytes);
+
+/* Start a frame: the entries it uses are kept when the cache is full. */
+DCTVOL_API int dctvol_cache_frame(dctvol_mb_cache *c);
+
+/* Drop every entry (the memory stays the cache's). */
+DCTVOL_API int dctvol_cache_clear(dctvol_mb_cache *c);
+
+DCTVOL_API int dctvol_cache_get_stats(const dctvol_mb_cache *c, dctvol_cache_stats *out);
+
+/* Lock callbacks around every change of the cache's tables, for a cache
+ * shared by threads (lock NULL: none, one thread at a time). Copies into
+ * and out of an entry happen outside the lock; the entry is pinned. */
+DCTVOL_API int dctvol_cache_set_lock(dctvol_mb_cache *c, void (*lock)(void *ctx), void (*unlock)(void *ctx),
+                                     void *ctx);
+
+/* dctvol_render_mb / dctvol_render through a cache (c may be NULL: the
+ * same as without). */
+DCTVOL_API int dctvol_render_mb_cached(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
+                                       dctvol_tile *tile);
+DCTVOL_API int dctvol_render_cached(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, dctvol_tile *tile);
 
 #ifdef __cplusplus
 }

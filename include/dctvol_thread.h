@@ -17,6 +17,7 @@
 #include <stdint.h>
 
 #include "dctvol.h"
+#include "dctvol_render.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -32,6 +33,58 @@ DCTVOL_API int dctvol_threads_available(void);
 /* ---- encoder (lib/thread_encode.c) ---------------------------------------- */
 
 /* ---- decoder and renderer (lib/thread_render.c) --------------------------- */
+
+/*
+ * A pool: one decoder and one renderer state per worker over ONE source
+ * whose read callback is thread-safe (dctvol_fd_read on one descriptor,
+ * dctvol_mem_read on one dctvol_mem_reader; not dctvol_file_read), or over
+ * one raw volume (the same rule for its source). Made once, used for any
+ * number of frames and decodes; a call uses the pool's workers and returns
+ * when all are done (threads are started per call, at most `threads`).
+ * About 220 KiB a worker, from alloc (NULL: malloc and free).
+ */
+typedef struct dctvol_pool dctvol_pool;
+
+/* src or raw (exactly one of them). threads 0 = dctvol_cpu_count(). The
+ * decoders are opened here (the header and tables are read once per
+ * worker): the errors of dctvol_decoder_open. */
+DCTVOL_API int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_raw_volume *raw,
+                               unsigned threads, const dctvol_allocator *alloc);
+DCTVOL_API void dctvol_pool_free(dctvol_pool *p);
+DCTVOL_API unsigned dctvol_pool_threads(const dctvol_pool *p);
+/* The IDCT of every worker's decoder (dctvol_decoder_set_idct). */
+DCTVOL_API int dctvol_pool_set_idct(dctvol_pool *p, unsigned kind);
+/* The macro-block of the last error of a decode or a frame (UINT32_MAX if
+ * none, or if the error was not about one). */
+DCTVOL_API uint32_t dctvol_pool_error_mb(const dctvol_pool *p);
+
+/*
+ * Decode macro-blocks first .. first + count - 1 and give each to put, from
+ * the worker that decoded it: calls run at the same time on different
+ * workers, in no set order, each with its own voxels (storage type, the
+ * layout of dctvol_decode_mb) valid during the call. A non-zero return of
+ * put stops the job and is returned; a decoder error is returned as it is
+ * (dctvol_pool_error_mb tells which macro-block). Not for raw pools.
+ */
+typedef int (*dctvol_mb_put_fn)(void *ctx, uint32_t mb, const dctvol_mb_info *mi, const void *voxels);
+DCTVOL_API int dctvol_pool_decode(dctvol_pool *p, uint32_t first, uint32_t count, dctvol_mb_put_fn put, void *ctx);
+
+/*
+ * One frame into tile, as dctvol_render_init + dctvol_render_cached (or
+ * dctvol_render_raw) on one thread would make it: the same accumulation
+ * buffer, bit for bit, on both paths, for any number of threads. The
+ * workers take macro-blocks in front-to-back order and decode and classify
+ * them at the same time; a worker traces its macro-block one screen tile at
+ * a time, each tile only when no macro-block before it in the order still
+ * has to trace that tile, so every pixel sees its macro-blocks in the
+ * single-thread order. cache may be NULL; the workers share it (its lock
+ * callbacks are set for the call and put back after). stats (may be NULL):
+ * the sum over the workers; samples are the single-thread figure, the
+ * other counters may differ (culling sees pixels at other times).
+ */
+DCTVOL_API int dctvol_pool_render(dctvol_pool *p, const dctvol_camera *cam, const dctvol_transfer *tf,
+                                  const dctvol_render_opts *opts, dctvol_mb_cache *cache, dctvol_tile *tile,
+                                  dctvol_render_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -244,19 +244,21 @@ static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect 
     return rc->x0 <= rc->x1 && rc->y0 <= rc->y1;
 }
 
-void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc0)
+int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc)
 {
-    dctvol__rect rc = *rc0;
     if (r->mode == DCTVOL_MODE_MIP) {
+        unsigned b;
         dctvol__brick_max(r);
+        /* the bricks' largest voxels as the values they show, for the tests
+         * of the MIP loops (monotone maps: the largest stays the largest) */
+        for (b = 0; b < 512; b++)
 #if !DCTVOL_NO_FLOAT
-        if (r->path != DCTVOL_PATH_FIXED) {
-            dctvol__mip_float(r, t, &rc);
-            return;
-        }
+            r->bmax[b] = (uint16_t)(r->path != DCTVOL_PATH_FIXED ? dctvol__mip_map_float(r, r->bmax[b])
+                                                                 : dctvol__mip_map_fixed(r, r->bmax[b]));
+#else
+            r->bmax[b] = (uint16_t)dctvol__mip_map_fixed(r, r->bmax[b]);
 #endif
-        dctvol__mip_fixed(r, t, &rc);
-        return;
+        return 1;
     }
 #if !DCTVOL_NO_FLOAT
     if (r->path != DCTVOL_PATH_FIXED)
@@ -265,14 +267,27 @@ void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc
 #endif
         dctvol__classify_fixed(r);
     dctvol__build_masks(r);
-    if (!shrink_region(r, t, &rc))
+    return shrink_region(r, t, rc);
+}
+
+void dctvol__mb_segments(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+{
+    if (r->mode == DCTVOL_MODE_MIP) {
+#if !DCTVOL_NO_FLOAT
+        if (r->path != DCTVOL_PATH_FIXED) {
+            dctvol__mip_float(r, t, rc);
+            return;
+        }
+#endif
+        dctvol__mip_fixed(r, t, rc);
         return;
+    }
 #if !DCTVOL_NO_FLOAT
     if (r->path != DCTVOL_PATH_FIXED)
-        dctvol__segments_float(r, t, &rc);
+        dctvol__segments_float(r, t, rc);
     else
 #endif
-        dctvol__segments_fixed(r, t, &rc);
+        dctvol__segments_fixed(r, t, rc);
 }
 
 /* The value the decoder fills a block with (its rounded, clamped mean). */
@@ -309,19 +324,23 @@ static int skip_single(const dctvol_renderer *r)
     return r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && !r->gw && !r->shade;
 }
 
+/* The decision for block b from its statistics, without the two-pass
+ * plan: exact skipping that needs no neighbours, else the DC approximation. */
+static unsigned single_action(const dctvol_renderer *r, const dctvol_block_stats *st)
+{
+    if (skip_single(r) && block_transparent(r, st))
+        return DCTVOL__ACT_SKIP;
+    return dc_ok(r, st) ? DCTVOL__ACT_DC : DCTVOL__ACT_IDCT;
+}
+
+/* dctvol_block_fn of the decoder: the statistics and the decision of each
+ * block are kept (bstats, bact) for the cache. */
 static unsigned decide(void *ctx, unsigned b, const dctvol_block_stats *st)
 {
     dctvol_renderer *r = (dctvol_renderer *)ctx;
-    unsigned act;
-    if (r->two_pass) {
-        act = r->bact[b];
-    } else {
-        act = DCTVOL__ACT_IDCT;
-        if (skip_single(r) && block_transparent(r, st))
-            act = DCTVOL__ACT_SKIP;
-        else if (dc_ok(r, st))
-            act = DCTVOL__ACT_DC;
-    }
+    unsigned act = r->two_pass ? r->bact[b] : single_action(r, st);
+    r->bstats[b] = *st;
+    r->bact[b] = (uint8_t)act;
     if (act == DCTVOL__ACT_IDCT) {
         r->stats.blocks_idct++;
         return DCTVOL_BLOCK_IDCT;
@@ -386,19 +405,19 @@ static int check_ready(const dctvol_renderer *r, uint32_t mb, const dctvol_tile 
     return check_tile(r, t);
 }
 
-/* Steps 1 (geometry, culling) of a macro-block; 1 when it must be read. */
-static int mb_begin(dctvol_renderer *r, uint32_t mb, const dctvol_tile *t, dctvol__rect *rc)
+/* Step 1 (geometry, culling) of a macro-block; 1 when it must be read. */
+static int mb_begin(dctvol_renderer *r, uint32_t mb, const dctvol_tile *t, int cull_done, dctvol__rect *rc)
 {
     dctvol__mb_setup(r, mb);
     if (!dctvol__footprint(r, t, rc) ||
-        (r->mode == DCTVOL_MODE_COMPOSITE && dctvol__all_terminated(r, t, rc))) {
+        (cull_done && r->mode == DCTVOL_MODE_COMPOSITE && dctvol__all_terminated(r, t, rc))) {
         r->stats.mb_culled++;
         return 0;
     }
     return 1;
 }
 
-static int match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec)
+int dctvol__match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec)
 {
     dctvol_info in;
     if (dctvol_decoder_info(dec, &in) != 0)
@@ -409,14 +428,134 @@ static int match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec)
     return 0;
 }
 
-static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *t)
+/* Step 2 on the index entry in r->mb: 1 when the macro-block is skipped
+ * (fully transparent) or cannot change any pixel (MIP). */
+static int mb_skipped(dctvol_renderer *r, const dctvol_tile *t, int cull_done, const dctvol__rect *rc)
 {
-    dctvol__rect rc;
-    uint64_t b0 = dctvol_decoder_bytes_read(dec);
-    int err;
-    if (!mb_begin(r, mb, t, &rc))
+    if (r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && r->mb_exact &&
+        dctvol__zero_range(r, r->mb.vmin, r->mb.vmax)) {
+        r->stats.mb_skipped++;
+        return 1;
+    }
+    if (r->mode == DCTVOL_MODE_MIP && r->mb_exact && cull_done) {
+        int32_t u = r->mb.vmax - r->vmin;
+#if DCTVOL_NO_FLOAT
+        uint32_t m16 = dctvol__mip_map_fixed(r, u);
+#else
+        uint32_t m16 = r->path == DCTVOL_PATH_FIXED ? dctvol__mip_map_fixed(r, u) : dctvol__mip_map_float(r, u);
+#endif
+        if (dctvol__mip_covered(r, t, rc, m16)) {
+            r->stats.mb_culled++;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Whether the exact skipping of the blocks needs the two-pass plan (the
+ * face neighbours' ranges) and it can pay. */
+static int want_two_pass(const dctvol_renderer *r)
+{
+    int32_t ulo = r->mb.vmin - r->vmin, uhi = r->mb.vmax - r->vmin;
+    unsigned k;
+    int any = 0;
+    if (r->mode != DCTVOL_MODE_COMPOSITE || r->opts.no_skip || skip_single(r) || !r->mb_exact)
         return 0;
-    {
+    /* can any block be transparent? only if a zero interval meets [vmin, vmax] */
+    for (k = 0; k < r->nzero; k++)
+        if (r->zlo[k] <= uhi && r->zhi[k] >= ulo)
+            any = 1;
+    /* ... and only if the pass costs less than the inverse transforms it
+     * could save at best */
+    return any && (uint64_t)r->mb.ac_size + r->mb.dc_size < (uint64_t)r->mb.blocks * DCTVOL_RENDER_IDCT_BYTES;
+}
+
+/* Origin of block b (raster order, x fastest) in vox. */
+static size_t block_at(const dctvol_renderer *r, unsigned b)
+{
+    const unsigned nx = r->mb.size[0] / 8, ny = r->mb.size[1] / 8;
+    const unsigned bx = b % nx, by = b / nx % ny, bz = b / (nx * ny);
+    return ((size_t)(8 * bz) * DCTVOL_MB + 8 * by) * DCTVOL_MB + 8 * bx;
+}
+
+/*
+ * The macro-block from a cache entry h (pinned), if it serves this frame:
+ * the decisions are made from its statistics exactly as from the decoder's,
+ * and every block to be inverse transformed must hold decoded voxels; the
+ * others get the mean the decoder would fill them with. 1 if served.
+ */
+static int from_cache(dctvol_renderer *r, dctvol_mb_cache *c, uint32_t h, uint64_t exact)
+{
+    uint8_t *chunk[DCTVOL_MB_BLOCKS];
+    unsigned b;
+    int decisions = r->two_pass || r->opts.dc_approx || skip_single(r);
+    dctvol__cache_chunks(c, h, chunk);
+    for (b = 0; b < r->mb.blocks; b++)
+        memcpy(&r->bstats[b], chunk[b] + DCTVOL_BLOCK_VOXELS * 2, sizeof r->bstats[b]);
+    if (r->two_pass)
+        plan_blocks(r);
+    for (b = 0; b < r->mb.blocks; b++) {
+        if (!r->two_pass)
+            r->bact[b] = (uint8_t)(decisions ? single_action(r, &r->bstats[b]) : DCTVOL__ACT_IDCT);
+        if (r->bact[b] == DCTVOL__ACT_IDCT && !((exact >> b) & 1u))
+            return 0;
+    }
+    for (b = 0; b < r->mb.blocks; b++) {
+        uint16_t *d = r->w.v.vox + block_at(r, b);
+        unsigned y, z, x;
+        if (r->bact[b] == DCTVOL__ACT_IDCT) {
+            const uint16_t *s = (const uint16_t *)(const void *)chunk[b];
+            for (z = 0; z < 8; z++)
+                for (y = 0; y < 8; y++)
+                    memcpy(d + (z * DCTVOL_MB + y) * DCTVOL_MB, s + (z * 8 + y) * 8, 8 * sizeof *s);
+        } else {
+            const uint16_t m = (uint16_t)(block_mean(r, &r->bstats[b]) - r->vmin);
+            for (z = 0; z < 8; z++)
+                for (y = 0; y < 8; y++)
+                    for (x = 0; x < 8; x++)
+                        d[(z * DCTVOL_MB + y) * DCTVOL_MB + x] = m;
+        }
+    }
+    return 1;
+}
+
+/* Keep the decoded macro-block (vox, bstats, bact) in the cache. */
+static void to_cache(const dctvol_renderer *r, dctvol_mb_cache *c, uint32_t mb)
+{
+    uint8_t *chunk[DCTVOL_MB_BLOCKS];
+    uint64_t exact = 0;
+    uint32_t h = dctvol__cache_reserve(c, mb, r->mb.blocks);
+    unsigned b, y, z;
+    if (h == DCTVOL__CACHE_NONE)
+        return;
+    dctvol__cache_chunks(c, h, chunk);
+    for (b = 0; b < r->mb.blocks; b++) {
+        const uint16_t *s = r->w.v.vox + block_at(r, b);
+        uint16_t *d = (uint16_t *)(void *)chunk[b];
+        for (z = 0; z < 8; z++)
+            for (y = 0; y < 8; y++)
+                memcpy(d + (z * 8 + y) * 8, s + (z * DCTVOL_MB + y) * DCTVOL_MB, 8 * sizeof *s);
+        memcpy(chunk[b] + DCTVOL_BLOCK_VOXELS * 2, &r->bstats[b], sizeof r->bstats[b]);
+        if (r->bact[b] == DCTVOL__ACT_IDCT)
+            exact |= (uint64_t)1 << b;
+    }
+    dctvol__cache_publish(c, h, &r->mb, exact);
+}
+
+int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
+                       const dctvol_tile *t, int cull_done, dctvol__rect *rc)
+{
+    uint64_t b0 = dctvol_decoder_bytes_read(dec), exact = 0;
+    uint32_t h = DCTVOL__CACHE_NONE;
+    int err, decisions;
+    if (!mb_begin(r, mb, t, cull_done, rc))
+        return 0;
+    if (c) {
+        if ((err = dctvol__cache_bind(c, &dec->info, dec->idct)) != 0)
+            return err;
+        h = dctvol__cache_find(c, mb, &r->mb, &exact);
+    }
+    if (h == DCTVOL__CACHE_NONE) {
         /* keep the geometry of mb_setup; take the entry's ranges and offsets */
         dctvol_mb_info mi;
         err = dctvol_mb_info_get(dec, mb, &mi);
@@ -428,47 +567,37 @@ static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvo
     /* ranges of the index and of the block statistics bound the decoded
      * values only with the accurate IDCT */
     r->mb_exact = dec->idct == DCTVOL_IDCT_ACCURATE;
-    if (r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && r->mb_exact &&
-        dctvol__zero_range(r, r->mb.vmin, r->mb.vmax)) {
-        r->stats.mb_skipped++;
+    if (mb_skipped(r, t, cull_done, rc)) {
+        if (h != DCTVOL__CACHE_NONE) {
+            dctvol__cache_release(c, h, 1);
+        } else if (c) {
+            /* keep its index entry: the next frame need not read it */
+            uint32_t e = dctvol__cache_reserve(c, mb, 0);
+            if (e != DCTVOL__CACHE_NONE)
+                dctvol__cache_publish(c, e, &r->mb, 0);
+        }
         return 0;
     }
-    if (r->mode == DCTVOL_MODE_MIP && r->mb_exact) {
-        int32_t u = r->mb.vmax - r->vmin;
-#if DCTVOL_NO_FLOAT
-        uint32_t m16 = dctvol__mip_map_fixed(r, u);
-#else
-        uint32_t m16 = r->path == DCTVOL_PATH_FIXED ? dctvol__mip_map_fixed(r, u) : dctvol__mip_map_float(r, u);
-#endif
-        if (dctvol__mip_covered(r, t, &rc, m16)) {
-            r->stats.mb_culled++;
-            return 0;
+    r->two_pass = want_two_pass(r);
+    if (h != DCTVOL__CACHE_NONE) {
+        int served = from_cache(r, c, h, exact);
+        dctvol__cache_release(c, h, served);
+        if (served) {
+            r->stats.mb_cached++;
+            r->stats.mb_rendered++;
+            return dctvol__mb_classify(r, t, rc);
         }
-    }
-    r->two_pass = 0;
-    if (r->mode == DCTVOL_MODE_COMPOSITE && !r->opts.no_skip && !skip_single(r) && r->mb_exact) {
-        /* can any block be transparent? only if a zero interval meets [vmin, vmax] */
-        int32_t ulo = r->mb.vmin - r->vmin, uhi = r->mb.vmax - r->vmin;
-        unsigned k;
-        for (k = 0; k < r->nzero; k++)
-            if (r->zlo[k] <= uhi && r->zhi[k] >= ulo)
-                r->two_pass = 1;
-        /* ... and only if the pass costs less than the inverse transforms it
-         * could save at best */
-        if ((uint64_t)r->mb.ac_size + r->mb.dc_size >= (uint64_t)r->mb.blocks * DCTVOL_RENDER_IDCT_BYTES)
-            r->two_pass = 0;
+    } else if (c) {
+        dctvol__cache_release(c, DCTVOL__CACHE_NONE, 0);
     }
     b0 = dctvol_decoder_bytes_read(dec);
-    if (r->two_pass) {
-        err = dctvol_mb_block_stats(dec, mb, r->bstats, DCTVOL_MB_BLOCKS);
-        if (!err)
-            plan_blocks(r);
-    } else {
-        err = 0;
-    }
+    err = 0;
+    if (r->two_pass && (err = dctvol_mb_block_stats(dec, mb, r->bstats, DCTVOL_MB_BLOCKS)) == 0)
+        plan_blocks(r);
     if (!err) {
-        /* without decisions to make, the decoder need not compute statistics */
-        int decisions = r->two_pass || r->opts.dc_approx || skip_single(r);
+        /* without decisions to make (and nothing to keep), the decoder need
+         * not compute statistics */
+        decisions = r->two_pass || r->opts.dc_approx || skip_single(r) || c != NULL;
         err = dctvol_decode_mb_ex(dec, mb, r->w.v.vox, sizeof r->w.v.vox, decisions ? decide : NULL, r);
         if (!err && !decisions)
             r->stats.blocks_idct += r->mb.blocks;
@@ -477,24 +606,35 @@ static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvo
     if (err)
         return err;
     to_u16(r);
-    dctvol__trace_mb(r, t, &rc);
+    if (c)
+        to_cache(r, c, mb);
     r->stats.mb_rendered++;
-    return 0;
+    return dctvol__mb_classify(r, t, rc);
 }
 
-int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile)
+static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb, dctvol_tile *t)
+{
+    dctvol__rect rc;
+    int n = dctvol__mb_prepare(r, dec, c, mb, t, 1, &rc);
+    if (n > 0)
+        dctvol__mb_segments(r, t, &rc);
+    return n < 0 ? n : 0;
+}
+
+int dctvol_render_mb_cached(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
+                            dctvol_tile *tile)
 {
     int err = check_ready(r, mb, tile);
     if (err)
         return err;
     if (!dec)
         return DCTVOL_E_ARG;
-    if ((err = match_decoder(r, dec)) != 0)
+    if ((err = dctvol__match_decoder(r, dec)) != 0)
         return err;
-    return render_mb(r, dec, mb, tile);
+    return render_mb(r, dec, c, mb, tile);
 }
 
-int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
+int dctvol_render_cached(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, dctvol_tile *tile)
 {
     uint32_t k;
     int err = check_ready(r, 0, tile);
@@ -502,17 +642,39 @@ int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
         return err;
     if (!dec)
         return DCTVOL_E_ARG;
-    if ((err = match_decoder(r, dec)) != 0)
+    if ((err = dctvol__match_decoder(r, dec)) != 0)
         return err;
     for (k = 0; k < r->mb_total; k++)
-        if ((err = render_mb(r, dec, dctvol_render_order_at(r, k), tile)) != 0)
+        if ((err = render_mb(r, dec, c, dctvol_render_order_at(r, k), tile)) != 0)
             return err;
     return 0;
 }
 
+int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile)
+{
+    return dctvol_render_mb_cached(r, dec, NULL, mb, tile);
+}
+
+int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
+{
+    return dctvol_render_cached(r, dec, NULL, tile);
+}
+
 /* ---- raw volumes (render_raw.c fills vox) ---------------------------------------- */
 
-static int match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
+int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
+                           int cull_done, dctvol__rect *rc)
+{
+    int err;
+    if (!mb_begin(r, mb, t, cull_done, rc))
+        return 0;
+    if ((err = dctvol__raw_fill(r, v)) != 0)
+        return err;
+    r->stats.mb_rendered++;
+    return dctvol__mb_classify(r, t, rc);
+}
+
+int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
 {
     unsigned bits;
     if (!v || !v->src.read)
@@ -527,14 +689,10 @@ static int match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
 static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *t)
 {
     dctvol__rect rc;
-    int err;
-    if (!mb_begin(r, mb, t, &rc))
-        return 0;
-    if ((err = dctvol__raw_fill(r, v)) != 0)
-        return err;
-    dctvol__trace_mb(r, t, &rc);
-    r->stats.mb_rendered++;
-    return 0;
+    int n = dctvol__mb_prepare_raw(r, v, mb, t, 1, &rc);
+    if (n > 0)
+        dctvol__mb_segments(r, t, &rc);
+    return n < 0 ? n : 0;
 }
 
 int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile)
@@ -542,7 +700,7 @@ int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_
     int err = check_ready(r, mb, tile);
     if (err)
         return err;
-    if ((err = match_raw(r, v)) != 0)
+    if ((err = dctvol__match_raw(r, v)) != 0)
         return err;
     return render_mb_raw(r, v, mb, tile);
 }
@@ -553,7 +711,7 @@ int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_til
     int err = check_ready(r, 0, tile);
     if (err)
         return err;
-    if ((err = match_raw(r, v)) != 0)
+    if ((err = dctvol__match_raw(r, v)) != 0)
         return err;
     for (k = 0; k < r->mb_total; k++)
         if ((err = render_mb_raw(r, v, dctvol_render_order_at(r, k), tile)) != 0)

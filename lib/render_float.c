@@ -418,7 +418,8 @@ uint32_t dctvol__mip_map_float(const dctvol_renderer *r, int32_t u)
     return mip16(r, (float)u);
 }
 
-/* Maximum intensity projection of the segments of rc. Samples in a 4^3
+/* Maximum intensity projection of the segments of rc (r->bmax holds the
+ * bricks' shown values, dctvol__mb_classify). Samples in a 4^3
  * brick whose largest voxel cannot raise the pixel are skipped. */
 void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
 {
@@ -432,10 +433,7 @@ void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
     uint64_t ns = 0;
     int32_t px, py;
-    unsigned b;
 
-    for (b = 0; b < 512; b++)
-        r->bmax[b] = mip16(r, (float)r->bmax[b]);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
         uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;

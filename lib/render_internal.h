@@ -324,7 +324,50 @@ int dctvol__raw_fill(dctvol_renderer *r, const dctvol_raw_volume *v);
 
 /* ---- render.c ---- */
 
-/* Classify and ray-trace the macro-block in r->w.v.vox into the tile. */
-void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+/* Classification of the macro-block in r->w.v.vox and everything a ray
+ * segment needs (cell masks and the sample region shrunk to them; MIP: the
+ * brick maxima as shown values); rc, the pixels its region may cover, is
+ * narrowed. 0 when no pixel can change. */
+int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc);
+/* The ray segments of the classified macro-block for the pixels of rc (any
+ * sub-rectangle of the classified rc: each pixel's segment depends on the
+ * pixel alone, so a macro-block may be traced a piece at a time). */
+void dctvol__mb_segments(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
+/* A macro-block up to classification: geometry and culling (cull_done: skip
+ * it when every pixel of its footprint has terminated, or for MIP already
+ * shows more than it can, reading the tile; 0: never read the tile),
+ * index entry or cache entry, skipping, decoding or the cache's voxels,
+ * classification. 1 with rc set when it has segments to trace, 0 when not,
+ * < 0 for an error of the decoder. */
+int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
+                       const dctvol_tile *t, int cull_done, dctvol__rect *rc);
+/* The same for a macro-block of a raw volume. */
+int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
+                           int cull_done, dctvol__rect *rc);
+/* 0 if dec / v holds the volume r was set up for. */
+int dctvol__match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec);
+int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v);
+
+/* ---- cache.c ---- */
+
+#define DCTVOL__CACHE_CHUNK (DCTVOL_BLOCK_VOXELS * 2 + 24) /* one block's voxels, then its dctvol_block_stats */
+#define DCTVOL__CACHE_NONE UINT32_MAX
+typedef char dctvol__cache_chunk_check[sizeof(dctvol_block_stats) <= 24 ? 1 : -1];
+
+/* Bind c to the file of in (and IDCT kind), emptying it if it held another. */
+int dctvol__cache_bind(dctvol_mb_cache *c, const dctvol_info *in, unsigned idct);
+/* The ready entry of mb, pinned (its index entry and exact-block mask
+ * copied out), or DCTVOL__CACHE_NONE. */
+uint32_t dctvol__cache_find(dctvol_mb_cache *c, uint32_t mb, dctvol_mb_info *mi, uint64_t *exact);
+/* The chunks of a pinned entry, in block order. */
+void dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[DCTVOL_MB_BLOCKS]);
+/* Unpin h (if not NONE) and count a hit or a miss. */
+void dctvol__cache_release(dctvol_mb_cache *c, uint32_t h, int hit);
+/* A new entry of nblocks chunks (0: the index entry only) for mb, pinned
+ * and not yet visible (it replaces mb's old entry, which is dropped even if
+ * the new one finds no room), or DCTVOL__CACHE_NONE when there is none. */
+uint32_t dctvol__cache_reserve(dctvol_mb_cache *c, uint32_t mb, uint32_t nblocks);
+/* Make a reserved entry visible and unpin it. */
+void dctvol__cache_publish(dctvol_mb_cache *c, uint32_t h, const dctvol_mb_info *mi, uint64_t exact);
 
 #endif /* DCTVOL_RENDER_INTERNAL_H */

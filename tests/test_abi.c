@@ -66,13 +66,13 @@
  */
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
-    X(1, 0, 0x6a5aaa6fe0cb9520)
+    X(1, 0, 0x10d14af4697af486)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
-#define ABI_RENDERER_FLOAT_LP64 190032
-#define ABI_RENDERER_FLOAT_ILP32 190032
-#define ABI_RENDERER_NOFLOAT_LP64 187544
-#define ABI_RENDERER_NOFLOAT_ILP32 187544
+#define ABI_RENDERER_FLOAT_LP64 190040
+#define ABI_RENDERER_FLOAT_ILP32 190040
+#define ABI_RENDERER_NOFLOAT_LP64 187552
+#define ABI_RENDERER_NOFLOAT_ILP32 187552
 #if DCTVOL_NO_FLOAT
 #define ABI_RENDERER_LP64 ABI_RENDERER_NOFLOAT_LP64
 #define ABI_RENDERER_ILP32 ABI_RENDERER_NOFLOAT_ILP32
@@ -108,8 +108,10 @@
     X(dctvol_transfer, 868, 868) \
     X(dctvol_render_opts, 24, 24) \
     X(dctvol_tile, 32, 24) \
-    X(dctvol_render_stats, 56, 56) \
-    X(dctvol_raw_volume, 64, 56)
+    X(dctvol_render_stats, 64, 64) \
+    X(dctvol_raw_volume, 64, 56) \
+    X(dctvol_cache_stats, 56, 56) \
+    X(dctvol_mb_cache, 200, 176)
 
 #define ABI_OFFSETS(X) \
     X(dctvol_info, dims, 0, 0) \
@@ -257,6 +259,15 @@
     X(dctvol_render_stats, blocks_skipped, 32, 32) \
     X(dctvol_render_stats, samples, 40, 40) \
     X(dctvol_render_stats, bytes_read, 48, 48) \
+    X(dctvol_render_stats, mb_cached, 56, 56) \
+    X(dctvol_cache_stats, hits, 0, 0) \
+    X(dctvol_cache_stats, misses, 8, 8) \
+    X(dctvol_cache_stats, inserts, 16, 16) \
+    X(dctvol_cache_stats, evictions, 24, 24) \
+    X(dctvol_cache_stats, bytes_total, 32, 32) \
+    X(dctvol_cache_stats, bytes_used, 40, 40) \
+    X(dctvol_cache_stats, entries, 48, 48) \
+    X(dctvol_cache_stats, capacity_blocks, 52, 52) \
     X(dctvol_raw_volume, src, 0, 0) \
     X(dctvol_raw_volume, offset, 24, 16) \
     X(dctvol_raw_volume, dims, 32, 24) \
@@ -598,15 +609,15 @@ static void test_sizes_documented(void **state)
         if (strcmp(size_rows[i].name, "dctvol_decoder") == 0)
             dec_ilp32 = size_rows[i].ilp32;
     assert_int_equal(doc_number(doc, "`sizeof(dctvol_decoder)` |"), (long)dec_ilp32);
-    assert_int_equal(doc_number(doc, "`sizeof(dctvol_renderer)` |"), 187544L);
+    assert_int_equal(doc_number(doc, "`sizeof(dctvol_renderer)` |"), (long)ABI_RENDERER_NOFLOAT_ILP32);
     p = strstr(doc, "`sizeof(dctvol_renderer)` |");
     assert_non_null(p);
-    assert_int_equal(doc_number(p, "` | 187 544 ("), 190032L);
-#if DCTVOL_NO_FLOAT
-    assert_int_equal(ABI_RENDERER_ILP32, 187544);
-#else
-    assert_int_equal(ABI_RENDERER_LP64, 190032);
-#endif
+    /* "... | 187 544 (190 032 on x86-64 with the float path)" */
+    p = strstr(p + 1, " (");
+    assert_non_null(p);
+    assert_int_equal(doc_number(p, " ("), (long)ABI_RENDERER_FLOAT_LP64);
+    /* the decoder + renderer line */
+    assert_int_equal(doc_number(doc, "| decoder + renderer |"), (long)(dec_ilp32 + ABI_RENDERER_NOFLOAT_ILP32));
     free(doc);
 }
 

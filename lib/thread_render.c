@@ -1,0 +1,555 @@
+/*
+ * thread_render.c - the decoder and the renderer on several threads
+ * (dctvol_thread.h: dctvol_pool_*), with the pictures of one thread.
+ *
+ * Decoding (dctvol_pool_decode): macro-blocks are handed out one at a time
+ * from a counter; each worker decodes into its own buffer and calls the
+ * caller's put. Nothing is ordered, nothing is shared but the counter.
+ *
+ * Rendering (dctvol_pool_render). A pixel's colour is the front-to-back
+ * composite of the segments of its ray in the macro-blocks it crosses, in
+ * the order dctvol_render_order_at gives; the composite of one segment
+ * reads and writes the pixel (rounding to the 16-bit accumulation buffer
+ * between macro-blocks), so the order must be kept per pixel to keep the
+ * bits. The workers take macro-blocks in that order from a counter. A
+ * worker first computes its macro-block's footprint (geometry only) and
+ * publishes it in screen tiles (TILE x TILE pixels of the caller's tile);
+ * then it reads, decodes and classifies the macro-block, which depends on
+ * no other; then it traces the segments one screen tile at a time, a tile
+ * only when no macro-block earlier in the order that is still in flight
+ * covers it and has not traced it yet ("blocked"). Macro-blocks not in
+ * flight are either done or later, and later ones wait for this one, so
+ * every pixel sees its segments in the single-thread order, and the
+ * accumulation buffer ends bit-identical. The earliest macro-block in
+ * flight is never blocked, so the job cannot deadlock; with one worker it
+ * is the single-thread loop.
+ *
+ * Early termination: before decoding, a worker skips its macro-block when
+ * every pixel of the footprint whose ray meets it has terminated, as the
+ * one-thread renderer does, but it looks only at screen tiles no earlier
+ * macro-block is still busy with (their pixels are final for it); a tile
+ * that is still busy counts as not terminated. The picture is unchanged;
+ * only the work counters can differ from one thread's (and the MIP
+ * "already covered" skipping is left out: it would read busy pixels).
+ *
+ * Memory: per worker a renderer, a decoder (or nothing for raw volumes),
+ * and for rendering a byte per screen tile of the frame, from the pool's
+ * allocator. The cache, when given, is shared under its own mutex.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "dctvol_thread.h"
+#include "internal.h"
+#include "render_internal.h"
+#include "thread.h"
+
+#define POOL_MAGIC 0x4c4f4f50u /* "POOL" */
+#define TILE 16                /* screen tile edge, pixels */
+#define MAX_TILES 65536        /* more screen tiles than this: larger tiles */
+#define NOK UINT32_MAX
+
+typedef struct wstate {
+    dctvol_renderer r;
+    dctvol_decoder dec;
+    uint16_t vox[DCTVOL_MB_VOXELS]; /* dctvol_pool_decode's buffer */
+    /* rendering: the macro-block in flight */
+    uint32_t k;                     /* its place in the order, NOK if none */
+    int32_t tx0, tx1, ty0, ty1;     /* its screen tiles (empty: tx0 > tx1) */
+    uint8_t *done;                  /* per screen tile of the frame: traced by it */
+} wstate;
+
+struct dctvol_pool {
+    uint32_t magic;
+    unsigned n;
+    int raw;
+    dctvol_source src;
+    dctvol_raw_volume rawv;
+    dctvol_info info;
+    dctvol_allocator alloc;
+    wstate **w;
+    uint32_t error_mb;
+};
+
+static void *default_alloc(void *ctx, size_t size)
+{
+    (void)ctx;
+    return malloc(size);
+}
+
+static void default_free(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+void dctvol_pool_free(dctvol_pool *p)
+{
+    unsigned i;
+    if (!p || p->magic != POOL_MAGIC)
+        return;
+    if (p->w) {
+        for (i = 0; i < p->n; i++)
+            if (p->w[i])
+                p->alloc.free(p->alloc.ctx, p->w[i]);
+        p->alloc.free(p->alloc.ctx, p->w);
+    }
+    p->magic = 0;
+    p->alloc.free(p->alloc.ctx, p);
+}
+
+int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_raw_volume *raw, unsigned threads,
+                    const dctvol_allocator *alloc)
+{
+    dctvol_allocator a;
+    dctvol_pool *p;
+    unsigned i;
+    int err = 0;
+    if (!out || (!src) == (!raw) || (alloc && (!alloc->alloc || !alloc->free)))
+        return DCTVOL_E_ARG;
+    *out = NULL;
+    if (alloc) {
+        a = *alloc;
+    } else {
+        a.ctx = NULL;
+        a.alloc = default_alloc;
+        a.free = default_free;
+    }
+    if (threads == 0)
+        threads = dctvol_cpu_count();
+    if (!dctvol_threads_available())
+        threads = 1;
+    if (threads > DCTVOL__MAX_THREADS)
+        threads = DCTVOL__MAX_THREADS;
+    if ((p = (dctvol_pool *)a.alloc(a.ctx, sizeof *p)) == NULL)
+        return DCTVOL_E_NOMEM;
+    memset(p, 0, sizeof *p);
+    p->magic = POOL_MAGIC;
+    p->alloc = a;
+    p->error_mb = UINT32_MAX;
+    p->raw = raw != NULL;
+    if ((p->w = (wstate **)a.alloc(a.ctx, threads * sizeof *p->w)) == NULL) {
+        a.free(a.ctx, p);
+        return DCTVOL_E_NOMEM;
+    }
+    memset(p->w, 0, threads * sizeof *p->w);
+    p->n = threads;
+    if (raw) {
+        p->rawv = *raw;
+        err = dctvol_raw_info(raw, &p->info);
+    } else {
+        p->src = *src;
+    }
+    for (i = 0; i < threads && !err; i++) {
+        if ((p->w[i] = (wstate *)a.alloc(a.ctx, sizeof(wstate))) == NULL) {
+            err = DCTVOL_E_NOMEM;
+            break;
+        }
+        memset(p->w[i], 0, sizeof(wstate));
+        if (!raw) {
+            err = dctvol_decoder_open(&p->w[i]->dec, &p->src, NULL);
+            if (!err && i == 0)
+                err = dctvol_decoder_info(&p->w[0]->dec, &p->info);
+        }
+    }
+    if (err) {
+        dctvol_pool_free(p);
+        return err;
+    }
+    *out = p;
+    return 0;
+}
+
+static int pool_ok(const dctvol_pool *p)
+{
+    return p && p->magic == POOL_MAGIC;
+}
+
+unsigned dctvol_pool_threads(const dctvol_pool *p)
+{
+    return pool_ok(p) ? p->n : 0;
+}
+
+int dctvol_pool_set_idct(dctvol_pool *p, unsigned kind)
+{
+    unsigned i;
+    int err = 0;
+    if (!pool_ok(p) || p->raw)
+        return DCTVOL_E_ARG;
+    for (i = 0; i < p->n && !err; i++)
+        err = dctvol_decoder_set_idct(&p->w[i]->dec, kind);
+    return err;
+}
+
+uint32_t dctvol_pool_error_mb(const dctvol_pool *p)
+{
+    return pool_ok(p) ? p->error_mb : UINT32_MAX;
+}
+
+/* ---- decoding ---------------------------------------------------------------------- */
+
+typedef struct decode_job {
+    dctvol_pool *p;
+    dctvol__mutex mu;
+    uint32_t next, end;
+    int err;
+    uint32_t err_mb;
+    dctvol_mb_put_fn put;
+    void *ctx;
+} decode_job;
+
+static void decode_worker(void *ctx, unsigned wi)
+{
+    decode_job *j = (decode_job *)ctx;
+    wstate *w = j->p->w[wi];
+    for (;;) {
+        dctvol_mb_info mi;
+        uint32_t mb;
+        int err;
+        dctvol__mutex_lock(&j->mu);
+        if (j->err || j->next >= j->end) {
+            dctvol__mutex_unlock(&j->mu);
+            return;
+        }
+        mb = j->next++;
+        dctvol__mutex_unlock(&j->mu);
+        err = dctvol_mb_info_get(&w->dec, mb, &mi);
+        if (!err)
+            err = dctvol_decode_mb(&w->dec, mb, w->vox, sizeof w->vox);
+        if (err) {
+            dctvol__mutex_lock(&j->mu);
+            if (!j->err) {
+                j->err = err;
+                j->err_mb = dctvol_decoder_error_mb(&w->dec);
+            }
+            dctvol__mutex_unlock(&j->mu);
+            return;
+        }
+        if ((err = j->put(j->ctx, mb, &mi, w->vox)) != 0) {
+            dctvol__mutex_lock(&j->mu);
+            if (!j->err) {
+                j->err = err;
+                j->err_mb = mb;
+            }
+            dctvol__mutex_unlock(&j->mu);
+            return;
+        }
+    }
+}
+
+int dctvol_pool_decode(dctvol_pool *p, uint32_t first, uint32_t count, dctvol_mb_put_fn put, void *ctx)
+{
+    decode_job j;
+    int err;
+    if (!pool_ok(p) || p->raw || !put || first > p->info.mb_total || count > p->info.mb_total - first)
+        return DCTVOL_E_ARG;
+    p->error_mb = UINT32_MAX;
+    memset(&j, 0, sizeof j);
+    if ((err = dctvol__mutex_init(&j.mu)) != 0)
+        return err;
+    j.p = p;
+    j.next = first;
+    j.end = first + count;
+    j.put = put;
+    j.ctx = ctx;
+    j.err_mb = UINT32_MAX;
+    (void)dctvol__run(count < p->n ? (count ? count : 1) : p->n, decode_worker, &j);
+    dctvol__mutex_destroy(&j.mu);
+    if (j.err)
+        p->error_mb = j.err_mb;
+    return j.err;
+}
+
+/* ---- rendering -------------------------------------------------------------------- */
+
+typedef struct render_job {
+    dctvol_pool *p;
+    dctvol_tile *tile;
+    dctvol_mb_cache *cache;
+    dctvol__mutex mu, cache_mu;
+    dctvol__cond cv;
+    uint32_t next, total;
+    int32_t tile_px;            /* screen tile edge */
+    int32_t ntx, nty;           /* screen tiles across and down */
+    int err;
+    uint32_t err_mb;
+} render_job;
+
+static void cache_lock(void *ctx)
+{
+    dctvol__mutex_lock((dctvol__mutex *)ctx);
+}
+
+static void cache_unlock(void *ctx)
+{
+    dctvol__mutex_unlock((dctvol__mutex *)ctx);
+}
+
+/* Under j->mu: 1 if screen tile (tx, ty) waits for a macro-block before k. */
+static int blocked(const render_job *j, uint32_t k, int32_t tx, int32_t ty)
+{
+    unsigned i;
+    for (i = 0; i < j->p->n; i++) {
+        const wstate *o = j->p->w[i];
+        if (o->k != NOK && o->k < k && tx >= o->tx0 && tx <= o->tx1 && ty >= o->ty0 && ty <= o->ty1 &&
+            !o->done[ty * j->ntx + tx])
+            return 1;
+    }
+    return 0;
+}
+
+/* The pixels of screen tile (tx, ty) within rc. */
+static dctvol__rect tile_rect(const render_job *j, int32_t tx, int32_t ty, const dctvol__rect *rc)
+{
+    dctvol__rect s;
+    const int32_t x0 = (int32_t)j->tile->x0 + tx * j->tile_px, y0 = (int32_t)j->tile->y0 + ty * j->tile_px;
+    s.x0 = x0 > rc->x0 ? x0 : rc->x0;
+    s.y0 = y0 > rc->y0 ? y0 : rc->y0;
+    s.x1 = x0 + j->tile_px - 1 < rc->x1 ? x0 + j->tile_px - 1 : rc->x1;
+    s.y1 = y0 + j->tile_px - 1 < rc->y1 ? y0 + j->tile_px - 1 : rc->y1;
+    return s;
+}
+
+/* Publish the screen tiles of rc for worker w (under j->mu). */
+static void set_tiles(const render_job *j, wstate *w, const dctvol__rect *rc)
+{
+    w->tx0 = (rc->x0 - (int32_t)j->tile->x0) / j->tile_px;
+    w->tx1 = (rc->x1 - (int32_t)j->tile->x0) / j->tile_px;
+    w->ty0 = (rc->y0 - (int32_t)j->tile->y0) / j->tile_px;
+    w->ty1 = (rc->y1 - (int32_t)j->tile->y0) / j->tile_px;
+}
+
+/* Leave the macro-block in flight: nothing waits for it any more. */
+static void finish_mb(render_job *j, wstate *w)
+{
+    dctvol__mutex_lock(&j->mu);
+    w->k = NOK;
+    dctvol__cond_broadcast(&j->cv);
+    dctvol__mutex_unlock(&j->mu);
+}
+
+static void fail(render_job *j, wstate *w, int err, uint32_t mb)
+{
+    dctvol__mutex_lock(&j->mu);
+    if (!j->err) {
+        j->err = err;
+        j->err_mb = mb;
+    }
+    w->k = NOK;
+    dctvol__cond_broadcast(&j->cv);
+    dctvol__mutex_unlock(&j->mu);
+}
+
+/*
+ * Composite: 1 if every pixel of rc whose ray meets the macro-block has
+ * terminated, looking only at screen tiles no earlier macro-block is busy
+ * with (a busy one counts as not terminated).
+ */
+static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
+{
+    int32_t tx, ty;
+    for (ty = w->ty0; ty <= w->ty1; ty++)
+        for (tx = w->tx0; tx <= w->tx1; tx++) {
+            dctvol__rect s = tile_rect(j, tx, ty, rc);
+            int busy;
+            dctvol__mutex_lock(&j->mu);
+            busy = blocked(j, w->k, tx, ty);
+            dctvol__mutex_unlock(&j->mu);
+            if (busy || !dctvol__all_terminated(&w->r, j->tile, &s))
+                return 0;
+        }
+    return 1;
+}
+
+/* Trace the classified macro-block a screen tile at a time, each when it
+ * is not blocked. */
+static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
+{
+    int32_t left, tx, ty;
+    dctvol__mutex_lock(&j->mu);
+    set_tiles(j, w, rc);
+    for (ty = w->ty0; ty <= w->ty1; ty++)
+        for (tx = w->tx0; tx <= w->tx1; tx++)
+            w->done[ty * j->ntx + tx] = 0;
+    left = (w->tx1 - w->tx0 + 1) * (w->ty1 - w->ty0 + 1);
+    while (left > 0 && !j->err) {
+        int any = 0;
+        for (ty = w->ty0; ty <= w->ty1; ty++)
+            for (tx = w->tx0; tx <= w->tx1; tx++) {
+                dctvol__rect s;
+                if (w->done[ty * j->ntx + tx] || blocked(j, w->k, tx, ty))
+                    continue;
+                dctvol__mutex_unlock(&j->mu);
+                s = tile_rect(j, tx, ty, rc);
+                if (s.x0 <= s.x1 && s.y0 <= s.y1)
+                    dctvol__mb_segments(&w->r, j->tile, &s);
+                dctvol__mutex_lock(&j->mu);
+                w->done[ty * j->ntx + tx] = 1;
+                left--;
+                any = 1;
+                dctvol__cond_broadcast(&j->cv);
+            }
+        if (!any && left > 0 && !j->err)
+            dctvol__cond_wait(&j->cv, &j->mu);
+    }
+    w->k = NOK;
+    dctvol__cond_broadcast(&j->cv);
+    dctvol__mutex_unlock(&j->mu);
+}
+
+static void render_worker(void *ctx, unsigned wi)
+{
+    render_job *j = (render_job *)ctx;
+    dctvol_pool *p = j->p;
+    wstate *w = p->w[wi];
+    dctvol_renderer *r = &w->r;
+    for (;;) {
+        dctvol__rect rc;
+        uint32_t k, mb;
+        int n;
+        dctvol__mutex_lock(&j->mu);
+        if (j->err || j->next >= j->total) {
+            dctvol__mutex_unlock(&j->mu);
+            return;
+        }
+        k = j->next++;
+        mb = dctvol_render_order_at(r, k);
+        /* the footprint, from the geometry alone, before anyone can look */
+        dctvol__mb_setup(r, mb);
+        if (!dctvol__footprint(r, j->tile, &rc)) {
+            r->stats.mb_culled++;
+            dctvol__mutex_unlock(&j->mu);
+            continue;
+        }
+        w->k = k;
+        set_tiles(j, w, &rc);
+        {
+            int32_t tx, ty;
+            for (ty = w->ty0; ty <= w->ty1; ty++)
+                for (tx = w->tx0; tx <= w->tx1; tx++)
+                    w->done[ty * j->ntx + tx] = 0;
+        }
+        dctvol__mutex_unlock(&j->mu);
+        if (r->mode == DCTVOL_MODE_COMPOSITE && terminated(j, w, &rc)) {
+            r->stats.mb_culled++;
+            finish_mb(j, w);
+            continue;
+        }
+        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, &rc)
+                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, &rc);
+        if (n < 0) {
+            fail(j, w, n, p->raw ? mb : dctvol_decoder_error_mb(&w->dec));
+            return;
+        }
+        if (n == 0) {
+            finish_mb(j, w);
+            continue;
+        }
+        trace(j, w, &rc);
+    }
+}
+
+int dctvol_pool_render(dctvol_pool *p, const dctvol_camera *cam, const dctvol_transfer *tf,
+                       const dctvol_render_opts *opts, dctvol_mb_cache *cache, dctvol_tile *tile,
+                       dctvol_render_stats *stats)
+{
+    render_job j;
+    dctvol_renderer *r0;
+    void (*old_lock)(void *) = NULL, (*old_unlock)(void *) = NULL;
+    void *old_ctx = NULL;
+    uint8_t *done = NULL;
+    size_t ntiles;
+    unsigned i, nw;
+    int err;
+
+    if (!pool_ok(p) || !tile)
+        return DCTVOL_E_ARG;
+    p->error_mb = UINT32_MAX;
+    r0 = &p->w[0]->r;
+    if ((err = dctvol_render_init(r0, &p->info, cam, tf, opts)) != 0)
+        return err;
+    if (!tile->rgba || tile->width < 1 || tile->height < 1 || (tile->stride && tile->stride < tile->width) ||
+        tile->x0 >= r0->width || tile->width > r0->width - tile->x0 || tile->y0 >= r0->height ||
+        tile->height > r0->height - tile->y0)
+        return DCTVOL_E_ARG;
+    if (p->raw ? (err = dctvol__match_raw(r0, &p->rawv)) != 0 : (err = dctvol__match_decoder(r0, &p->w[0]->dec)) != 0)
+        return err;
+    memset(&j, 0, sizeof j);
+    j.p = p;
+    j.tile = tile;
+    j.cache = p->raw ? NULL : cache;
+    j.total = r0->mb_total;
+    j.err_mb = UINT32_MAX;
+    for (j.tile_px = TILE;; j.tile_px *= 2) {
+        j.ntx = (int32_t)((tile->width + (uint32_t)j.tile_px - 1) / (uint32_t)j.tile_px);
+        j.nty = (int32_t)((tile->height + (uint32_t)j.tile_px - 1) / (uint32_t)j.tile_px);
+        if ((size_t)j.ntx * (size_t)j.nty <= MAX_TILES)
+            break;
+    }
+    ntiles = (size_t)j.ntx * (size_t)j.nty;
+    nw = p->n < r0->mb_total ? p->n : (r0->mb_total ? r0->mb_total : 1);
+    if ((done = (uint8_t *)p->alloc.alloc(p->alloc.ctx, ntiles * nw)) == NULL)
+        return DCTVOL_E_NOMEM;
+    if ((err = dctvol__mutex_init(&j.mu)) != 0) {
+        p->alloc.free(p->alloc.ctx, done);
+        return err;
+    }
+    if ((err = dctvol__cond_init(&j.cv)) != 0) {
+        dctvol__mutex_destroy(&j.mu);
+        p->alloc.free(p->alloc.ctx, done);
+        return err;
+    }
+    if (j.cache && (err = dctvol__mutex_init(&j.cache_mu)) != 0)
+        j.cache = NULL;
+    if (j.cache) {
+        old_lock = j.cache->lock;
+        old_unlock = j.cache->unlock;
+        old_ctx = j.cache->lock_ctx;
+        (void)dctvol_cache_set_lock(j.cache, cache_lock, cache_unlock, &j.cache_mu);
+    }
+    /* the same frame set-up for all: the state holds no pointer */
+    for (i = 0; i < p->n; i++) {
+        wstate *w = p->w[i];
+        if (i > 0)
+            memcpy(&w->r, r0, offsetof(dctvol_renderer, mb));
+        w->k = NOK;
+        w->tx0 = 0;
+        w->tx1 = -1;
+        w->ty0 = 0;
+        w->ty1 = -1;
+        w->done = i < nw ? done + (size_t)i * ntiles : NULL;
+    }
+    (void)dctvol__run(nw, render_worker, &j);
+    if (j.cache) {
+        (void)dctvol_cache_set_lock(j.cache, old_lock, old_unlock, old_ctx);
+        dctvol__mutex_destroy(&j.cache_mu);
+    }
+    dctvol__cond_destroy(&j.cv);
+    dctvol__mutex_destroy(&j.mu);
+    p->alloc.free(p->alloc.ctx, done);
+    if (j.err) {
+        p->error_mb = j.err_mb;
+        return j.err;
+    }
+    if (stats) {
+        dctvol_render_stats s;
+        memset(&s, 0, sizeof s);
+        for (i = 0; i < nw; i++) {
+            const dctvol_render_stats *t = &p->w[i]->r.stats;
+            s.mb_rendered += t->mb_rendered;
+            s.mb_skipped += t->mb_skipped;
+            s.mb_culled += t->mb_culled;
+            s.mb_cached += t->mb_cached;
+            s.blocks_idct += t->blocks_idct;
+            s.blocks_dc += t->blocks_dc;
+            s.blocks_skipped += t->blocks_skipped;
+            s.samples += t->samples;
+            s.bytes_read += t->bytes_read;
+        }
+        s.mb_total = r0->mb_total;
+        *stats = s;
+    }
+    return 0;
+}
