@@ -27,6 +27,7 @@
 #include <sys/types.h>
 #include <unistd.h>
 
+#include "dctvol_thread.h"
 #include "tool.h"
 #include "tool_stream.h"
 
@@ -42,7 +43,7 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|-\n"
+    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--threads N]\n"
            "\n"
            "Decodes every macro-block of IN.dcv and writes the volume as a headerless raw\n"
            "file: X*Y*Z voxels of the file's type, x fastest, little-endian (use\n"
@@ -55,7 +56,11 @@ static void usage(void)
            "\n"
            "Memory: writing a regular file takes at most a few MiB whatever the volume;\n"
            "writing a pipe, device or standard output needs raster order, hence one slab\n"
-           "of up to 32 slices (32*X*Y voxels). See docs/STREAMING.md.\n");
+           "of up to 32 slices (32*X*Y voxels). See docs/STREAMING.md.\n"
+           "\n"
+           "--threads N decodes on N workers (1..256; default: the online processors),\n"
+           "each with its own decoder (about 100 KiB); the output is the same for every N.\n"
+           "A stream (IN \"-\", a pipe) is read once in order, so it is decoded on one.\n");
 }
 
 /* Most voxels along an axis of L voxels (n macro-blocks) that runs of `run`
@@ -107,6 +112,29 @@ static void place(const dctvol_mb_info *m, const void *mb, const box *b, unsigne
                          bytes;
             memcpy((unsigned char *)b->buf + dst, (const unsigned char *)mb + src, row);
         }
+}
+
+/* dctvol_pool_decode's put: the owned voxels of a decoded macro-block into
+ * the box (the macro-blocks of one call own disjoint parts of it, so the
+ * workers' calls need no lock). */
+typedef struct put_ctx {
+    const dctvol_info *info;
+    box *b;
+    unsigned bytes;
+    uint32_t bad_mb; /* geometry outside the box */
+} put_ctx;
+
+#define PUT_GEOMETRY 1 /* put's own error: a positive code, not a DCTVOL_E_* */
+
+static int put_mb(void *ctx, uint32_t mb, const dctvol_mb_info *m, const void *voxels)
+{
+    put_ctx *pc = (put_ctx *)ctx;
+    if (!geometry_ok(m, pc->info->dims, pc->b)) {
+        pc->bad_mb = mb;
+        return PUT_GEOMETRY;
+    }
+    place(m, voxels, pc->b, pc->bytes);
+    return 0;
 }
 
 /* pwrite all of n bytes at off: 0, or -1 with errno set. */
@@ -171,17 +199,23 @@ int main(int argc, char **argv)
     uint32_t pz, py, px, px_end, lo, hi, depth = 1, mb, group, k;
     size_t bufsize;
     FILE *f = NULL, *of;
-    int err, streaming = 0, positional, to_stdout, rc = TOOL_EXIT_FAIL;
+    int err, streaming = 0, positional, to_stdout, rc = TOOL_EXIT_FAIL, fd = -1, i;
     uint64_t vol_bytes;
+    unsigned threads = 0;
+    dctvol_pool *pool = NULL;
+    put_ctx pc;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
         usage();
         return 0;
     }
-    if (argc != 3 || (argv[1][0] == '-' && argv[1][1] != '\0') ||
+    if (argc < 3 || (argv[1][0] == '-' && argv[1][1] != '\0') ||
         (argv[2][0] == '-' && argv[2][1] != '\0'))
         tool_usage_error(NULL, "needs an input and an output file (or -)");
+    for (i = 3; i < argc; i++)
+        if (!tool_threads_opt(argc, argv, &i, &threads))
+            tool_usage_error(argv[i], "unknown option");
     in_path = argv[1];
     out_path = argv[2];
     to_stdout = strcmp(out_path, "-") == 0;
@@ -206,10 +240,12 @@ int main(int argc, char **argv)
                 goto fail_stream;
         }
     }
+    /* a file: positional reads on its descriptor (pread), which several
+     * decoders may share */
     if (streaming)
         tool_stream_source(&ts, &src);
-    else if ((err = dctvol_source_file(&src, f)) != 0) {
-        tool_error_code(in_name, err);
+    else if ((fd = fileno(f)) < 0 || (err = dctvol_source_fd(&src, &fd)) != 0) {
+        tool_error_code(in_name, fd < 0 ? DCTVOL_E_IO : err);
         goto done;
     }
     if ((err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
@@ -221,6 +257,11 @@ int main(int argc, char **argv)
     }
     if (streaming && tool_stream_layout(&ts, &info) != 0)
         goto fail_stream;
+    threads = streaming ? 1 : tool_threads(threads);
+    if (threads > 1 && (err = dctvol_pool_new(&pool, &src, NULL, threads, NULL)) != 0) {
+        tool_error_code(in_name, err);
+        goto done;
+    }
     bytes = tool_type_bytes(info.type);
     if (tool_volume_bytes(info.dims, info.type, &vol_bytes) != 0) {
         tool_error(in_name, "volume too large");
@@ -289,7 +330,25 @@ int main(int argc, char **argv)
                     b.y0 = ylo;
                     b.h = yhi - ylo + 1;
                 }
-                for (k = px; k < px_end; k++) {
+                if (pool != NULL) {
+                    /* the run on the workers */
+                    pc.info = &info;
+                    pc.b = &b;
+                    pc.bytes = bytes;
+                    pc.bad_mb = UINT32_MAX;
+                    mb = (pz * info.mb_count[1] + py) * info.mb_count[0] + px;
+                    err = dctvol_pool_decode(pool, mb, px_end - px, put_mb, &pc);
+                    if (err == PUT_GEOMETRY) {
+                        tool_error(in_name, "macro-block %lu: owned voxels outside the slab",
+                                   (unsigned long)pc.bad_mb);
+                        goto fail;
+                    }
+                    if (err != 0) {
+                        tool_error_mb(in_name, err, dctvol_pool_error_mb(pool));
+                        goto fail;
+                    }
+                }
+                for (k = px; pool == NULL && k < px_end; k++) {
                     mb = (pz * info.mb_count[1] + py) * info.mb_count[0] + k;
                     if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0 ||
                         (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
@@ -342,6 +401,7 @@ fail:
         tool_out_abort(&out);
     free(b.buf);
 done:
+    dctvol_pool_free(pool);
     if (streaming)
         tool_stream_close(&ts);
     if (f != NULL)

@@ -23,16 +23,23 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "dctvol_render.h"
+#include "dctvol_thread.h"
 #include "tool.h"
 #include "tool_http.h"
 
 #define TF_FILE_MAX (1u << 20)  /* largest --tf file */
 #define BAND_MEMORY_MAX (1u << 20) /* larger bands of tiles go to a temporary file */
 #define DEFAULT_SIZE 512
+/* Default --cache with several frames: the whole file's decoded size, up to
+ * this (512 MiB); one frame gets none (it could not reuse anything). */
+#define DEFAULT_CACHE_MAX ((uint64_t)512 << 20)
+#define MAX_FRAMES 100000
 
 static const unsigned char dcv_magic[8] = {0x89, 'D', 'C', 'V', '\r', '\n', 0x1a, '\n'};
 
@@ -85,18 +92,32 @@ static void usage(void)
         "  --spill, --no-spill with several tiles across, keep each finished band of\n"
         "                      tiles in a temporary file (--spill) or in memory\n"
         "                      (--no-spill); default: a file if the band is over 1 MiB\n"
+        "  --threads N         workers, 1..256 (default: the online processors); the\n"
+        "                      picture is the same for every N\n"
+        "Frames:\n"
+        "  --frames N          a turntable of N frames (1..%d), written to OUT with\n"
+        "                      a 4-digit frame number before the extension:\n"
+        "                      out.png -> out-0000.png, out-0001.png, ...\n"
+        "  --orbit DEG         azimuth step between frames (default 360 / N)\n"
+        "  --cache BYTES       memory for decoded macro-blocks that later frames reuse\n"
+        "                      (K, M, G suffixes; 0 = none); default with --frames:\n"
+        "                      what the whole file needs, at most 512M; one frame: 0\n"
         "Output:\n"
         "  --background R,G,B  0..255 each (default 0,0,0)\n"
         "  --alpha             write RGBA (coverage as alpha, colour not premultiplied)\n"
         "                      instead of RGB over the background\n"
         "  --stats             print \"key: value\" lines: time_ms, mb_total, mb_read,\n"
-        "                      mb_rendered, mb_skipped, mb_culled (macro-block counts\n"
-        "                      add up over the tiles), blocks_idct, blocks_dc,\n"
-        "                      blocks_skipped, samples, bytes_read, renderer_bytes,\n"
-        "                      decoder_bytes, tile_bytes and memory_bytes (their sum),\n"
+        "                      mb_rendered, mb_cached (of them, from the cache),\n"
+        "                      mb_skipped, mb_culled (macro-block counts add up over\n"
+        "                      the tiles and workers), blocks_idct, blocks_dc,\n"
+        "                      blocks_skipped, samples, bytes_read, threads,\n"
+        "                      renderer_bytes, decoder_bytes (per worker),\n"
+        "                      tile_bytes, cache_bytes and memory_bytes (the sum),\n"
         "                      band (none, memory or file), band_bytes (8-bit rows\n"
-        "                      in memory) and spill_bytes (written to the file)\n"
-        "\n");
+        "                      in memory) and spill_bytes (written to the file); with\n"
+        "                      --frames a block per frame, starting \"frame: K\"\n"
+        "\n",
+        MAX_FRAMES);
     printf(
         "Transfer function files: one \"keyword arguments\" a line, # starts a comment:\n"
         "  mode composite|mip         compositing (default) or maximum intensity\n"
@@ -142,6 +163,11 @@ typedef struct options {
     int stats, alpha_out;
     int spill;            /* -1 never, 0 auto, 1 always */
     unsigned bg[3];
+    unsigned threads;     /* 0: not given */
+    long frames;
+    double orbit;
+    int orbit_set;
+    int64_t cache;        /* bytes, -1: default */
 } options;
 
 /* ---- option values ------------------------------------------------------------------- */
@@ -204,8 +230,24 @@ static void parse_options(int argc, char **argv, options *o)
     o->out_path = argv[2];
     o->cam.width = o->cam.height = DEFAULT_SIZE;
     o->cam.zoom = 1;
+    o->frames = 1;
+    o->cache = -1;
     for (i = 3; i < argc; i++) {
-        if (tool_opt(argc, argv, &i, "--dims", &v)) {
+        uint64_t bytes;
+        if (tool_threads_opt(argc, argv, &i, &o->threads)) {
+            continue;
+        } else if (tool_opt(argc, argv, &i, "--frames", &v)) {
+            if (tool_parse_long(v, 1, MAX_FRAMES, &o->frames) != 0)
+                tool_usage_error("--frames", "expected 1..%d, not \"%s\"", MAX_FRAMES, v);
+        } else if (tool_opt(argc, argv, &i, "--orbit", &v)) {
+            if (tool_parse_double(v, -360, 360, &o->orbit) != 0)
+                tool_usage_error("--orbit", "expected degrees in -360..360, not \"%s\"", v);
+            o->orbit_set = 1;
+        } else if (tool_opt(argc, argv, &i, "--cache", &v)) {
+            if (tool_parse_bytes(v, &bytes) != 0 || bytes > SIZE_MAX / 2)
+                tool_usage_error("--cache", "expected a byte count (K, M, G suffixes), not \"%s\"", v);
+            o->cache = (int64_t)bytes;
+        } else if (tool_opt(argc, argv, &i, "--dims", &v)) {
             if (tool_parse_dims(v, o->dims) != 0)
                 tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
                                  (unsigned long)DCTVOL_MAX_DIM, v);
@@ -297,6 +339,10 @@ static void parse_options(int argc, char **argv, options *o)
         tool_usage_error("--tf", "cannot be combined with --preset");
     if (o->preset == NULL && o->tf_path == NULL)
         o->preset = "mip";
+    if (o->orbit_set && o->frames == 1)
+        tool_usage_error("--orbit", "needs --frames N with N > 1");
+    if (!o->orbit_set)
+        o->orbit = 360.0 / (double)o->frames;
 }
 
 /* ---- input -------------------------------------------------------------------------- */
@@ -304,9 +350,15 @@ static void parse_options(int argc, char **argv, options *o)
 typedef struct volume {
     int is_dcv;
     FILE *f;           /* the .dcv */
+    int fd;            /* its descriptor, for positional reads (pread: thread-safe) */
     tool_dcv_input url; /* or the .dcv at an http(s):// URL */
+    tool_locked locked; /* the URL's reads serialized, for several workers */
     tool_input in;     /* the raw or NRRD volume */
     int in_open;
+    void *map;         /* the raw volume's file, mapped (or NULL: pread) */
+    size_t map_len;
+    dctvol_mem_reader map_reader;
+    int raw_fd;
     dctvol_source src;
     dctvol_raw_volume raw;
     dctvol_info info;
@@ -317,6 +369,10 @@ static dctvol_renderer rend;
 
 static void close_volume(volume *vol)
 {
+    if (vol->map != NULL)
+        munmap(vol->map, vol->map_len);
+    vol->map = NULL;
+    tool_locked_close(&vol->locked);
     if (vol->f != NULL)
         fclose(vol->f);
     vol->f = NULL;
@@ -347,7 +403,10 @@ static int open_volume(const options *o, volume *vol)
             return -1;
         }
         vol->is_dcv = fread(magic, 1, 8, vol->f) == 8 && memcmp(magic, dcv_magic, 8) == 0;
-        if (vol->is_dcv && (err = dctvol_source_file(&vol->src, vol->f)) != 0) {
+        /* positional reads on the descriptor (pread): one call per segment,
+         * and several workers may share it */
+        vol->fd = fileno(vol->f);
+        if (vol->is_dcv && (err = dctvol_source_fd(&vol->src, &vol->fd)) != 0) {
             tool_error_code(path, err);
             return -1;
         }
@@ -401,9 +460,28 @@ static int open_volume(const options *o, volume *vol)
     }
     if (tool_input_start(&vol->in) != 0)
         return -1;
-    if ((err = dctvol_source_file(&vol->raw.src, vol->in.f)) != 0) {
-        tool_error_code(path, err);
-        return -1;
+    /* The original is read where it lies: the file mapped, so that a
+     * macro-block's rows are copies from the page cache, not a seek and a
+     * read each (the honest baseline of the paper's Table VIII); pread on
+     * the descriptor when it cannot be mapped. */
+    {
+        struct stat st;
+        vol->raw_fd = fileno(vol->in.f);
+        if (fstat(vol->raw_fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0 &&
+            (uint64_t)st.st_size <= SIZE_MAX) {
+            vol->map_len = (size_t)st.st_size;
+            vol->map = mmap(NULL, vol->map_len, PROT_READ, MAP_PRIVATE, vol->raw_fd, 0);
+            if (vol->map == MAP_FAILED)
+                vol->map = NULL;
+        }
+        if (vol->map != NULL) {
+            tool_out_guard_map(path);
+            dctvol_source_memory(&vol->raw.src, &vol->map_reader, vol->map, vol->map_len);
+        }
+        else if ((err = dctvol_source_fd(&vol->raw.src, &vol->raw_fd)) != 0) {
+            tool_error_code(path, err);
+            return -1;
+        }
     }
     vol->raw.offset = vol->in.data_offset;
     memcpy(vol->raw.dims, vol->in.dims, sizeof vol->raw.dims);
@@ -498,6 +576,12 @@ typedef struct frame {
     const struct options *o;
     struct volume *vol;
     unsigned channels;
+    dctvol_camera cam;      /* this frame's (the orbit turns it) */
+    const dctvol_transfer *tf;
+    dctvol_pool *pool;      /* several workers, or NULL: the one-thread loop */
+    dctvol_mb_cache *cache; /* or NULL */
+    uint64_t cache_bytes;   /* its memory */
+    unsigned threads;
 } frame;
 
 static double now_ms(void)
@@ -509,9 +593,10 @@ static double now_ms(void)
 
 /* Start a frame: one init for all tiles, so the counters add up over them.
  * Prints the error and returns -1 on failure. */
-static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, frame *fr)
+static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, const dctvol_camera *cam,
+                      frame *fr)
 {
-    int err = dctvol_render_init(&rend, &vol->info, &o->cam, tf, &o->ro);
+    int err = dctvol_render_init(&rend, &vol->info, cam, tf, &o->ro);
     if (err != 0) {
         if (err == DCTVOL_E_TF)
             tool_error(o->tf_path ? o->tf_path : o->preset, "%s", dctvol_strerror(err));
@@ -523,8 +608,13 @@ static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, 
     }
     fr->o = o;
     fr->vol = vol;
+    fr->cam = *cam;
+    fr->tf = tf;
     fr->tiles = 0;
     fr->ms = 0;
+    memset(&fr->st, 0, sizeof fr->st);
+    if (fr->cache != NULL)
+        (void)dctvol_cache_frame(fr->cache);
     return 0;
 }
 
@@ -548,7 +638,28 @@ static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
         tool_error_code(o->in_path, err);
         return -1;
     }
-    err = vol->is_dcv ? dctvol_render(&rend, &dec, tile) : dctvol_render_raw(&rend, &vol->raw, tile);
+    if (fr->pool != NULL) {
+        /* the workers: the same accumulation buffer as one thread's */
+        dctvol_render_stats st;
+        err = dctvol_pool_render(fr->pool, &vol->info, &fr->cam, fr->tf, &o->ro, fr->cache, tile, &st);
+        if (err != 0) {
+            tool_error_mb(o->in_path, err, dctvol_pool_error_mb(fr->pool));
+            return -1;
+        }
+        fr->st.mb_total = st.mb_total;
+        fr->st.mb_rendered += st.mb_rendered;
+        fr->st.mb_cached += st.mb_cached;
+        fr->st.mb_skipped += st.mb_skipped;
+        fr->st.mb_culled += st.mb_culled;
+        fr->st.blocks_idct += st.blocks_idct;
+        fr->st.blocks_dc += st.blocks_dc;
+        fr->st.blocks_skipped += st.blocks_skipped;
+        fr->st.samples += st.samples;
+        fr->st.bytes_read += st.bytes_read;
+        fr->tiles++;
+        return 0;
+    }
+    err = vol->is_dcv ? dctvol_render_cached(&rend, &dec, fr->cache, tile) : dctvol_render_raw(&rend, &vol->raw, tile);
     if (err != 0) {
         if (vol->is_dcv)
             tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
@@ -698,11 +809,19 @@ static unsigned convert(const options *o, uint8_t *img, size_t npix)
     return 3;
 }
 
-static void print_stats(const options *o, const volume *vol, const frame *fr)
+static void print_stats(const options *o, const volume *vol, const frame *fr, long k)
 {
     size_t rbytes = sizeof(dctvol_renderer), dbytes = vol->is_dcv ? sizeof(dctvol_decoder) : 0;
     size_t tbytes = (size_t)fr->tile_w * fr->tile_h * 4 * sizeof(uint16_t);
+    /* the tool's own state, and one renderer + decoder per worker */
+    uint64_t mem = rbytes + dbytes + tbytes + fr->cache_bytes;
 
+    if (fr->pool != NULL)
+        mem += (uint64_t)fr->threads * (rbytes + dbytes);
+    if (k >= 0) {
+        printf("frame: %ld\n", k);
+        printf("azimuth: %.6g\n", (double)fr->cam.azimuth);
+    }
     printf("input: %s\n", vol->is_dcv ? "dcv" : "raw");
     printf("image: %lux%lu\n", (unsigned long)o->cam.width, (unsigned long)o->cam.height);
     printf("tile: %lux%lu\n", (unsigned long)fr->tile_w, (unsigned long)fr->tile_h);
@@ -712,6 +831,7 @@ static void print_stats(const options *o, const volume *vol, const frame *fr)
     printf("mb_total: %lu\n", (unsigned long)fr->st.mb_total);
     printf("mb_read: %lu\n", (unsigned long)fr->st.mb_rendered);
     printf("mb_rendered: %lu\n", (unsigned long)fr->st.mb_rendered);
+    printf("mb_cached: %lu\n", (unsigned long)fr->st.mb_cached);
     printf("mb_skipped: %lu\n", (unsigned long)fr->st.mb_skipped);
     printf("mb_culled: %lu\n", (unsigned long)fr->st.mb_culled);
     printf("blocks_idct: %llu\n", (unsigned long long)fr->st.blocks_idct);
@@ -719,10 +839,12 @@ static void print_stats(const options *o, const volume *vol, const frame *fr)
     printf("blocks_skipped: %llu\n", (unsigned long long)fr->st.blocks_skipped);
     printf("samples: %llu\n", (unsigned long long)fr->st.samples);
     printf("bytes_read: %llu\n", (unsigned long long)fr->st.bytes_read);
+    printf("threads: %u\n", fr->threads);
     printf("renderer_bytes: %lu\n", (unsigned long)rbytes);
     printf("decoder_bytes: %lu\n", (unsigned long)dbytes);
     printf("tile_bytes: %lu\n", (unsigned long)tbytes);
-    printf("memory_bytes: %lu\n", (unsigned long)(rbytes + dbytes + tbytes));
+    printf("cache_bytes: %llu\n", (unsigned long long)fr->cache_bytes);
+    printf("memory_bytes: %llu\n", (unsigned long long)mem);
     printf("band: %s\n", fr->band == BAND_NONE ? "none" : fr->band == BAND_MEMORY ? "memory" : "file");
     printf("band_bytes: %lu\n", (unsigned long)((size_t)o->cam.width * 4 * (fr->band == BAND_MEMORY ? fr->tile_h : 1)));
     printf("spill_bytes: %llu\n", (unsigned long long)fr->spill_bytes);
@@ -745,16 +867,75 @@ static int print_preset(int argc, char **argv)
     return 0;
 }
 
+/* The name of frame k of a turntable: OUT with "-KKKK" before the
+ * extension of its last path component (or at its end). malloc'd. */
+static char *frame_name(const char *out, long k)
+{
+    const char *slash = strrchr(out, '/'), *base = slash ? slash + 1 : out, *dot = strrchr(base, '.');
+    size_t head = dot && dot != base ? (size_t)(dot - out) : strlen(out), n = strlen(out) + 16;
+    char *name = (char *)malloc(n);
+    if (name != NULL)
+        snprintf(name, n, "%.*s-%04ld%s", (int)head, out, k, out + head);
+    return name;
+}
+
+/* The workers and the cache the options ask for. Prints the error and
+ * returns -1 on failure. */
+static int setup_workers(const options *o, volume *vol, frame *fr, dctvol_mb_cache *cache, void **cache_mem)
+{
+    uint64_t bytes;
+    int err;
+
+    fr->threads = tool_threads(o->threads);
+    if (fr->threads > 1) {
+        dctvol_source src = vol->src;
+        /* the HTTP connection takes one request at a time */
+        if (vol->is_dcv && vol->url.http != NULL && tool_locked_init(&vol->locked, &vol->url.src, &src) != 0) {
+            tool_error(o->in_path, "out of memory");
+            return -1;
+        }
+        err = dctvol_pool_new(&fr->pool, vol->is_dcv ? &src : NULL, vol->is_dcv ? NULL : &vol->raw, fr->threads,
+                              NULL);
+        if (err != 0) {
+            tool_error_code(o->in_path, err);
+            return -1;
+        }
+        fr->threads = dctvol_pool_threads(fr->pool);
+    }
+    if (!vol->is_dcv)
+        return 0; /* nothing to decode, nothing to keep */
+    if (o->cache >= 0) {
+        bytes = (uint64_t)o->cache;
+    } else {
+        bytes = o->frames > 1 ? dctvol_cache_bytes(&vol->info) : 0;
+        bytes = bytes < DEFAULT_CACHE_MAX ? bytes : DEFAULT_CACHE_MAX;
+    }
+    if (bytes == 0)
+        return 0;
+    if ((*cache_mem = malloc((size_t)bytes)) == NULL) {
+        tool_error("--cache", "out of memory for %llu bytes", (unsigned long long)bytes);
+        return -1;
+    }
+    (void)dctvol_cache_init(cache, *cache_mem, (size_t)bytes);
+    fr->cache = cache;
+    fr->cache_bytes = bytes;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static options o;
     static volume vol;
     static frame fr;
+    static dctvol_mb_cache cache;
+    void *cache_mem = NULL;
     dctvol_transfer tf;
     char msg[200];
     size_t npix;
     unsigned channels;
     tool_out out;
+    long k;
+    int rc = TOOL_EXIT_FAIL;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
@@ -768,13 +949,13 @@ int main(int argc, char **argv)
     parse_options(argc, argv, &o);
 
     if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol.info, &tf) != 0)
-        goto fail;
+        goto done;
 
-    /* Check the view before allocating anything (render_frame starts again). */
+    /* Check the view before allocating anything (frame_init starts again). */
     if (dctvol_render_init(&rend, &vol.info, &o.cam, &tf, &o.ro) != 0) {
         tool_error(o.in_path, "the renderer rejects the view or the options (--size, --zoom, "
                               "--step, --view, --dc-approx)");
-        goto fail;
+        goto done;
     }
     fr.tile_w = o.tile_w ? (o.tile_w < o.cam.width ? o.tile_w : o.cam.width) : o.cam.width;
     fr.tile_h = o.tile_h ? (o.tile_h < o.cam.height ? o.tile_h : o.cam.height) : o.cam.height;
@@ -787,7 +968,7 @@ int main(int argc, char **argv)
     npix = (size_t)o.cam.width * (fr.band == BAND_MEMORY ? fr.tile_h : 1);
     if (fr.band == BAND_FILE && (fr.spill = tmpfile()) == NULL) {
         tool_error(o.out_path, "cannot create a temporary file for the picture: %s", strerror(errno));
-        goto fail;
+        goto done;
     }
     if ((uint64_t)npix * 4 > SIZE_MAX / 2 ||
         (fr.img = (uint8_t *)malloc(npix * 4)) == NULL ||
@@ -795,50 +976,67 @@ int main(int argc, char **argv)
             NULL) {
         tool_error(o.out_path, "out of memory for a %lux%lu picture", (unsigned long)o.cam.width,
                    (unsigned long)o.cam.height);
-        goto fail;
+        goto done;
     }
-
-    if (tool_out_open(&out, o.out_path) != 0)
-        goto fail;
-    if (frame_init(&o, &vol, &tf, &fr) != 0) {
-        tool_out_abort(&out);
-        goto fail;
-    }
+    if (setup_workers(&o, &vol, &fr, &cache, &cache_mem) != 0)
+        goto done;
     fr.channels = o.alpha_out ? 4 : 3;
     channels = fr.channels;
-    {
-        int w = tool_png_write_rows(out.f, o.cam.width, o.cam.height, channels, band_row, &fr, msg,
-                                    sizeof msg);
-        if (w == 0)
+
+    for (k = 0; k < o.frames; k++) {
+        dctvol_camera cam = o.cam;
+        char *name = o.frames > 1 ? frame_name(o.out_path, k) : NULL;
+        const char *path = o.frames > 1 ? name : o.out_path;
+        int w;
+        if (o.frames > 1) {
+            double az = fmod((double)o.cam.azimuth + (double)k * o.orbit, 360.0);
+            if (name == NULL) {
+                tool_error(o.out_path, "out of memory");
+                goto done;
+            }
+            cam.azimuth = (float)az;
+        }
+        if (tool_out_open(&out, path) != 0) {
+            free(name);
+            goto done;
+        }
+        if (frame_init(&o, &vol, &tf, &cam, &fr) != 0) {
+            tool_out_abort(&out);
+            free(name);
+            goto done;
+        }
+        w = tool_png_write_rows(out.f, o.cam.width, o.cam.height, channels, band_row, &fr, msg, sizeof msg);
+        /* one renderer: its counters add up over the tiles */
+        if (w == 0 && fr.pool == NULL)
             w = dctvol_render_get_stats(&rend, &fr.st) == 0 ? 0 : -2;
         if (w != 0) {
             if (w == -1)
-                tool_error(o.out_path, "%s", msg);
+                tool_error(path, "%s", msg);
             tool_out_abort(&out);
-            goto fail;
+            free(name);
+            goto done;
+        }
+        w = tool_out_commit(&out); /* out holds path */
+        free(name);
+        if (w != 0)
+            goto done;
+        if (o.stats) {
+            print_stats(&o, &vol, &fr, o.frames > 1 ? k : -1);
+            if (fflush(stdout) != 0) {
+                tool_error(NULL, "cannot write the statistics");
+                goto done;
+            }
         }
     }
-    if (tool_out_commit(&out) != 0)
-        goto fail;
-    if (o.stats) {
-        print_stats(&o, &vol, &fr);
-        if (fflush(stdout) != 0) {
-            tool_error(NULL, "cannot write the statistics");
-            goto fail;
-        }
-    }
-    free(fr.img);
-    free(fr.acc);
-    if (fr.spill != NULL)
-        fclose(fr.spill);
-    close_volume(&vol);
-    return 0;
+    rc = 0;
 
-fail:
+done:
     free(fr.img);
     free(fr.acc);
     if (fr.spill != NULL)
         fclose(fr.spill);
+    dctvol_pool_free(fr.pool);
+    free(cache_mem);
     close_volume(&vol);
-    return TOOL_EXIT_FAIL;
+    return rc;
 }

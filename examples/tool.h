@@ -49,6 +49,9 @@ void tool_error_code(const char *what, int err);
 /* As tool_error_code, naming the macro-block of a decoder data error
  * (dctvol_decoder_error_mb), or else mb unless it is UINT32_MAX. */
 void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, uint32_t mb);
+/* The same with the macro-block given (UINT32_MAX: none), e.g. from
+ * dctvol_pool_error_mb. */
+void tool_error_mb(const char *what, int err, uint32_t mb);
 /* Usage error: message and a hint to --help, then exit(TOOL_EXIT_USAGE). */
 void tool_usage_error(const char *what, const char *fmt, ...)
 #if defined(__GNUC__)
@@ -97,6 +100,24 @@ int tool_parse_long(const char *s, long lo, long hi, long *out);
 int tool_parse_double(const char *s, double lo, double hi, double *out);
 /* "u8", "u16", "i16" -> DCTVOL_U8, DCTVOL_U16, DCTVOL_I16. */
 int tool_parse_type(const char *s, unsigned *type);
+/* A byte count: a decimal integer with an optional K, M or G (powers of
+ * 1024), at most 2^62. */
+int tool_parse_bytes(const char *s, uint64_t *out);
+
+/* --threads N (1..256) at argv[*i]: 1 if taken (exits on a bad value).
+ * tool_threads(n) is n, or the online processors for 0 (not given). */
+int tool_threads_opt(int argc, char **argv, int *i, unsigned *n);
+unsigned tool_threads(unsigned n);
+
+/* A source whose reads are serialized by a mutex, so that a source that is
+ * not thread-safe (an HTTP connection, a FILE*) can feed several decoders:
+ * tool_locked_init wraps inner into out (lk must outlive out). */
+typedef struct tool_locked {
+    dctvol_source inner;
+    void *mutex; /* pthread_mutex_t, malloc'd */
+} tool_locked;
+int tool_locked_init(tool_locked *lk, const dctvol_source *inner, dctvol_source *out);
+void tool_locked_close(tool_locked *lk);
 
 /* ---- voxel types, tool_util.c ---------------------------------------------- */
 
@@ -132,6 +153,10 @@ int tool_out_open(tool_out *o, const char *path);
 /* Flush, close and rename over path. Prints the error and returns -1 (the
  * temporary file is then removed) on failure. */
 int tool_out_commit(tool_out *o);
+/* A file of the tool's input is mapped (mmap): if it shrinks while mapped,
+ * reading it raises SIGBUS; print "what: the file shrank while it was being
+ * read", remove the pending output and exit 1 instead of crashing. */
+void tool_out_guard_map(const char *what);
 /* Close and remove the temporary file (no message). */
 void tool_out_abort(tool_out *o);
 

@@ -43,6 +43,35 @@ static void on_signal(int sig)
     raise(sig);
 }
 
+/* SIGBUS from a mapped input that shrank under the tool: one line, no
+ * output left, exit 1 (only async-signal-safe calls). */
+static char bus_msg[600];
+static size_t bus_len;
+
+static void on_bus(int sig)
+{
+    ssize_t w;
+    (void)sig;
+    if (pending)
+        unlink(pending_name);
+    pending = 0;
+    w = write(2, bus_msg, bus_len);
+    (void)w;
+    _exit(TOOL_EXIT_FAIL);
+}
+
+void tool_out_guard_map(const char *what)
+{
+    struct sigaction sa;
+    int n = snprintf(bus_msg, sizeof bus_msg, "%s: %s: the file shrank while it was being read\n", tool_name(),
+                     what);
+    bus_len = n < 0 ? 0 : (size_t)n < sizeof bus_msg ? (size_t)n : sizeof bus_msg - 1;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_bus;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGBUS, &sa, NULL);
+}
+
 static void install_handlers(void)
 {
     static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};

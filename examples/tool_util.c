@@ -3,6 +3,7 @@
  * shared by the dctvol tools.
  */
 #include <errno.h>
+#include <pthread.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -10,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dctvol_thread.h"
 #include "tool.h"
 
 static const char *prog = "dctvol";
@@ -152,6 +154,14 @@ void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, ui
     uint32_t bad = dctvol_decoder_error_mb(dec);
     if (bad != UINT32_MAX)
         mb = bad;
+    if (mb != UINT32_MAX)
+        tool_error(what, "macro-block %lu: %s", (unsigned long)mb, error_text(err));
+    else
+        tool_error(what, "%s", error_text(err));
+}
+
+void tool_error_mb(const char *what, int err, uint32_t mb)
+{
     if (mb != UINT32_MAX)
         tool_error(what, "macro-block %lu: %s", (unsigned long)mb, error_text(err));
     else
@@ -378,4 +388,82 @@ void tool_host_to_le(void *buf, size_t n, unsigned type)
 {
     if (tool_type_bytes(type) == 2 && !tool_host_le())
         tool_swap16(buf, n);
+}
+
+int tool_parse_bytes(const char *s, uint64_t *out)
+{
+    char buf[32];
+    size_t n = strlen(s);
+    long v;
+    uint64_t mul = 1;
+    if (n == 0 || n >= sizeof buf)
+        return -1;
+    memcpy(buf, s, n + 1);
+    switch (buf[n - 1]) {
+    case 'K': case 'k': mul = (uint64_t)1 << 10; break;
+    case 'M': case 'm': mul = (uint64_t)1 << 20; break;
+    case 'G': case 'g': mul = (uint64_t)1 << 30; break;
+    default: mul = 0; break;
+    }
+    if (mul)
+        buf[n - 1] = '\0';
+    else
+        mul = 1;
+    if (buf[0] == '-' || buf[0] == '+' || tool_parse_long(buf, 0, LONG_MAX, &v) != 0)
+        return -1;
+    if ((uint64_t)v > ((uint64_t)1 << 62) / mul)
+        return -1;
+    *out = (uint64_t)v * mul;
+    return 0;
+}
+
+int tool_threads_opt(int argc, char **argv, int *i, unsigned *n)
+{
+    const char *v;
+    long t;
+    if (!tool_opt(argc, argv, i, "--threads", &v))
+        return 0;
+    if (tool_parse_long(v, 1, 256, &t) != 0)
+        tool_usage_error("--threads", "expected 1..256, not \"%s\"", v);
+    *n = (unsigned)t;
+    return 1;
+}
+
+unsigned tool_threads(unsigned n)
+{
+    return n ? n : dctvol_cpu_count();
+}
+
+static int locked_read(void *ctx, uint64_t off, void *dst, size_t len)
+{
+    tool_locked *lk = (tool_locked *)ctx;
+    int r;
+    pthread_mutex_lock((pthread_mutex_t *)lk->mutex);
+    r = lk->inner.read(lk->inner.ctx, off, dst, len);
+    pthread_mutex_unlock((pthread_mutex_t *)lk->mutex);
+    return r;
+}
+
+int tool_locked_init(tool_locked *lk, const dctvol_source *inner, dctvol_source *out)
+{
+    lk->inner = *inner;
+    lk->mutex = malloc(sizeof(pthread_mutex_t));
+    if (lk->mutex == NULL || pthread_mutex_init((pthread_mutex_t *)lk->mutex, NULL) != 0) {
+        free(lk->mutex);
+        lk->mutex = NULL;
+        return -1;
+    }
+    out->ctx = lk;
+    out->read = locked_read;
+    out->size = inner->size;
+    return 0;
+}
+
+void tool_locked_close(tool_locked *lk)
+{
+    if (lk->mutex != NULL) {
+        pthread_mutex_destroy((pthread_mutex_t *)lk->mutex);
+        free(lk->mutex);
+    }
+    lk->mutex = NULL;
 }

@@ -71,7 +71,8 @@ DCTVOL_API int dctvol_pool_decode(dctvol_pool *p, uint32_t first, uint32_t count
 
 /*
  * One frame into tile, as dctvol_render_init + dctvol_render_cached (or
- * dctvol_render_raw) on one thread would make it: the same accumulation
+ * dctvol_render_raw) on one thread would make it (info: that of the
+ * pool's file, or NULL for it; e.g. with another voxel spacing): the same accumulation
  * buffer, bit for bit, on both paths, for any number of threads. The
  * workers take macro-blocks in front-to-back order and decode and classify
  * them at the same time; a worker traces its macro-block one screen tile at
@@ -82,9 +83,9 @@ DCTVOL_API int dctvol_pool_decode(dctvol_pool *p, uint32_t first, uint32_t count
  * the sum over the workers; samples are the single-thread figure, the
  * other counters may differ (culling sees pixels at other times).
  */
-DCTVOL_API int dctvol_pool_render(dctvol_pool *p, const dctvol_camera *cam, const dctvol_transfer *tf,
-                                  const dctvol_render_opts *opts, dctvol_mb_cache *cache, dctvol_tile *tile,
-                                  dctvol_render_stats *stats);
+DCTVOL_API int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_camera *cam,
+                                  const dctvol_transfer *tf, const dctvol_render_opts *opts, dctvol_mb_cache *cache,
+                                  dctvol_tile *tile, dctvol_render_stats *stats);
 
 #ifdef __cplusplus
 }

@@ -451,9 +451,9 @@ static void render_worker(void *ctx, unsigned wi)
     }
 }
 
-int dctvol_pool_render(dctvol_pool *p, const dctvol_camera *cam, const dctvol_transfer *tf,
-                       const dctvol_render_opts *opts, dctvol_mb_cache *cache, dctvol_tile *tile,
-                       dctvol_render_stats *stats)
+int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_camera *cam,
+                       const dctvol_transfer *tf, const dctvol_render_opts *opts, dctvol_mb_cache *cache,
+                       dctvol_tile *tile, dctvol_render_stats *stats)
 {
     render_job j;
     dctvol_renderer *r0;
@@ -468,7 +468,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_camera *cam, const dctvol_tr
         return DCTVOL_E_ARG;
     p->error_mb = UINT32_MAX;
     r0 = &p->w[0]->r;
-    if ((err = dctvol_render_init(r0, &p->info, cam, tf, opts)) != 0)
+    if ((err = dctvol_render_init(r0, info ? info : &p->info, cam, tf, opts)) != 0)
         return err;
     if (!tile->rgba || tile->width < 1 || tile->height < 1 || (tile->stride && tile->stride < tile->width) ||
         tile->x0 >= r0->width || tile->width > r0->width - tile->x0 || tile->y0 >= r0->height ||

@@ -185,6 +185,74 @@ else
     bad "--stats: band $(key "$W/ba.txt" band), $(key "$W/bb.txt" band) $(key "$W/bb.txt" band_bytes)"
 fi
 
+# ---- threads, frames, the cache: the same bytes whatever their number -----------------------
+# --threads 1 is the one-thread loop, the others the library's pool; the PNG
+# bytes must be equal (one encoder, the same pixels).
+for spec in "dcv phantom float" "dcv ct-bone-skin fixed" "dcv mip float" "dcv mip fixed" \
+    "raw ct-bone-skin float" "raw phantom fixed" "dcv ct-skin fixed --tile 50x30" \
+    "dcv ct-bone float --spacing 1,1,2" "dcv phantom float --dc-approx 0,2" "dcv ct-bone-skin float --termination 1"; do
+    read -r src pr path extra <<<"$spec"
+    if [ "$src" = dcv ]; then in="$W/p.dcv" opt=""; else in="$W/p.raw" opt=$RAW; fi
+    "$P-render" "$in" "$W/th1.png" $opt --preset $pr --$path --size 150x110 --view 35,25,5 --zoom 1.4 ${extra:-} \
+        --threads 1 2>"$W/err" || true
+    for n in 2 3 5; do
+        "$P-render" "$in" "$W/thn.png" $opt --preset $pr --$path --size 150x110 --view 35,25,5 --zoom 1.4 ${extra:-} \
+            --threads $n --stats >"$W/thn.txt" 2>"$W/err" || true
+        run "--threads $n: the same PNG bytes as --threads 1 ($src $pr --$path ${extra:-})" cmp "$W/th1.png" "$W/thn.png"
+    done
+    if [ "$(key "$W/thn.txt" threads)" = 5 ]; then ok "--stats: threads 5"; else bad "--stats: threads $(key "$W/thn.txt" threads)"; fi
+done
+# a turntable: frame k is the single render at azimuth 30 + k * 40; named
+# out-0000.png ... ; the cache changes nothing but the work
+rm -f "$W"/orb-*.png "$W"/orbc-*.png
+run "--frames 4 --orbit 40" "$P-render" "$W/p.dcv" "$W/orb.png" --preset ct-bone-skin --size 120x100 --view 30,20 \
+    --frames 4 --orbit 40 --stats --threads 2
+if [ "$(ls "$W"/orb-*.png | wc -l)" = 4 ] && [ -e "$W/orb-0003.png" ] && [ ! -e "$W/orb.png" ]; then
+    ok "--frames 4: orb-0000.png .. orb-0003.png"
+else
+    bad "--frames 4: files $(ls "$W" | grep orb | tr '\n' ' ')"
+fi
+if [ "$(grep -c '^frame: ' "$W/out")" = 4 ] && [ "$(grep -c '^time_ms: ' "$W/out")" = 4 ] &&
+    [ "$(grep '^frame: ' "$W/out" | tail -n 1)" = "frame: 3" ]; then
+    ok "--frames --stats: one block per frame"
+else
+    bad "--frames --stats: $(grep -c '^frame: ' "$W/out") frame lines"
+fi
+# warm frames: the last one takes its macro-blocks from the cache
+last_cached=$(grep '^mb_cached: ' "$W/out" | tail -n 1 | sed 's/.*: //')
+last_rendered=$(grep '^mb_rendered: ' "$W/out" | tail -n 1 | sed 's/.*: //')
+first_cached=$(key "$W/out" mb_cached)
+if [ "$first_cached" = 0 ] && [ "$last_cached" -gt 0 ] && [ "$last_cached" -le "$last_rendered" ]; then
+    ok "--frames: frame 0 decodes, later frames reuse ($last_cached of $last_rendered from the cache)"
+else
+    bad "--frames: mb_cached $first_cached then $last_cached of $last_rendered"
+fi
+for k in 0 1 2 3; do
+    "$P-render" "$W/p.dcv" "$W/orbs.png" --preset ct-bone-skin --size 120x100 --view $((30 + 40 * k)),20 --threads 1
+    run "frame $k = one render at azimuth $((30 + 40 * k))" cmp "$W/orbs.png" "$W/orb-000$k.png"
+done
+"$P-render" "$W/p.dcv" "$W/orbc.png" --preset ct-bone-skin --size 120x100 --view 30,20 --frames 4 --orbit 40 \
+    --cache 0 --fixed --threads 1 --stats >"$W/c0.txt"
+"$P-render" "$W/p.dcv" "$W/orbd.png" --preset ct-bone-skin --size 120x100 --view 30,20 --frames 4 --orbit 40 \
+    --cache 64K --fixed --threads 3 --tile 40x40 --stats >"$W/c1.txt"
+for k in 0 1 2 3; do
+    run "--cache 0 = --cache 64K --threads 3 --tile (frame $k)" cmp "$W/orbc-000$k.png" "$W/orbd-000$k.png"
+done
+if [ "$(grep '^mb_cached: ' "$W/c0.txt" | sort -u)" = "mb_cached: 0" ] && [ "$(key "$W/c1.txt" cache_bytes)" = 65536 ]; then
+    ok "--cache 0 caches nothing; --cache 64K is 65536 bytes"
+else
+    bad "--cache: $(key "$W/c0.txt" mb_cached) $(key "$W/c1.txt" cache_bytes)"
+fi
+run "--frames 3 (default orbit: 120 degrees)" "$P-render" "$W/p.dcv" "$W/o3.png" --preset phantom --size 40x40 --frames 3
+"$P-render" "$W/p.dcv" "$W/o3s.png" --preset phantom --size 40x40 --view 240,0
+run "--frames 3: frame 2 at azimuth 240" cmp "$W/o3s.png" "$W/o3-0002.png"
+run "--frames: no extension" "$P-render" "$W/p.dcv" "$W/noext" --preset phantom --size 20x20 --frames 2
+if [ -e "$W/noext-0000" ] && [ -e "$W/noext-0001" ]; then ok "--frames: noext-0000, noext-0001"; else bad "--frames: no extension"; fi
+must_fail "--threads 0" render "--threads" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --threads 0
+must_fail "--threads 300" render "--threads" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --threads 300
+must_fail "--frames 0" render "--frames" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --frames 0
+must_fail "--orbit without --frames" render "--orbit" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --orbit 10
+must_fail "--cache 12Q" render "--cache" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --cache 12Q
 # ---- exact skipping, options ---------------------------------------------------------------
 for pr in phantom ct-bone-skin ct-bone; do
     "$P-render" "$W/p.dcv" "$W/skip.png" --preset $pr --size $S --view 30,20 --stats >"$W/s1" 2>"$W/err" || true
@@ -248,7 +316,12 @@ if [ "$(key "$W/out" tile_bytes)" = $((50 * 50 * 8)) ] && [ "$(key "$W/out" mb_t
 else
     bad "--stats: tile_bytes $(key "$W/out" tile_bytes), mb_total $(key "$W/out" mb_total), tiles $(key "$W/out" tiles)"
 fi
-if [ "$(key "$W/out" memory_bytes)" = $(($(key "$W/out" renderer_bytes) + $(key "$W/out" decoder_bytes) + $(key "$W/out" tile_bytes))) ]; then
+# the tool's own states, one renderer + decoder per worker when there are
+# several, the tile and the cache
+th=$(key "$W/out" threads)
+if [ "$th" -le 1 ]; then th=0; fi
+if [ "$(key "$W/out" memory_bytes)" = $(( (1 + th) * ($(key "$W/out" renderer_bytes) + $(key "$W/out" decoder_bytes)) + \
+        $(key "$W/out" tile_bytes) + $(key "$W/out" cache_bytes) )) ]; then
     ok "--stats: memory_bytes is the sum"
 else
     bad "--stats: memory_bytes"
@@ -359,6 +432,10 @@ must_fail "output directory missing" render "cannot create" - \
 size=$(wc -c <"$W/p.dcv")
 head -c $((size / 2)) "$W/p.dcv" >"$W/trunc.dcv"
 must_fail "truncated .dcv" render "trunc.dcv: " "$W/e.png" "$P-render" "$W/trunc.dcv" "$W/e.png" --preset phantom
+must_fail "--threads 2: truncated .dcv" render "trunc.dcv: " "$W/e.png" "$P-render" "$W/trunc.dcv" "$W/e.png" \
+    --preset phantom --threads 2
+must_fail "--frames 3: truncated .dcv" render "trunc.dcv: " "$W/e-0000.png" "$P-render" "$W/trunc.dcv" "$W/e.png" \
+    --preset phantom --frames 3 --threads 3
 echo keep >"$W/keep.png"
 "$P-render" "$W/trunc.dcv" "$W/keep.png" 2>/dev/null || true
 if [ "$(cat "$W/keep.png")" = keep ]; then ok "failed run keeps the old output"; else bad "failed run clobbered the old output"; fi

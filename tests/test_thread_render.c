@@ -166,7 +166,7 @@ static void compare_frames(const fixture *f, const dctvol_raw_volume *raw, enum 
                 set_tile(&tb, g_b, x0, y0, w, h);
                 if (c)
                     assert_int_equal(dctvol_cache_frame(&cache), 0);
-                assert_int_equal(dctvol_pool_render(p, cam, &tf, &o, c ? &cache : NULL, &tb, &sb), 0);
+                assert_int_equal(dctvol_pool_render(p, NULL, cam, &tf, &o, c ? &cache : NULL, &tb, &sb), 0);
                 assert_memory_equal(g_a, g_b, sizeof g_a);
                 if (k != TF_MIP)
                     assert_int_equal(sa.samples, sb.samples);
@@ -344,18 +344,18 @@ static void test_errors(void **state)
         assert_int_equal(dctvol_pool_new(&p, &f.src, NULL, nthreads[ti], NULL), 0);
         for (rep = 0; rep < 3; rep++) {
             set_tile(&t, g_b, 0, 0, W, H);
-            assert_int_equal(dctvol_pool_render(p, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_CRC);
+            assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_CRC);
             assert_int_equal(dctvol_pool_error_mb(p), bad);
             assert_int_equal(dctvol_pool_decode(p, 0, f.info.mb_total, put_none, NULL), DCTVOL_E_CRC);
             assert_int_equal(dctvol_pool_error_mb(p), bad);
         }
         /* a tile outside the image, no tile, a bad camera */
         set_tile(&t, g_b, W, 0, 4, 4);
-        assert_int_equal(dctvol_pool_render(p, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_ARG);
-        assert_int_equal(dctvol_pool_render(p, &cam, &tf, NULL, NULL, NULL, NULL), DCTVOL_E_ARG);
+        assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_ARG);
+        assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, NULL, NULL), DCTVOL_E_ARG);
         cam.width = 0;
         set_tile(&t, g_b, 0, 0, W, H);
-        assert_int_equal(dctvol_pool_render(p, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_ARG);
+        assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_ARG);
         cam.width = W;
         dctvol_pool_free(p);
     }

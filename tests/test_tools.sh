@@ -135,6 +135,25 @@ for spec in "u8 8 33x17x9" "u8 8 5x3x70" "i16 12 45x37x33" "i16 16 16x16x40" "u1
         '$P-compare-raw' '$W/t.raw' '$W/t.out' --dims $di --type $ty --bits $bi --min-snr 18"
 done
 
+# dctvol-decompress --threads N: the same bytes for every N (files and
+# standard output, the three types, a grid wider than the gathering buffer's
+# run is not needed: the runs are what the workers split)
+for spec in "u16 12 131x70x66" "u8 8 95x33x40" "i16 16 40x97x35"; do
+    read -r ty bi di <<<"$spec"
+    "$P-phantom-raw" "$W/th.raw" --dims $di --type $ty --bits $bi
+    "$P-compress" "$W/th.raw" "$W/th.dcv" --dims $di --type $ty --bits $bi --quiet
+    "$P-decompress" "$W/th.dcv" "$W/th1.out" --threads 1
+    for n in 2 3 7; do
+        run "decompress --threads $n = --threads 1 ($ty $di)" sh -c "'$P-decompress' '$W/th.dcv' '$W/thn.out' --threads $n &&
+            cmp '$W/th1.out' '$W/thn.out'"
+    done
+    run "decompress --threads 2 to stdout ($ty $di)" sh -c "'$P-decompress' '$W/th.dcv' - --threads 2 | cmp - '$W/th1.out'"
+    run "decompress --threads 2 from stdin ($ty $di)" sh -c "'$P-decompress' - '$W/thn.out' --threads 2 <'$W/th.dcv' &&
+        cmp '$W/th1.out' '$W/thn.out'"
+done
+must_fail "decompress --threads 0" decompress "--threads" "$W/e.raw" "$P-decompress" "$W/th.dcv" "$W/e.raw" --threads 0
+must_fail "decompress: unknown option" decompress "--bogus" "$W/e.raw" "$P-decompress" "$W/th.dcv" "$W/e.raw" --bogus
+
 # Steps for the depth (--qbits): by default s x Table I x 2^(bits - 12); --qbits 12
 # keeps Table I's absolute steps, coarser on 8-bit data, so a smaller file.
 "$P-phantom-raw" "$W/q8.raw" --dims 40x40x40 --type u8 --bits 8
@@ -289,6 +308,8 @@ size=$(wc -c <"$W/p16.dcv")
 head -c $((size - 100)) "$W/p16.dcv" >"$W/trunc.dcv"
 must_fail "truncated .dcv: decompress" decompress "trunc.dcv: " "$W/e.raw" \
     "$P-decompress" "$W/trunc.dcv" "$W/e.raw"
+must_fail "truncated .dcv: decompress --threads 3" decompress "trunc.dcv: " "$W/e.raw" \
+    "$P-decompress" "$W/trunc.dcv" "$W/e.raw" --threads 3
 must_fail "truncated .dcv: slice" slice "trunc.dcv: " "$W/e.png" \
     "$P-slice" "$W/trunc.dcv" "$W/e.png" --axis z --index 39
 must_fail "truncated .dcv: info --check" info "trunc.dcv: " - \
@@ -304,6 +325,10 @@ must_fail "flipped byte: info --check" info "flip.dcv: macro-block [0-9]+: " - \
     "$P-info" "$W/flip.dcv" --check --summary
 must_fail "flipped byte: decompress" decompress "flip.dcv: macro-block [0-9]+: " "$W/e.raw" \
     "$P-decompress" "$W/flip.dcv" "$W/e.raw"
+for n in 1 2 3; do
+    must_fail "flipped byte: decompress --threads $n" decompress "flip.dcv: macro-block [0-9]+: " "$W/e.raw" \
+        "$P-decompress" "$W/flip.dcv" "$W/e.raw" --threads $n
+done
 # dctvol-slice decodes only the macro-blocks its slice crosses: a slice in the
 # other layer of the 3x2x2 grid does not see the damage.
 mb=$(sed -n 's/.*macro-block \([0-9]*\):.*/\1/p' "$W/err")
