@@ -147,7 +147,7 @@ int dctvol_cache_init(dctvol_mb_cache *c, void *mem, size_t bytes)
     c->magic = CACHE_MAGIC;
     c->st.bytes_total = bytes;
     c->free_chunk = c->free_entry = c->lru_head = c->lru_tail = NONE;
-    if (n == 0)
+    if (n == 0 || mem == NULL)
         return 0;
     (void)layout_bytes(n, &ne, &hm);
     p = (uint8_t *)mem;

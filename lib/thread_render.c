@@ -69,7 +69,8 @@ struct dctvol_pool {
     dctvol_raw_volume rawv;
     dctvol_info info;
     dctvol_allocator alloc;
-    wstate **w;
+    void *block;          /* the allocation that holds it all */
+    wstate *w;            /* n workers */
     uint32_t error_mb;
 };
 
@@ -87,17 +88,10 @@ static void default_free(void *ctx, void *p)
 
 void dctvol_pool_free(dctvol_pool *p)
 {
-    unsigned i;
     if (!p || p->magic != POOL_MAGIC)
         return;
-    if (p->w) {
-        for (i = 0; i < p->n; i++)
-            if (p->w[i])
-                p->alloc.free(p->alloc.ctx, p->w[i]);
-        p->alloc.free(p->alloc.ctx, p->w);
-    }
     p->magic = 0;
-    p->alloc.free(p->alloc.ctx, p);
+    p->alloc.free(p->alloc.ctx, p->block);
 }
 
 int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_raw_volume *raw, unsigned threads,
@@ -105,6 +99,8 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
 {
     dctvol_allocator a;
     dctvol_pool *p;
+    uint8_t *block;
+    size_t head;
     unsigned i;
     int err = 0;
     if (!out || (!src) == (!raw) || (alloc && (!alloc->alloc || !alloc->free)))
@@ -123,18 +119,18 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
         threads = 1;
     if (threads > DCTVOL__MAX_THREADS)
         threads = DCTVOL__MAX_THREADS;
-    if ((p = (dctvol_pool *)a.alloc(a.ctx, sizeof *p)) == NULL)
+    /* one block: the pool, then the workers' states (aligned to 64) */
+    head = (sizeof *p + 63) / 64 * 64;
+    if ((block = (uint8_t *)a.alloc(a.ctx, head + threads * sizeof(wstate) + 64)) == NULL)
         return DCTVOL_E_NOMEM;
-    memset(p, 0, sizeof *p);
+    p = (dctvol_pool *)(void *)(block + (64 - (uintptr_t)block % 64) % 64);
+    memset(p, 0, head + threads * sizeof(wstate));
     p->magic = POOL_MAGIC;
     p->alloc = a;
+    p->block = block;
     p->error_mb = UINT32_MAX;
     p->raw = raw != NULL;
-    if ((p->w = (wstate **)a.alloc(a.ctx, threads * sizeof *p->w)) == NULL) {
-        a.free(a.ctx, p);
-        return DCTVOL_E_NOMEM;
-    }
-    memset(p->w, 0, threads * sizeof *p->w);
+    p->w = (wstate *)(void *)((uint8_t *)p + head);
     p->n = threads;
     if (raw) {
         p->rawv = *raw;
@@ -142,17 +138,10 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
     } else {
         p->src = *src;
     }
-    for (i = 0; i < threads && !err; i++) {
-        if ((p->w[i] = (wstate *)a.alloc(a.ctx, sizeof(wstate))) == NULL) {
-            err = DCTVOL_E_NOMEM;
-            break;
-        }
-        memset(p->w[i], 0, sizeof(wstate));
-        if (!raw) {
-            err = dctvol_decoder_open(&p->w[i]->dec, &p->src, NULL);
-            if (!err && i == 0)
-                err = dctvol_decoder_info(&p->w[0]->dec, &p->info);
-        }
+    for (i = 0; i < threads && !err && !raw; i++) {
+        err = dctvol_decoder_open(&p->w[i].dec, &p->src, NULL);
+        if (!err && i == 0)
+            err = dctvol_decoder_info(&p->w[0].dec, &p->info);
     }
     if (err) {
         dctvol_pool_free(p);
@@ -179,7 +168,7 @@ int dctvol_pool_set_idct(dctvol_pool *p, unsigned kind)
     if (!pool_ok(p) || p->raw)
         return DCTVOL_E_ARG;
     for (i = 0; i < p->n && !err; i++)
-        err = dctvol_decoder_set_idct(&p->w[i]->dec, kind);
+        err = dctvol_decoder_set_idct(&p->w[i].dec, kind);
     return err;
 }
 
@@ -203,7 +192,7 @@ typedef struct decode_job {
 static void decode_worker(void *ctx, unsigned wi)
 {
     decode_job *j = (decode_job *)ctx;
-    wstate *w = j->p->w[wi];
+    wstate *w = &j->p->w[wi];
     for (;;) {
         dctvol_mb_info mi;
         uint32_t mb;
@@ -292,7 +281,7 @@ static int blocked(const render_job *j, uint32_t k, int32_t tx, int32_t ty)
 {
     unsigned i;
     for (i = 0; i < j->p->n; i++) {
-        const wstate *o = j->p->w[i];
+        const wstate *o = &j->p->w[i];
         if (o->k != NOK && o->k < k && tx >= o->tx0 && tx <= o->tx1 && ty >= o->ty0 && ty <= o->ty1 &&
             !o->done[ty * j->ntx + tx])
             return 1;
@@ -403,7 +392,7 @@ static void render_worker(void *ctx, unsigned wi)
 {
     render_job *j = (render_job *)ctx;
     dctvol_pool *p = j->p;
-    wstate *w = p->w[wi];
+    wstate *w = &p->w[wi];
     dctvol_renderer *r = &w->r;
     for (;;) {
         dctvol__rect rc;
@@ -467,14 +456,14 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     if (!pool_ok(p) || !tile)
         return DCTVOL_E_ARG;
     p->error_mb = UINT32_MAX;
-    r0 = &p->w[0]->r;
+    r0 = &p->w[0].r;
     if ((err = dctvol_render_init(r0, info ? info : &p->info, cam, tf, opts)) != 0)
         return err;
     if (!tile->rgba || tile->width < 1 || tile->height < 1 || (tile->stride && tile->stride < tile->width) ||
         tile->x0 >= r0->width || tile->width > r0->width - tile->x0 || tile->y0 >= r0->height ||
         tile->height > r0->height - tile->y0)
         return DCTVOL_E_ARG;
-    if (p->raw ? (err = dctvol__match_raw(r0, &p->rawv)) != 0 : (err = dctvol__match_decoder(r0, &p->w[0]->dec)) != 0)
+    if (p->raw ? (err = dctvol__match_raw(r0, &p->rawv)) != 0 : (err = dctvol__match_decoder(r0, &p->w[0].dec)) != 0)
         return err;
     memset(&j, 0, sizeof j);
     j.p = p;
@@ -501,8 +490,8 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
         p->alloc.free(p->alloc.ctx, done);
         return err;
     }
-    if (j.cache && (err = dctvol__mutex_init(&j.cache_mu)) != 0)
-        j.cache = NULL;
+    if (j.cache && dctvol__mutex_init(&j.cache_mu) != 0)
+        j.cache = NULL; /* no lock for it: the frame goes without the cache */
     if (j.cache) {
         old_lock = j.cache->lock;
         old_unlock = j.cache->unlock;
@@ -511,7 +500,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     }
     /* the same frame set-up for all: the state holds no pointer */
     for (i = 0; i < p->n; i++) {
-        wstate *w = p->w[i];
+        wstate *w = &p->w[i];
         if (i > 0)
             memcpy(&w->r, r0, offsetof(dctvol_renderer, mb));
         w->k = NOK;
@@ -537,7 +526,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
         dctvol_render_stats s;
         memset(&s, 0, sizeof s);
         for (i = 0; i < nw; i++) {
-            const dctvol_render_stats *t = &p->w[i]->r.stats;
+            const dctvol_render_stats *t = &p->w[i].r.stats;
             s.mb_rendered += t->mb_rendered;
             s.mb_skipped += t->mb_skipped;
             s.mb_culled += t->mb_culled;

@@ -10,12 +10,14 @@
 
 #include <fcntl.h>
 #include <math.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "bench_common.h"
 #include "dctvol_render.h"
 #include "dctvol_stdio.h"
+#include "dctvol_thread.h"
 #include "tool.h"
 
 static dctvol_decoder dec;
@@ -67,6 +69,10 @@ static double render_once(const job *j, float az, float el, uint8_t *img, dctvol
     dctvol_raw_volume rv;
     dctvol_render_opts o = j->opts;
     double t0 = now_s(), t;
+    void *map = NULL;
+    size_t map_len = 0;
+    dctvol_mem_reader mr;
+    struct stat stt;
     int fd, r;
     size_t n = (size_t)j->size * j->size * 4;
     if (acc_n < n) {
@@ -82,8 +88,17 @@ static double render_once(const job *j, float az, float el, uint8_t *img, dctvol
         if (!r)
             r = dctvol_decoder_info(&dec, &info);
     } else {
+        /* the original where it lies, mapped as dctvol-render does: a
+         * macro-block's rows are copies, not a seek and a read each */
         memset(&rv, 0, sizeof rv);
         rv.src = src;
+        if (fstat(fd, &stt) == 0 && stt.st_size > 0 &&
+            (map = mmap(NULL, (size_t)stt.st_size, PROT_READ, MAP_PRIVATE, fd, 0)) != MAP_FAILED) {
+            map_len = (size_t)stt.st_size;
+            dctvol_source_memory(&rv.src, &mr, map, map_len);
+        } else {
+            map = NULL;
+        }
         memcpy(rv.dims, j->dims, sizeof rv.dims);
         rv.type = j->type;
         rv.bits = j->bits;
@@ -111,6 +126,8 @@ static double render_once(const job *j, float az, float el, uint8_t *img, dctvol
     t = now_s() - t0;
     if (!r && st)
         dctvol_render_get_stats(&ren, st);
+    if (map)
+        munmap(map, map_len);
     close(fd);
     if (r) {
         fprintf(stderr, "render %s: %s\n", j->dcv ? j->dcv : j->raw, dctvol_strerror(r));
@@ -152,6 +169,162 @@ static int write_dcv(const bvol *v, const char *path, double s)
     fclose(f);
     free(file);
     return 0;
+}
+
+/* ---- threads and frame reuse (dctvol_thread.h, the cache) -------------------------- */
+
+typedef struct pjob {
+    dctvol_pool *pool;
+    dctvol_info info;
+    dctvol_mb_cache *cache;
+    uint16_t *acc;
+    uint32_t size;
+    dctvol_transfer tf;
+    dctvol_render_opts opts;
+} pjob;
+
+static int pjob_open(pjob *p, const char *dcv, int *fd, unsigned threads, const char *preset, unsigned path,
+                     uint32_t size)
+{
+    dctvol_source src;
+    memset(p, 0, sizeof *p);
+    *fd = open(dcv, O_RDONLY);
+    if (*fd < 0 || dctvol_source_fd(&src, fd) || dctvol_pool_new(&p->pool, &src, NULL, threads, NULL))
+        return -1;
+    if (dctvol_decoder_open(&dec, &src, NULL) || dctvol_decoder_info(&dec, &p->info) ||
+        make_tf(preset, &p->info, &p->tf))
+        return -1;
+    p->opts.path = path;
+    p->size = size;
+    p->acc = (uint16_t *)malloc((size_t)size * size * 4 * sizeof *p->acc);
+    return p->acc ? 0 : -1;
+}
+
+static void pjob_close(pjob *p, int fd)
+{
+    dctvol_pool_free(p->pool);
+    free(p->acc);
+    close(fd);
+}
+
+/* One frame at azimuth az on the pool; seconds. */
+static double pframe(pjob *p, float az, dctvol_render_stats *st)
+{
+    dctvol_camera cam;
+    dctvol_tile tile;
+    double t0 = now_s();
+    memset(&cam, 0, sizeof cam);
+    cam.azimuth = az;
+    cam.elevation = 20;
+    cam.width = cam.height = p->size;
+    memset(&tile, 0, sizeof tile);
+    tile.width = tile.height = p->size;
+    tile.rgba = p->acc;
+    if (p->cache)
+        dctvol_cache_frame(p->cache);
+    if (dctvol_tile_clear(&tile) || dctvol_pool_render(p->pool, NULL, &cam, &p->tf, &p->opts, p->cache, &tile, st)) {
+        fprintf(stderr, "pool render failed\n");
+        return -1;
+    }
+    return now_s() - t0;
+}
+
+static double minimum(const double *v, int n)
+{
+    double m = v[0];
+    int i;
+    for (i = 1; i < n; i++)
+        m = v[i] < m ? v[i] : m;
+    return m;
+}
+
+/* 1 worker against 2, the same frame, runs interleaved (1 2 1 2 ...). */
+static void bench_threads(const char *cthead, const char *pelvis, int runs)
+{
+    static const char *presets[] = {"ct-bone", "ct-bone-skin", "mip"};
+    const char *files[2] = {cthead, pelvis};
+    unsigned f, p, path;
+    printf("\nThreads: seconds per frame at 512x512, view 30,20, warm page cache, no macro-block cache;\n"
+           "dctvol_pool_render with 1 and 2 workers, runs interleaved (1 2 1 2 ...), %d each; speed-up =\n"
+           "median of the per-pair ratios (%u processors online)\n\n", runs, dctvol_cpu_count());
+    printf("| volume | preset | path | 1 thread min / median | 2 threads min / median | speed-up (median, min-max) |\n"
+           "|---|---|---|---|---|---|\n");
+    for (f = 0; f < 2; f++)
+        for (p = 0; p < 3; p++)
+            for (path = 0; path < 2; path++) {
+                pjob a, b;
+                int fa, fb, k;
+                double t1[9], t2[9], q[9], qmin = 1e9, qmax = 0;
+                if (pjob_open(&a, files[f], &fa, 1, presets[p], path, 512) ||
+                    pjob_open(&b, files[f], &fb, 2, presets[p], path, 512)) {
+                    fprintf(stderr, "bench_threads: cannot open %s\n", files[f]);
+                    return;
+                }
+                pframe(&a, 30, NULL);
+                pframe(&b, 30, NULL);
+                for (k = 0; k < runs; k++) {
+                    t1[k] = pframe(&a, 30, NULL);
+                    t2[k] = pframe(&b, 30, NULL);
+                    q[k] = t1[k] / t2[k];
+                    qmin = q[k] < qmin ? q[k] : qmin;
+                    qmax = q[k] > qmax ? q[k] : qmax;
+                }
+                printf("| %s | %s | %s | %.3f / %.3f |", f ? "pelvis" : "CT head", presets[p], path ? "fixed" : "float",
+                       minimum(t1, runs), median(t1, runs));
+                printf(" %.3f / %.3f | %.2f (%.2f-%.2f) |\n", minimum(t2, runs), median(t2, runs), median(q, runs), qmin,
+                       qmax);
+                fflush(stdout);
+                pjob_close(&a, fa);
+                pjob_close(&b, fb);
+            }
+}
+
+/* A turntable: frame 0 decodes, later frames take their macro-blocks from
+ * the cache. Per-frame seconds without and with the cache, 1 and 2 workers. */
+static void bench_frames(const char *cthead, const char *pelvis, int quick)
+{
+    const char *files[2] = {cthead, pelvis};
+    const int nf = quick ? 6 : 13;
+    unsigned f, th;
+    printf("\nFrame reuse: a turntable of %d frames at 512x512, 10 degrees of azimuth apart, elevation 20,\n"
+           "ct-bone-skin, float path; seconds per frame: the first, and min / median of the others;\n"
+           "cache = the whole file's decoded size (dctvol_cache_bytes)\n\n", nf);
+    printf("| volume | threads | cache | first frame | later frames min / median | later mb_cached / mb_rendered |\n"
+           "|---|---|---|---|---|---|\n");
+    for (f = 0; f < 2; f++)
+        for (th = 1; th <= 2; th++) {
+            unsigned c;
+            for (c = 0; c < 2; c++) {
+                pjob a;
+                int fd, k;
+                double t[16], first;
+                dctvol_render_stats st;
+                dctvol_mb_cache cache;
+                void *mem = NULL;
+                uint64_t cached = 0, rendered = 0;
+                if (pjob_open(&a, files[f], &fd, th, "ct-bone-skin", DCTVOL_PATH_FLOAT, 512))
+                    return;
+                if (c) {
+                    size_t bytes = (size_t)dctvol_cache_bytes(&a.info);
+                    mem = malloc(bytes);
+                    if (!mem || dctvol_cache_init(&cache, mem, bytes))
+                        return;
+                    a.cache = &cache;
+                }
+                first = pframe(&a, 0, &st);
+                for (k = 1; k < nf; k++) {
+                    t[k - 1] = pframe(&a, 10.0f * (float)k, &st);
+                    cached += st.mb_cached;
+                    rendered += st.mb_rendered;
+                }
+                printf("| %s | %u | %s | %.3f | %.3f / %.3f | %llu / %llu |\n", f ? "pelvis" : "CT head", th,
+                       c ? "yes" : "no", first, minimum(t, nf - 1), median(t, nf - 1), (unsigned long long)cached,
+                       (unsigned long long)rendered);
+                fflush(stdout);
+                free(mem);
+                pjob_close(&a, fd);
+            }
+        }
 }
 
 int main(int argc, char **argv)
@@ -279,5 +452,7 @@ int main(int argc, char **argv)
         free(ref);
         free(img);
     }
+    bench_threads(vols[0].dcv, vols[1].dcv, runs);
+    bench_frames(vols[0].dcv, vols[1].dcv, quick);
     return 0;
 }
