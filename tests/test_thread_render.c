@@ -378,6 +378,63 @@ static void test_errors(void **state)
     fixture_free(&f);
 }
 
+/* Allocator hooks: the pool's memory comes from them, and a refusal is
+ * DCTVOL_E_NOMEM, not a crash (the n-th call fails). */
+typedef struct counting {
+    unsigned calls, fail_at;
+    long live;
+} counting;
+
+static void *c_alloc(void *ctx, size_t n)
+{
+    counting *c = (counting *)ctx;
+    if (++c->calls == c->fail_at)
+        return NULL;
+    c->live++;
+    return malloc(n);
+}
+
+static void c_free(void *ctx, void *p)
+{
+    counting *c = (counting *)ctx;
+    if (p)
+        c->live--;
+    free(p);
+}
+
+static void test_allocator(void **state)
+{
+    fixture f;
+    dctvol_allocator a;
+    counting c;
+    dctvol_camera cam;
+    dctvol_transfer tf;
+    dctvol_tile t;
+    dctvol_pool *p;
+    (void)state;
+    fixture_make(&f, VOL_PHANTOM, 40, 40, 40, DCTVOL_U16, 12);
+    make_tf(&tf, &f.info, TF_PLAIN);
+    make_cam(&cam, 10, 10, 1.0f);
+    a.ctx = &c;
+    a.alloc = c_alloc;
+    a.free = c_free;
+    memset(&c, 0, sizeof c);
+    c.fail_at = 1;
+    assert_int_equal(dctvol_pool_new(&p, &f.src, NULL, 3, &a), DCTVOL_E_NOMEM);
+    assert_int_equal(c.live, 0);
+    memset(&c, 0, sizeof c);
+    c.fail_at = 2; /* the frame's screen-tile table */
+    assert_int_equal(dctvol_pool_new(&p, &f.src, NULL, 3, &a), 0);
+    set_tile(&t, g_b, 0, 0, W, H);
+    assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &t, NULL), DCTVOL_E_NOMEM);
+    assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &t, NULL), 0);
+    dctvol_pool_free(p);
+    assert_int_equal(c.live, 0);
+    a.free = NULL;
+    assert_int_equal(dctvol_pool_new(&p, &f.src, NULL, 3, &a), DCTVOL_E_ARG);
+    fixture_free(&f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -385,6 +442,7 @@ int main(void)
         cmocka_unit_test(test_raw),
         cmocka_unit_test(test_decode),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_allocator),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
