@@ -80,6 +80,8 @@ static void usage(void)
         "                      (0..511) and standard deviation <= sd with their mean\n"
         "                      (paper, Section VIII.C; not exact)\n"
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
+        "  --jitter on|off     ray starts jittered by a hash of the pixel (default on:\n"
+        "                      no wood-grain rings on smooth surfaces) or all at t = 0\n"
         "  --tile WxH          render tile by tile with an accumulation buffer of WxH\n"
         "                      pixels only (the picture is the same)\n"
         "  --spill, --no-spill with several tiles across, keep each finished band of\n"
@@ -108,6 +110,8 @@ static void usage(void)
         "  gradient on [FULL] | off   opacity times min(1, |grad| / FULL) (FULL per world\n"
         "                             unit; omitted or 0: (vmax - vmin) / 8); default off\n"
         "  shading on|off             Blinn-Phong shading (default on)\n"
+        "  two-sided on|off           light both sides of surfaces: |n.l|, |n.h| (default\n"
+        "                             off: only the side the normal faces)\n"
         "  ambient X | diffuse X | specular X    0..16 (defaults 0.3, 0.7, 0.2)\n"
         "  shininess X                0..1000 (default 16)\n"
         "  light X Y Z                direction towards a light in view space (x right,\n"
@@ -262,6 +266,13 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--termination", "expected an opacity 0 < a <= 1, not \"%s\"",
                                  v);
             o->ro.termination = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--jitter", &v)) {
+            if (strcmp(v, "on") == 0)
+                o->ro.jitter = DCTVOL_JITTER_ON;
+            else if (strcmp(v, "off") == 0)
+                o->ro.jitter = DCTVOL_JITTER_OFF;
+            else
+                tool_usage_error("--jitter", "expected on or off, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--tile", &v)) {
             if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->tile_w, &o->tile_h) != 0)
                 tool_usage_error("--tile", "expected WxH, each 1..%d, not \"%s\"",

@@ -248,6 +248,8 @@ struct dctvol_transfer;
  *                                 weight per world unit (0: the library's
  *                                 default); default off
  *     shading on|off              Blinn-Phong (default on)
+ *     two-sided on|off            shading lights both sides of a surface,
+ *                                 |n.l| and |n.h| (default off)
  *     ambient X, diffuse X, specular X   0..16 (0.3, 0.7, 0.2)
  *     shininess X                 0..1000 (16)
  *     light X Y Z                 direction towards a light, view space

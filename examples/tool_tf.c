@@ -31,7 +31,7 @@
 
 /* Keywords that may be given once. */
 enum { K_MODE, K_UNITS, K_GRADIENT, K_SHADING, K_AMBIENT, K_DIFFUSE, K_SPECULAR, K_SHININESS,
-       K_MIPWIN, K_SINGLE };
+       K_MIPWIN, K_TWOSIDED, K_SINGLE };
 
 typedef struct field {
     const char *p;
@@ -331,6 +331,11 @@ static int line_fields(parser *ps, const field *f, size_t n)
             return -1;
         return on_off(ps, a, "shading", &ps->tf.shading);
     }
+    if (is(f, "two-sided")) {
+        if (once(ps, K_TWOSIDED, "two-sided") != 0 || nargs(ps, "two-sided", na, 1, 1, "on or off") != 0)
+            return -1;
+        return on_off(ps, a, "two-sided", &ps->tf.two_sided);
+    }
     if (is(f, "mip-window")) {
         float lo, hi;
         if (once(ps, K_MIPWIN, "mip-window") != 0 ||
@@ -363,7 +368,7 @@ static int line_fields(parser *ps, const field *f, size_t n)
         }
     }
     return fail(ps, "unknown keyword \"%s\" (expected mode, units, alpha, color, gradient, "
-                    "shading, ambient, diffuse, specular, shininess, light or mip-window)",
+                    "shading, two-sided, ambient, diffuse, specular, shininess, light or mip-window)",
                 quote(f, q));
 }
 

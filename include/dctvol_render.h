@@ -32,10 +32,13 @@
  * roll turns the image about the view direction (all in degrees, applied in
  * that order). The volume's centre projects to the image centre plus pan;
  * at zoom 1 the bounding sphere of the volume spans min(width, height).
- * Samples lie at t_k = k * dt along every ray, t measured along the view
- * direction from the plane through the volume centre, so they are global
+ * Samples lie at t_k = (k + j) * dt along every ray, t measured along the
+ * view direction from the plane through the volume centre, with j = 0, or
+ * with jitter (the default) j in [0, 1) a fixed hash of the pixel's
+ * coordinates in the image (docs/RENDER.md section 1), so they are global
  * to the ray: each is taken in exactly one macro-block, the one owning the
- * cell it falls in (eqs. 13-14).
+ * cell it falls in (eqs. 13-14). Jitter turns the rings that fixed ray
+ * starts draw on smooth surfaces (wood grain) into fine noise.
  *
  * Classification (eq. 1): a voxel of value v has opacity
  *     alpha = g(v) * min(1, |grad v| / gradient_full)   (weighting on)
@@ -46,7 +49,8 @@
  * corrected to the sample spacing: 1 - (1 - alpha)^(dt / unit). Colour is
  * the colour map at v, times ambient + diffuse max(0, n.l) summed over the
  * lights, plus specular max(0, n.h)^shininess (Blinn-Phong, n = -grad/|grad|),
- * or the colour map alone without shading. Samples interpolate opacity and
+ * or the colour map alone without shading; two-sided lighting takes |n.l|
+ * and |n.h| instead, so that a surface lit from behind is lit too. Samples interpolate opacity and
  * opacity-weighted colour trilinearly from the cell's 8 voxels, and are
  * composited front to back (eqs. 4-5).
  *
@@ -79,6 +83,10 @@ extern "C" {
 
 #define DCTVOL_PATH_FLOAT 0       /* floating-point ray segments */
 #define DCTVOL_PATH_FIXED 1       /* integer-only ray segments and classification */
+
+#define DCTVOL_JITTER_DEFAULT 0   /* the default: on (docs/ACCURACY.md, wood grain) */
+#define DCTVOL_JITTER_ON 1        /* samples at t = (k + j) dt, j in [0, 1) a hash of the pixel */
+#define DCTVOL_JITTER_OFF 2       /* samples at t = k dt */
 
 /*
  * DCTVOL_NO_FLOAT: define it to 1 (-DDCTVOL_NO_FLOAT) when compiling the
@@ -133,6 +141,8 @@ typedef struct dctvol_transfer {
                                              * x right, y up, z towards the viewer */
     float mip_window[2];                    /* MIP: values shown black..white; 0, 0 = value range;
                                              * |w| <= DCTVOL_TF_BIG, w[1] - w[0] >= DCTVOL_TF_EPS */
+    int two_sided;                          /* shading: 1 lights both sides of a surface
+                                             * (|n.l|, |n.h|), 0 only the side n faces */
 } dctvol_transfer;
 
 typedef struct dctvol_render_opts {
@@ -142,6 +152,7 @@ typedef struct dctvol_render_opts {
     unsigned dc_n;            /* last non-zero zigzag index <= dc_n ... */
     float dc_sd;              /* ... and standard deviation (eq. 18) <= dc_sd: use the mean */
     int no_skip;              /* 1: no exact skipping (for tests and measurements) */
+    unsigned jitter;          /* ray starts: DCTVOL_JITTER_DEFAULT (0), _ON or _OFF */
 } dctvol_render_opts;
 
 /* A tile of the image and its accumulation buffer (the caller's memory). */
@@ -199,6 +210,7 @@ typedef struct dctvol__rview {             /* integer view shared by both paths 
     int64_t gx[3], gy[3];                   /* k bound per pixel step, Q16 samples */
     int64_t rq[3];                          /* floor(2^48 / |qk|), capped: brick skipping */
     int64_t fx[4], fy[4];                   /* pixel coordinates of a voxel position, Q16 */
+    int64_t jq[3];                          /* jitter: qk on axes of more than one voxel, else 0 */
     int32_t kmax;                           /* |k| of any sample in the volume is below */
     uint8_t kind[3];                        /* per axis: 0 qk = 0, 1 linear, 2 divide per ray */
 } dctvol__rview;
@@ -217,11 +229,12 @@ typedef struct dctvol_renderer {
     dctvol__rview v;
     uint32_t term16;                        /* stored alpha >= term16: ray has terminated */
     uint32_t term24;                        /* fixed path: Acc (Q24) >= term24 stops the ray */
+    unsigned jitter;                        /* 1: ray starts jittered (DCTVOL_JITTER_ON) */
 #if !DCTVOL_NO_FLOAT
     float term;                             /* float path */
 #endif
     /* classification */
-    unsigned gw, shade, nlights;
+    unsigned gw, shade, nlights, two_sided;
     dctvol__map map;
     uint16_t nzero;                         /* integer intervals of values where g_map = 0 */
     int32_t zlo[DCTVOL__MAPSEG + 1], zhi[DCTVOL__MAPSEG + 1];

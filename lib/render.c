@@ -76,7 +76,7 @@ static int check_info(const dctvol_info *in)
 int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
                        const dctvol_transfer *tf, const dctvol_render_opts *opts)
 {
-    static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, 0.95f, 0, 0, 0.0f, 0};
+    static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, 0.95f, 0, 0, 0.0f, 0, DCTVOL_JITTER_ON};
     const dctvol__xf zero = dctvol__xf_i(0);
     dctvol__xf rot[9], step, term, sd = zero;
     int err;
@@ -97,6 +97,11 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     if (r->opts.path != DCTVOL_PATH_FLOAT && r->opts.path != DCTVOL_PATH_FIXED)
         return DCTVOL_E_ARG;
 #endif
+    if (r->opts.jitter > DCTVOL_JITTER_OFF)
+        return DCTVOL_E_ARG;
+    if (r->opts.jitter == DCTVOL_JITTER_DEFAULT)
+        r->opts.jitter = DCTVOL_JITTER_ON;
+    r->jitter = r->opts.jitter == DCTVOL_JITTER_ON;
     /* finite and >= 0 */
     if (dctvol__xf_f32(r->opts.termination, &term) || dctvol__xf_sign(term) < 0 ||
         (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))
@@ -244,7 +249,8 @@ static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect 
     return rc->x0 <= rc->x1 && rc->y0 <= rc->y1;
 }
 
-void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc0)
+/* Classify and ray-trace the macro-block in r->w.v.vox into the tile. */
+static void trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc0)
 {
     dctvol__rect rc = *rc0;
     if (r->mode == DCTVOL_MODE_MIP) {
@@ -477,7 +483,7 @@ static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvo
     if (err)
         return err;
     to_u16(r);
-    dctvol__trace_mb(r, t, &rc);
+    trace_mb(r, t, &rc);
     r->stats.mb_rendered++;
     return 0;
 }
@@ -532,7 +538,7 @@ static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_
         return 0;
     if ((err = dctvol__raw_fill(r, v)) != 0)
         return err;
-    dctvol__trace_mb(r, t, &rc);
+    trace_mb(r, t, &rc);
     r->stats.mb_rendered++;
     return 0;
 }

@@ -249,6 +249,7 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
     r->mode = tf->mode;
     r->gw = tf->gradient_weight != 0;
     r->shade = tf->shading != 0;
+    r->two_sided = tf->two_sided != 0;
     r->nlights = nl;
     map_build(&r->map, tf->nalpha, ax, ay1, tf->ncolor, cx, cy, r->vmin, vrange);
     zero_build(r, tf->nalpha, ax, ay1, vrange);

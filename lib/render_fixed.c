@@ -161,7 +161,7 @@ void dctvol__classify_fixed(dctvol_renderer *r)
     uint16_t *alpha = r->w.c.alpha;
     uint8_t(*rgb)[3] = r->w.c.rgb;
     const dctvol__map *am = &r->map;
-    const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade;
+    const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade, ts = (int)r->two_sided;
     const uint32_t ex16 = (uint32_t)r->i_ex16;
     const uint64_t efull = r->i_efull, wrecip = r->i_wrecip;
     const int64_t amb = r->i_amb, kd = r->i_kd, ks = r->i_ks;
@@ -264,6 +264,10 @@ void dctvol__classify_fixed(dctvol_renderer *r)
                         for (l = 0; l < nl; l++) {
                             int64_t d = n0 * L[l][0] + n1 * L[l][1] + n2 * L[l][2];
                             int64_t h = n0 * Hv[l][0] + n1 * Hv[l][1] + n2 * Hv[l][2];
+                            if (ts) { /* two-sided: |n.l|, |n.h| */
+                                d = d < 0 ? -d : d;
+                                h = h < 0 ? -h : h;
+                            }
                             if (d > 0)
                                 diff += (d + 32768) >> 16;
                             spec += ipow16(r, h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u);
@@ -324,86 +328,47 @@ static inline void weights16(uint32_t fx, uint32_t fy, uint32_t fz, uint32_t w[8
 /* 2^48 / (65535 * 255), rounded: colour sums to Q24 */
 #define RGB_TO_Q24 16843266u
 
+/* Front-to-back compositing of the segments of every ray of rc: the walk
+ * (render_ray.h) stops at each sample in a cell that is not transparent. */
 void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
 {
     const size_t stride = dctvol__tile_stride(t);
     const uint16_t *alpha = r->w.c.alpha;
     const uint8_t(*rgb)[3] = (const uint8_t(*)[3])r->w.c.rgb;
-    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
-    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
-    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
-                  o2 = (int64_t)r->mb.origin[2] << 32;
-    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
+    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz};
     const uint32_t term16 = r->term16, term24 = r->term24;
+    dctvol__walker g;
     uint64_t ns = 0;
     int32_t px, py;
 
+    dctvol__walker_init(r, &g);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
         uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
         dctvol__ray_row(r, &ray, rc->x0, py);
         for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
-            int32_t k0, k1;
-            int64_t k, lx, ly, lz;
-            uint32_t acc = 0, cr = 0, cg = 0, cb = 0;
-            int loaded = 0;
-            if (pix[3] >= term16 || !dctvol__ray_range(r, &ray, &k0, &k1))
+            dctvol__walk w;
+            uint32_t acc, cr, cg, cb;
+            if (pix[3] >= term16 || !dctvol__walk_begin(r, &g, &ray, &w) || !dctvol__walk_next(r, &g, &w))
                 continue;
-            lx = ray.p[0] + k0 * qk0 - o0;
-            ly = ray.p[1] + k0 * qk1 - o1;
-            lz = ray.p[2] + k0 * qk2 - o2;
-            for (k = k0; k <= k1;) {
-                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
-                         cz = (uint32_t)((uint64_t)lz >> 32);
-                uint32_t w[8], A, R, G, B;
+            cr = in24(pix[0]);
+            cg = in24(pix[1]);
+            cb = in24(pix[2]);
+            acc = in24(pix[3]);
+            do {
+                uint32_t wt[8], A = 0, R = 0, G = 0, B = 0;
                 uint64_t T, A24;
-                int32_t i;
                 unsigned n;
-                cx = cx > c1x ? c1x : cx;
-                cy = cy > c1y ? c1y : cy;
-                cz = cz > c1z ? c1z : cz;
-                if (!((r->brick[(cz >> 2) * 8 + (cy >> 2)] >> (cx >> 2)) & 1u)) {
-                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
-                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
-                    m = m1 < m ? m1 : m;
-                    m = m2 < m ? m2 : m;
-                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
-                    k += m;
-                    lx += m * qk0;
-                    ly += m * qk1;
-                    lz += m * qk2;
-                    continue;
-                }
-                if (!((r->mask[cz * DCTVOL_MB + cy] >> cx) & 1u)) {
-                    k++;
-                    lx += qk0;
-                    ly += qk1;
-                    lz += qk2;
-                    continue;
-                }
-                if (!loaded) {
-                    cr = in24(pix[0]);
-                    cg = in24(pix[1]);
-                    cb = in24(pix[2]);
-                    acc = in24(pix[3]);
-                    loaded = 1;
-                }
-                weights16((uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 16),
-                          (uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 16),
-                          (uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 16), w);
-                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
-                {
-                    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz};
-                    A = R = G = B = 0;
-                    for (n = 0; n < 8; n++) {
-                        const int32_t j = i + off[n];
-                        const uint32_t wa = (w[n] * alpha[j] + 128u) >> 8; /* Q8 * (65535 = 1) */
-                        A += wa;
-                        R += wa * rgb[j][0];
-                        G += wa * rgb[j][1];
-                        B += wa * rgb[j][2];
-                    }
+                weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16), dctvol__frac(w.lz, w.cz, 16),
+                          wt);
+                for (n = 0; n < 8; n++) {
+                    const int32_t j = w.i + off[n];
+                    const uint32_t wa = (wt[n] * alpha[j] + 128u) >> 8; /* Q8 * (65535 = 1) */
+                    A += wa;
+                    R += wa * rgb[j][0];
+                    G += wa * rgb[j][1];
+                    B += wa * rgb[j][2];
                 }
                 /* acc <= 2^24 stays true: A24 is clamped to 1 (the rounding of
                  * the eight corner terms may add a few units) */
@@ -415,19 +380,12 @@ void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
                 cb += (uint32_t)((T * (((uint64_t)B * RGB_TO_Q24 + (1u << 31)) >> 32) + (1u << 23)) >> 24);
                 acc += (uint32_t)((T * A24 + (1u << 23)) >> 24);
                 ns++;
-                k++;
-                lx += qk0;
-                ly += qk1;
-                lz += qk2;
-                if (acc >= term24)
-                    break;
-            }
-            if (loaded) {
-                pix[0] = out16(cr);
-                pix[1] = out16(cg);
-                pix[2] = out16(cb);
-                pix[3] = out16(acc);
-            }
+                dctvol__walk_step(&g, &w, 1);
+            } while (acc < term24 && dctvol__walk_next(r, &g, &w));
+            pix[0] = out16(cr);
+            pix[1] = out16(cg);
+            pix[2] = out16(cb);
+            pix[3] = out16(acc);
         }
     }
     r->stats.samples += ns;
@@ -458,59 +416,34 @@ void dctvol__mip_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
 {
     const size_t stride = dctvol__tile_stride(t);
     const uint16_t *vox = r->w.v.vox;
-    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
-    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
-    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
-                  o2 = (int64_t)r->mb.origin[2] << 32;
-    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
+    dctvol__walker g;
     uint64_t ns = 0;
     int32_t px, py;
     unsigned b;
 
     for (b = 0; b < 512; b++)
         r->bmax[b] = (uint16_t)mip16(r, (uint32_t)r->bmax[b] << 16);
+    dctvol__walker_init(r, &g);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
         uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
         dctvol__ray_row(r, &ray, rc->x0, py);
         for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
-            int32_t k0, k1;
-            int64_t k, lx, ly, lz;
+            dctvol__walk w;
             uint32_t best = 0, cur = pix[0];
             int any = 0;
-            if (!dctvol__ray_range(r, &ray, &k0, &k1))
+            if (!dctvol__walk_begin(r, &g, &ray, &w))
                 continue;
-            lx = ray.p[0] + k0 * qk0 - o0;
-            ly = ray.p[1] + k0 * qk1 - o1;
-            lz = ray.p[2] + k0 * qk2 - o2;
-            for (k = k0; k <= k1;) {
-                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
-                         cz = (uint32_t)((uint64_t)lz >> 32), w[8], v;
-                int32_t i;
-                cx = cx > c1x ? c1x : cx;
-                cy = cy > c1y ? c1y : cy;
-                cz = cz > c1z ? c1z : cz;
-                if (r->bmax[((cz >> 2) * 8 + (cy >> 2)) * 8 + (cx >> 2)] <= cur) {
-                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
-                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
-                    m = m1 < m ? m1 : m;
-                    m = m2 < m ? m2 : m;
-                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
-                    k += m;
-                    lx += m * qk0;
-                    ly += m * qk1;
-                    lz += m * qk2;
-                    continue;
-                }
-                weights16((uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 16),
-                          (uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 16),
-                          (uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 16), w);
-                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
+            while (dctvol__walk_next_mip(r, &g, &w, cur)) {
+                const int32_t i = w.i;
+                uint32_t wt[8], v;
+                weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16), dctvol__frac(w.lz, w.cz, 16),
+                          wt);
                 /* value in Q16: the weights sum to 2^16, voxels are below 2^16 */
-                v = w[0] * vox[i] + w[1] * vox[i + dx] + w[2] * vox[i + dy] + w[3] * vox[i + dy + dx] +
-                    w[4] * vox[i + dz] + w[5] * vox[i + dz + dx] + w[6] * vox[i + dz + dy] +
-                    w[7] * vox[i + dz + dy + dx];
+                v = wt[0] * vox[i] + wt[1] * vox[i + dx] + wt[2] * vox[i + dy] + wt[3] * vox[i + dy + dx] +
+                    wt[4] * vox[i + dz] + wt[5] * vox[i + dz + dx] + wt[6] * vox[i + dz + dy] +
+                    wt[7] * vox[i + dz + dy + dx];
                 if (v > best || !any) {
                     uint32_t m16;
                     best = v;
@@ -518,12 +451,9 @@ void dctvol__mip_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
                     m16 = mip16(r, v);
                     cur = m16 > cur ? m16 : cur;
                 }
-                k++;
-                lx += qk0;
-                ly += qk1;
-                lz += qk2;
+                dctvol__walk_step(&g, &w, 1);
             }
-            ns += (uint64_t)(k1 - k0 + 1);
+            ns += (uint64_t)(w.k1 - w.k0 + 1);
             if (cur > pix[0])
                 pix[0] = pix[1] = pix[2] = (uint16_t)cur;
             pix[3] = 65535;

@@ -131,6 +131,7 @@ void dctvol__classify_float(dctvol_renderer *r)
     uint8_t(*rgb)[3] = r->w.c.rgb;
     const dctvol__map *am = &r->map;
     const int gw = (int)r->gw, shade = (int)r->shade, lut = r->spec_lut;
+    const int ts = (int)r->two_sided;
     const float ex = r->f_ex, ginv = r->f_gfull_inv, amb = r->f_amb, kd = r->f_kd, ks = r->f_ks, shin = r->f_shin;
     const float *spec_t = r->spec.f;
     const unsigned nl = r->nlights, bshift = am->bshift;
@@ -234,7 +235,17 @@ void dctvol__classify_float(dctvol_renderer *r)
                 /* n = -grad / |grad|; nothing from the lights where |grad| = 0 */
                 for (x = 0; x < DCTVOL_MB; x++)
                     k[x] = 0;
-                for (l = 0; l < nl; l++)
+                for (l = 0; l < nl; l++) {
+                    if (ts) { /* two-sided: |n.l|, |n.h| */
+                        for (x = 0; x < DCTVOL_MB; x++) {
+                            float s = -iv[x];
+                            float d = s * (gx[x] * L[l][0] + gy[x] * L[l][1] + gz[x] * L[l][2]);
+                            float h = s * (gx[x] * Hv[l][0] + gy[x] * Hv[l][1] + gz[x] * Hv[l][2]);
+                            k[x] += fabsf(d);
+                            hl[l][x] = min1(fabsf(h));
+                        }
+                        continue;
+                    }
                     for (x = 0; x < DCTVOL_MB; x++) {
                         float s = -iv[x];
                         float d = s * (gx[x] * L[l][0] + gy[x] * L[l][1] + gz[x] * L[l][2]);
@@ -242,6 +253,7 @@ void dctvol__classify_float(dctvol_renderer *r)
                         k[x] += max0(d);
                         hl[l][x] = min1(max0(h));
                     }
+                }
                 memset(sp, 0, sizeof sp);
                 for (l = 0; l < nl; l++) {
                     if (lut) {
@@ -285,94 +297,59 @@ void dctvol__classify_float(dctvol_renderer *r)
     }
 }
 
-/* Front-to-back compositing of the segments of every ray of rc. */
+/* Front-to-back compositing of the segments of every ray of rc: the walk
+ * (render_ray.h) stops at each sample in a cell that is not transparent. */
 void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
 {
     const size_t stride = dctvol__tile_stride(t);
     const uint16_t *alpha = r->w.c.alpha;
     const uint8_t(*rgb)[3] = (const uint8_t(*)[3])r->w.c.rgb;
-    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
-    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
-    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
-                  o2 = (int64_t)r->mb.origin[2] << 32;
-    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
     const float term = r->term, s1 = 1.0f / 65535.0f, s2 = 1.0f / (65535.0f * 255.0f);
     const uint32_t term16 = r->term16;
+    dctvol__walker g;
     uint64_t ns = 0;
     int32_t px, py;
 
+    dctvol__walker_init(r, &g);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
         uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
         dctvol__ray_row(r, &ray, rc->x0, py);
         for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
-            int32_t k0, k1;
-            int64_t k, lx, ly, lz;
-            float acc = 0, cr = 0, cg = 0, cb = 0;
-            int loaded = 0;
-            if (pix[3] >= term16 || !dctvol__ray_range(r, &ray, &k0, &k1))
+            dctvol__walk w;
+            float acc, cr, cg, cb;
+            if (pix[3] >= term16 || !dctvol__walk_begin(r, &g, &ray, &w) || !dctvol__walk_next(r, &g, &w))
                 continue;
-            lx = ray.p[0] + k0 * qk0 - o0;
-            ly = ray.p[1] + k0 * qk1 - o1;
-            lz = ray.p[2] + k0 * qk2 - o2;
-            for (k = k0; k <= k1;) {
-                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
-                         cz = (uint32_t)((uint64_t)lz >> 32);
-                float fx, fy, fz, w[8], A, R, G, B, T;
-                int32_t i;
-                cx = cx > c1x ? c1x : cx;
-                cy = cy > c1y ? c1y : cy;
-                cz = cz > c1z ? c1z : cz;
-                if (!((r->brick[(cz >> 2) * 8 + (cy >> 2)] >> (cx >> 2)) & 1u)) {
-                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
-                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
-                    m = m1 < m ? m1 : m;
-                    m = m2 < m ? m2 : m;
-                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
-                    k += m;
-                    lx += m * qk0;
-                    ly += m * qk1;
-                    lz += m * qk2;
-                    continue;
-                }
-                if (!((r->mask[cz * DCTVOL_MB + cy] >> cx) & 1u)) {
-                    k++;
-                    lx += qk0;
-                    ly += qk1;
-                    lz += qk2;
-                    continue;
-                }
-                if (!loaded) {
-                    cr = pix[0] * s1;
-                    cg = pix[1] * s1;
-                    cb = pix[2] * s1;
-                    acc = pix[3] * s1;
-                    loaded = 1;
-                }
-                fx = (float)(uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 8) * (1.0f / 16777216.0f);
-                fy = (float)(uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 8) * (1.0f / 16777216.0f);
-                fz = (float)(uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 8) * (1.0f / 16777216.0f);
+            cr = pix[0] * s1;
+            cg = pix[1] * s1;
+            cb = pix[2] * s1;
+            acc = pix[3] * s1;
+            do {
+                const int32_t i = w.i;
+                const float fx = (float)dctvol__frac(w.lx, w.cx, 24) * (1.0f / 16777216.0f),
+                            fy = (float)dctvol__frac(w.ly, w.cy, 24) * (1.0f / 16777216.0f),
+                            fz = (float)dctvol__frac(w.lz, w.cz, 24) * (1.0f / 16777216.0f);
+                float wt[8], A, R, G, B, T;
                 {
                     float y0z0 = (1 - fy) * (1 - fz), y1z0 = fy * (1 - fz), y0z1 = (1 - fy) * fz, y1z1 = fy * fz;
-                    w[0] = (1 - fx) * y0z0;
-                    w[1] = fx * y0z0;
-                    w[2] = (1 - fx) * y1z0;
-                    w[3] = fx * y1z0;
-                    w[4] = (1 - fx) * y0z1;
-                    w[5] = fx * y0z1;
-                    w[6] = (1 - fx) * y1z1;
-                    w[7] = fx * y1z1;
+                    wt[0] = (1 - fx) * y0z0;
+                    wt[1] = fx * y0z0;
+                    wt[2] = (1 - fx) * y1z0;
+                    wt[3] = fx * y1z0;
+                    wt[4] = (1 - fx) * y0z1;
+                    wt[5] = fx * y0z1;
+                    wt[6] = (1 - fx) * y1z1;
+                    wt[7] = fx * y1z1;
                 }
-                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
                 {
                     /* the 8 corners, summed as a tree (short dependency chains) */
                     const int32_t j1 = i + dx, j2 = i + dy, j3 = i + dx + dy, j4 = i + dz, j5 = i + dx + dz,
                                   j6 = i + dy + dz, j7 = i + dx + dy + dz;
-                    const float a0 = w[0] * (float)alpha[i], a1 = w[1] * (float)alpha[j1],
-                                a2 = w[2] * (float)alpha[j2], a3 = w[3] * (float)alpha[j3],
-                                a4 = w[4] * (float)alpha[j4], a5 = w[5] * (float)alpha[j5],
-                                a6 = w[6] * (float)alpha[j6], a7 = w[7] * (float)alpha[j7];
+                    const float a0 = wt[0] * (float)alpha[i], a1 = wt[1] * (float)alpha[j1],
+                                a2 = wt[2] * (float)alpha[j2], a3 = wt[3] * (float)alpha[j3],
+                                a4 = wt[4] * (float)alpha[j4], a5 = wt[5] * (float)alpha[j5],
+                                a6 = wt[6] * (float)alpha[j6], a7 = wt[7] * (float)alpha[j7];
 #define DCTVOL__SUM(c)                                                                                     \
     (((a0 * (float)rgb[i][c] + a1 * (float)rgb[j1][c]) + (a2 * (float)rgb[j2][c] + a3 * (float)rgb[j3][c])) + \
      ((a4 * (float)rgb[j4][c] + a5 * (float)rgb[j5][c]) + (a6 * (float)rgb[j6][c] + a7 * (float)rgb[j7][c])))
@@ -388,19 +365,12 @@ void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
                 cb += T * B * s2;
                 acc += T * A * s1;
                 ns++;
-                k++;
-                lx += qk0;
-                ly += qk1;
-                lz += qk2;
-                if (acc >= term)
-                    break;
-            }
-            if (loaded) {
-                pix[0] = to16(cr);
-                pix[1] = to16(cg);
-                pix[2] = to16(cb);
-                pix[3] = to16(acc);
-            }
+                dctvol__walk_step(&g, &w, 1);
+            } while (acc < term && dctvol__walk_next(r, &g, &w));
+            pix[0] = to16(cr);
+            pix[1] = to16(cg);
+            pix[2] = to16(cb);
+            pix[3] = to16(acc);
         }
     }
     r->stats.samples += ns;
@@ -424,56 +394,31 @@ void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
 {
     const size_t stride = dctvol__tile_stride(t);
     const uint16_t *vox = r->w.v.vox;
-    const int64_t qk0 = r->v.qk[0], qk1 = r->v.qk[1], qk2 = r->v.qk[2];
-    const int64_t rq0 = r->v.rq[0], rq1 = r->v.rq[1], rq2 = r->v.rq[2];
-    const int64_t o0 = (int64_t)r->mb.origin[0] << 32, o1 = (int64_t)r->mb.origin[1] << 32,
-                  o2 = (int64_t)r->mb.origin[2] << 32;
-    const uint32_t c1x = (uint32_t)r->c1[0], c1y = (uint32_t)r->c1[1], c1z = (uint32_t)r->c1[2];
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
+    dctvol__walker g;
     uint64_t ns = 0;
     int32_t px, py;
     unsigned b;
 
     for (b = 0; b < 512; b++)
         r->bmax[b] = mip16(r, (float)r->bmax[b]);
+    dctvol__walker_init(r, &g);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
         uint16_t *pix = t->rgba + ((size_t)(py - (int32_t)t->y0) * stride + (size_t)(rc->x0 - (int32_t)t->x0)) * 4;
         dctvol__ray_row(r, &ray, rc->x0, py);
         for (px = rc->x0; px <= rc->x1; px++, pix += 4, dctvol__ray_next(r, &ray)) {
-            int32_t k0, k1;
-            int64_t k, lx, ly, lz;
+            dctvol__walk w;
             float best = -1.0f;
             uint16_t cur = pix[0];
-            if (!dctvol__ray_range(r, &ray, &k0, &k1))
+            if (!dctvol__walk_begin(r, &g, &ray, &w))
                 continue;
-            lx = ray.p[0] + k0 * qk0 - o0;
-            ly = ray.p[1] + k0 * qk1 - o1;
-            lz = ray.p[2] + k0 * qk2 - o2;
-            for (k = k0; k <= k1;) {
-                uint32_t cx = (uint32_t)((uint64_t)lx >> 32), cy = (uint32_t)((uint64_t)ly >> 32),
-                         cz = (uint32_t)((uint64_t)lz >> 32);
-                float fx, fy, fz, v00, v10, v01, v11, v;
-                int32_t i;
-                cx = cx > c1x ? c1x : cx;
-                cy = cy > c1y ? c1y : cy;
-                cz = cz > c1z ? c1z : cz;
-                if (r->bmax[((cz >> 2) * 8 + (cy >> 2)) * 8 + (cx >> 2)] <= cur) {
-                    int64_t m = dctvol__brick_left(lx, cx, qk0, rq0), m1 = dctvol__brick_left(ly, cy, qk1, rq1),
-                            m2 = dctvol__brick_left(lz, cz, qk2, rq2);
-                    m = m1 < m ? m1 : m;
-                    m = m2 < m ? m2 : m;
-                    m = m < 1 ? 1 : m > k1 - k + 1 ? k1 - k + 1 : m;
-                    k += m;
-                    lx += m * qk0;
-                    ly += m * qk1;
-                    lz += m * qk2;
-                    continue;
-                }
-                fx = (float)(uint32_t)((uint64_t)(lx - ((int64_t)cx << 32)) >> 8) * (1.0f / 16777216.0f);
-                fy = (float)(uint32_t)((uint64_t)(ly - ((int64_t)cy << 32)) >> 8) * (1.0f / 16777216.0f);
-                fz = (float)(uint32_t)((uint64_t)(lz - ((int64_t)cz << 32)) >> 8) * (1.0f / 16777216.0f);
-                i = ((int32_t)cz * DCTVOL_MB + (int32_t)cy) * DCTVOL_MB + (int32_t)cx;
+            while (dctvol__walk_next_mip(r, &g, &w, cur)) {
+                const int32_t i = w.i;
+                const float fx = (float)dctvol__frac(w.lx, w.cx, 24) * (1.0f / 16777216.0f),
+                            fy = (float)dctvol__frac(w.ly, w.cy, 24) * (1.0f / 16777216.0f),
+                            fz = (float)dctvol__frac(w.lz, w.cz, 24) * (1.0f / 16777216.0f);
+                float v00, v10, v01, v11, v;
                 v00 = vox[i] + fx * ((float)vox[i + dx] - (float)vox[i]);
                 v10 = vox[i + dy] + fx * ((float)vox[i + dy + dx] - (float)vox[i + dy]);
                 v01 = vox[i + dz] + fx * ((float)vox[i + dz + dx] - (float)vox[i + dz]);
@@ -487,12 +432,9 @@ void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
                     m16 = mip16(r, v);
                     cur = m16 > cur ? m16 : cur;
                 }
-                k++;
-                lx += qk0;
-                ly += qk1;
-                lz += qk2;
+                dctvol__walk_step(&g, &w, 1);
             }
-            ns += (uint64_t)(k1 - k0 + 1);
+            ns += (uint64_t)(w.k1 - w.k0 + 1);
             if (cur > pix[0])
                 pix[0] = pix[1] = pix[2] = cur;
             pix[3] = 65535;

@@ -1,23 +1,18 @@
 /*
  * render_internal.h - declarations shared by the renderer's modules (not
- * installed): render.c (API, macro-block driver, skipping), render_view.c
- * (camera, order, footprints, ray ranges, masks), render_float.c and
- * render_fixed.c (classification and ray segments of each path),
- * render_raw.c (uncompressed input).
- *
- * Sample positions. Every sample of the frame is the integer triple
- * (px, py, k), and its position in voxel coordinates is the integer
- * q = p(px, py) + k qk in Q32 (int64), where p = q0 + (px - px0) qx +
- * (py - py0) qy is computed with 16 more fraction bits and then floored:
- * a function of (px, py, k) alone, the same number in every macro-block and
- * in both paths. Ownership (docs/RENDER.md section 2) is tested on that
- * number: the samples of a macro-block are those with
- * lo_q <= q <= hi_q on every axis, where lo_q = own_lo 2^32 and
- * hi_q = (own_hi + 1) 2^32 - 1, or (L - 1) 2^32 for the last macro-block of
- * the axis. These boxes tile the volume's box [0, L-1]^3 without overlap, so
- * every sample is taken exactly once. Along a ray the condition holds for a
- * contiguous range of k: it is estimated per ray (increments along the row,
- * conservative by one sample), then trimmed with the exact test.
+ * installed). Calls go one way, down this list, never up:
+ *   render.c           the API and the macro-block driver (skipping, DC
+ *                      approximation, the dispatch to a path);
+ *   render_raw.c       uncompressed input into the same voxel buffer;
+ *   render_float.c,    classification and ray segments of each path;
+ *   render_fixed.c
+ *   render_view.c      camera, order, footprints, cell and brick masks;
+ *   render_classify.c  transfer-function checks and constants;
+ *   render_ray.h       sample positions, ownership and the walk along a
+ *                      ray's samples, shared by both paths (its comment
+ *                      gives the sample model);
+ *   render_fixmath.c   the integer-only numbers of the set-up;
+ * and the leaf helpers defined in this header.
  *
  * Voxel storage of one macro-block (dctvol_renderer.w). vox (value - vmin)
  * starts at byte 102400; alpha (2 bytes a voxel) at byte 0, rgb (3 bytes) at
@@ -26,14 +21,6 @@
  * vox slices z - 1 and up, the lowest byte of which is 102400 + 2048 (z - 1):
  * the first stays below the second for every z <= 31. So the classified
  * arrays may overlap vox, and the state is 64 KiB smaller.
- *
- * Empty space. Classification leaves a bit mask of non-transparent voxels
- * per row, turned into cell masks (a cell is transparent when its 8 corners
- * are) and 4^3 bricks of cells; a ray jumps over a transparent brick in one
- * step (a lower bound of the samples left in it, from 2^48 / |qk|), steps
- * over a transparent cell without interpolating, and the sample region is
- * first shrunk to the box of non-transparent cells. Samples skipped this way
- * contribute exactly 0, so the image does not depend on it.
  */
 #ifndef DCTVOL_RENDER_INTERNAL_H
 #define DCTVOL_RENDER_INTERNAL_H
@@ -42,6 +29,7 @@
 #include <stdint.h>
 
 #include "dctvol_render.h"
+#include "render_ray.h"
 
 #define DCTVOL__RENDER_MAGIC 0x52445643u /* "CVDR" */
 
@@ -62,139 +50,6 @@ typedef char dctvol__overlay_check[offsetof(dctvol_renderer, w.v.vox) - offsetof
 typedef struct dctvol__rect {
     int32_t x0, x1, y0, y1;
 } dctvol__rect;
-
-/* A ray of the current row: its position at k = 0 and its k-bound estimates. */
-typedef struct dctvol__ray {
-    int64_t p[3];          /* q at k = 0, Q32: base + floor(low / 2^16) */
-    int64_t base[3], low[3];
-    int64_t ka[3], kb[3];  /* k of lo_q and of hi_q on linear axes, Q16 */
-} dctvol__ray;
-
-/* floor(x / 2^16) without shifting a negative number. */
-static inline int64_t dctvol__floor16(int64_t x)
-{
-    return x >= 0 ? x >> 16 : -(int64_t)((uint64_t)(-(x + 1)) >> 16) - 1;
-}
-
-/* n * 2^16 / d, truncated, for d != 0 and |d| < 2^46; saturated at +-2^52
- * when the quotient is far outside any ray's k range. */
-static inline int64_t dctvol__div16(int64_t n, int64_t d)
-{
-    int64_t q = n / d, rem = n % d;
-    if (q > ((int64_t)1 << 36))
-        return (int64_t)1 << 52;
-    if (q < -((int64_t)1 << 36))
-        return -((int64_t)1 << 52);
-    return q * 65536 + rem * 65536 / d;
-}
-
-/* Start a row at pixel (px, py). */
-static inline void dctvol__ray_row(const dctvol_renderer *r, dctvol__ray *ray, int32_t px, int32_t py)
-{
-    unsigned a;
-    for (a = 0; a < 3; a++) {
-        const int64_t dx = (int64_t)px - r->v.px0, dy = (int64_t)py - r->v.py0;
-        ray->base[a] = r->v.q0[a] + dx * r->v.qx[a] + dy * r->v.qy[a];
-        ray->low[a] = r->v.q0l[a] + dx * r->v.qxl[a] + dy * r->v.qyl[a];
-        ray->p[a] = ray->base[a] + dctvol__floor16(ray->low[a]);
-        if (r->v.kind[a] == 1) {
-            ray->ka[a] = dctvol__div16(r->lo_q[a] - ray->p[a], r->v.qk[a]);
-            ray->kb[a] = dctvol__div16(r->hi_q[a] - ray->p[a], r->v.qk[a]);
-        } else {
-            ray->ka[a] = ray->kb[a] = 0; /* unused, but dctvol__ray_next adds to them */
-        }
-    }
-}
-
-/* Move to the next pixel of the row. */
-static inline void dctvol__ray_next(const dctvol_renderer *r, dctvol__ray *ray)
-{
-    unsigned a;
-    for (a = 0; a < 3; a++) {
-        ray->base[a] += r->v.qx[a];
-        ray->low[a] += r->v.qxl[a];
-        ray->p[a] = ray->base[a] + dctvol__floor16(ray->low[a]);
-        ray->ka[a] += r->v.gx[a];
-        ray->kb[a] += r->v.gx[a];
-    }
-}
-
-/* Exact ownership test of sample k of the ray. */
-static inline int dctvol__ray_inside(const dctvol_renderer *r, const dctvol__ray *ray, int64_t k)
-{
-    unsigned a;
-    for (a = 0; a < 3; a++) {
-        int64_t q = ray->p[a] + k * r->v.qk[a];
-        if (q < r->lo_q[a] || q > r->hi_q[a])
-            return 0;
-    }
-    return 1;
-}
-
-/* The samples k0..k1 of the ray owned by the current macro-block; 0 if none. */
-static inline int dctvol__ray_range(const dctvol_renderer *r, const dctvol__ray *ray, int32_t *k0, int32_t *k1)
-{
-    int64_t lo = -(int64_t)r->v.kmax * 65536, hi = (int64_t)r->v.kmax * 65536, a0, b0;
-    unsigned a;
-    for (a = 0; a < 3; a++) {
-        switch (r->v.kind[a]) {
-        case 0:
-            if (ray->p[a] < r->lo_q[a] || ray->p[a] > r->hi_q[a])
-                return 0;
-            continue;
-        case 1:
-            a0 = ray->ka[a];
-            b0 = ray->kb[a];
-            break;
-        default:
-            a0 = dctvol__div16(r->lo_q[a] - ray->p[a], r->v.qk[a]);
-            b0 = dctvol__div16(r->hi_q[a] - ray->p[a], r->v.qk[a]);
-            break;
-        }
-        if (a0 > b0) {
-            int64_t t = a0;
-            a0 = b0;
-            b0 = t;
-        }
-        if (a0 > lo)
-            lo = a0;
-        if (b0 < hi)
-            hi = b0;
-    }
-    if (lo > hi + 3 * 65536)
-        return 0;
-    lo = dctvol__floor16(lo) - 1;
-    hi = dctvol__floor16(hi) + 1;
-    if (lo < -(int64_t)r->v.kmax)
-        lo = -(int64_t)r->v.kmax;
-    if (hi > (int64_t)r->v.kmax)
-        hi = r->v.kmax;
-    while (lo <= hi && !dctvol__ray_inside(r, ray, lo))
-        lo++;
-    while (hi >= lo && !dctvol__ray_inside(r, ray, hi))
-        hi--;
-    if (lo > hi)
-        return 0;
-    *k0 = (int32_t)lo;
-    *k1 = (int32_t)hi;
-    return 1;
-}
-
-/* Samples a brick may skip from local position l (Q32) on one axis; a lower
- * bound of the samples left inside the 4^3 brick holding cell c. */
-static inline int64_t dctvol__brick_left(int64_t l, uint32_t c, int64_t qk, int64_t rq)
-{
-    int64_t d;
-    if (qk > 0)
-        d = ((int64_t)((c >> 2) + 1) << 34) - l;
-    else if (qk < 0)
-        d = l - ((int64_t)(c >> 2) << 34);
-    else
-        return INT64_MAX;
-    if (d <= 0)
-        return 0;
-    return (int64_t)(((uint64_t)d >> 16) * (uint64_t)rq >> 32);
-}
 
 /* 1 if every voxel value u (value - vmin) in [ulo, uhi] has g_map = 0. */
 static inline int dctvol__zero_u(const dctvol_renderer *r, int32_t ulo, int32_t uhi)
@@ -321,10 +176,5 @@ uint32_t dctvol__mip_map_fixed(const dctvol_renderer *r, int32_t u);
 
 /* Fill vox from the raw volume for the macro-block set up by mb_setup. */
 int dctvol__raw_fill(dctvol_renderer *r, const dctvol_raw_volume *v);
-
-/* ---- render.c ---- */
-
-/* Classify and ray-trace the macro-block in r->w.v.vox into the tile. */
-void dctvol__trace_mb(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc);
 
 #endif /* DCTVOL_RENDER_INTERNAL_H */

@@ -145,6 +145,7 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
         split48(LDX(qx, 32), &r->v.qx[a], &r->v.qxl[a]);
         split48(LDX(qy, 32), &r->v.qy[a], &r->v.qyl[a]);
         r->v.qk[a] = dctvol__xf_round(LDX(qk, 32));
+        r->v.jq[a] = r->jitter && info->dims[a] > 1 ? r->v.qk[a] : 0;
         r->v.gx[a] = r->v.gy[a] = 0;
         r->v.rq[a] = 0;
         if (r->v.qk[a] == 0) {

@@ -66,13 +66,13 @@
  */
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
-    X(1, 0, 0x6a5aaa6fe0cb9520)
+    X(1, 0, 0xa94c6ccfb4aa606c)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
-#define ABI_RENDERER_FLOAT_LP64 190032
-#define ABI_RENDERER_FLOAT_ILP32 190032
-#define ABI_RENDERER_NOFLOAT_LP64 187544
-#define ABI_RENDERER_NOFLOAT_ILP32 187544
+#define ABI_RENDERER_FLOAT_LP64 190072
+#define ABI_RENDERER_FLOAT_ILP32 190072
+#define ABI_RENDERER_NOFLOAT_LP64 187584
+#define ABI_RENDERER_NOFLOAT_ILP32 187584
 #if DCTVOL_NO_FLOAT
 #define ABI_RENDERER_LP64 ABI_RENDERER_NOFLOAT_LP64
 #define ABI_RENDERER_ILP32 ABI_RENDERER_NOFLOAT_ILP32
@@ -105,8 +105,8 @@
     X(dctvol_camera, 76, 76) \
     X(dctvol_alpha_point, 8, 8) \
     X(dctvol_color_point, 16, 16) \
-    X(dctvol_transfer, 868, 868) \
-    X(dctvol_render_opts, 24, 24) \
+    X(dctvol_transfer, 872, 872) \
+    X(dctvol_render_opts, 28, 28) \
     X(dctvol_tile, 32, 24) \
     X(dctvol_render_stats, 56, 56) \
     X(dctvol_raw_volume, 64, 56)
@@ -236,12 +236,14 @@
     X(dctvol_transfer, nlights, 808, 808) \
     X(dctvol_transfer, light, 812, 812) \
     X(dctvol_transfer, mip_window, 860, 860) \
+    X(dctvol_transfer, two_sided, 868, 868) \
     X(dctvol_render_opts, path, 0, 0) \
     X(dctvol_render_opts, termination, 4, 4) \
     X(dctvol_render_opts, dc_approx, 8, 8) \
     X(dctvol_render_opts, dc_n, 12, 12) \
     X(dctvol_render_opts, dc_sd, 16, 16) \
     X(dctvol_render_opts, no_skip, 20, 20) \
+    X(dctvol_render_opts, jitter, 24, 24) \
     X(dctvol_tile, x0, 0, 0) \
     X(dctvol_tile, y0, 4, 4) \
     X(dctvol_tile, width, 8, 8) \
@@ -300,6 +302,9 @@
     X(DCTVOL_MODE_MIP, 1) \
     X(DCTVOL_PATH_FLOAT, 0) \
     X(DCTVOL_PATH_FIXED, 1) \
+    X(DCTVOL_JITTER_DEFAULT, 0) \
+    X(DCTVOL_JITTER_ON, 1) \
+    X(DCTVOL_JITTER_OFF, 2) \
     X(DCTVOL_OK, 0) \
     X(DCTVOL_E_ARG, -1) \
     X(DCTVOL_E_IO, -2) \
@@ -598,14 +603,14 @@ static void test_sizes_documented(void **state)
         if (strcmp(size_rows[i].name, "dctvol_decoder") == 0)
             dec_ilp32 = size_rows[i].ilp32;
     assert_int_equal(doc_number(doc, "`sizeof(dctvol_decoder)` |"), (long)dec_ilp32);
-    assert_int_equal(doc_number(doc, "`sizeof(dctvol_renderer)` |"), 187544L);
+    assert_int_equal(doc_number(doc, "`sizeof(dctvol_renderer)` |"), 187584L);
     p = strstr(doc, "`sizeof(dctvol_renderer)` |");
     assert_non_null(p);
-    assert_int_equal(doc_number(p, "` | 187 544 ("), 190032L);
+    assert_int_equal(doc_number(p, "` | 187 584 ("), 190072L);
 #if DCTVOL_NO_FLOAT
-    assert_int_equal(ABI_RENDERER_ILP32, 187544);
+    assert_int_equal(ABI_RENDERER_ILP32, 187584);
 #else
-    assert_int_equal(ABI_RENDERER_LP64, 190032);
+    assert_int_equal(ABI_RENDERER_LP64, 190072);
 #endif
     free(doc);
 }

@@ -335,8 +335,9 @@ static void ref_classify(const ref_ctx *c, const dctvol_transfer *tf, const int3
                         for (l = 0; l < c->nl; l++) {
                             double nd = nv[0] * c->lw[l][0] + nv[1] * c->lw[l][1] + nv[2] * c->lw[l][2];
                             double nh = nv[0] * c->hv[l][0] + nv[1] * c->hv[l][1] + nv[2] * c->hv[l][2];
-                            diff += dmax(0, nd);
-                            spec += pow(dmax(0, nh), tf->shininess);
+                            /* two-sided lighting: |n.l| and |n.h| */
+                            diff += tf->two_sided ? fabs(nd) : dmax(0, nd);
+                            spec += pow(tf->two_sided ? fabs(nh) : dmax(0, nh), tf->shininess);
                         }
                     }
                     for (k = 0; k < 3; k++) {
@@ -479,6 +480,25 @@ static void ref_release(ref_ctx *c)
     }
 }
 
+/* Jitter of the ray starts (RENDER.md section 1): 1 = on, the renderer's
+ * default; opts_make asks the renderer for the same. */
+static int g_jitter = 1;
+
+/* The ray start of pixel (px, py) in units of dt: j = (hash >> 16) / 2^16,
+ * the hash written out here from RENDER.md, or 0 without jitter. */
+static double ref_jitter(uint32_t px, uint32_t py)
+{
+    uint32_t h = px * 0x9e3779b1u + py * 0x85ebca77u;
+    if (!g_jitter)
+        return 0;
+    h ^= h >> 15;
+    h *= 0x2c1b3c6du;
+    h ^= h >> 12;
+    h *= 0x297a2d39u;
+    h ^= h >> 15;
+    return (double)(h >> 16) / 65536.0;
+}
+
 /* Ray of pixel (px, py): its origin on the plane through the volume centre. */
 static void ref_origin(const ref_ctx *c, uint32_t px, uint32_t py, double o[3])
 {
@@ -502,7 +522,7 @@ static uint32_t owner_of(uint32_t x, uint32_t n)
  * within NEAR_EPS of a face of the box (its inclusion is float noise). */
 static void ref_ray(const ref_ctx *c, uint32_t px, uint32_t py, double out[4], uint32_t *ns, int *near)
 {
-    double o[3], lo[3], hi[3], t0, t1, acc = 0, col[3] = {0, 0, 0}, mx = -INFINITY;
+    double o[3], lo[3], hi[3], t0, t1, acc = 0, col[3] = {0, 0, 0}, mx = -INFINITY, jt = ref_jitter(px, py);
     long k, kmin, kmax;
     int a, any = 0;
     *ns = 0;
@@ -515,17 +535,18 @@ static void ref_ray(const ref_ctx *c, uint32_t px, uint32_t py, double out[4], u
     }
     if (!line_box(o, c->D, lo, hi, &t0, &t1))
         return;
-    kmin = (long)ceil(t0 / c->dt) - 1;
+    kmin = (long)ceil(t0 / c->dt) - 2;
     kmax = (long)floor(t1 / c->dt) + 1;
     for (k = kmin; k <= kmax; k++) {
-        double t = k * c->dt, q[3], f[3], A = 0, Cp[3] = {0, 0, 0}, val = 0;
+        /* t = (k + j) dt; no jitter along a flat axis (RENDER.md section 1) */
+        double t = k * c->dt, tj = (k + jt) * c->dt, q[3], f[3], A = 0, Cp[3] = {0, 0, 0}, val = 0;
         const int32_t *vv = c->v;
         const double *al = c->alpha, *rgb = c->rgb;
         uint32_t c0[3], c1[3], org[3] = {0, 0, 0}, ext[3];
         int inside = 1, close = 0, far = 0, i;
         for (a = 0; a < 3; a++) {
             double top = c->L[a] - 1.0;
-            q[a] = (o[a] + t * c->D[a]) / c->s[a];
+            q[a] = (o[a] + (c->L[a] > 1 ? tj : t) * c->D[a]) / c->s[a];
             if (q[a] < 0 || q[a] > top)
                 inside = 0;
             if (c->L[a] == 1) { /* a flat axis: exactly 0 is certain, anything else is out */
@@ -722,6 +743,7 @@ static void opts_make(dctvol_render_opts *o, unsigned path, float termination)
     memset(o, 0, sizeof *o);
     o->path = path;
     o->termination = termination;
+    o->jitter = g_jitter ? DCTVOL_JITTER_DEFAULT : DCTVOL_JITTER_OFF;
 }
 
 /* Render the tile (x0, y0, w, h) of c's file, accumulation rows of stride_px
@@ -1409,7 +1431,8 @@ static void test_slab_analytic(void **state)
                             hi[a] = (c.info.dims[a] - 1) * (double)c.info.spacing[a];
                         ref_origin(&rc, x, y, o3);
                         if (line_box(o3, rc.D, lo, hi, &t0, &t1)) {
-                            double k0 = ceil(t0 / rc.dt), k1 = floor(t1 / rc.dt);
+                            const double jt = ref_jitter(x, y); /* samples at (k + jt) dt */
+                            double k0 = ceil(t0 / rc.dt - jt), k1 = floor(t1 / rc.dt - jt);
                             n = k1 >= k0 ? (long)(k1 - k0) + 1 : 0;
                         }
                         /* left out: a sample within NEAR_EPS of a face */
@@ -2426,6 +2449,143 @@ static void test_transparent(void **state)
     }
 }
 
+/* Jitter (RENDER.md section 1): both paths against the reference with the
+ * jitter on and off; the two images differ, and an image with jitter is
+ * far from a reference without it (the comparison sees the sample
+ * positions); tiles of a jittered image are the whole image's pixels. */
+static void test_jitter(void **state)
+{
+    static const float sp[3] = {1, 1, 2};
+    uint64_t rs = 77;
+    figs f0, f1, x0, x1;
+    unsigned view, differ = 0, tried = 0;
+    double worst_cross = 0; /* the highest PSNR of any view's jittered image vs the reference without */
+    tcase c;
+    (void)state;
+    figs_init(&f0);
+    figs_init(&f1);
+    figs_init(&x0);
+    figs_init(&x1);
+    tcase_make(&c, VOL_PHANTOM, 45, 38, 33, DCTVOL_U16, 16, 0, sp, SCALE_FINE);
+    for (view = 0; view < 3; view++) {
+        dctvol_camera cam;
+        dctvol_transfer tf;
+        dctvol_render_opts o;
+        uint8_t *a = (uint8_t *)malloc(40 * 36 * 4), *b = (uint8_t *)malloc(40 * 36 * 4), *t = (uint8_t *)malloc(40 * 36 * 4);
+        rimg ref0;
+        cmp8 cr;
+        uint32_t y;
+        cam_random(&cam, &rs, 40, 36);
+        cam.step = 2.5f; /* coarse: the sample positions show */
+        tf_make(&tf, c.info.vmin, c.info.vmax, TF_SHADE_GW);
+        g_jitter = 0;
+        check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &f0, &x0, "jitter off");
+        ref_render_ex(NULL, c.file, c.size, &c.info, &cam, &tf, 1.0f, &ref0);
+        g_jitter = 1;
+        check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &f1, &x1, "jitter on");
+        opts_make(&o, DCTVOL_PATH_FIXED, 1.0f);
+        assert_int_equal(o.jitter, DCTVOL_JITTER_DEFAULT);
+        assert_int_equal(render_full(&c, &cam, &tf, &o, a, NULL), 0);
+        /* the image with jitter against the reference without it */
+        compare8(a, ref0.rgba8, ref0.near, 40, 36, &cr);
+        worst_cross = cr.psnr > worst_cross ? cr.psnr : worst_cross;
+        o.jitter = DCTVOL_JITTER_OFF;
+        assert_int_equal(render_full(&c, &cam, &tf, &o, b, NULL), 0);
+        differ += memcmp(a, b, 40 * 36 * 4) != 0;
+        tried++;
+        /* a tile of the jittered image (the hash takes image coordinates) */
+        o.jitter = DCTVOL_JITTER_ON;
+        assert_int_equal(render_tile(&c, &cam, &tf, &o, 7, 5, 20, 17, 0, t, 20 * 4, NULL), 0);
+        for (y = 0; y < 17; y++)
+            assert_memory_equal(t + (size_t)y * 20 * 4, a + ((size_t)(y + 5) * 40 + 7) * 4, 20 * 4);
+        rimg_free(&ref0);
+        free(a);
+        free(b);
+        free(t);
+    }
+    assert_int_equal(differ, tried);
+    assert_true(worst_cross < 45); /* far below the 50 dB both paths keep against their own reference */
+    {
+        dctvol_camera cam;
+        dctvol_transfer tf;
+        dctvol_render_opts o;
+        cam_angles(&cam, 30, 20, 0, 16, 16);
+        tf_make(&tf, c.info.vmin, c.info.vmax, TF_SHADE_GW);
+        opts_make(&o, DCTVOL_PATH_FLOAT, 0);
+        o.jitter = DCTVOL_JITTER_OFF + 1;
+        assert_int_equal(dctvol_render_init(&g_r, &c.info, &cam, &tf, &o), DCTVOL_E_ARG);
+    }
+    tcase_free(&c);
+    print_message("jitter off: float min PSNR %.2f dB max diff %d, fixed min PSNR %.2f dB; on: float %.2f dB max "
+                  "diff %d, fixed %.2f dB; jittered image vs reference without jitter: %.2f dB at most\n",
+                  f0.min_psnr, f0.maxd, x0.min_psnr, f1.min_psnr, f1.maxd, x1.min_psnr, worst_cross);
+}
+
+/* Two-sided lighting (RENDER.md section 3): a ramp along y seen along +y
+ * has normals -y, towards the viewer; a light from behind the volume
+ * (view space (0, 0, -1)) lights it only with two-sided lighting. Ambient
+ * 0 and no specular term: dark without, the colour map's colour with it;
+ * both paths against the reference in both cases, with random views too. */
+static void test_two_sided(void **state)
+{
+    static const float sp[3] = {1, 1, 1};
+    uint64_t rs = 5150;
+    tcase c;
+    unsigned ts, view;
+    uint32_t x, y, z;
+    figs ffl, ffx;
+    int lit[2] = {0, 0};
+    (void)state;
+    figs_init(&ffl);
+    figs_init(&ffx);
+    memset(&c, 0, sizeof c);
+    tvol_make(&c.t, VOL_CONST, 40, 40, 40, DCTVOL_U16, 12, 0);
+    for (z = 0; z < 40; z++)
+        for (y = 0; y < 40; y++)
+            for (x = 0; x < 40; x++)
+                c.t.v[((size_t)z * 40 + y) * 40 + x] = (int32_t)(500 + 60 * y);
+    tcase_from(&c, sp, SCALE_FINE);
+    for (ts = 0; ts < 2; ts++)
+        for (view = 0; view < 4; view++) {
+            dctvol_camera cam;
+            dctvol_transfer tf;
+            dctvol_render_opts o;
+            uint8_t img[24 * 24 * 4];
+            tf_const(&tf, 0.3f, 1.0f, 0.8f, 0.6f);
+            tf.shading = 1;
+            tf.ambient = 0;
+            tf.diffuse = 1;
+            tf.specular = view == 0 ? 0 : 0.3f;
+            tf.shininess = 8;
+            tf.nlights = 1;
+            tf.light[0][2] = -1; /* from behind */
+            tf.two_sided = (int)ts;
+            if (view == 0)
+                cam_angles(&cam, 0, 0, 0, 24, 24);
+            else
+                cam_random(&cam, &rs, 24, 24);
+            check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &ffl, &ffx, ts ? "two-sided" : "one-sided");
+            if (view == 0) {
+                unsigned path;
+                for (path = 0; path < 2; path++) {
+                    opts_make(&o, path, 1.0f);
+                    assert_int_equal(render_full(&c, &cam, &tf, &o, img, NULL), 0);
+                    /* the centre pixel: the ramp's normal is exactly -y there */
+                    x = 4 * (12 * 24 + 12);
+                    if (ts)
+                        assert_true(img[x] > 200 && img[x + 1] > 150);
+                    else
+                        assert_true(img[x] == 0 && img[x + 1] == 0 && img[x + 2] == 0);
+                    lit[ts] += img[x];
+                }
+            }
+        }
+    tcase_free(&c);
+    print_message("two-sided lighting: centre pixel red %d (one-sided) vs %d (two-sided), sum of both paths; "
+                  "vs reference float min PSNR %.2f dB max diff %d, fixed %.2f dB\n",
+                  lit[0], lit[1], ffl.min_psnr, ffl.maxd, ffx.min_psnr);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2448,6 +2608,8 @@ int main(void)
         cmocka_unit_test(test_degenerate_1x1x1),
         cmocka_unit_test(test_degenerate_small),
         cmocka_unit_test(test_transparent),
+        cmocka_unit_test(test_jitter),
+        cmocka_unit_test(test_two_sided),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -201,6 +201,15 @@ if ge "$(key "$W/out" blocks_dc)" 1; then ok "--dc-approx approximates blocks ($
 close "--dc-approx 0,2 vs exact" "$W/dc.png" "$W/phantom-float.png" 20
 run "--termination 1" "$P-render" "$W/p.dcv" "$W/term.png" --preset phantom --size $S --view 30,20 --termination 1
 close "--termination 1 vs 0.95" "$W/term.png" "$W/phantom-float.png" 25
+run "--jitter off" "$P-render" "$W/p.dcv" "$W/nojit.png" --preset phantom --size $S --view 30,20 --jitter off
+run "--jitter on" "$P-render" "$W/p.dcv" "$W/jit.png" --preset phantom --size $S --view 30,20 --jitter on
+same "--jitter on is the default" "$W/jit.png" "$W/phantom-float.png"
+close "--jitter off vs on" "$W/nojit.png" "$W/jit.png" 25
+if "$P-compare" "$W/nojit.png" "$W/jit.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
+    ok "--jitter off changes the picture"
+else
+    bad "--jitter off ignored"
+fi
 run "view, zoom, pan, step" "$P-render" "$W/p.dcv" "$W/v.png" --preset ct-skin --size 120x90 --view -30,45,15 --zoom 1.5 --pan 10,-5 --step 0.7
 run "--spacing 1,1,2" "$P-render" "$W/p.dcv" "$W/sp.png" --preset phantom --size $S --view 30,20 --spacing 1,1,2
 if "$P-compare" "$W/sp.png" "$W/phantom-float.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
@@ -291,6 +300,15 @@ EOF
 printf 'alpha 1000 0\r\nalpha 1100 0.7\r\n' >"$W/crlf.tf"
 run "--tf good file" "$P-render" "$W/p.dcv" "$W/tf1.png" --tf "$W/good.tf" --size $S --view 30,20
 run "--tf CRLF file" "$P-render" "$W/p.dcv" "$W/tf2.png" --tf "$W/crlf.tf" --size $S
+sed 's/^light 0 0 1$/light 0 0 -1/' "$W/good.tf" >"$W/back.tf"
+printf 'two-sided on\n' | cat "$W/back.tf" - >"$W/back2.tf"
+run "--tf lit from behind" "$P-render" "$W/p.dcv" "$W/back1.png" --tf "$W/back.tf" --size $S --view 30,20
+run "--tf two-sided on" "$P-render" "$W/p.dcv" "$W/back2.png" --tf "$W/back2.tf" --size $S --view 30,20
+if "$P-compare" "$W/back1.png" "$W/back2.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
+    ok "two-sided on changes the picture"
+else
+    bad "two-sided on ignored"
+fi
 printf 'mode mip\nmip-window 500 3000\n' >"$W/mip.tf"
 run "--tf mip with window" "$P-render" "$W/p.dcv" "$W/tf3.png" --tf "$W/mip.tf" --size $S --view 30,20
 if "$P-compare" "$W/tf3.png" "$W/mip-float.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
@@ -321,6 +339,8 @@ bad_tf "five lights" 6 "more than 4 light" 'alpha 0 1\nlight 0 0 1\nlight 0 0 1\
 bad_tf "33 alpha points" 33 "more than 32 alpha" "$(for i in $(seq 1 33); do printf 'alpha %d 0.5\\n' "$i"; done)"
 bad_tf "empty mip window" 2 "LO must be below HI" 'mode mip\nmip-window 7 7\n'
 bad_tf "mode" 1 "composite or mip" 'mode xray\n'
+bad_tf "two-sided" 2 "two-sided: expected on or off" 'alpha 0 1\ntwo-sided yes\n'
+bad_tf "two-sided twice" 3 "given twice" 'two-sided on\nalpha 0 1\ntwo-sided off\n'
 head -c 2000000 /dev/zero >"$W/big.tf"
 must_fail "--tf: file too large" render "big.tf: longer than" "$W/e.png" \
     "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/big.tf"
@@ -339,6 +359,7 @@ must_fail "--size too large" render "--size" "$W/e.png" "$P-render" "$W/p.dcv" "
 must_fail "--tile 0x8" render "--tile" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --tile 0x8
 must_fail "--zoom 0" render "--zoom" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --zoom 0
 must_fail "--step -1" render "--step" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --step -1
+must_fail "--jitter maybe" render "--jitter" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --jitter maybe
 must_fail "--termination 0" render "--termination" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --termination 0
 must_fail "--dc-approx 1" render "--dc-approx" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dc-approx 1
 must_fail "--dc-approx 600,1" render "--dc-approx" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dc-approx 600,1
