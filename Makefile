@@ -44,7 +44,7 @@ PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
 # -DDCTVOL_NO_THREADS in CFLAGS builds it serial (THREAD_LIBS= then).
 THREAD_LIBS ?= -lpthread
 
-.PHONY: all lib tools test bench eval bench-render eval-render demo clean help check-heap check-threads
+.PHONY: all lib tools test bench eval bench-render eval-render eval-termination eval-jitter demo clean help check-heap check-threads
 
 all: lib tools ## library and tools
 
@@ -129,6 +129,16 @@ bench-render: $(BUILD)/bench-render ## render benchmarks: Tables VIII and X, pat
 
 eval-render: $(BUILD)/eval-render ## Fig. 13: PSNR of renders from compressed data, 64 views
 	$(BUILD)/eval-render $(DATA)
+
+$(BUILD)/eval-quality: tests/eval_quality.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm $(THREAD_LIBS) -o $@
+
+eval-termination: $(BUILD)/eval-quality ## early ray termination 0.90..1 vs a fine-step reference (docs/ACCURACY.md)
+	$(BUILD)/eval-quality termination $(DATA)
+
+eval-jitter: $(BUILD)/eval-quality ## ray-start jitter on/off vs a fine-step reference (docs/ACCURACY.md)
+	$(BUILD)/eval-quality jitter $(DATA)
 
 bench: $(BUILD)/bench ## benchmarks (single thread) on ../shared/data
 	$(BUILD)/bench $(DATA)

@@ -150,12 +150,390 @@ static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32
     return (uint32_t)((y + (1 << 23)) >> 24);
 }
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(DCTVOL_NO_SIMD)
+#define DCTVOL__FX_AVX2 1
 /*
- * Opacity and shaded colour of the voxels the macro-block's cells use, in
- * integers. As in the float path, constants are copied to locals first
- * (byte stores may alias them).
+ * Classification of one row of 32 voxels in integers, in loops of fixed
+ * length 32 over local arrays without branches, which compilers vectorize
+ * (the maps and the specular power beyond the table are read per voxel).
+ * Every lane computes the formulas of classify_scalar below exactly (the
+ * same integers; two roundings are rewritten as the identity
+ * (v + 2^(s-1)) >> s = ((v >> (s-1)) + 1) >> 1, since compilers do not
+ * vectorize a shift of a constant); lanes outside the row's voxels or
+ * transparent ones compute something defined and are dropped. Compiled for
+ * AVX2 on x86-64 with GNU C and chosen at run time, as lib/idct.c does.
  */
-void dctvol__classify_fixed(dctvol_renderer *r)
+#if defined(__GNUC__) || defined(__clang__)
+#define FX_INLINE static inline __attribute__((always_inline))
+#else
+#define FX_INLINE static inline
+#endif
+
+/* The constants of a classification, copied once (byte stores may alias
+ * the renderer's fields). */
+typedef struct fx_consts {
+    int gw, shade, grad, ts, lut;
+    uint32_t ex16;
+    uint64_t efull, wrecip;
+    int64_t amb, kd, ks;
+    unsigned nl;
+    int32_t x0, x1;
+    int32_t L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3];
+    int32_t wx[DCTVOL_MB];  /* x weight of the gradient: 0 outside x0..x1 */
+    int32_t x1_fix;         /* 1: x1 is the volume's high face (one-sided there) */
+} fx_consts;
+
+/* clz of a 64-bit x > 0 (63 for x = 0) and of a 32-bit one, as selects */
+FX_INLINE unsigned vclz64(uint64_t x)
+{
+    unsigned n = 0, s;
+    s = (x >> 32) == 0 ? 32u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 48) == 0 ? 16u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 56) == 0 ? 8u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 60) == 0 ? 4u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 62) == 0 ? 2u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 63) == 0 ? 1u : 0u;
+    return n + s;
+}
+
+FX_INLINE unsigned vclz32(uint32_t x)
+{
+    unsigned n = 0, s;
+    s = (x >> 16) == 0 ? 16u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 24) == 0 ? 8u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 28) == 0 ? 4u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 30) == 0 ? 2u : 0u;
+    n += s;
+    x <<= s;
+    s = (x >> 31) == 0 ? 1u : 0u;
+    return n + s;
+}
+
+FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const uint16_t *row, const uint16_t *ryp,
+                            const uint16_t *rym, const uint16_t *rzp, const uint16_t *rzm, int32_t wy, int32_t wz,
+                            const uint8_t nz[DCTVOL_MB], uint16_t *alpha, uint8_t (*rgb)[3], uint32_t *mask)
+{
+    const dctvol__map *am = &r->map;
+    const unsigned bshift = am->bshift;
+    const int32_t x0 = k->x0, x1 = k->x1;
+    uint32_t g[DCTVOL_MB], col[3][DCTVOL_MB], a16[DCTVOL_MB], any = 0, bits = 0;
+    int32_t e0[DCTVOL_MB], e1[DCTVOL_MB], e2[DCTVOL_MB], t[DCTVOL_MB + 2];
+    uint64_t m2[DCTVOL_MB], ry[DCTVOL_MB], sh[DCTVOL_MB];
+    int32_t x;
+    unsigned c, l;
+
+    /* the maps, per voxel: opacity g (Q16), colour (Q16) */
+    for (x = 0; x < DCTVOL_MB; x++)
+        g[x] = col[0][x] = col[1][x] = col[2][x] = 0;
+    for (x = x0; x <= x1; x++) {
+        const int32_t u = row[x];
+        unsigned j;
+        if (!nz[x])
+            continue;
+        j = am->bucket[u >> bshift];
+        while (u >= am->start[j + 1])
+            j++;
+        if (am->zero[j])
+            continue;
+        g[x] = map16(am, j, 0, u);
+        if (g[x] == 0)
+            continue;
+        col[0][x] = col16(am, j, 1, u);
+        col[1][x] = col16(am, j, 2, u);
+        col[2][x] = col16(am, j, 3, u);
+        any |= g[x];
+    }
+    if (!any) {
+        *mask = 0;
+        return;
+    }
+    /* gradient e = dv * weight (central; one-sided at the faces, where the
+     * neighbour index repeats the voxel: t pads the row with its ends, and
+     * the high face is fixed below, since the padding voxel past it is not
+     * the repeated voxel after lossy coding) */
+    if (!k->grad)
+        for (x = 0; x < DCTVOL_MB; x++) {
+            e0[x] = e1[x] = e2[x] = 0;
+            m2[x] = ry[x] = sh[x] = 0;
+        }
+    else {
+        for (x = 0; x < DCTVOL_MB; x++)
+            t[x + 1] = row[x];
+        t[0] = row[0];
+        t[DCTVOL_MB + 1] = row[DCTVOL_MB - 1];
+        for (x = 0; x < DCTVOL_MB; x++) {
+            e0[x] = (t[x + 2] - t[x]) * k->wx[x];
+            e1[x] = ((int32_t)ryp[x] - (int32_t)rym[x]) * wy;
+            e2[x] = ((int32_t)rzp[x] - (int32_t)rzm[x]) * wz;
+        }
+        if (k->x1_fix)
+            e0[x1] = ((int32_t)row[x1] - (int32_t)row[x1 - 1]) * k->wx[x1];
+        for (x = 0; x < DCTVOL_MB; x++)
+            m2[x] = (uint64_t)((int64_t)e0[x] * e0[x]) + (uint64_t)((int64_t)e1[x] * e1[x]) +
+                    (uint64_t)((int64_t)e2[x] * e2[x]);
+        /* irsqrt(m2): the seed from the table, then two Newton steps */
+        {
+            uint32_t idx[DCTVOL_MB];
+            uint64_t xq[DCTVOL_MB], y[DCTVOL_MB];
+            unsigned it;
+            for (x = 0; x < DCTVOL_MB; x++) {
+                const uint64_t m = m2[x] | (m2[x] == 0);
+                const unsigned s = vclz64(m) & ~1u;
+                const uint64_t mn = m << s;
+                sh[x] = s;
+                xq[x] = mn >> 33;
+                idx[x] = (uint32_t)(mn >> 58) - 16u;
+            }
+            for (x = 0; x < DCTVOL_MB; x++)
+                y[x] = r->rsq[idx[x]];
+            for (it = 0; it < 2; it++)
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    const uint64_t y2 = (y[x] * y[x]) >> 30, xy2 = (y2 * xq[x]) >> 31;
+                    y[x] = (y[x] * ((3ull << 30) - xy2)) >> 31;
+                }
+            for (x = 0; x < DCTVOL_MB; x++) {
+                ry[x] = m2[x] ? y[x] : 0;
+                sh[x] = m2[x] ? sh[x] : 0;
+            }
+        }
+    }
+    if (k->gw) {
+        /* g *= min(1, |e| / efull): sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30 */
+        uint64_t gg[DCTVOL_MB];
+        const uint64_t efull = k->efull, wrecip = k->wrecip;
+        for (x = 0; x < DCTVOL_MB; x++) {
+            const uint64_t sq = (((m2[x] << sh[x]) >> 33) * ry[x]) >> 31;
+            const uint64_t h = sh[x] >> 1;
+            /* (sq + 2^(h-3)) >> (h-2) = ((sq >> (h-3)) + 1) >> 1: no shift of a constant,
+             * which compilers do not vectorize */
+            const uint64_t up = sq << (h <= 2 ? 2 - h : 0);
+            const uint64_t dn = ((sq >> (h >= 3 ? h - 3 : 0)) + 1) >> 1;
+            const uint64_t mag = m2[x] == 0 ? 0 : h <= 2 ? up : dn;
+            const uint64_t w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
+            const uint64_t g0 = g[x];
+            gg[x] = w < 65536 ? (g0 * w + 32768) >> 16 : g0;
+        }
+        for (x = 0; x < DCTVOL_MB; x++)
+            g[x] = (uint32_t)gg[x];
+    }
+    /* opacity correction 1 - (1 - g)^step = 1 - 2^(step log2(1 - g)) */
+    if (k->ex16 == 65536) {
+        for (x = 0; x < DCTVOL_MB; x++)
+            a16[x] = g[x] >= 65536 ? 65535u : (g[x] * 65535u + 32768u) >> 16;
+    } else {
+        uint32_t li[DCTVOL_MB], lf[DCTVOL_MB], lt0[DCTVOL_MB], lt1[DCTVOL_MB], ei[DCTVOL_MB], ef[DCTVOL_MB];
+        uint32_t es[DCTVOL_MB], et0[DCTVOL_MB], et1[DCTVOL_MB], big[DCTVOL_MB];
+        int32_t ln[DCTVOL_MB];
+        for (x = 0; x < DCTVOL_MB; x++) {
+            /* ilog2q(65536 - g) for g < 65536 */
+            const uint32_t v = g[x] >= 65536 ? 1u : 65536u - g[x], n = 31u - vclz32(v), m = v << (31u - n);
+            ln[x] = (int32_t)n - 16;
+            li[x] = (m >> 23) & 255u;
+            lf[x] = m & 0x7fffffu;
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            lt0[x] = r->log2t[li[x]];
+            lt1[x] = r->log2t[li[x] + 1];
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            const uint32_t lv = lt0[x] + (uint32_t)(((uint64_t)(lt1[x] - lt0[x]) * lf[x]) >> 23);
+            const int32_t lg = ln[x] * (1 << 24) + (int32_t)lv;
+            const uint64_t nt = ((uint64_t)(-(int64_t)lg) * k->ex16) >> 16;
+            /* iexp2q(nt) */
+            const uint32_t ntc = nt >= ((uint64_t)31 << 24) ? 0u : (uint32_t)nt;
+            const uint32_t s = (ntc + 0xffffffu) >> 24, f = (s << 24) - ntc;
+            big[x] = nt >= ((uint64_t)31 << 24);
+            es[x] = s;
+            ei[x] = f >> 16;
+            ef[x] = f & 0xffffu;
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            et0[x] = r->exp2t[ei[x]];
+            et1[x] = r->exp2t[ei[x] + 1];
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            const uint32_t e = et0[x] + (uint32_t)(((uint64_t)(et1[x] - et0[x]) * ef[x]) >> 16);
+            const uint64_t a30 = (1u << 30) - (big[x] ? 0u : e >> es[x]);
+            a16[x] = g[x] >= 65536 ? 65535u : (uint32_t)((a30 * 65535u + (1u << 29)) >> 30);
+        }
+    }
+    for (x = 0; x < DCTVOL_MB; x++) {
+        a16[x] = g[x] == 0 ? 0u : a16[x];
+        bits |= (uint32_t)(a16[x] != 0) << x;
+    }
+    bits &= (x1 == 31 ? 0xffffffffu : (1u << (x1 + 1)) - 1u) & ~((1u << x0) - 1u);
+    for (x = x0; x <= x1; x++)
+        alpha[x] = (uint16_t)((bits >> x) & 1u ? a16[x] : 0u);
+    *mask = bits;
+    if (!bits)
+        return;
+    if (k->shade) {
+        int64_t kk[DCTVOL_MB], spec[DCTVOL_MB];
+        int64_t f0[DCTVOL_MB], f1[DCTVOL_MB], f2[DCTVOL_MB], q0[DCTVOL_MB], q1[DCTVOL_MB], q2[DCTVOL_MB];
+        int32_t n0[DCTVOL_MB], n1[DCTVOL_MB], n2[DCTVOL_MB];
+        uint32_t hq[DCTVOL_MAX_LIGHTS][DCTVOL_MB];
+        int64_t diff[DCTVOL_MB];
+        /* n = -e / |e| in Q16 (nothing from the lights where |e| = 0) */
+        for (x = 0; x < DCTVOL_MB; x++) {
+            f0[x] = e0[x];
+            f1[x] = e1[x];
+            f2[x] = e2[x];
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            /* (v + 2^(s-1)) >> s = ((v >> (s-1)) + 1) >> 1 */
+            const uint64_t s1 = 45u - (sh[x] >> 1);
+            const uint64_t a0 = (uint64_t)(f0[x] < 0 ? -f0[x] : f0[x]), a1 = (uint64_t)(f1[x] < 0 ? -f1[x] : f1[x]),
+                           a2 = (uint64_t)(f2[x] < 0 ? -f2[x] : f2[x]);
+            const int64_t v0 = (int64_t)((((a0 * ry[x]) >> s1) + 1) >> 1),
+                          v1 = (int64_t)((((a1 * ry[x]) >> s1) + 1) >> 1),
+                          v2 = (int64_t)((((a2 * ry[x]) >> s1) + 1) >> 1);
+            q0[x] = f0[x] > 0 ? -v0 : v0;
+            q1[x] = f1[x] > 0 ? -v1 : v1;
+            q2[x] = f2[x] > 0 ? -v2 : v2;
+            diff[x] = 0;
+        }
+        /* |n| <= 2^16 + 1: 32-bit lanes for the products with the lights */
+        for (x = 0; x < DCTVOL_MB; x++) {
+            n0[x] = (int32_t)q0[x];
+            n1[x] = (int32_t)q1[x];
+            n2[x] = (int32_t)q2[x];
+        }
+        for (l = 0; l < k->nl; l++) {
+            const int32_t L0 = k->L[l][0], L1 = k->L[l][1], L2 = k->L[l][2];
+            const int32_t H0 = k->Hv[l][0], H1 = k->Hv[l][1], H2 = k->Hv[l][2];
+            const int ts = k->ts;
+            for (x = 0; x < DCTVOL_MB; x++) {
+                int64_t d = (int64_t)n0[x] * L0 + (int64_t)n1[x] * L1 + (int64_t)n2[x] * L2;
+                int64_t h = (int64_t)n0[x] * H0 + (int64_t)n1[x] * H1 + (int64_t)n2[x] * H2;
+                d = ts && d < 0 ? -d : d; /* two-sided: |n.l|, |n.h| */
+                h = ts && h < 0 ? -h : h;
+                diff[x] += d > 0 ? (d + 32768) >> 16 : 0;
+                hq[l][x] = h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u;
+            }
+        }
+        /* x^shininess: the table, or log and exp per voxel beyond it */
+        for (x = 0; x < DCTVOL_MB; x++)
+            spec[x] = 0;
+        for (l = 0; l < k->nl; l++) {
+            if (k->lut) {
+                uint32_t ti[DCTVOL_MB], tf[DCTVOL_MB], s0[DCTVOL_MB], s1[DCTVOL_MB];
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    const uint32_t i = hq[l][x] >> 6;
+                    ti[x] = i >= DCTVOL__SPEC_N ? DCTVOL__SPEC_N - 1 : i;
+                    tf[x] = i >= DCTVOL__SPEC_N ? 64u : hq[l][x] & 63u;
+                }
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    s0[x] = r->spec.i[ti[x]];
+                    s1[x] = r->spec.i[ti[x] + 1];
+                }
+                for (x = 0; x < DCTVOL_MB; x++)
+                    spec[x] += s0[x] + (((s1[x] - s0[x]) * tf[x] + 32) >> 6);
+            } else {
+                for (x = x0; x <= x1; x++)
+                    if ((bits >> x) & 1u)
+                        spec[x] += ipow16(r, hq[l][x]);
+            }
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            const int64_t kx = k->amb + sdiv16(k->kd * diff[x]);
+            kk[x] = m2[x] ? kx : k->amb;
+            spec[x] = m2[x] ? sdiv16(k->ks * spec[x]) : 0;
+        }
+        for (c = 0; c < 3; c++)
+            for (x = 0; x < DCTVOL_MB; x++) {
+                int64_t v = sdiv16((int64_t)col[c][x] * kk[x]) + spec[x];
+                v = v > 0 ? v : 0;
+                col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
+            }
+    }
+    for (x = x0; x <= x1; x++)
+        if ((bits >> x) & 1u) {
+            uint8_t *o = rgb[x];
+            o[0] = (uint8_t)((col[0][x] * 255u + 32768u) >> 16);
+            o[1] = (uint8_t)((col[1][x] * 255u + 32768u) >> 16);
+            o[2] = (uint8_t)((col[2][x] * 255u + 32768u) >> 16);
+        }
+}
+
+/* All rows of the macro-block's voxels. */
+FX_INLINE void classify_all(dctvol_renderer *r)
+{
+    const uint16_t *vox = r->w.v.vox;
+    uint16_t *alpha = r->w.c.alpha;
+    uint8_t(*rgb)[3] = r->w.c.rgb;
+    fx_consts k;
+    int32_t x, y, z;
+    unsigned l, c;
+
+    k.gw = (int)r->gw;
+    k.shade = (int)r->shade;
+    k.grad = k.gw || k.shade;
+    k.ts = (int)r->two_sided;
+    k.lut = r->spec_lut;
+    k.ex16 = (uint32_t)r->i_ex16;
+    k.efull = r->i_efull;
+    k.wrecip = r->i_wrecip;
+    k.amb = r->i_amb;
+    k.kd = r->i_kd;
+    k.ks = r->i_ks;
+    k.nl = r->nlights;
+    k.x0 = r->v0[0];
+    k.x1 = r->v1[0];
+    for (l = 0; l < DCTVOL_MAX_LIGHTS; l++)
+        for (c = 0; c < 3; c++) {
+            k.L[l][c] = l < k.nl ? r->i_light[l][c] : 0;
+            k.Hv[l][c] = l < k.nl ? r->i_half[l][c] : 0;
+        }
+    for (x = 0; x < DCTVOL_MB; x++)
+        k.wx[x] = x < k.x0 || x > k.x1 ? 0 : r->gd[0][x] == 2 ? r->i_grad[0] : r->gd[0][x] == 1 ? 2 * r->i_grad[0] : 0;
+    k.x1_fix = r->gd[0][k.x1] == 1 && k.x1 > k.x0;
+    for (z = r->v0[2]; z <= r->v1[2]; z++) {
+        const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
+        const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;
+        for (y = r->v0[1]; y <= r->v1[1]; y++) {
+            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB, yp = r->gp[1][y], ym = r->gm[1][y];
+            const int32_t wy = r->gd[1][y] == 2 ? r->i_grad[1] : r->gd[1][y] == 1 ? 2 * r->i_grad[1] : 0;
+            const uint16_t *row = vox + base;
+            uint8_t nz[DCTVOL_MB];
+            memset(alpha + base + k.x0, 0, (size_t)(k.x1 - k.x0 + 1) * sizeof *alpha);
+            r->mask[z * DCTVOL_MB + y] = 0;
+            if (!dctvol__row_flags(r, row, nz))
+                continue;
+            classify_row(r, &k, row, row + yp, row - ym, row + zp, row - zm, wy, wz, nz, alpha + base, rgb + base,
+                         &r->mask[z * DCTVOL_MB + y]);
+        }
+    }
+}
+
+__attribute__((target("avx2"))) static void classify_avx2(dctvol_renderer *r)
+{
+    classify_all(r);
+}
+#endif /* DCTVOL__FX_AVX2 */
+
+/*
+ * The portable twin: the same numbers voxel by voxel, skipping transparent
+ * voxels early (what a processor without wide vectors wants). As in the
+ * row form, constants are copied to locals first (byte stores may alias
+ * them).
+ */
+static void classify_scalar(dctvol_renderer *r)
 {
     const uint16_t *vox = r->w.v.vox;
     uint16_t *alpha = r->w.c.alpha;
@@ -291,6 +669,22 @@ void dctvol__classify_fixed(dctvol_renderer *r)
             r->mask[z * DCTVOL_MB + y] = bits;
         }
     }
+}
+
+/*
+ * Opacity and shaded colour of the voxels the macro-block's cells use, in
+ * integers: the row form with AVX2, else the voxel-by-voxel form; the same
+ * bits (tests/test_golden.c on every host; make test-nosimd on x86-64).
+ */
+void dctvol__classify_fixed(dctvol_renderer *r)
+{
+#ifdef DCTVOL__FX_AVX2
+    if (__builtin_cpu_supports("avx2")) {
+        classify_avx2(r);
+        return;
+    }
+#endif
+    classify_scalar(r);
 }
 
 /* Accumulation buffer (x / 65535) to Q24 and back. */
