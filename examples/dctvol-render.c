@@ -75,7 +75,7 @@ static void usage(void)
         "Renderer:\n"
         "  --float | --fixed   floating-point (default) or integer-only ray segments\n"
         "  --termination a     early ray termination opacity, 0 < a <= 1 (default\n"
-        "                      0.95; 1 = never)\n"
+        "                      0.98; 1 = never)\n"
         "  --dc-approx n,sd    fill 8^3 blocks whose last non-zero zigzag index is <= n\n"
         "                      (0..511) and standard deviation <= sd with their mean\n"
         "                      (paper, Section VIII.C; not exact)\n"

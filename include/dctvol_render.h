@@ -84,6 +84,10 @@ extern "C" {
 #define DCTVOL_PATH_FLOAT 0       /* floating-point ray segments */
 #define DCTVOL_PATH_FIXED 1       /* integer-only ray segments and classification */
 
+/* The default early ray termination opacity: the knee of PSNR against
+ * samples (docs/ACCURACY.md, make eval-termination). */
+#define DCTVOL_TERMINATION_DEFAULT 0.98f
+
 #define DCTVOL_JITTER_DEFAULT 0   /* the default: on (docs/ACCURACY.md, wood grain) */
 #define DCTVOL_JITTER_ON 1        /* samples at t = (k + j) dt, j in [0, 1) a hash of the pixel */
 #define DCTVOL_JITTER_OFF 2       /* samples at t = k dt */
@@ -147,7 +151,7 @@ typedef struct dctvol_transfer {
 
 typedef struct dctvol_render_opts {
     unsigned path;            /* DCTVOL_PATH_FLOAT (0) or DCTVOL_PATH_FIXED */
-    float termination;        /* early ray termination opacity; 0 = 0.95; >= 1 = never */
+    float termination;        /* early ray termination opacity; 0 = 0.98; >= 1 = never */
     int dc_approx;            /* 1: the (n, sd) DC approximation of Sections VII, VIII.C */
     unsigned dc_n;            /* last non-zero zigzag index <= dc_n ... */
     float dc_sd;              /* ... and standard deviation (eq. 18) <= dc_sd: use the mean */

@@ -76,7 +76,8 @@ static int check_info(const dctvol_info *in)
 int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,
                        const dctvol_transfer *tf, const dctvol_render_opts *opts)
 {
-    static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, 0.95f, 0, 0, 0.0f, 0, DCTVOL_JITTER_ON};
+    static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, DCTVOL_TERMINATION_DEFAULT, 0, 0, 0.0f, 0,
+                                                DCTVOL_JITTER_ON};
     const dctvol__xf zero = dctvol__xf_i(0);
     dctvol__xf rot[9], step, term, sd = zero;
     int err;
@@ -107,7 +108,7 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
         (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))
         return DCTVOL_E_ARG;
     if (dctvol__xf_sign(term) == 0) {
-        r->opts.termination = 0.95f;
+        r->opts.termination = DCTVOL_TERMINATION_DEFAULT;
         (void)dctvol__xf_f32(r->opts.termination, &term);
     }
     for (a = 0; a < 3; a++) {

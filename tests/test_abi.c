@@ -66,7 +66,7 @@
  */
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
-    X(1, 0, 0xa94c6ccfb4aa606c)
+    X(1, 0, 0xf33f4710c63741e2)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190072
@@ -342,7 +342,8 @@
     X(DCTVOL_RENDER_SPACING_MAX, 1e12f) \
     X(DCTVOL_TF_SHADE_MAX, 16384.0) \
     X(DCTVOL_TF_BIG, 16777216.0) \
-    X(DCTVOL_TF_EPS, 0.0000152587890625)
+    X(DCTVOL_TF_EPS, 0.0000152587890625) \
+    X(DCTVOL_TERMINATION_DEFAULT, 0.98f)
 
 /* The data model: 2 LP64, 1 ILP32 with 8-byte uint64_t, 0 another one. */
 struct abi_align64 {

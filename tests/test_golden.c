@@ -139,8 +139,8 @@ static const golden golden_render[] = {
     {"u8-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x06f2e044dabb4b72ull},
     {"u8-37x33x35/fixed/matrix/plain/no-skip-no-term", 0x69ffea1e32aca8d6ull},
     {"u8-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0xce71a2ef9fa54c17ull},
-    {"u8-37x33x35/fixed/az30el20/gw-shade/jitter", 0x5a4aaa94dabaffb1ull},
-    {"u8-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0xd3015f706c06c7d7ull},
+    {"u8-37x33x35/fixed/az30el20/gw-shade/jitter", 0x5ab3b9384f445f90ull},
+    {"u8-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x8dffcd4548bd54fcull},
     {"u16b12-64x40x36/fixed/az30el20/gw-shade", 0x3634b80c76726b49ull},
     {"u16b12-64x40x36/fixed/az200el-40r15z1.25/gw-shade", 0x5b5a9092c62ea6d1ull},
     {"u16b12-64x40x36/fixed/axis/gw-shade", 0xbae39eb42831475eull},
@@ -152,8 +152,8 @@ static const golden golden_render[] = {
     {"u16b12-64x40x36/fixed/az30el20/shade-2lights/dc-approx", 0xef091d2379ba6371ull},
     {"u16b12-64x40x36/fixed/matrix/plain/no-skip-no-term", 0x1d1d31cdb68262d5ull},
     {"u16b12-64x40x36/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2f1d35fdf50bb04eull},
-    {"u16b12-64x40x36/fixed/az30el20/gw-shade/jitter", 0x3dcc66c80928d68full},
-    {"u16b12-64x40x36/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x0fef323422caa1fbull},
+    {"u16b12-64x40x36/fixed/az30el20/gw-shade/jitter", 0xed2f90da76d6e788ull},
+    {"u16b12-64x40x36/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x378274246cc5dd98ull},
     {"u16b16-37x33x35/fixed/az30el20/gw-shade", 0x2c3ebd731b86b0d7ull},
     {"u16b16-37x33x35/fixed/az200el-40r15z1.25/gw-shade", 0x00da60d11c0bc6ceull},
     {"u16b16-37x33x35/fixed/axis/gw-shade", 0x1bc98bde7ee42b5aull},
@@ -165,8 +165,8 @@ static const golden golden_render[] = {
     {"u16b16-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x42aab5af473b580eull},
     {"u16b16-37x33x35/fixed/matrix/plain/no-skip-no-term", 0x06477468ba720a4eull},
     {"u16b16-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x16db5fbd1910cd77ull},
-    {"u16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0xfce5a08286f4153aull},
-    {"u16b16-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0xce37adecaf8bfecdull},
+    {"u16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0x9d8b203b087c39f2ull},
+    {"u16b16-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x930dc70869ce747dull},
     {"i16b16-37x33x35/fixed/az30el20/gw-shade", 0x29791e3e3fc37bc9ull},
     {"i16b16-37x33x35/fixed/az200el-40r15z1.25/gw-shade", 0xec7677b2248ae8e7ull},
     {"i16b16-37x33x35/fixed/axis/gw-shade", 0xcb9b5e7e54fec416ull},
@@ -178,8 +178,8 @@ static const golden golden_render[] = {
     {"i16b16-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x99dbd4dbb898905aull},
     {"i16b16-37x33x35/fixed/matrix/plain/no-skip-no-term", 0xd719e694adaf0e70ull},
     {"i16b16-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0xd9b111ae1f11f77bull},
-    {"i16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0x8d0458ad29c0e023ull},
-    {"i16b16-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0xffa1557dfda7e78aull},
+    {"i16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0xc52a870e7014049dull},
+    {"i16b16-37x33x35/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x10802bc05b0c62ecull},
     {"u16b12-const-40x40x40/fixed/az30el20/gw-shade", 0x2e12471f8680d325ull},
     {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/gw-shade", 0x2e12471f8680d325ull},
     {"u16b12-const-40x40x40/fixed/axis/gw-shade", 0xd5f692c37536b0d5ull},
@@ -192,7 +192,7 @@ static const golden golden_render[] = {
     {"u16b12-const-40x40x40/fixed/matrix/plain/no-skip-no-term", 0x68f735141b7dd3f6ull},
     {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2e12471f8680d325ull},
     {"u16b12-const-40x40x40/fixed/az30el20/gw-shade/jitter", 0x2e12471f8680d325ull},
-    {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x7042f96e46e746f7ull},
+    {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x982400d1545f5778ull},
     {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade", 0xaf6e19badd3a49bfull},
     {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/gw-shade", 0xe220805b1049aef3ull},
     {"phantom-u16b12-48x40x36/fixed/axis/gw-shade", 0x495125823d5e8f94ull},
@@ -204,8 +204,8 @@ static const golden golden_render[] = {
     {"phantom-u16b12-48x40x36/fixed/az30el20/shade-2lights/dc-approx", 0x1efb33c1c1ad22e4ull},
     {"phantom-u16b12-48x40x36/fixed/matrix/plain/no-skip-no-term", 0x3fce999e388c59dbull},
     {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2a924961c6a3a70bull},
-    {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/jitter", 0xb53986d5e40e8b3cull},
-    {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0xdc110fa4f701853bull},
+    {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/jitter", 0xde6dc3bebcf9edf2ull},
+    {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/shade-2lights/two-sided/jitter", 0x9b4d925a71ee09ebull},
     {NULL, 0}
 };
 /* golden_render: end */
@@ -640,13 +640,15 @@ static uint64_t render_hash(const uint8_t *file, size_t size, const dctvol_camer
     return h;
 }
 
-/* The fixed path without jitter (these hashes date from before it); the
- * cases with /jitter in their names use the default, jitter on. */
+/* The fixed path without jitter and with termination 0.95, the defaults
+ * before issue 11 (these hashes date from then); the cases with /jitter in
+ * their names use today's defaults (jitter on, termination 0.98). */
 static void opts_fixed(dctvol_render_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->path = DCTVOL_PATH_FIXED;
     o->jitter = DCTVOL_JITTER_OFF;
+    o->termination = 0.95f;
 }
 
 static void test_render_fixed(void **state)
@@ -725,6 +727,7 @@ static void test_render_fixed(void **state)
          * second light behind the volume */
         opts_fixed(&o);
         o.jitter = DCTVOL_JITTER_DEFAULT;
+        o.termination = 0;
         cam_make(&cam, CAM_A);
         tf_make(&tf, info.vmin, info.vmax, TF_GW_SHADE);
         snprintf(name, sizeof name, "%s/fixed/%s/%s/jitter", c->name, cam_names[CAM_A], tf_names[TF_GW_SHADE]);

@@ -420,7 +420,7 @@ static void ref_setup_ex(ref_ctx *c, const int32_t *vol, const uint8_t *file, si
     c->pan[1] = cam->pan[1];
     c->step = cam->step == 0 ? 0.5 : (double)cam->step;
     c->dt = c->step * dmin(c->s[0], dmin(c->s[1], c->s[2]));
-    c->term = termination == 0 ? 0.95 : (double)termination;
+    c->term = termination == 0 ? 0.98 : (double)termination; /* the default */
     c->mode = tf->mode;
     if (tf->mode == DCTVOL_MODE_MIP) {
         if (tf->mip_window[0] == 0 && tf->mip_window[1] == 0) {
@@ -1286,7 +1286,7 @@ static void test_termination(void **state)
     int worst = 0;
     double min_psnr = 99;
     uint64_t s_term = 0, s_all = 0;
-    const int bound = (int)ceil(0.05 * 255) + 1;
+    const int bound = (int)ceil(0.02 * 255) + 1; /* 1 - the default termination */
     (void)state;
     tcase_make(&c, VOL_PHANTOM, 70, 40, 67, DCTVOL_U16, 16, 0, sp, SCALE_FINE);
     for (view = 0; view < 4; view++) {
@@ -1305,7 +1305,7 @@ static void test_termination(void **state)
             uint8_t *a = (uint8_t *)malloc(48 * 44 * 4), *b = (uint8_t *)malloc(48 * 44 * 4);
             rimg ref;
             cmp8 r;
-            opts_make(&o, path, 0); /* default: 0.95 */
+            opts_make(&o, path, 0); /* default: 0.98 */
             assert_int_equal(render_full(&c, &cam, &tf, &o, a, &st0), 0);
             opts_make(&o, path, 1.0f);
             assert_int_equal(render_full(&c, &cam, &tf, &o, b, &st1), 0);
@@ -1330,7 +1330,7 @@ static void test_termination(void **state)
             free(b);
         }
     }
-    print_message("termination 0.95: max diff vs no termination %d (bound %d), samples %.1f %% of all; PSNR vs "
+    print_message("termination 0.98 (default): max diff vs no termination %d (bound %d), samples %.1f %% of all; PSNR vs "
                   "reference with termination >= %.2f dB\n",
                   worst, bound, 100.0 * (double)s_term / (double)s_all, min_psnr);
     tcase_free(&c);
@@ -2224,7 +2224,7 @@ done:
     }
 }
 
-/* Zero means default: zoom 1, step 0.5, termination 0.95, gradient_full
+/* Zero means default: zoom 1, step 0.5, termination 0.98, jitter on, gradient_full
  * (vmax - vmin) / 8, one light from the viewer, MIP window = value range. */
 static void test_defaults(void **state)
 {
@@ -2243,7 +2243,8 @@ static void test_defaults(void **state)
     tf.light[0][1] = 0;
     tf.light[0][2] = 1;
     tf.gradient_full = (float)((c.info.vmax - (double)c.info.vmin) / 8);
-    opts_make(&o, 0, 0.95f);
+    opts_make(&o, 0, 0.98f);
+    o.jitter = DCTVOL_JITTER_ON;
     assert_int_equal(render_full(&c, &cam, &tf, &o, a, NULL), 0);
     cam0 = cam;
     cam0.zoom = 0;
@@ -2253,6 +2254,7 @@ static void test_defaults(void **state)
     tf0.gradient_full = 0;
     o0 = o;
     o0.termination = 0;
+    o0.jitter = DCTVOL_JITTER_DEFAULT;
     assert_int_equal(render_full(&c, &cam0, &tf0, &o0, b, NULL), 0);
     assert_memory_equal(a, b, sizeof a);
     tf_mip(&tf, (float)c.info.vmin, (float)c.info.vmax);

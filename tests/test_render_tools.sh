@@ -200,7 +200,7 @@ run "--dc-approx 0,2" "$P-render" "$W/p.dcv" "$W/dc.png" --preset phantom --size
 if ge "$(key "$W/out" blocks_dc)" 1; then ok "--dc-approx approximates blocks ($(key "$W/out" blocks_dc))"; else bad "--dc-approx: blocks_dc $(key "$W/out" blocks_dc)"; fi
 close "--dc-approx 0,2 vs exact" "$W/dc.png" "$W/phantom-float.png" 20
 run "--termination 1" "$P-render" "$W/p.dcv" "$W/term.png" --preset phantom --size $S --view 30,20 --termination 1
-close "--termination 1 vs 0.95" "$W/term.png" "$W/phantom-float.png" 25
+close "--termination 1 vs 0.98" "$W/term.png" "$W/phantom-float.png" 25
 run "--jitter off" "$P-render" "$W/p.dcv" "$W/nojit.png" --preset phantom --size $S --view 30,20 --jitter off
 run "--jitter on" "$P-render" "$W/p.dcv" "$W/jit.png" --preset phantom --size $S --view 30,20 --jitter on
 same "--jitter on is the default" "$W/jit.png" "$W/phantom-float.png"
