@@ -80,8 +80,9 @@ static void usage(void)
         "                      (0..511) and standard deviation <= sd with their mean\n"
         "                      (paper, Section VIII.C; not exact)\n"
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
-        "  --jitter on|off     ray starts jittered by a hash of the pixel (default on:\n"
-        "                      no wood-grain rings on smooth surfaces) or all at t = 0\n"
+        "  --jitter on|off|auto  ray starts jittered by a hash of the pixel (moire of\n"
+        "                      coarse steps becomes fine noise) or all at t = 0;\n"
+        "                      default auto: on for --step >= 0.75\n"
         "  --tile WxH          render tile by tile with an accumulation buffer of WxH\n"
         "                      pixels only (the picture is the same)\n"
         "  --spill, --no-spill with several tiles across, keep each finished band of\n"
@@ -271,8 +272,10 @@ static void parse_options(int argc, char **argv, options *o)
                 o->ro.jitter = DCTVOL_JITTER_ON;
             else if (strcmp(v, "off") == 0)
                 o->ro.jitter = DCTVOL_JITTER_OFF;
+            else if (strcmp(v, "auto") == 0)
+                o->ro.jitter = DCTVOL_JITTER_DEFAULT;
             else
-                tool_usage_error("--jitter", "expected on or off, not \"%s\"", v);
+                tool_usage_error("--jitter", "expected on, off or auto, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--tile", &v)) {
             if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->tile_w, &o->tile_h) != 0)
                 tool_usage_error("--tile", "expected WxH, each 1..%d, not \"%s\"",

@@ -34,11 +34,12 @@
  * at zoom 1 the bounding sphere of the volume spans min(width, height).
  * Samples lie at t_k = (k + j) * dt along every ray, t measured along the
  * view direction from the plane through the volume centre, with j = 0, or
- * with jitter (the default) j in [0, 1) a fixed hash of the pixel's
- * coordinates in the image (docs/RENDER.md section 1), so they are global
- * to the ray: each is taken in exactly one macro-block, the one owning the
- * cell it falls in (eqs. 13-14). Jitter turns the rings that fixed ray
- * starts draw on smooth surfaces (wood grain) into fine noise.
+ * with jitter j in [0, 1) a fixed hash of the pixel's coordinates in the
+ * image (docs/RENDER.md section 1), so they are global to the ray: each is
+ * taken in exactly one macro-block, the one owning the cell it falls in
+ * (eqs. 13-14). Jitter turns the moire that fixed ray starts draw on
+ * smooth surfaces at coarse steps into fine noise; by default it is on
+ * from step 0.75, where it measured better (docs/ACCURACY.md).
  *
  * Classification (eq. 1): a voxel of value v has opacity
  *     alpha = g(v) * min(1, |grad v| / gradient_full)   (weighting on)
@@ -88,7 +89,7 @@ extern "C" {
  * samples (docs/ACCURACY.md, make eval-termination). */
 #define DCTVOL_TERMINATION_DEFAULT 0.98f
 
-#define DCTVOL_JITTER_DEFAULT 0   /* the default: on (docs/ACCURACY.md, wood grain) */
+#define DCTVOL_JITTER_DEFAULT 0   /* on for step >= 0.75, off below (docs/ACCURACY.md, jitter) */
 #define DCTVOL_JITTER_ON 1        /* samples at t = (k + j) dt, j in [0, 1) a hash of the pixel */
 #define DCTVOL_JITTER_OFF 2       /* samples at t = k dt */
 

@@ -77,7 +77,7 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
                        const dctvol_transfer *tf, const dctvol_render_opts *opts)
 {
     static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, DCTVOL_TERMINATION_DEFAULT, 0, 0, 0.0f, 0,
-                                                DCTVOL_JITTER_ON};
+                                                DCTVOL_JITTER_DEFAULT};
     const dctvol__xf zero = dctvol__xf_i(0);
     dctvol__xf rot[9], step, term, sd = zero;
     int err;
@@ -98,11 +98,8 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     if (r->opts.path != DCTVOL_PATH_FLOAT && r->opts.path != DCTVOL_PATH_FIXED)
         return DCTVOL_E_ARG;
 #endif
-    if (r->opts.jitter > DCTVOL_JITTER_OFF)
+    if (r->opts.jitter > DCTVOL_JITTER_OFF) /* r->jitter: dctvol__view_init, with the step */
         return DCTVOL_E_ARG;
-    if (r->opts.jitter == DCTVOL_JITTER_DEFAULT)
-        r->opts.jitter = DCTVOL_JITTER_ON;
-    r->jitter = r->opts.jitter == DCTVOL_JITTER_ON;
     /* finite and >= 0 */
     if (dctvol__xf_f32(r->opts.termination, &term) || dctvol__xf_sign(term) < 0 ||
         (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))

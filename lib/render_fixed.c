@@ -181,31 +181,10 @@ typedef struct fx_consts {
     int32_t L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3];
     int32_t wx[DCTVOL_MB];  /* x weight of the gradient: 0 outside x0..x1 */
     int32_t x1_fix;         /* 1: x1 is the volume's high face (one-sided there) */
+    int k32;                /* 1: |ambient + diffuse sum| < 2^31 in Q16 for every voxel */
 } fx_consts;
 
-/* clz of a 64-bit x > 0 (63 for x = 0) and of a 32-bit one, as selects */
-FX_INLINE unsigned vclz64(uint64_t x)
-{
-    unsigned n = 0, s;
-    s = (x >> 32) == 0 ? 32u : 0u;
-    n += s;
-    x <<= s;
-    s = (x >> 48) == 0 ? 16u : 0u;
-    n += s;
-    x <<= s;
-    s = (x >> 56) == 0 ? 8u : 0u;
-    n += s;
-    x <<= s;
-    s = (x >> 60) == 0 ? 4u : 0u;
-    n += s;
-    x <<= s;
-    s = (x >> 62) == 0 ? 2u : 0u;
-    n += s;
-    x <<= s;
-    s = (x >> 63) == 0 ? 1u : 0u;
-    return n + s;
-}
-
+/* clz of a 32-bit x > 0 (31 for x = 0) as selects, which vectorize */
 FX_INLINE unsigned vclz32(uint32_t x)
 {
     unsigned n = 0, s;
@@ -292,11 +271,10 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
             uint32_t idx[DCTVOL_MB];
             uint64_t xq[DCTVOL_MB], y[DCTVOL_MB];
             unsigned it;
+            for (x = 0; x < DCTVOL_MB; x++) /* one instruction a lane beats selects in vectors */
+                sh[x] = clz64(m2[x] | (m2[x] == 0)) & ~1u;
             for (x = 0; x < DCTVOL_MB; x++) {
-                const uint64_t m = m2[x] | (m2[x] == 0);
-                const unsigned s = vclz64(m) & ~1u;
-                const uint64_t mn = m << s;
-                sh[x] = s;
+                const uint64_t mn = (m2[x] | (m2[x] == 0)) << sh[x];
                 xq[x] = mn >> 33;
                 idx[x] = (uint32_t)(mn >> 58) - 16u;
             }
@@ -455,12 +433,28 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
             kk[x] = m2[x] ? kx : k->amb;
             spec[x] = m2[x] ? sdiv16(k->ks * spec[x]) : 0;
         }
-        for (c = 0; c < 3; c++)
-            for (x = 0; x < DCTVOL_MB; x++) {
-                int64_t v = sdiv16((int64_t)col[c][x] * kk[x]) + spec[x];
-                v = v > 0 ? v : 0;
-                col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
-            }
+        if (k->k32) {
+            /* the frame's |k| < 2^31: 32-bit lanes for k (widening products) */
+            int32_t k32[DCTVOL_MB], cs[3][DCTVOL_MB];
+            for (x = 0; x < DCTVOL_MB; x++)
+                k32[x] = (int32_t)kk[x];
+            for (c = 0; c < 3; c++)
+                for (x = 0; x < DCTVOL_MB; x++)
+                    cs[c][x] = (int32_t)col[c][x];
+            for (c = 0; c < 3; c++)
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    int64_t v = sdiv16((int64_t)cs[c][x] * k32[x]) + spec[x];
+                    v = v > 0 ? v : 0;
+                    col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
+                }
+        } else {
+            for (c = 0; c < 3; c++)
+                for (x = 0; x < DCTVOL_MB; x++) {
+                    int64_t v = sdiv16((int64_t)col[c][x] * kk[x]) + spec[x];
+                    v = v > 0 ? v : 0;
+                    col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
+                }
+        }
     }
     for (x = x0; x <= x1; x++)
         if ((bits >> x) & 1u) {
@@ -503,6 +497,9 @@ FX_INLINE void classify_all(dctvol_renderer *r)
     for (x = 0; x < DCTVOL_MB; x++)
         k.wx[x] = x < k.x0 || x > k.x1 ? 0 : r->gd[0][x] == 2 ? r->i_grad[0] : r->gd[0][x] == 1 ? 2 * r->i_grad[0] : 0;
     k.x1_fix = r->gd[0][k.x1] == 1 && k.x1 > k.x0;
+    /* |k| <= |amb| + |kd| nl 65540 / 2^16 + 1: a light adds (|n.l| + 2^15) / 2^16 < 65540 */
+    k.k32 = (uint64_t)(k.amb < 0 ? -k.amb : k.amb) + ((uint64_t)(k.kd < 0 ? -k.kd : k.kd) * k.nl * 65540 >> 16) + 1 <
+            ((uint64_t)1 << 31);
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
         const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
         const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;

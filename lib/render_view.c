@@ -96,6 +96,9 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     step = dctvol__xf_sign(step) > 0 ? step : half;
     if (CMP(step, XI(16384)) > 0)
         return DCTVOL_E_ARG;
+    /* jitter: on, off, or by default on from step 3/4 (docs/ACCURACY.md) */
+    r->jitter = r->opts.jitter == DCTVOL_JITTER_ON ||
+                (r->opts.jitter == DCTVOL_JITTER_DEFAULT && CMP(step, XQ(3, 2)) >= 0);
 
     for (a = 0; a < 3; a++) {
         if (dctvol__xf_f32(info->spacing[a], &s[a])) /* checked by render_init: not reached */

@@ -10,7 +10,7 @@
  *    termination 0.90 .. 1.0 against the reference, the samples composited
  *    and the seconds (one frame each, the views and values interleaved);
  *  jitter: PSNR of renders with jitter off and on against the reference at
- *    steps 0.5 (default) and 1.0.
+ *    steps 0.5 (default), 0.75, 1 and 2.
  * Presets ct-bone, ct-skin, ct-bone-skin on both CT volumes and mri-brain on
  * the MRI, views 30,20  200,-40  90,0  (azimuth, elevation).
  * Usage: build/eval-quality termination|jitter [DATA_DIR] [SIZE]
@@ -147,9 +147,8 @@ int main(int argc, char **argv)
             printf("---|");
         printf("\n");
     } else {
-        printf("PSNR in dB (mean over the views; min in brackets)\n\n"
-               "| volume | preset | step 0.5, jitter off | step 0.5, jitter on | step 1, jitter off | step 1, jitter on |\n"
-               "|---|---|---|---|---|---|\n");
+        printf("PSNR in dB (mean over the views; min in brackets), jitter off / on\n\n"
+               "| volume | preset | step 0.5 | step 0.75 | step 1 | step 2 |\n|---|---|---|---|---|---|\n");
     }
     for (v = 0; v < 3; v++) {
         bvol bv;
@@ -160,7 +159,8 @@ int main(int argc, char **argv)
         for (p = 0; p < 3 && vols[v].presets[p]; p++) {
             double sum[NT], mn[NT], sec[NT];
             uint64_t ns[NT];
-            unsigned w, i, n = term_mode ? NT : 4;
+            static const float jsteps[4] = {0.5f, 0.75f, 1.0f, 2.0f};
+            unsigned w, i, n = term_mode ? NT : 8;
             for (i = 0; i < NT; i++) {
                 sum[i] = sec[i] = 0;
                 mn[i] = 1e9;
@@ -179,7 +179,7 @@ int main(int argc, char **argv)
                         s.term = terms[i];
                         s.jitter = DCTVOL_JITTER_ON;
                     } else {
-                        s.step = i < 2 ? 0.5f : 1.0f;
+                        s.step = jsteps[i / 2];
                         s.term = 0;
                         s.jitter = i % 2 ? DCTVOL_JITTER_ON : DCTVOL_JITTER_OFF;
                     }
@@ -196,6 +196,8 @@ int main(int argc, char **argv)
             for (i = 0; i < n; i++) {
                 if (term_mode)
                     printf(" %.2f (%.2f), %.3f |", sum[i] / NVIEWS, mn[i], (double)ns[i] / (double)ns[3]);
+                else if (i % 2 == 0)
+                    printf(" %.2f (%.2f) /", sum[i] / NVIEWS, mn[i]);
                 else
                     printf(" %.2f (%.2f) |", sum[i] / NVIEWS, mn[i]);
             }

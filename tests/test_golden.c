@@ -642,7 +642,7 @@ static uint64_t render_hash(const uint8_t *file, size_t size, const dctvol_camer
 
 /* The fixed path without jitter and with termination 0.95, the defaults
  * before issue 11 (these hashes date from then); the cases with /jitter in
- * their names use today's defaults (jitter on, termination 0.98). */
+ * their names have jitter on and today's default termination (0.98). */
 static void opts_fixed(dctvol_render_opts *o)
 {
     memset(o, 0, sizeof *o);
@@ -726,7 +726,7 @@ static void test_render_fixed(void **state)
         /* the default ray starts (jitter on); two-sided lighting with the
          * second light behind the volume */
         opts_fixed(&o);
-        o.jitter = DCTVOL_JITTER_DEFAULT;
+        o.jitter = DCTVOL_JITTER_ON;
         o.termination = 0;
         cam_make(&cam, CAM_A);
         tf_make(&tf, info.vmin, info.vmax, TF_GW_SHADE);

@@ -480,8 +480,9 @@ static void ref_release(ref_ctx *c)
     }
 }
 
-/* Jitter of the ray starts (RENDER.md section 1): 1 = on, the renderer's
- * default; opts_make asks the renderer for the same. */
+/* Jitter of the ray starts (RENDER.md section 1): 1 = on; opts_make asks
+ * the renderer for the same (DCTVOL_JITTER_ON or _OFF; test_jitter checks
+ * the default). */
 static int g_jitter = 1;
 
 /* The ray start of pixel (px, py) in units of dt: j = (hash >> 16) / 2^16,
@@ -743,7 +744,7 @@ static void opts_make(dctvol_render_opts *o, unsigned path, float termination)
     memset(o, 0, sizeof *o);
     o->path = path;
     o->termination = termination;
-    o->jitter = g_jitter ? DCTVOL_JITTER_DEFAULT : DCTVOL_JITTER_OFF;
+    o->jitter = g_jitter ? DCTVOL_JITTER_ON : DCTVOL_JITTER_OFF;
 }
 
 /* Render the tile (x0, y0, w, h) of c's file, accumulation rows of stride_px
@@ -2224,7 +2225,7 @@ done:
     }
 }
 
-/* Zero means default: zoom 1, step 0.5, termination 0.98, jitter on, gradient_full
+/* Zero means default: zoom 1, step 0.5, termination 0.98, jitter off (at step 0.5), gradient_full
  * (vmax - vmin) / 8, one light from the viewer, MIP window = value range. */
 static void test_defaults(void **state)
 {
@@ -2244,7 +2245,7 @@ static void test_defaults(void **state)
     tf.light[0][2] = 1;
     tf.gradient_full = (float)((c.info.vmax - (double)c.info.vmin) / 8);
     opts_make(&o, 0, 0.98f);
-    o.jitter = DCTVOL_JITTER_ON;
+    o.jitter = DCTVOL_JITTER_OFF;
     assert_int_equal(render_full(&c, &cam, &tf, &o, a, NULL), 0);
     cam0 = cam;
     cam0.zoom = 0;
@@ -2486,8 +2487,13 @@ static void test_jitter(void **state)
         g_jitter = 1;
         check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &f1, &x1, "jitter on");
         opts_make(&o, DCTVOL_PATH_FIXED, 1.0f);
-        assert_int_equal(o.jitter, DCTVOL_JITTER_DEFAULT);
+        assert_int_equal(o.jitter, DCTVOL_JITTER_ON);
         assert_int_equal(render_full(&c, &cam, &tf, &o, a, NULL), 0);
+        /* the default: on from step 0.75 (here 2.5) */
+        o.jitter = DCTVOL_JITTER_DEFAULT;
+        assert_int_equal(render_full(&c, &cam, &tf, &o, t, NULL), 0);
+        assert_memory_equal(a, t, 40 * 36 * 4);
+        o.jitter = DCTVOL_JITTER_ON;
         /* the image with jitter against the reference without it */
         compare8(a, ref0.rgba8, ref0.near, 40, 36, &cr);
         worst_cross = cr.psnr > worst_cross ? cr.psnr : worst_cross;
@@ -2508,11 +2514,29 @@ static void test_jitter(void **state)
     assert_int_equal(differ, tried);
     assert_true(worst_cross < 45); /* far below the 50 dB both paths keep against their own reference */
     {
+        /* the default below step 0.75 (0.5, 0.74) is off, from 0.75 on */
+        static const float steps[4] = {0, 0.74f, 0.75f, 1.0f};
         dctvol_camera cam;
         dctvol_transfer tf;
         dctvol_render_opts o;
-        cam_angles(&cam, 30, 20, 0, 16, 16);
+        uint8_t *a = (uint8_t *)malloc(24 * 20 * 4), *b = (uint8_t *)malloc(24 * 20 * 4);
+        unsigned i;
+        cam_angles(&cam, 30, 20, 0, 24, 20);
         tf_make(&tf, c.info.vmin, c.info.vmax, TF_SHADE_GW);
+        for (i = 0; i < 4; i++) {
+            cam.step = steps[i];
+            opts_make(&o, DCTVOL_PATH_FIXED, 0);
+            o.jitter = DCTVOL_JITTER_DEFAULT;
+            assert_int_equal(render_full(&c, &cam, &tf, &o, a, NULL), 0);
+            o.jitter = i < 2 ? DCTVOL_JITTER_OFF : DCTVOL_JITTER_ON;
+            assert_int_equal(render_full(&c, &cam, &tf, &o, b, NULL), 0);
+            assert_memory_equal(a, b, 24 * 20 * 4);
+            o.jitter = i < 2 ? DCTVOL_JITTER_ON : DCTVOL_JITTER_OFF;
+            assert_int_equal(render_full(&c, &cam, &tf, &o, b, NULL), 0);
+            assert_true(memcmp(a, b, 24 * 20 * 4) != 0);
+        }
+        free(a);
+        free(b);
         opts_make(&o, DCTVOL_PATH_FLOAT, 0);
         o.jitter = DCTVOL_JITTER_OFF + 1;
         assert_int_equal(dctvol_render_init(&g_r, &c.info, &cam, &tf, &o), DCTVOL_E_ARG);

@@ -203,7 +203,10 @@ run "--termination 1" "$P-render" "$W/p.dcv" "$W/term.png" --preset phantom --si
 close "--termination 1 vs 0.98" "$W/term.png" "$W/phantom-float.png" 25
 run "--jitter off" "$P-render" "$W/p.dcv" "$W/nojit.png" --preset phantom --size $S --view 30,20 --jitter off
 run "--jitter on" "$P-render" "$W/p.dcv" "$W/jit.png" --preset phantom --size $S --view 30,20 --jitter on
-same "--jitter on is the default" "$W/jit.png" "$W/phantom-float.png"
+same "--jitter off is the default at step 0.5" "$W/nojit.png" "$W/phantom-float.png"
+run "--jitter auto --step 1" "$P-render" "$W/p.dcv" "$W/jauto.png" --preset phantom --size $S --view 30,20 --step 1 --jitter auto
+run "--jitter on --step 1" "$P-render" "$W/p.dcv" "$W/jon1.png" --preset phantom --size $S --view 30,20 --step 1 --jitter on
+same "--jitter auto is on at step 1" "$W/jauto.png" "$W/jon1.png"
 close "--jitter off vs on" "$W/nojit.png" "$W/jit.png" 25
 if "$P-compare" "$W/nojit.png" "$W/jit.png" >"$W/cmp" && [ "$(key "$W/cmp" psnr_db)" != inf ]; then
     ok "--jitter off changes the picture"
