@@ -152,6 +152,8 @@ static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(DCTVOL_NO_SIMD)
 #define DCTVOL__FX_AVX2 1
+#endif
+
 /*
  * Classification of one row of 32 voxels in integers, in loops of fixed
  * length 32 over local arrays without branches, which compilers vectorize
@@ -180,6 +182,7 @@ typedef struct fx_consts {
     int32_t x0, x1;
     int32_t L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3];
     int32_t wx[DCTVOL_MB];  /* x weight of the gradient: 0 outside x0..x1 */
+    int32_t xp[DCTVOL_MB], xm[DCTVOL_MB]; /* index steps to the x neighbours (0 outside x0..x1) */
     int32_t x1_fix;         /* 1: x1 is the volume's high face (one-sided there) */
     int k32;                /* 1: |ambient + diffuse sum| < 2^31 in Q16 for every voxel */
 } fx_consts;
@@ -465,8 +468,129 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         }
 }
 
-/* All rows of the macro-block's voxels. */
-FX_INLINE void classify_all(dctvol_renderer *r)
+/*
+ * The voxel-by-voxel form of a row, skipping transparent voxels early: the
+ * portable twin, and with AVX2 the form for rows with few candidates.
+ */
+static void row_scalar(const dctvol_renderer *r, const fx_consts *kc, const uint16_t *vox, int32_t base, int32_t yp,
+                       int32_t ym, int32_t zp, int32_t zm, int32_t wy, int32_t wz, const uint8_t nz[DCTVOL_MB],
+                       uint16_t *alpha, uint8_t (*rgb)[3], uint32_t *mask)
+{
+    const dctvol__map *am = &r->map;
+    const int gw = kc->gw, shade = kc->shade, grad = kc->grad, ts = kc->ts;
+    const uint32_t ex16 = kc->ex16;
+    const uint64_t efull = kc->efull, wrecip = kc->wrecip;
+    const int64_t amb = kc->amb, kd = kc->kd, ks = kc->ks;
+    const unsigned nl = kc->nl, bshift = am->bshift;
+    const int32_t x0 = kc->x0, x1 = kc->x1;
+    const int32_t *xp = kc->xp, *xm = kc->xm, *wx = kc->wx;
+    uint32_t bits = 0;
+    int32_t x;
+    unsigned l, c;
+    for (x = x0; x <= x1; x++) {
+        const int32_t i = base + x;
+        int32_t u, e0 = 0, e1 = 0, e2 = 0;
+        unsigned j, sh = 0;
+        uint32_t g, a16, col[3];
+        uint64_t m2 = 0, ry = 0;
+        if (!nz[x])
+            continue;
+        u = vox[i];
+        j = am->bucket[u >> bshift];
+        while (u >= am->start[j + 1])
+            j++;
+        if (am->zero[j])
+            continue;
+        g = map16(am, j, 0, u);
+        if (g == 0)
+            continue;
+        if (grad) {
+            e0 = ((int32_t)vox[i + xp[x]] - (int32_t)vox[i - xm[x]]) * wx[x];
+            e1 = ((int32_t)vox[i + yp] - (int32_t)vox[i - ym]) * wy;
+            e2 = ((int32_t)vox[i + zp] - (int32_t)vox[i - zm]) * wz;
+            m2 = (uint64_t)((int64_t)e0 * e0) + (uint64_t)((int64_t)e1 * e1) + (uint64_t)((int64_t)e2 * e2);
+            if (m2)
+                ry = irsqrt(r, m2, &sh);
+        }
+        if (gw) {
+            uint64_t mag = 0, w;
+            if (m2) {
+                /* sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30 */
+                uint64_t sq = (((m2 << sh) >> 33) * ry) >> 31;
+                unsigned h = sh >> 1;
+                mag = h <= 2 ? sq << (2 - h) : (sq + ((uint64_t)1 << (h - 3))) >> (h - 2);
+            }
+            w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
+            if (w < 65536)
+                g = (uint32_t)((g * w + 32768) >> 16);
+            if (g == 0)
+                continue;
+        }
+        if (g >= 65536) {
+            a16 = 65535;
+        } else if (ex16 == 65536) {
+            a16 = (g * 65535u + 32768u) >> 16;
+        } else {
+            uint64_t nt = ((uint64_t)(-(int64_t)ilog2q(r, 65536u - g)) * ex16) >> 16;
+            uint64_t a30 = (1u << 30) - iexp2q(r, nt);
+            a16 = (uint32_t)((a30 * 65535u + (1u << 29)) >> 30);
+        }
+        if (a16 == 0)
+            continue;
+        alpha[i] = (uint16_t)a16;
+        bits |= 1u << x;
+        col[0] = col16(am, j, 1, u);
+        col[1] = col16(am, j, 2, u);
+        col[2] = col16(am, j, 3, u);
+        if (shade) {
+            int64_t k = amb, spec = 0, v;
+            if (m2) {
+                /* n = -e / |e| in Q16 */
+                const unsigned s = 46u - (sh >> 1);
+                const uint64_t half = (uint64_t)1 << (s - 1);
+                int64_t n0 = (int64_t)(((uint64_t)(e0 < 0 ? -e0 : e0) * ry + half) >> s);
+                int64_t n1 = (int64_t)(((uint64_t)(e1 < 0 ? -e1 : e1) * ry + half) >> s);
+                int64_t n2 = (int64_t)(((uint64_t)(e2 < 0 ? -e2 : e2) * ry + half) >> s);
+                int64_t diff = 0;
+                n0 = e0 > 0 ? -n0 : n0;
+                n1 = e1 > 0 ? -n1 : n1;
+                n2 = e2 > 0 ? -n2 : n2;
+                for (l = 0; l < nl; l++) {
+                    int64_t d = n0 * kc->L[l][0] + n1 * kc->L[l][1] + n2 * kc->L[l][2];
+                    int64_t h = n0 * kc->Hv[l][0] + n1 * kc->Hv[l][1] + n2 * kc->Hv[l][2];
+                    if (ts) { /* two-sided: |n.l|, |n.h| */
+                        d = d < 0 ? -d : d;
+                        h = h < 0 ? -h : h;
+                    }
+                    if (d > 0)
+                        diff += (d + 32768) >> 16;
+                    spec += ipow16(r, h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u);
+                }
+                k += sdiv16(kd * diff);
+                spec = sdiv16(ks * spec);
+            }
+            for (c = 0; c < 3; c++) {
+                v = sdiv16((int64_t)col[c] * k) + spec;
+                v = v > 0 ? v : 0;
+                col[c] = (uint32_t)(v < 65536 ? v : 65536);
+            }
+        }
+        {
+            uint8_t *o = rgb[i];
+            o[0] = (uint8_t)((col[0] * 255u + 32768u) >> 16);
+            o[1] = (uint8_t)((col[1] * 255u + 32768u) >> 16);
+            o[2] = (uint8_t)((col[2] * 255u + 32768u) >> 16);
+        }
+    }
+    *mask = bits;
+}
+
+/* All rows of the macro-block's voxels: with vec, rows of more than
+ * ROW_SPARSE candidate voxels in the row form, the others voxel by voxel
+ * (measured on the shared volumes: the row form costs about as much as 8
+ * to 12 voxels of the other). */
+#define ROW_SPARSE 10
+FX_INLINE void classify_all(dctvol_renderer *r, int vec)
 {
     const uint16_t *vox = r->w.v.vox;
     uint16_t *alpha = r->w.c.alpha;
@@ -496,6 +620,11 @@ FX_INLINE void classify_all(dctvol_renderer *r)
         }
     for (x = 0; x < DCTVOL_MB; x++)
         k.wx[x] = x < k.x0 || x > k.x1 ? 0 : r->gd[0][x] == 2 ? r->i_grad[0] : r->gd[0][x] == 1 ? 2 * r->i_grad[0] : 0;
+    for (x = 0; x < DCTVOL_MB; x++) {
+        const int in = x >= k.x0 && x <= k.x1;
+        k.xp[x] = in ? r->gp[0][x] : 0;
+        k.xm[x] = in ? r->gm[0][x] : 0;
+    }
     k.x1_fix = r->gd[0][k.x1] == 1 && k.x1 > k.x0;
     /* |k| <= |amb| + |kd| nl 65540 / 2^16 + 1: a light adds (|n.l| + 2^15) / 2^16 < 65540 */
     k.k32 = (uint64_t)(k.amb < 0 ? -k.amb : k.amb) + ((uint64_t)(k.kd < 0 ? -k.kd : k.kd) * k.nl * 65540 >> 16) + 1 <
@@ -512,17 +641,33 @@ FX_INLINE void classify_all(dctvol_renderer *r)
             r->mask[z * DCTVOL_MB + y] = 0;
             if (!dctvol__row_flags(r, row, nz))
                 continue;
-            classify_row(r, &k, row, row + yp, row - ym, row + zp, row - zm, wy, wz, nz, alpha + base, rgb + base,
-                         &r->mask[z * DCTVOL_MB + y]);
+            if (vec) {
+                unsigned n = 0;
+                for (x = 0; x < DCTVOL_MB; x++)
+                    n += nz[x];
+                if (n > ROW_SPARSE) {
+                    classify_row(r, &k, row, row + yp, row - ym, row + zp, row - zm, wy, wz, nz, alpha + base,
+                                 rgb + base, &r->mask[z * DCTVOL_MB + y]);
+                    continue;
+                }
+            }
+            row_scalar(r, &k, vox, base, yp, ym, zp, zm, wy, wz, nz, alpha, rgb, &r->mask[z * DCTVOL_MB + y]);
         }
     }
 }
 
+#ifdef DCTVOL__FX_AVX2
 __attribute__((target("avx2"))) static void classify_avx2(dctvol_renderer *r)
 {
-    classify_all(r);
+    classify_all(r, 1);
 }
-#endif /* DCTVOL__FX_AVX2 */
+#endif
+
+/* The portable twin: every row voxel by voxel. */
+static void classify_scalar(dctvol_renderer *r)
+{
+    classify_all(r, 0);
+}
 
 /*
  * The portable twin: the same numbers voxel by voxel, skipping transparent
@@ -530,144 +675,6 @@ __attribute__((target("avx2"))) static void classify_avx2(dctvol_renderer *r)
  * row form, constants are copied to locals first (byte stores may alias
  * them).
  */
-static void classify_scalar(dctvol_renderer *r)
-{
-    const uint16_t *vox = r->w.v.vox;
-    uint16_t *alpha = r->w.c.alpha;
-    uint8_t(*rgb)[3] = r->w.c.rgb;
-    const dctvol__map *am = &r->map;
-    const int gw = (int)r->gw, shade = (int)r->shade, grad = gw || shade, ts = (int)r->two_sided;
-    const uint32_t ex16 = (uint32_t)r->i_ex16;
-    const uint64_t efull = r->i_efull, wrecip = r->i_wrecip;
-    const int64_t amb = r->i_amb, kd = r->i_kd, ks = r->i_ks;
-    const unsigned nl = r->nlights, bshift = am->bshift;
-    const int32_t x0 = r->v0[0], x1 = r->v1[0];
-    int32_t L[DCTVOL_MAX_LIGHTS][3], Hv[DCTVOL_MAX_LIGHTS][3], wx[DCTVOL_MB], xp[DCTVOL_MB], xm[DCTVOL_MB];
-    int32_t x, y, z;
-    unsigned l, c;
-
-    for (l = 0; l < nl; l++)
-        for (c = 0; c < 3; c++) {
-            L[l][c] = r->i_light[l][c];
-            Hv[l][c] = r->i_half[l][c];
-        }
-    for (x = x0; x <= x1; x++) {
-        xp[x] = r->gp[0][x];
-        xm[x] = r->gm[0][x];
-        wx[x] = r->gd[0][x] == 2 ? r->i_grad[0] : r->gd[0][x] == 1 ? 2 * r->i_grad[0] : 0;
-    }
-    for (z = r->v0[2]; z <= r->v1[2]; z++) {
-        const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
-        const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;
-        for (y = r->v0[1]; y <= r->v1[1]; y++) {
-            const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB, yp = r->gp[1][y], ym = r->gm[1][y];
-            const int32_t wy = r->gd[1][y] == 2 ? r->i_grad[1] : r->gd[1][y] == 1 ? 2 * r->i_grad[1] : 0;
-            uint8_t nz[DCTVOL_MB];
-            uint32_t bits = 0;
-            memset(alpha + base + x0, 0, (size_t)(x1 - x0 + 1) * sizeof *alpha);
-            r->mask[z * DCTVOL_MB + y] = 0;
-            if (!dctvol__row_flags(r, vox + base, nz))
-                continue;
-            for (x = x0; x <= x1; x++) {
-                const int32_t i = base + x;
-                int32_t u, e0 = 0, e1 = 0, e2 = 0;
-                unsigned j, sh = 0;
-                uint32_t g, a16, col[3];
-                uint64_t m2 = 0, ry = 0;
-                if (!nz[x])
-                    continue;
-                u = vox[i];
-                j = am->bucket[u >> bshift];
-                while (u >= am->start[j + 1])
-                    j++;
-                if (am->zero[j])
-                    continue;
-                g = map16(am, j, 0, u);
-                if (g == 0)
-                    continue;
-                if (grad) {
-                    e0 = ((int32_t)vox[i + xp[x]] - (int32_t)vox[i - xm[x]]) * wx[x];
-                    e1 = ((int32_t)vox[i + yp] - (int32_t)vox[i - ym]) * wy;
-                    e2 = ((int32_t)vox[i + zp] - (int32_t)vox[i - zm]) * wz;
-                    m2 = (uint64_t)((int64_t)e0 * e0) + (uint64_t)((int64_t)e1 * e1) + (uint64_t)((int64_t)e2 * e2);
-                    if (m2)
-                        ry = irsqrt(r, m2, &sh);
-                }
-                if (gw) {
-                    uint64_t mag = 0, w;
-                    if (m2) {
-                        /* sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30 */
-                        uint64_t sq = (((m2 << sh) >> 33) * ry) >> 31;
-                        unsigned h = sh >> 1;
-                        mag = h <= 2 ? sq << (2 - h) : (sq + ((uint64_t)1 << (h - 3))) >> (h - 2);
-                    }
-                    w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
-                    if (w < 65536)
-                        g = (uint32_t)((g * w + 32768) >> 16);
-                    if (g == 0)
-                        continue;
-                }
-                if (g >= 65536) {
-                    a16 = 65535;
-                } else if (ex16 == 65536) {
-                    a16 = (g * 65535u + 32768u) >> 16;
-                } else {
-                    uint64_t nt = ((uint64_t)(-(int64_t)ilog2q(r, 65536u - g)) * ex16) >> 16;
-                    uint64_t a30 = (1u << 30) - iexp2q(r, nt);
-                    a16 = (uint32_t)((a30 * 65535u + (1u << 29)) >> 30);
-                }
-                if (a16 == 0)
-                    continue;
-                alpha[i] = (uint16_t)a16;
-                bits |= 1u << x;
-                col[0] = col16(am, j, 1, u);
-                col[1] = col16(am, j, 2, u);
-                col[2] = col16(am, j, 3, u);
-                if (shade) {
-                    int64_t k = amb, spec = 0, v;
-                    if (m2) {
-                        /* n = -e / |e| in Q16 */
-                        const unsigned s = 46u - (sh >> 1);
-                        const uint64_t half = (uint64_t)1 << (s - 1);
-                        int64_t n0 = (int64_t)(((uint64_t)(e0 < 0 ? -e0 : e0) * ry + half) >> s);
-                        int64_t n1 = (int64_t)(((uint64_t)(e1 < 0 ? -e1 : e1) * ry + half) >> s);
-                        int64_t n2 = (int64_t)(((uint64_t)(e2 < 0 ? -e2 : e2) * ry + half) >> s);
-                        int64_t diff = 0;
-                        n0 = e0 > 0 ? -n0 : n0;
-                        n1 = e1 > 0 ? -n1 : n1;
-                        n2 = e2 > 0 ? -n2 : n2;
-                        for (l = 0; l < nl; l++) {
-                            int64_t d = n0 * L[l][0] + n1 * L[l][1] + n2 * L[l][2];
-                            int64_t h = n0 * Hv[l][0] + n1 * Hv[l][1] + n2 * Hv[l][2];
-                            if (ts) { /* two-sided: |n.l|, |n.h| */
-                                d = d < 0 ? -d : d;
-                                h = h < 0 ? -h : h;
-                            }
-                            if (d > 0)
-                                diff += (d + 32768) >> 16;
-                            spec += ipow16(r, h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u);
-                        }
-                        k += sdiv16(kd * diff);
-                        spec = sdiv16(ks * spec);
-                    }
-                    for (c = 0; c < 3; c++) {
-                        v = sdiv16((int64_t)col[c] * k) + spec;
-                        v = v > 0 ? v : 0;
-                        col[c] = (uint32_t)(v < 65536 ? v : 65536);
-                    }
-                }
-                {
-                    uint8_t *o = rgb[i];
-                    o[0] = (uint8_t)((col[0] * 255u + 32768u) >> 16);
-                    o[1] = (uint8_t)((col[1] * 255u + 32768u) >> 16);
-                    o[2] = (uint8_t)((col[2] * 255u + 32768u) >> 16);
-                }
-            }
-            r->mask[z * DCTVOL_MB + y] = bits;
-        }
-    }
-}
-
 /*
  * Opacity and shaded colour of the voxels the macro-block's cells use, in
  * integers: the row form with AVX2, else the voxel-by-voxel form; the same
