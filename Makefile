@@ -81,8 +81,23 @@ test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every
 	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
 	echo "== tests/readme_examples.sh"; BIN=$(BUILD) CC=$(CC) WARN="$(WARN)" SAN="$(SAN)" bash tests/readme_examples.sh || fail=1; \
 	echo "== fuzz/regress replay"; $(MAKE) --no-print-directory fuzz-replay || fail=1; \
+	echo "== test-nosimd"; $(MAKE) --no-print-directory test-nosimd || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"
+
+# The portable twins of the run-time SIMD paths (lib/idct.c, lib/render_fixed.c)
+# on this host: the library built with -DDCTVOL_NO_SIMD must give the golden
+# hashes too (tests/test_golden.c), i.e. the same bits as the AVX2 code.
+NOSIMD_OBJ := $(LIB_SRC:lib/%.c=$(BUILD)/nosimd/%.o)
+$(BUILD)/nosimd/%.o: lib/%.c $(HDRS)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $< (no SIMD)")
+	$(Q)$(CC) $(ALLCFLAGS) -DDCTVOL_NO_SIMD -c $< -o $@
+$(BUILD)/nosimd/test_golden: tests/test_golden.c $(TEST_UTIL) $(NOSIMD_OBJ) $(wildcard tests/*.h)
+	$(Q)$(CC) $(ALLCFLAGS) -Itests $< $(TEST_UTIL) $(NOSIMD_OBJ) $(LDFLAGS) -lcmocka -lz -lm $(THREAD_LIBS) -o $@
+.PHONY: test-nosimd
+test-nosimd: $(BUILD)/nosimd/test_golden ## the golden hashes with -DDCTVOL_NO_SIMD (the portable twins)
+	$(Q)$(BUILD)/nosimd/test_golden
 
 # The decoder's objects must not reference the heap (issue 2): they are
 # listed in HEAP_FREE and checked with nm.
