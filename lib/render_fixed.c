@@ -220,26 +220,68 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
     int32_t x;
     unsigned c, l;
 
-    /* the maps, per voxel: opacity g (Q16), colour (Q16) */
-    for (x = 0; x < DCTVOL_MB; x++)
-        g[x] = col[0][x] = col[1][x] = col[2][x] = 0;
-    for (x = x0; x <= x1; x++) {
-        const int32_t u = row[x];
-        unsigned j;
-        if (!nz[x])
-            continue;
-        j = am->bucket[u >> bshift];
-        while (u >= am->start[j + 1])
-            j++;
-        if (am->zero[j])
-            continue;
-        g[x] = map16(am, j, 0, u);
-        if (g[x] == 0)
-            continue;
-        col[0][x] = col16(am, j, 1, u);
-        col[1][x] = col16(am, j, 2, u);
-        col[2][x] = col16(am, j, 3, u);
-        any |= g[x];
+    /* the maps: opacity g (Q16), colour (Q16); the segment per voxel, then,
+     * when every candidate voxel is in one segment (the common case), its
+     * lines for the whole row in vector loops, else voxel by voxel */
+    {
+        unsigned seg[DCTVOL_MB], j0 = DCTVOL__MAPSEG;
+        int uniform = 1;
+        for (x = 0; x < DCTVOL_MB; x++)
+            seg[x] = DCTVOL__MAPSEG; /* none */
+        for (x = x0; x <= x1; x++) {
+            const int32_t u = row[x];
+            unsigned j;
+            if (!nz[x])
+                continue;
+            j = am->bucket[u >> bshift];
+            while (u >= am->start[j + 1])
+                j++;
+            if (am->zero[j])
+                continue;
+            seg[x] = j;
+            uniform &= j0 == DCTVOL__MAPSEG || j == j0;
+            j0 = j;
+        }
+        if (j0 == DCTVOL__MAPSEG) {
+            *mask = 0;
+            return;
+        }
+        if (uniform) {
+            const int64_t st = am->start[j0];
+            const int64_t y0 = am->iy[j0][0], s0 = am->is[j0][0], y1 = am->iy[j0][1], s1 = am->is[j0][1],
+                          y2 = am->iy[j0][2], s2 = am->is[j0][2], y3 = am->iy[j0][3], s3 = am->is[j0][3];
+            uint32_t in[DCTVOL_MB];
+            for (x = 0; x < DCTVOL_MB; x++)
+                in[x] = seg[x] == j0;
+            for (x = 0; x < DCTVOL_MB; x++) {
+                /* map16 and col16 of lib/render_fixed.c's helpers, per lane */
+                const int64_t d = (int64_t)row[x] - st;
+                const int64_t a = y0 + d * s0, c1 = y1 + d * s1 + (1 << 23), c2 = y2 + d * s2 + (1 << 23),
+                              c3 = y3 + d * s3 + (1 << 23);
+                const uint32_t gv = a <= 0 ? 0u : a >= ((int64_t)1 << 40) ? 65536u : (uint32_t)((a + (1 << 23)) >> 24);
+                g[x] = in[x] ? gv : 0u;
+                col[0][x] = (uint32_t)((uint64_t)(c1 > 0 ? c1 : 0) >> 24);
+                col[1][x] = (uint32_t)((uint64_t)(c2 > 0 ? c2 : 0) >> 24);
+                col[2][x] = (uint32_t)((uint64_t)(c3 > 0 ? c3 : 0) >> 24);
+            }
+        } else {
+            for (x = 0; x < DCTVOL_MB; x++)
+                g[x] = col[0][x] = col[1][x] = col[2][x] = 0;
+            for (x = x0; x <= x1; x++) {
+                const int32_t u = row[x];
+                const unsigned j = seg[x];
+                if (j == DCTVOL__MAPSEG)
+                    continue;
+                g[x] = map16(am, j, 0, u);
+                if (g[x] == 0)
+                    continue;
+                col[0][x] = col16(am, j, 1, u);
+                col[1][x] = col16(am, j, 2, u);
+                col[2][x] = col16(am, j, 3, u);
+            }
+        }
+        for (x = 0; x < DCTVOL_MB; x++)
+            any |= g[x];
     }
     if (!any) {
         *mask = 0;
@@ -734,7 +776,6 @@ void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
     const uint16_t *alpha = r->w.c.alpha;
     const uint8_t(*rgb)[3] = (const uint8_t(*)[3])r->w.c.rgb;
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
-    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz};
     const uint32_t term16 = r->term16, term24 = r->term24;
     dctvol__walker g;
     uint64_t ns = 0;
@@ -755,18 +796,26 @@ void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
             cb = in24(pix[2]);
             acc = in24(pix[3]);
             do {
-                uint32_t wt[8], A = 0, R = 0, G = 0, B = 0;
+                uint32_t wt[8], A, R, G, B;
                 uint64_t T, A24;
-                unsigned n;
                 weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16), dctvol__frac(w.lz, w.cz, 16),
                           wt);
-                for (n = 0; n < 8; n++) {
-                    const int32_t j = w.i + off[n];
-                    const uint32_t wa = (wt[n] * alpha[j] + 128u) >> 8; /* Q8 * (65535 = 1) */
-                    A += wa;
-                    R += wa * rgb[j][0];
-                    G += wa * rgb[j][1];
-                    B += wa * rgb[j][2];
+                {
+                    /* the 8 corners, written out (sums of exact integers: any order) */
+                    const int32_t i = w.i, j1 = i + dx, j2 = i + dy, j3 = i + dx + dy, j4 = i + dz, j5 = i + dx + dz,
+                                  j6 = i + dy + dz, j7 = i + dx + dy + dz;
+                    const uint32_t a0 = (wt[0] * alpha[i] + 128u) >> 8, a1 = (wt[1] * alpha[j1] + 128u) >> 8,
+                                   a2 = (wt[2] * alpha[j2] + 128u) >> 8, a3 = (wt[3] * alpha[j3] + 128u) >> 8,
+                                   a4 = (wt[4] * alpha[j4] + 128u) >> 8, a5 = (wt[5] * alpha[j5] + 128u) >> 8,
+                                   a6 = (wt[6] * alpha[j6] + 128u) >> 8, a7 = (wt[7] * alpha[j7] + 128u) >> 8;
+#define DCTVOL__SUM(c)                                                                                      \
+    (((a0 * rgb[i][c] + a1 * rgb[j1][c]) + (a2 * rgb[j2][c] + a3 * rgb[j3][c])) +                              \
+     ((a4 * rgb[j4][c] + a5 * rgb[j5][c]) + (a6 * rgb[j6][c] + a7 * rgb[j7][c])))
+                    A = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)); /* Q8 * (65535 = 1) */
+                    R = DCTVOL__SUM(0);
+                    G = DCTVOL__SUM(1);
+                    B = DCTVOL__SUM(2);
+#undef DCTVOL__SUM
                 }
                 /* acc <= 2^24 stays true: A24 is clamped to 1 (the rounding of
                  * the eight corner terms may add a few units) */
