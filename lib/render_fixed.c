@@ -216,7 +216,8 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
     const int32_t x0 = k->x0, x1 = k->x1;
     uint32_t g[DCTVOL_MB], col[3][DCTVOL_MB], a16[DCTVOL_MB], any = 0, bits = 0;
     int32_t e0[DCTVOL_MB], e1[DCTVOL_MB], e2[DCTVOL_MB], t[DCTVOL_MB + 2];
-    uint64_t m2[DCTVOL_MB], ry[DCTVOL_MB], sh[DCTVOL_MB];
+    uint64_t m2[DCTVOL_MB], sh[DCTVOL_MB];
+    uint32_t ry[DCTVOL_MB]; /* 1/sqrt < 2^31 in Q30: the products below are 32 x 32 -> 64 bits */
     int32_t x;
     unsigned c, l;
 
@@ -313,22 +314,24 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
                     (uint64_t)((int64_t)e2[x] * e2[x]);
         /* irsqrt(m2): the seed from the table, then two Newton steps */
         {
-            uint32_t idx[DCTVOL_MB];
-            uint64_t xq[DCTVOL_MB], y[DCTVOL_MB];
+            /* xq < 2^31; y < 2^31 (from below: y (3 - x y^2) / 2 <= 1 / sqrt(x), x >= 1/4), so
+             * y^2 >> 30 < 2^32, and x y^2 stays near 2^30: 3 2^30 - xy2 does not wrap */
+            uint32_t idx[DCTVOL_MB], xq[DCTVOL_MB], y[DCTVOL_MB];
             unsigned it;
             for (x = 0; x < DCTVOL_MB; x++) /* one instruction a lane beats selects in vectors */
                 sh[x] = clz64(m2[x] | (m2[x] == 0)) & ~1u;
             for (x = 0; x < DCTVOL_MB; x++) {
                 const uint64_t mn = (m2[x] | (m2[x] == 0)) << sh[x];
-                xq[x] = mn >> 33;
+                xq[x] = (uint32_t)(mn >> 33);
                 idx[x] = (uint32_t)(mn >> 58) - 16u;
             }
             for (x = 0; x < DCTVOL_MB; x++)
                 y[x] = r->rsq[idx[x]];
             for (it = 0; it < 2; it++)
                 for (x = 0; x < DCTVOL_MB; x++) {
-                    const uint64_t y2 = (y[x] * y[x]) >> 30, xy2 = (y2 * xq[x]) >> 31;
-                    y[x] = (y[x] * ((3ull << 30) - xy2)) >> 31;
+                    const uint32_t y2 = (uint32_t)(((uint64_t)y[x] * y[x]) >> 30),
+                                   xy2 = (uint32_t)(((uint64_t)y2 * xq[x]) >> 31);
+                    y[x] = (uint32_t)(((uint64_t)y[x] * ((3u << 30) - xy2)) >> 31);
                 }
             for (x = 0; x < DCTVOL_MB; x++) {
                 ry[x] = m2[x] ? y[x] : 0;
@@ -341,7 +344,7 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         uint64_t gg[DCTVOL_MB];
         const uint64_t efull = k->efull, wrecip = k->wrecip;
         for (x = 0; x < DCTVOL_MB; x++) {
-            const uint64_t sq = (((m2[x] << sh[x]) >> 33) * ry[x]) >> 31;
+            const uint64_t sq = ((uint64_t)(uint32_t)((m2[x] << sh[x]) >> 33) * ry[x]) >> 31;
             const uint64_t h = sh[x] >> 1;
             /* (sq + 2^(h-3)) >> (h-2) = ((sq >> (h-3)) + 1) >> 1: no shift of a constant,
              * which compilers do not vectorize */
@@ -421,11 +424,11 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         for (x = 0; x < DCTVOL_MB; x++) {
             /* (v + 2^(s-1)) >> s = ((v >> (s-1)) + 1) >> 1 */
             const uint64_t s1 = 45u - (sh[x] >> 1);
-            const uint64_t a0 = (uint64_t)(f0[x] < 0 ? -f0[x] : f0[x]), a1 = (uint64_t)(f1[x] < 0 ? -f1[x] : f1[x]),
-                           a2 = (uint64_t)(f2[x] < 0 ? -f2[x] : f2[x]);
-            const int64_t v0 = (int64_t)((((a0 * ry[x]) >> s1) + 1) >> 1),
-                          v1 = (int64_t)((((a1 * ry[x]) >> s1) + 1) >> 1),
-                          v2 = (int64_t)((((a2 * ry[x]) >> s1) + 1) >> 1);
+            const uint32_t a0 = (uint32_t)(f0[x] < 0 ? -f0[x] : f0[x]), a1 = (uint32_t)(f1[x] < 0 ? -f1[x] : f1[x]),
+                           a2 = (uint32_t)(f2[x] < 0 ? -f2[x] : f2[x]); /* |e| < 2^31 */
+            const int64_t v0 = (int64_t)(((((uint64_t)a0 * ry[x]) >> s1) + 1) >> 1),
+                          v1 = (int64_t)(((((uint64_t)a1 * ry[x]) >> s1) + 1) >> 1),
+                          v2 = (int64_t)(((((uint64_t)a2 * ry[x]) >> s1) + 1) >> 1);
             q0[x] = f0[x] > 0 ? -v0 : v0;
             q1[x] = f1[x] > 0 ? -v1 : v1;
             q2[x] = f2[x] > 0 ? -v2 : v2;
