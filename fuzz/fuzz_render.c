@@ -29,7 +29,8 @@
  *   34,35 MIP window (equal: the value range)
  *   36  flags: 1 fixed path through dctvol_render_mb (else the float
  *       path), 2 fast IDCT, 4 also render the bytes as a raw volume,
- *       8 tile stride padded, 16 also the other mode (two more frames)
+ *       8 tile stride padded, 16 also the other mode (two more frames),
+ *       32 two-sided lighting, 64/128 jitter: (b >> 6) % 3 (default, on, off)
  *   37  camera matrix: one of the 48 signed permutations
  *   38-43 raw volume: type, bits, dims (1 + b % 33 each), byte offset
  *   44-59 8 alpha points: value step, opacity
@@ -139,6 +140,7 @@ static void make_tf(setup *s, const dctvol_info *h)
     tf->gradient_weight = (b[0] & 2) != 0;
     tf->gradient_full = b[33] ? (float)(b[33] / 255.0 * range / 4) : 0.0f;
     tf->shading = (b[0] & 4) != 0;
+    tf->two_sided = (b[36] & 32) != 0;
     tf->ambient = (float)(b[29] / 64.0);
     tf->diffuse = (float)(b[30] / 64.0);
     tf->specular = (float)(b[31] / 64.0);
@@ -167,6 +169,7 @@ static void make_opts(setup *s)
     o->dc_n = b[14] * 2u;
     o->dc_sd = (float)(b[15] / 8.0);
     o->no_skip = (b[0] & 16) != 0;
+    o->jitter = (unsigned)(b[36] >> 6) % 3u;
 }
 
 /* INVALID mode: one field gets raw float bits (NaN, infinities, negatives...). */
