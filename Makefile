@@ -44,7 +44,7 @@ PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
 # -DDCTVOL_NO_THREADS in CFLAGS builds it serial (THREAD_LIBS= then).
 THREAD_LIBS ?= -lpthread
 
-.PHONY: all lib tools test bench eval bench-render eval-render demo clean help check-heap check-threads
+.PHONY: all lib tools test bench eval bench-render eval-render eval-termination eval-jitter demo clean help check-heap check-threads
 
 all: lib tools ## library and tools
 
@@ -81,8 +81,23 @@ test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every
 	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
 	echo "== tests/readme_examples.sh"; BIN=$(BUILD) CC=$(CC) WARN="$(WARN)" SAN="$(SAN)" bash tests/readme_examples.sh || fail=1; \
 	echo "== fuzz/regress replay"; $(MAKE) --no-print-directory fuzz-replay || fail=1; \
+	echo "== test-nosimd"; $(MAKE) --no-print-directory test-nosimd || fail=1; \
 	if [ $$fail -ne 0 ]; then echo "make test: FAILED"; exit 1; fi; \
 	echo "make test: all test binaries passed"
+
+# The portable twins of the run-time SIMD paths (lib/idct.c, lib/render_fixed.c)
+# on this host: the library built with -DDCTVOL_NO_SIMD must give the golden
+# hashes too (tests/test_golden.c), i.e. the same bits as the AVX2 code.
+NOSIMD_OBJ := $(LIB_SRC:lib/%.c=$(BUILD)/nosimd/%.o)
+$(BUILD)/nosimd/%.o: lib/%.c $(HDRS)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $< (no SIMD)")
+	$(Q)$(CC) $(ALLCFLAGS) -DDCTVOL_NO_SIMD -c $< -o $@
+$(BUILD)/nosimd/test_golden: tests/test_golden.c $(TEST_UTIL) $(NOSIMD_OBJ) $(wildcard tests/*.h)
+	$(Q)$(CC) $(ALLCFLAGS) -Itests $< $(TEST_UTIL) $(NOSIMD_OBJ) $(LDFLAGS) -lcmocka -lz -lm $(THREAD_LIBS) -o $@
+.PHONY: test-nosimd
+test-nosimd: $(BUILD)/nosimd/test_golden ## the golden hashes with -DDCTVOL_NO_SIMD (the portable twins)
+	$(Q)$(BUILD)/nosimd/test_golden
 
 # The decoder's objects must not reference the heap (issue 2): they are
 # listed in HEAP_FREE and checked with nm. The encoder, the stdio adapters
@@ -130,6 +145,16 @@ bench-render: $(BUILD)/bench-render ## render benchmarks: Tables VIII and X, pat
 
 eval-render: $(BUILD)/eval-render ## Fig. 13: PSNR of renders from compressed data, 64 views
 	$(BUILD)/eval-render $(DATA)
+
+$(BUILD)/eval-quality: tests/eval_quality.c $(BENCH_HDRS) $(TOOL_UTIL) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib -Itests -Iexamples $(CFLAGS) $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) -lm $(THREAD_LIBS) -o $@
+
+eval-termination: $(BUILD)/eval-quality ## early ray termination 0.90..1 vs a fine-step reference (docs/ACCURACY.md)
+	$(BUILD)/eval-quality termination $(DATA)
+
+eval-jitter: $(BUILD)/eval-quality ## ray-start jitter on/off vs a fine-step reference (docs/ACCURACY.md)
+	$(BUILD)/eval-quality jitter $(DATA)
 
 bench: $(BUILD)/bench ## benchmarks (single thread) on ../shared/data
 	$(BUILD)/bench $(DATA)

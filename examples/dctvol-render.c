@@ -82,11 +82,14 @@ static void usage(void)
         "Renderer:\n"
         "  --float | --fixed   floating-point (default) or integer-only ray segments\n"
         "  --termination a     early ray termination opacity, 0 < a <= 1 (default\n"
-        "                      0.95; 1 = never)\n"
+        "                      0.98; 1 = never)\n"
         "  --dc-approx n,sd    fill 8^3 blocks whose last non-zero zigzag index is <= n\n"
         "                      (0..511) and standard deviation <= sd with their mean\n"
         "                      (paper, Section VIII.C; not exact)\n"
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
+        "  --jitter on|off|auto  ray starts jittered by a hash of the pixel (moire of\n"
+        "                      coarse steps becomes fine noise) or all at t = 0;\n"
+        "                      default auto: on for --step >= 0.75\n"
         "  --tile WxH          render tile by tile with an accumulation buffer of WxH\n"
         "                      pixels only (the picture is the same)\n"
         "  --spill, --no-spill with several tiles across, keep each finished band of\n"
@@ -129,6 +132,8 @@ static void usage(void)
         "  gradient on [FULL] | off   opacity times min(1, |grad| / FULL) (FULL per world\n"
         "                             unit; omitted or 0: (vmax - vmin) / 8); default off\n"
         "  shading on|off             Blinn-Phong shading (default on)\n"
+        "  two-sided on|off           light both sides of surfaces: |n.l|, |n.h| (default\n"
+        "                             off: only the side the normal faces)\n"
         "  ambient X | diffuse X | specular X    0..16 (defaults 0.3, 0.7, 0.2)\n"
         "  shininess X                0..1000 (default 16)\n"
         "  light X Y Z                direction towards a light in view space (x right,\n"
@@ -304,6 +309,15 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--termination", "expected an opacity 0 < a <= 1, not \"%s\"",
                                  v);
             o->ro.termination = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--jitter", &v)) {
+            if (strcmp(v, "on") == 0)
+                o->ro.jitter = DCTVOL_JITTER_ON;
+            else if (strcmp(v, "off") == 0)
+                o->ro.jitter = DCTVOL_JITTER_OFF;
+            else if (strcmp(v, "auto") == 0)
+                o->ro.jitter = DCTVOL_JITTER_DEFAULT;
+            else
+                tool_usage_error("--jitter", "expected on, off or auto, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--tile", &v)) {
             if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->tile_w, &o->tile_h) != 0)
                 tool_usage_error("--tile", "expected WxH, each 1..%d, not \"%s\"",

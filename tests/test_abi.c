@@ -66,13 +66,13 @@
  */
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
-    X(1, 0, 0x10d14af4697af486)
+    X(1, 0, 0xb1bbaa88623c0530)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
-#define ABI_RENDERER_FLOAT_LP64 190040
-#define ABI_RENDERER_FLOAT_ILP32 190040
-#define ABI_RENDERER_NOFLOAT_LP64 187552
-#define ABI_RENDERER_NOFLOAT_ILP32 187552
+#define ABI_RENDERER_FLOAT_LP64 190080
+#define ABI_RENDERER_FLOAT_ILP32 190080
+#define ABI_RENDERER_NOFLOAT_LP64 187592
+#define ABI_RENDERER_NOFLOAT_ILP32 187592
 #if DCTVOL_NO_FLOAT
 #define ABI_RENDERER_LP64 ABI_RENDERER_NOFLOAT_LP64
 #define ABI_RENDERER_ILP32 ABI_RENDERER_NOFLOAT_ILP32
@@ -105,8 +105,8 @@
     X(dctvol_camera, 76, 76) \
     X(dctvol_alpha_point, 8, 8) \
     X(dctvol_color_point, 16, 16) \
-    X(dctvol_transfer, 868, 868) \
-    X(dctvol_render_opts, 24, 24) \
+    X(dctvol_transfer, 872, 872) \
+    X(dctvol_render_opts, 28, 28) \
     X(dctvol_tile, 32, 24) \
     X(dctvol_render_stats, 64, 64) \
     X(dctvol_raw_volume, 64, 56) \
@@ -238,12 +238,14 @@
     X(dctvol_transfer, nlights, 808, 808) \
     X(dctvol_transfer, light, 812, 812) \
     X(dctvol_transfer, mip_window, 860, 860) \
+    X(dctvol_transfer, two_sided, 868, 868) \
     X(dctvol_render_opts, path, 0, 0) \
     X(dctvol_render_opts, termination, 4, 4) \
     X(dctvol_render_opts, dc_approx, 8, 8) \
     X(dctvol_render_opts, dc_n, 12, 12) \
     X(dctvol_render_opts, dc_sd, 16, 16) \
     X(dctvol_render_opts, no_skip, 20, 20) \
+    X(dctvol_render_opts, jitter, 24, 24) \
     X(dctvol_tile, x0, 0, 0) \
     X(dctvol_tile, y0, 4, 4) \
     X(dctvol_tile, width, 8, 8) \
@@ -311,6 +313,9 @@
     X(DCTVOL_MODE_MIP, 1) \
     X(DCTVOL_PATH_FLOAT, 0) \
     X(DCTVOL_PATH_FIXED, 1) \
+    X(DCTVOL_JITTER_DEFAULT, 0) \
+    X(DCTVOL_JITTER_ON, 1) \
+    X(DCTVOL_JITTER_OFF, 2) \
     X(DCTVOL_OK, 0) \
     X(DCTVOL_E_ARG, -1) \
     X(DCTVOL_E_IO, -2) \
@@ -348,7 +353,8 @@
     X(DCTVOL_RENDER_SPACING_MAX, 1e12f) \
     X(DCTVOL_TF_SHADE_MAX, 16384.0) \
     X(DCTVOL_TF_BIG, 16777216.0) \
-    X(DCTVOL_TF_EPS, 0.0000152587890625)
+    X(DCTVOL_TF_EPS, 0.0000152587890625) \
+    X(DCTVOL_TERMINATION_DEFAULT, 0.98f)
 
 /* The data model: 2 LP64, 1 ILP32 with 8-byte uint64_t, 0 another one. */
 struct abi_align64 {

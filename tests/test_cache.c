@@ -156,6 +156,8 @@ static void turntable(const fixture *f, enum tf_kind k, unsigned path, int dc, s
         o.dc_sd = 3.0f;
     }
     make_tf(&tf, &f->info, k);
+    o.jitter = dc ? DCTVOL_JITTER_ON : DCTVOL_JITTER_DEFAULT; /* jittered starts too */
+    tf.two_sided = dc;
     for (fno = 0; fno < 6; fno++) {
         make_cam(&cam, 30.0f + 25.0f * (float)fno, 20.0f - 7.0f * (float)fno);
         frame(f, &cam, &tf, &o, NULL, g_a, &sa);

@@ -128,6 +128,8 @@ static void ref_frame(const fixture *f, const dctvol_raw_volume *raw, const dctv
     assert_int_equal(dctvol_render_get_stats(&g_r, st), 0);
 }
 
+static int g_jitter, g_two_sided; /* options of the next compare_frames */
+
 static void compare_frames(const fixture *f, const dctvol_raw_volume *raw, enum tf_kind k, unsigned path,
                            const dctvol_camera *cam, int dc, float term, int sub)
 {
@@ -138,9 +140,11 @@ static void compare_frames(const fixture *f, const dctvol_raw_volume *raw, enum 
     unsigned ti;
     uint32_t x0 = sub ? 13 : 0, y0 = sub ? 9 : 0, w = sub ? 61 : W, h = sub ? 50 : H;
     make_tf(&tf, &f->info, k);
+    tf.two_sided = g_two_sided;
     memset(&o, 0, sizeof o);
     o.path = path;
     o.termination = term;
+    o.jitter = g_jitter ? DCTVOL_JITTER_ON : DCTVOL_JITTER_DEFAULT;
     if (dc) {
         o.dc_approx = 1;
         o.dc_n = 5;
@@ -197,6 +201,11 @@ static void test_frames(void **state)
         make_cam(&cam, 200, -30, 2.5f); /* zoomed in: macro-blocks span many screen tiles */
         compare_frames(&f, NULL, TF_SHADED_GW, DCTVOL_PATH_FIXED, &cam, 1, 0, 1);
         compare_frames(&f, NULL, TF_OPAQUE, DCTVOL_PATH_FLOAT, &cam, 0, 0.8f, 1);
+        /* jittered ray starts, two-sided lighting */
+        g_jitter = g_two_sided = 1;
+        compare_frames(&f, NULL, TF_SHADED_GW, DCTVOL_PATH_FIXED, &cam, 0, 0, 1);
+        compare_frames(&f, NULL, TF_SHADED_GW, DCTVOL_PATH_FLOAT, &cam, 0, 0, 0);
+        g_jitter = g_two_sided = 0;
         make_cam(&cam, 0, 90, 0.7f);
         compare_frames(&f, NULL, TF_OPAQUE, DCTVOL_PATH_FIXED, &cam, 0, 0.99f, 0);
         compare_frames(&f, NULL, TF_PLAIN, DCTVOL_PATH_FLOAT, &cam, 0, 1.0f, 0);
