@@ -57,7 +57,7 @@ peers-tools: tools $(BUILD)/peers-bin/ref_render $(BUILD)/peers-bin/imgstat $(BU
 bench-peers: peers-tools ## VTK, VolPack and dctvol-render: time, memory, PSNR vs a double reference (DATA; PEERS_QUICK=1)
 	@if [ ! -f /usr/include/volpack.h ]; then \
 	  echo "bench-peers: VolPack not found (apt-get install libvolpack1-dev): skipped"; exit 0; fi; \
-	$(MAKE) --no-print-directory $(BUILD)/peers-bin/vp_render && \
+	$(MAKE) -s --no-print-directory $(BUILD)/peers-bin/vp_render && \
 	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' PEERS_DIR='$(PEERS_DIR)' PEERS_QUICK='$(PEERS_QUICK)' \
 	PEERS_REPS='$(PEERS_REPS)' PEERS_FRAMES='$(PEERS_FRAMES)' PEERS_REF_THREADS='$(PEERS_REF_THREADS)' \
 	PEERS_PYTHON='$(PEERS_PYTHON)' bash bench/peers/bench_peers.sh
@@ -65,7 +65,7 @@ bench-peers: peers-tools ## VTK, VolPack and dctvol-render: time, memory, PSNR v
 bench-codec-peers: tools ## dctvol's codec vs ZFP: bpv/SNR curves, max error, Mvoxels/s; SZ3 points (DATA; PEERS_QUICK=1)
 	@if [ ! -f /usr/include/zfp.h ]; then \
 	  echo "bench-codec-peers: ZFP not found (apt-get install libzfp-dev): skipped"; exit 0; fi; \
-	$(MAKE) --no-print-directory $(BUILD)/peers-bin/codec_peers && \
+	$(MAKE) -s --no-print-directory $(BUILD)/peers-bin/codec_peers && \
 	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' PEERS_DIR='$(PEERS_DIR)' PEERS_QUICK='$(PEERS_QUICK)' \
 	PEERS_REPS='$(PEERS_REPS)' REFNUM='$(REFNUM)' bash bench/peers/bench_codec_peers.sh
 # ==== the peers ============================================================= end ====
