@@ -108,9 +108,11 @@ EOF
 ref() {
     local out="$W/ref/$1-$7-$8-$9-$SIZE.png"
     [ -s "$out" ] || "$PB/ref_render" "$2" "$out" --dims "$3" --type "$4" --bits "$5" --spacing "$6" \
-        --tf "$W/tf/$7.tf" --view "$8,$EL" --size "$SIZE" --model "$9" --threads "$RT" >>"$W/log/ref.log" || exit 1
+        --tf "$W/tf/$7.tf" --view "$8,$EL" --size "$SIZE" --model "$9" --threads "$RT" >>"$W/log/ref.log" ||
+        rm -f "$out"
     echo "$out"
 }
+need() { [ -s "$1" ] || { echo "bench-peers: $1 missing (see $W/log)" >&2; exit 1; }; }
 
 # run_peer PEER NAME FILE DIMS TYPE BITS SP TF FRAMES TAG: one process (several for
 # dctvol without --frames); stats in $W/log/TAG.stat, output in $W/log/TAG.log,
@@ -120,9 +122,9 @@ run_peer() {
     local log="$W/log/$tag.log" st="$W/log/$tag.stat"
     case $peer in
     vtk)
-        "$PB/runstat" "$st" "$PY" "$HERE/vtk_render.py" "$file" "$W/out/$tag" --dims "$dims" --type "$type" \
-            --bits "$bits" --spacing "$sp" --tf "$W/tf/$tf-$type$bits.tf" --view "$AZ0,$EL" --frames "$nf" \
-            --orbit "$ORBIT" --size "$SIZE" >"$log" 2>"$log.err" ;;
+        LP_NUM_THREADS=1 "$PB/runstat" "$st" "$PY" "$HERE/vtk_render.py" "$file" "$W/out/$tag" --dims "$dims" \
+            --type "$type" --bits "$bits" --spacing "$sp" --tf "$W/tf/$tf-$type$bits.tf" --view "$AZ0,$EL" \
+            --frames "$nf" --orbit "$ORBIT" --size "$SIZE" ${VTK_STEP:+--step "$VTK_STEP"} >"$log" 2>"$log.err" ;;
     volpack)
         "$PB/runstat" "$st" "$PB/vp_render" "$file" "$W/out/$tag" --dims "$dims" --type "$type" --bits "$bits" \
             --spacing "$sp" --tf "$W/tf/$tf.tf" --view "$AZ0,$EL" --frames "$nf" --orbit "$ORBIT" \
@@ -171,30 +173,40 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
     for t in $TFS; do
         rpre=$(ref "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" "$AZ0" pre)
         rpost=$(ref "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" "$AZ0" post)
+        need "$rpre"
+        need "$rpost"
         for rep in $(seq 1 "$REPS"); do
             for peer in vtk volpack dctvol; do
                 run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" 1 "$name-$t-$peer-first-$rep"
                 run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" "$NF" "$name-$t-$peer-orbit-$rep"
             done
         done
-        # dctvol's renderer on the uncompressed original (not timed): the share of the compression
+        # not timed: dctvol's renderer on the uncompressed original (the share of the compression), the
+        # same at the references' step and without early termination (dctvol's model: checks the
+        # pre-classified reference), and VTK at the references' step
         "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-raw-0000.png" --dims "$dims" --type "$type" \
             --bits "$bits" --spacing "$sp" --tf "$W/tf/$t.tf" --view "$AZ0,$EL" --size "$SIZE" >/dev/null || exit 1
+        "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-fine-0000.png" --dims "$dims" --type "$type" \
+            --bits "$bits" --spacing "$sp" --tf "$W/tf/$t.tf" --view "$AZ0,$EL" --size "$SIZE" --step 0.125 \
+            --termination 1 >/dev/null || exit 1
+        VTK_STEP=0.125 run_peer vtk "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" 1 "$name-$t-vtk-fine"
         say ""
         say "### $name, $t"
         say ""
-        say "| renderer | first image s (min / median) | per frame ms (min / median) | peak RSS MB | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
-        say "|---|---|---|---|---|---|"
-        for peer in vtk volpack dctvol dctvol-raw; do
+        say "| renderer | first image s (min / median) | CPU s of it (median) | per frame ms (min / median) | peak RSS MB | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
+        say "|---|---|---|---|---|---|---|"
+        for peer in vtk volpack dctvol dctvol-raw dctvol-fine vtk-fine; do
             case $peer in
             vtk) label="VTK FixedPointVolumeRayCast" ;;
             volpack) label="VolPack shear-warp" ;;
             dctvol) label="dctvol-render, .dcv (s = 1)" ;;
             dctvol-raw) label="dctvol-render, raw original (not timed)" ;;
+            dctvol-fine) label="dctvol-render, raw original, step 1/8, no early termination (not timed)" ;;
+            vtk-fine) label="VTK, step 1/8 (not timed)" ;;
             esac
-            if [ "$peer" = dctvol-raw ]; then
-                img="$W/out/$name-$t-dctvol-raw-0000.png"
-                first="-"; pf="-"; rss="-"
+            if [ "$peer" = dctvol-raw ] || [ "$peer" = dctvol-fine ] || [ "$peer" = vtk-fine ]; then
+                img="$W/out/$name-$t-$peer-0000.png"
+                first="-"; cpu="-"; pf="-"; rss="-"
             else
                 img="$W/out/$name-$t-$peer-first-1-0000.png"
                 if [ "$peer" = dctvol ] && [ "$DCTVOL_FRAMES" = 0 ]; then
@@ -202,13 +214,15 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
                 else
                     first=$(for r in $(seq 1 "$REPS"); do kv "$W/log/$name-$t-$peer-first-$r.stat" wall_s; done | minmed | tr ' ' /)
                 fi
+                cpu=$(for r in $(seq 1 "$REPS"); do awk '$1 == "user_s:" || $1 == "sys_s:" { c += $2 } END { print c }' \
+                    "$W/log/$name-$t-$peer-first-$r.stat"; done | minmed | cut -d' ' -f2)
                 pf=$(frame_times "$W"/log/"$name-$t-$peer"-orbit-*.log | minmed | tr ' ' /)
                 rss=$(for r in $(seq 1 "$REPS"); do awk '$1 == "maxrss_kb:" { print $2 }' "$W/log/$name-$t-$peer-first-$r.stat"; done |
                     sort -g | tail -1 | awk '{ printf "%.1f", $1 / 1024 }')
             fi
             ppre=$("$PB/imgstat" psnr "$rpre" "$img" | kv /dev/stdin psnr_db)
             ppost=$("$PB/imgstat" psnr "$rpost" "$img" | kv /dev/stdin psnr_db)
-            say "| $label | $first | $pf | $rss | $ppre | $ppost |"
+            say "| $label | $first | $cpu | $pf | $rss | $ppre | $ppost |"
         done
         echo "  ($(( $(date +%s) - T_START )) s so far)"
     done
