@@ -157,6 +157,19 @@ run_peer() {
 }
 
 ALIGN=""
+CHECKS=""
+FAILED=0
+# check WHAT VALUE OP LIMIT: a sanity check of the run (the smoke test's assertions)
+check() {
+    if awk -v v="$2" -v l="$4" -v op="$3" 'BEGIN { if (v == "inf") v = 1e9; exit !(op == ">=" ? v >= l : (v < 0 ? -v : v) <= l) }'; then
+        CHECKS="$CHECKS
+check: $1: $2 (${3} $4) ok"
+    else
+        CHECKS="$CHECKS
+check: $1: $2 (${3} $4) FAILED"
+        FAILED=1
+    fi
+}
 for v in $(echo "$VOLS" | awk '{ print NR }'); do
     set -- $(echo "$VOLS" | sed -n "${v}p")
     name=$1 file=$2 dims=$3 type=$4 bits=$5 sp=$6
@@ -223,6 +236,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
             ppre=$("$PB/imgstat" psnr "$rpre" "$img" | kv /dev/stdin psnr_db)
             ppost=$("$PB/imgstat" psnr "$rpost" "$img" | kv /dev/stdin psnr_db)
             say "| $label | $first | $cpu | $pf | $rss | $ppre | $ppost |"
+            [ "$peer" = dctvol-fine ] && check "$name $t: dctvol at the reference's step vs the pre-classified reference, dB" "$ppre" ">=" 50
         done
         echo "  ($(( $(date +%s) - T_START )) s so far)"
     done
@@ -231,12 +245,19 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
     for az in "$AZ0" "$az2"; do
         apre=$(ref "$name" "$file" "$dims" "$type" "$bits" "$sp" silhouette "$az" pre)
         apost=$(ref "$name" "$file" "$dims" "$type" "$bits" "$sp" silhouette "$az" post)
-        for peer in vtk volpack dctvol; do
+        need "$apre"
+        need "$apost"
+        for peer in vtk volpack dctvol dctvol-fine; do
             tag="$name-silhouette-$peer-$az"
-            AZ0_SAVE=$AZ0
-            AZ0=$az
-            run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" silhouette 1 "$tag"
-            AZ0=$AZ0_SAVE
+            if [ "$peer" = dctvol-fine ]; then # dctvol at the references' step, no early termination
+                "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-0000.png" --tf "$W/tf/silhouette.tf" \
+                    --view "$az,$EL" --size "$SIZE" --step 0.125 --termination 1 >/dev/null || exit 1
+            else
+                AZ0_SAVE=$AZ0
+                AZ0=$az
+                run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" silhouette 1 "$tag"
+                AZ0=$AZ0_SAVE
+            fi
             for m in pre post; do
                 r=$apre
                 [ $m = post ] && r=$apost
@@ -244,6 +265,14 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
                 a="$W/log/$tag-$m.align"
                 ALIGN="$ALIGN
 | $name | $az | $peer | $m | $(kv "$a" mask_ref) / $(kv "$a" mask_img) | $(kv "$a" iou) | $(kv "$a" centroid_dx), $(kv "$a" centroid_dy) | $(kv "$a" shift_dx), $(kv "$a" shift_dy) | $(sed -n 's/^bbox_ref: //p' "$a") / $(sed -n 's/^bbox_img: //p' "$a") |"
+                own=pre
+                [ "$peer" = vtk ] && own=post
+                lim=0.25
+                [ "$peer" = volpack ] && lim=0.5
+                if [ $m = $own ]; then
+                    check "$name az $az: $peer's silhouette shift from the $m-classified reference, x px" "$(kv "$a" shift_dx)" "<=" $lim
+                    check "$name az $az: $peer's silhouette shift from the $m-classified reference, y px" "$(kv "$a" shift_dy)" "<=" $lim
+                fi
             done
         done
     done
@@ -253,10 +282,16 @@ say "### Alignment: opaque white surface at 0.12-0.125 of the value range, no sh
 say ""
 say "Silhouette = pixels of luminance >= 128. Offsets in pixels of the peer's picture from the reference's (x right, y down);"
 say "shift = the displacement that best matches the pictures (1/16 pixel steps). Compare a peer with the reference of its own model:"
-say "VTK post-classified, VolPack and dctvol pre-classified."
+say "VTK post-classified, VolPack and dctvol pre-classified. dctvol-fine: dctvol-render at the references' step (1/8), no early termination."
 say ""
 say "| volume | azimuth | renderer | ref model | silhouette pixels ref / peer | IoU | centroid dx, dy | best shift dx, dy | bbox ref / peer (x0 y0 x1 y1) |"
 say "|---|---|---|---|---|---|---|---|---|"
 echo "$ALIGN" | sed '/^$/d' | tee -a "$RES"
 say ""
+echo "$CHECKS" | sed '/^$/d' | tee -a "$RES"
+say ""
 say "bench-peers: $(( $(date +%s) - T_START )) s; pictures in $W/out, references in $W/ref, logs in $W/log"
+if [ "$FAILED" != 0 ]; then
+    echo "bench-peers: a check FAILED (above)" >&2
+    exit 1
+fi

@@ -3,7 +3,7 @@
  * the same volumes, one thread each, in memory:
  *   - dctvol (dctvol_encode to memory, dctvol_decoder_open + dctvol_decode_mb
  *     of every macro-block, owned voxels copied into the volume) at s = 0.5, 1
- *     (the default), 2, 4, 8, and s = 16 .. 128 for the interpolation below
+ *     (the default), 2, 4, 8, and s = 16 .. 512 for the interpolation below
  *     (for 8-bit data s = 16 is Table I's absolute steps, --qbits 12, at s = 1);
  *   - ZFP on the voxels as floats (exact), fixed accuracy (tolerance 2^k) and
  *     fixed rate (its random-access mode, unaligned blocks); the decoded floats
@@ -289,7 +289,7 @@ int main(int argc, char **argv)
             n = (size_t)x * y * z;
             voxels = (double)n;
             memset(c, 0, sizeof c);
-            for (k = -1; k <= 7; k++) { /* s = 0.5 .. 128 */
+            for (k = -1; k <= 9; k++) { /* s = 0.5 .. 512 */
                 c[nc].param = ldexp(1, k);
                 c[nc++].extra = k > 3;
             }

@@ -160,7 +160,7 @@ int main(int argc, char **argv)
         printf("bbox_ref: %ld %ld %ld %ld\nbbox_img: %ld %ld %ld %ld\n", ba[0], ba[1], ba[2], ba[3], bb[0], bb[1],
                bb[2], bb[3]);
         /* IMG shows REF's content displaced by -(bx, by) */
-        printf("shift_dx: %.4f\nshift_dy: %.4f\n", -bx, -by);
+        printf("shift_dx: %.4f\nshift_dy: %.4f\n", bx == 0 ? 0.0 : -bx, by == 0 ? 0.0 : -by);
     }
     return 0;
 }
