@@ -93,8 +93,10 @@ else
 pelvis $DATA/pelvis_512x512x150_u16.raw 512x512x150 u16 12 1,1,1"
 fi
 TFS="ct-bone ct-skin"
-for t in $TFS; do "$BIN/dctvol-render" --print-preset "$t" >"$W/tf/$t.tf"; done
-cat >"$W/tf/silhouette.tf" <<'EOF'
+# (rewritten only when they change, so that cached references stay valid)
+keep() { if cmp -s "$1.new" "$1"; then rm -f "$1.new"; else mv -f "$1.new" "$1"; fi; }
+for t in $TFS; do "$BIN/dctvol-render" --print-preset "$t" >"$W/tf/$t.tf.new"; keep "$W/tf/$t.tf"; done
+cat >"$W/tf/silhouette.tf.new" <<'EOF'
 # opaque white surface at the air/skin threshold, no shading: silhouettes
 units fraction
 alpha 0.12 0
@@ -103,11 +105,13 @@ color 0 1 1 1
 gradient off
 shading off
 EOF
+keep "$W/tf/silhouette.tf"
 
-# ref NAME FILE DIMS TYPE BITS SP TF AZ MODEL -> $W/ref/NAME-TF-AZ-MODEL.png (cached)
+# ref NAME FILE DIMS TYPE BITS SP TF AZ MODEL -> $W/ref/NAME-TF-AZ-MODEL-SIZE.png (kept while
+# newer than ref_render and the transfer-function file)
 ref() {
     local out="$W/ref/$1-$7-$8-$9-$SIZE.png"
-    [ -s "$out" ] || "$PB/ref_render" "$2" "$out" --dims "$3" --type "$4" --bits "$5" --spacing "$6" \
+    { [ "$out" -nt "$PB/ref_render" ] && [ "$out" -nt "$W/tf/$7.tf" ]; } || "$PB/ref_render" "$2" "$out" --dims "$3" --type "$4" --bits "$5" --spacing "$6" \
         --tf "$W/tf/$7.tf" --view "$8,$EL" --size "$SIZE" --model "$9" --threads "$RT" >>"$W/log/ref.log" ||
         rm -f "$out"
     echo "$out"
