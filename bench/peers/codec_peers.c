@@ -1,10 +1,10 @@
 /*
  * codec_peers.c - `make bench-codec-peers`: dctvol's codec against ZFP 1.0 on
  * the same volumes, one thread each, in memory:
- *   - dctvol (dctvol_encode to memory, dctvol_decoder_open + dctvol_decode_mb
- *     of every macro-block, owned voxels copied into the volume) at s = 0.5, 1
- *     (the default), 2, 4, 8, and s = 16 .. 512 for the interpolation below
- *     (for 8-bit data s = 16 is Table I's absolute steps, --qbits 12, at s = 1);
+ *   - dctvol (dctvol_encode to memory; dctvol_decoder_open + dctvol_decode_mb of
+ *     every macro-block, owned voxels copied into the volume in its own type) at
+ *     s = 0.5, 1 (the default), 2, 4, 8, and s = 16 .. 512 for the interpolation
+ *     below (for 8-bit data s = 16 is Table I's absolute steps, --qbits 12, at s = 1);
  *   - ZFP on the voxels as floats (exact), fixed accuracy (tolerance 2^k) and
  *     fixed rate (its random-access mode, unaligned blocks); the decoded floats
  *     are rounded to the nearest integer and clamped to the type's range before
@@ -82,15 +82,16 @@ static void errors(const bvol *v, const double *y, double *snr, double *maxerr)
     *maxerr = me;
 }
 
-/* decode every macro-block into the volume out (doubles), each voxel from its owner */
-static int dctvol_decode_all(const uint8_t *file, size_t size, const bvol *v, double *out)
+/* decode every macro-block into vol (the voxel type, x fastest), each voxel from its owner */
+static int dctvol_decode_all(const uint8_t *file, size_t size, const bvol *v, void *vol)
 {
     static uint16_t buf[DCTVOL_MB_VOXELS];
     dctvol_source src;
     dctvol_mem_reader m;
     dctvol_info info;
     dctvol_mb_info mi;
-    uint32_t mb, x, y, z;
+    uint32_t mb, y, z;
+    size_t vb = v->type == DCTVOL_U8 ? 1 : 2;
     int r;
     dctvol_source_memory(&src, &m, file, size);
     if ((r = dctvol_decoder_open(&dec, &src, NULL)) != 0 || (r = dctvol_decoder_info(&dec, &info)) != 0)
@@ -100,36 +101,34 @@ static int dctvol_decode_all(const uint8_t *file, size_t size, const bvol *v, do
             return r;
         for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
             for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++) {
-                size_t o = ((size_t)z * v->dims[1] + y) * v->dims[0];
-                size_t l = ((size_t)(z - mi.origin[2]) * 32 + (y - mi.origin[1])) * 32 - mi.origin[0];
-                if (v->type == DCTVOL_U8)
-                    for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++)
-                        out[o + x] = ((const uint8_t *)buf)[l + x];
-                else
-                    for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++)
-                        out[o + x] = buf[l + x];
+                size_t o = ((size_t)z * v->dims[1] + y) * v->dims[0] + mi.own_lo[0];
+                size_t l = ((size_t)(z - mi.origin[2]) * 32 + (y - mi.origin[1])) * 32 + mi.own_lo[0] - mi.origin[0];
+                memcpy((uint8_t *)vol + o * vb, (const uint8_t *)buf + l * vb, (mi.own_hi[0] - mi.own_lo[0] + 1) * vb);
             }
     }
     return 0;
 }
 
-static void dctvol_run(const bvol *v, cfg *c, double *out, int first, double *tenc, double *tdec)
+static void dctvol_run(const bvol *v, cfg *c, void *vol, double *out, int first, double *tenc, double *tdec)
 {
     uint8_t *file = NULL;
-    size_t size = 0;
+    size_t size = 0, n = (size_t)v->dims[0] * v->dims[1] * v->dims[2], i;
     dctvol_enc_stats st;
     double t0 = now_s();
     int r = bvol_encode(v, c->param, &file, &size, &st);
     *tenc = now_s() - t0;
     t0 = now_s();
-    if (r || dctvol_decode_all(file, size, v, out)) {
+    if (r || dctvol_decode_all(file, size, v, vol)) {
         fprintf(stderr, "codec_peers: dctvol failed at s = %g\n", c->param);
         exit(1);
     }
     *tdec = now_s() - t0;
     c->bytes = size;
-    if (first)
+    if (first) {
+        for (i = 0; i < n; i++)
+            out[i] = v->type == DCTVOL_U8 ? ((const uint8_t *)vol)[i] : ((const uint16_t *)vol)[i];
         errors(v, out, &c->snr, &c->maxerr);
+    }
     free(file);
 }
 
@@ -269,6 +268,7 @@ int main(int argc, char **argv)
             char type[8];
             bvol v;
             double voxels, *out, *tenc, *tdec;
+            void *vol;
             float *f, *g;
             size_t n, i;
             int nc = 0, k, r, j;
@@ -305,18 +305,19 @@ int main(int argc, char **argv)
                 }
             }
             out = (double *)malloc(n * sizeof *out);
+            vol = malloc(n * 2);
             f = (float *)malloc(n * sizeof *f);
             g = (float *)malloc(n * sizeof *g);
             tenc = (double *)malloc(sizeof *tenc * MAXREPS);
             tdec = (double *)malloc(sizeof *tdec * MAXREPS);
-            if (!out || !f || !g || !tenc || !tdec)
+            if (!out || !vol || !f || !g || !tenc || !tdec)
                 return 1;
             for (i = 0; i < n; i++)
                 f[i] = v.type == DCTVOL_U8 ? ((const uint8_t *)v.data)[i] : ((const uint16_t *)v.data)[i];
             for (r = 0; r < reps; r++)
                 for (j = 0; j < nc; j++) {
                     if (!c[j].zfp) {
-                        dctvol_run(&v, &c[j], out, r == 0, &c[j].enc[r], &c[j].dec[r]);
+                        dctvol_run(&v, &c[j], vol, out, r == 0, &c[j].enc[r], &c[j].dec[r]);
                     } else {
                         zfp_run(&v, f, g, &c[j], out, &c[j].enc[r], &c[j].dec[r]);
                         if (r == 0)
@@ -354,6 +355,7 @@ int main(int argc, char **argv)
             }
             sz3_rows(ref, name, c, nc, voxels);
             free(out);
+            free(vol);
             free(f);
             free(g);
             free(tenc);
