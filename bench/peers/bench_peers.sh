@@ -178,7 +178,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
     set -- $(echo "$VOLS" | sed -n "${v}p")
     name=$1 file=$2 dims=$3 type=$4 bits=$5 sp=$6
     say ""
-    say "## $name ($dims $type, $bits bits, spacing $sp)"
+    say "#### $name ($dims $type, $bits bits, spacing $sp)"
     "$PB/runstat" "$W/log/$name-compress.stat" "$BIN/dctvol-compress" "$file" "$W/vol/$name.dcv" --dims "$dims" \
         --type "$type" --bits "$bits" --spacing "$sp" >"$W/log/$name-compress.log" || exit 1
     say "dctvol-compress (s = 1, once; not in the times below): $(kv "$W/log/$name-compress.stat" wall_s) s," \
@@ -208,7 +208,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
             --termination 1 >/dev/null || exit 1
         VTK_STEP=0.125 run_peer vtk "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" 1 "$name-$t-vtk-fine"
         say ""
-        say "### $name, $t"
+        say "##### $name, $t"
         say ""
         say "| renderer | first image s (min / median) | CPU s of it (median) | per frame ms (min / median) | peak RSS MB | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
         say "|---|---|---|---|---|---|---|"
@@ -282,7 +282,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
     done
 done
 say ""
-say "### Alignment: opaque white surface at 0.12-0.125 of the value range, no shading, elevation $EL"
+say "#### Alignment: opaque white surface at 0.12-0.125 of the value range, no shading, elevation $EL"
 say ""
 say "Silhouette = pixels of luminance >= 128. Offsets in pixels of the peer's picture from the reference's (x right, y down);"
 say "shift = the displacement that best matches the pictures (1/16 pixel steps). Compare a peer with the reference of its own model:"

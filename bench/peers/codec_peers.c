@@ -253,7 +253,7 @@ int main(int argc, char **argv)
 {
     const char *ref = NULL;
     int reps = 5, a;
-    printf("# dctvol codec vs ZFP %d.%d.%d, one thread, in memory\n", ZFP_VERSION_MAJOR, ZFP_VERSION_MINOR,
+    printf("dctvol codec vs ZFP %d.%d.%d, one thread, in memory\n", ZFP_VERSION_MAJOR, ZFP_VERSION_MINOR,
            ZFP_VERSION_PATCH);
     for (a = 1; a < argc; a++) {
         if (strcmp(argv[a], "--reps") == 0 && a + 1 < argc) {
@@ -324,7 +324,7 @@ int main(int argc, char **argv)
                             errors(&v, out, &c[j].snr, &c[j].maxerr);
                     }
                 }
-            printf("\n## %s (%ux%ux%u %s, %u bits): %d interleaved runs, medians\n\n", name, x, y, z, type, bits,
+            printf("\n#### %s (%ux%ux%u %s, %u bits): %d interleaved runs, medians\n\n", name, x, y, z, type, bits,
                    reps);
             printf("| codec | setting | bpv | ratio vs %u bits | SNR dB | max error | encode Mvox/s | decode Mvox/s | "
                    "dctvol SNR dB at this bpv |\n",
