@@ -69,9 +69,14 @@ minmed() { sort -g | awk '{ v[NR] = $1 } END { if (NR == 0) { print "- -"; exit 
     m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "%.3f %.3f\n", v[1], m }'; }
 frame_times() { awk '/^frame:/ { f = $2 } /^time_ms:/ { if (f >= 1) print $2 }' "$@"; }
 
+# One thread for dctvol too when dctvol-render has --threads (its default is every CPU).
+DT=""
+if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--threads'; then
+    DT="--threads 1"
+fi
 if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--frames'; then
     DCTVOL_FRAMES=1
-    say "dctvol: build/dctvol-render has --frames: the turntable is one process"
+    say "dctvol: build/dctvol-render has --frames: the turntable is one process (its default --cache)${DT:+, $DT}"
 else
     DCTVOL_FRAMES=0
     say "dctvol: build/dctvol-render --help does not mention --frames: one process per frame," \
@@ -134,18 +139,16 @@ run_peer() {
             --spacing "$sp" --tf "$W/tf/$tf.tf" --view "$AZ0,$EL" --frames "$nf" --orbit "$ORBIT" \
             --size "$SIZE" >"$log" 2>"$log.err" ;;
     dctvol)
-        if [ "$DCTVOL_FRAMES" = 1 ]; then
-            "$PB/runstat" "$st" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag.png" --tf "$W/tf/$tf.tf" \
+        if [ "$DCTVOL_FRAMES" = 1 ] && [ "$nf" -gt 1 ]; then # OUT.png -> OUT-0000.png, ...
+            # shellcheck disable=SC2086
+            "$PB/runstat" "$st" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag.png" $DT --tf "$W/tf/$tf.tf" \
                 --view "$AZ0,$EL" --size "$SIZE" --frames "$nf" --orbit "$ORBIT" --stats >"$log" 2>"$log.err"
-            for k in $(seq 0 $((nf - 1))); do
-                k=$(printf %04d "$k")
-                [ -f "$W/out/$tag-$k.png" ] || mv -f "$W/out/$tag.png-$k.png" "$W/out/$tag-$k.png" 2>/dev/null
-            done
         else
             : >"$log"
             : >"$st"
             for k in $(seq 0 $((nf - 1))); do
-                "$PB/runstat" "$st.$k" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-$(printf %04d "$k").png" \
+                # shellcheck disable=SC2086
+                "$PB/runstat" "$st.$k" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-$(printf %04d "$k").png" $DT \
                     --tf "$W/tf/$tf.tf" --view "$(awk -v a="$AZ0" -v k="$k" -v o="$ORBIT" 'BEGIN { print a + k * o }'),$EL" \
                     --size "$SIZE" --stats >"$log.$k" 2>>"$log.err"
                 { echo "frame: $k"; cat "$log.$k"; } >>"$log"
@@ -201,9 +204,11 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
         # not timed: dctvol's renderer on the uncompressed original (the share of the compression), the
         # same at the references' step and without early termination (dctvol's model: checks the
         # pre-classified reference), and VTK at the references' step
-        "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-raw-0000.png" --dims "$dims" --type "$type" \
+        # shellcheck disable=SC2086
+        "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-raw-0000.png" $DT --dims "$dims" --type "$type" \
             --bits "$bits" --spacing "$sp" --tf "$W/tf/$t.tf" --view "$AZ0,$EL" --size "$SIZE" >/dev/null || exit 1
-        "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-fine-0000.png" --dims "$dims" --type "$type" \
+        # shellcheck disable=SC2086
+        "$BIN/dctvol-render" "$file" "$W/out/$name-$t-dctvol-fine-0000.png" $DT --dims "$dims" --type "$type" \
             --bits "$bits" --spacing "$sp" --tf "$W/tf/$t.tf" --view "$AZ0,$EL" --size "$SIZE" --step 0.125 \
             --termination 1 >/dev/null || exit 1
         VTK_STEP=0.125 run_peer vtk "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" 1 "$name-$t-vtk-fine"
@@ -254,7 +259,8 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
         for peer in vtk volpack dctvol dctvol-fine; do
             tag="$name-silhouette-$peer-$az"
             if [ "$peer" = dctvol-fine ]; then # dctvol at the references' step, no early termination
-                "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-0000.png" --tf "$W/tf/silhouette.tf" \
+                # shellcheck disable=SC2086
+                "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-0000.png" $DT --tf "$W/tf/silhouette.tf" \
                     --view "$az,$EL" --size "$SIZE" --step 0.125 --termination 1 >/dev/null || exit 1
             else
                 AZ0_SAVE=$AZ0
