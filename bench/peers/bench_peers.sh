@@ -12,7 +12,8 @@
 #     elevation 20) in one process, frames 1..N-1 (frame 0 includes set-up);
 #     for dctvol one process per frame unless `dctvol-render --help` mentions
 #     --frames, with the renderer's own time_ms (--stats);
-#   - peak RSS of the first-image process;
+#   - peak RSS of the first-image process and of the turntable (for dctvol without
+#     --frames: the largest of its processes);
 #   - PSNR of the first image against ref_render's double-precision pictures,
 #     pre-classified and post-classified (step 1/8, no early termination).
 # Runs are interleaved (VTK, VolPack, dctvol, VTK, ...) PEERS_REPS times; min and
@@ -85,7 +86,7 @@ fi
 say "VTK $("$PY" -c 'from vtkmodules.vtkCommonCore import vtkVersion; print(vtkVersion.GetVTKVersion())')" \
     "(vtkFixedPointVolumeRayCastMapper; one thread: vtkMultiThreader.SetGlobalMaximumNumberOfThreads(1)," \
     "SetNumberOfThreads(1), vtkSMPTools.Initialize(1)), VolPack $(dpkg-query -W -f '${Version}' libvolpack1-dev 2>/dev/null)," \
-    "dctvol $(git -C "$HERE" rev-parse --short HEAD 2>/dev/null)"
+    "harness at $(git -C "$HERE" rev-parse --short HEAD 2>/dev/null), dctvol tools from $BIN"
 say "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) CPUs ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')), load $(cut -d' ' -f1-3 /proc/loadavg)"
 say "images $SIZE, turntable $NF frames from azimuth $AZ0 by $ORBIT degrees, elevation $EL; $REPS interleaved repetitions"
 
@@ -215,7 +216,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
         say ""
         say "##### $name, $t"
         say ""
-        say "| renderer | first image s (min / median) | CPU s of it (median) | per frame ms (min / median) | peak RSS MB | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
+        say "| renderer | first image s (min / median) | CPU s of it (median) | per frame ms (min / median) | peak RSS MB, first image / turntable | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
         say "|---|---|---|---|---|---|---|"
         for peer in vtk volpack dctvol dctvol-raw dctvol-fine vtk-fine; do
             case $peer in
@@ -241,6 +242,8 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
                 pf=$(frame_times "$W"/log/"$name-$t-$peer"-orbit-*.log | minmed | tr ' ' /)
                 rss=$(for r in $(seq 1 "$REPS"); do awk '$1 == "maxrss_kb:" { print $2 }' "$W/log/$name-$t-$peer-first-$r.stat"; done |
                     sort -g | tail -1 | awk '{ printf "%.1f", $1 / 1024 }')
+                rss="$rss / $(for r in $(seq 1 "$REPS"); do awk '$1 == "maxrss_kb:" { print $2 }' "$W/log/$name-$t-$peer-orbit-$r.stat"; done |
+                    sort -g | tail -1 | awk '{ printf "%.1f", $1 / 1024 }')"
             fi
             ppre=$("$PB/imgstat" psnr "$rpre" "$img" | kv /dev/stdin psnr_db)
             ppost=$("$PB/imgstat" psnr "$rpost" "$img" | kv /dev/stdin psnr_db)
