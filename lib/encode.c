@@ -1,5 +1,7 @@
 /*
- * encode.c - the streaming encoder (paper Section III, layout of Section VI).
+ * encode.c - the streaming encoder's job: passes, slabs, file layout,
+ * header (paper Section III, layout of Section VI); the coding of one
+ * macro-block is in encode_block.c.
  *
  * The volume is read slab by slab: a slab is one z-row of macro-blocks, 32
  * slices (29 new ones and the 3 shared with the previous slab), so memory
@@ -14,41 +16,33 @@
  * Output goes through a positional write callback: index entries and DC
  * segments are written at offsets known from pass 2, AC segments in order,
  * the header last.
+ *
+ * The steps are the internal entry points of encode.h, which the parallel
+ * encoder (thread_encode.c) calls in the same order from several threads;
+ * dctvol_encode below is the one-thread driver.
+ *
+ * Statistics: sum(x^2) and sum((x - x')^2) are exact integer sums (128-bit)
+ * turned into double once at the end, so they do not depend on the order
+ * of the terms. (The encoder before 1.0 summed in double, voxel by voxel:
+ * the same values whenever that sum was exact, i.e. below 2^53, as for
+ * every volume of ../shared/data.) sum(x^2) is taken over the voxels as
+ * they are read in pass 3 (each voxel of the volume once), sum((x - x')^2)
+ * and max |x - x'| over the voxels each macro-block owns (eq. 14).
  */
 #include <math.h>
 #include <string.h>
 
 #include "internal.h"
+#include "encode.h"
 #include "huffman.h"
 
-typedef struct enc {
-    const dctvol_encoder_io *io;
-    uint32_t dims[3];
-    unsigned type, bits, vbytes;
-    int32_t shift, vmin, vmax;
-    uint32_t qstep[DCTVOL_QPLANES];
-    double qeff[512];              /* step of each natural index, in voxels */
-    uint32_t nmb[3], total_mb;
-    size_t slice_voxels;
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(DCTVOL_NO_SIMD)
+#include <immintrin.h>
+#define DCTVOL__ENC_AVX2 1
+#define AVX2 __attribute__((target("avx2")))
+#endif
 
-    int16_t *slab;                 /* 32 slices, level-shifted */
-    uint8_t *acseg;                /* one macro-block's AC segment */
-    uint8_t *slab_index;           /* index entries of one slab of macro-blocks */
-    uint8_t *slab_dc;              /* DC segments of one slab */
-
-    uint64_t dcfreq[DCTVOL_DC_SYMBOLS], acfreq[DCTVOL_AC_SYMBOLS];
-    uint8_t dclen[DCTVOL_DC_SYMBOLS], aclen[DCTVOL_AC_SYMBOLS];
-    uint16_t dccode[DCTVOL_DC_SYMBOLS], accode[DCTVOL_AC_SYMBOLS];
-
-    uint64_t index_off, dc_off, dc_size, ac_off, ac_pos;
-    uint64_t dc_pos;               /* pass 3: next DC segment offset */
-    int pass;                      /* 1, 2, 3 */
-    int writing;
-    double progress_base, progress_span;
-    dctvol_enc_stats st;
-} enc;
-
-/* ---- workspace ----------------------------------------------------------- */
+/* ---- parameters and workspace ------------------------------------------------- */
 
 static size_t align16(size_t n)
 {
@@ -83,30 +77,38 @@ static int check_params(const dctvol_enc_params *p, unsigned *bits)
     return 0;
 }
 
-/* Sizes of the workspace parts; 0 when the parameters are invalid or the
- * total does not fit in size_t. */
-static size_t layout(const dctvol_enc_params *p, size_t *slab, size_t *ac, size_t *idx, size_t *dc)
+size_t dctvol__enc_sizes(const dctvol_enc_params *p, size_t *slab, size_t *idx, size_t *dc)
 {
     unsigned bits;
-    uint64_t plane, row_mb, total;
+    uint64_t plane, row_mb;
     if (check_params(p, &bits))
         return 0;
     plane = (uint64_t)p->dims[0] * p->dims[1];
     row_mb = (uint64_t)dctvol_mb_count(p->dims[0]) * dctvol_mb_count(p->dims[1]);
-    *slab = (size_t)align16((size_t)(plane * DCTVOL_MB * sizeof(int16_t)));
-    *ac = align16(DCTVOL__AC_SEG_MAX + 8);
-    *idx = (size_t)align16((size_t)(row_mb * DCTVOL__INDEX_ENTRY));
-    *dc = (size_t)align16((size_t)(row_mb * DCTVOL__DC_SEG_MAX + 8));
-    total = (uint64_t)*slab + *ac + *idx + *dc + 16;
-    if (plane > ((uint64_t)SIZE_MAX / 4) / DCTVOL_MB || total > SIZE_MAX)
+    if (plane > ((uint64_t)SIZE_MAX / 4) / DCTVOL_MB || row_mb > ((uint64_t)SIZE_MAX / 4) / DCTVOL__DC_SEG_MAX)
         return 0;
-    return (size_t)total;
+    *slab = align16((size_t)(plane * DCTVOL_MB * sizeof(int16_t)));
+    *idx = align16((size_t)(row_mb * DCTVOL__INDEX_ENTRY));
+    *dc = align16((size_t)(row_mb * DCTVOL__DC_SEG_MAX + 8));
+    return 1;
+}
+
+/* Workspace: one slab, one macro-block's AC buffer, the index entries and
+ * DC segments of one slab (each macro-block's DC segment is coded in place
+ * there), 16 bytes of alignment slack. */
+static size_t layout(const dctvol_enc_params *p, size_t *slab, size_t *idx, size_t *dc)
+{
+    uint64_t total;
+    if (!dctvol__enc_sizes(p, slab, idx, dc))
+        return 0;
+    total = (uint64_t)*slab + align16(DCTVOL__ENC_AC_BUF) + *idx + *dc + 16;
+    return total > SIZE_MAX ? 0 : (size_t)total;
 }
 
 size_t dctvol_encoder_workspace_size(const dctvol_enc_params *p)
 {
-    size_t a, b, c, d;
-    return layout(p, &a, &b, &c, &d);
+    size_t a, b, c;
+    return layout(p, &a, &b, &c);
 }
 
 uint64_t dctvol_compress_bound(const dctvol_enc_params *p)
@@ -121,43 +123,311 @@ uint64_t dctvol_compress_bound(const dctvol_enc_params *p)
            nmb * (DCTVOL__INDEX_ENTRY + DCTVOL__DC_SEG_MAX + DCTVOL__AC_SEG_MAX);
 }
 
-/* ---- input ------------------------------------------------------------------ */
-
-/* Read slices [z, z + n) into slab positions [at, at + n), level-shifted. */
-static int read_slices(enc *e, uint32_t z, uint32_t n, uint32_t at)
+int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_encoder_io *io)
 {
-    int16_t *dst = e->slab + (size_t)at * e->slice_voxels;
-    size_t count = (size_t)n * e->slice_voxels, k;
-    int r = e->io->read_slices(e->io->in_ctx, z, n, dst);
+    unsigned c, n, qbits;
+    double min_ac;
+    int r;
+    if (!p || !io || !io->read_slices)
+        return DCTVOL_E_ARG;
+    memset(e, 0, sizeof *e);
+    r = check_params(p, &e->bits);
     if (r)
-        return r < 0 ? r : DCTVOL_E_IO;
-    if (e->type == DCTVOL_U8) {
-        const uint8_t *s = (const uint8_t *)dst;
-        /* widen in place, from the end so that no byte is overwritten unread */
-        for (k = count; k-- > 0;) {
-            int32_t v = s[k];
-            if (v > e->vmax)
-                return DCTVOL_E_VOXEL;
-            dst[k] = (int16_t)(v - e->shift);
-        }
-    } else if (e->type == DCTVOL_U16) {
-        const uint16_t *s = (const uint16_t *)(void *)dst;
-        for (k = 0; k < count; k++) {
-            int32_t v = s[k];
-            if (v > e->vmax)
-                return DCTVOL_E_VOXEL;
-            dst[k] = (int16_t)(v - e->shift);
-        }
-    } else {
-        for (k = 0; k < count; k++)
-            if (dst[k] < e->vmin || dst[k] > e->vmax)
-                return DCTVOL_E_VOXEL;
+        return r;
+    e->io = io;
+    e->writing = io->write != NULL;
+    e->type = p->type;
+    e->simd = dctvol__enc_simd();
+    for (n = 0; n < 3; n++) {
+        e->dims[n] = p->dims[n];
+        e->nmb[n] = dctvol_mb_count(p->dims[n]);
+    }
+    e->total_mb = e->nmb[0] * e->nmb[1] * e->nmb[2];
+    e->slice_voxels = (size_t)p->dims[0] * p->dims[1];
+    dctvol__range(e->type, e->bits, &e->shift, &e->vmin, &e->vmax);
+    e->scale = p->scale != 0 ? p->scale : 1.0;
+    qbits = p->qbits ? p->qbits : e->bits;
+    for (c = 0; c < DCTVOL_QPLANES; c++)
+        e->qstep[c] = dctvol__qstep(c, e->scale, qbits);
+    min_ac = HUGE_VAL;
+    for (n = 0; n < 512; n++) {
+        e->nstep[n] = e->qstep[dctvol__plane_of[n]];
+        e->qeff[n] = (double)e->nstep[n] / DCTVOL_QSTEP_ONE;
+        e->qrecip[n] = 1.0 / e->qeff[n];
+        /* |f| < qeff (0.5 - 2^-20): f / qeff rounds to 0 however it is
+         * computed (encode_block.c) */
+        e->qzero[n] = e->qeff[n] * (0.5 - 1.0 / 1048576);
+        e->zzpos[dctvol_zigzag[n]] = (uint16_t)n;
+        if (n > 0 && e->qeff[n] < min_ac)
+            min_ac = e->qeff[n];
+    }
+    /*
+     * Blocks whose AC energy is below the square of T = (0.5 - 2^-20)
+     * min step - 2^-20 have every AC coefficient below T in magnitude
+     * (Parseval: the AC coefficients' squares sum to the energy), so below
+     * qzero[n] even after the FDCT's rounding error (under 1e-9 for any
+     * legal block: relative 1e-15 of the block norm, at most 2^15
+     * sqrt(512)): they quantize to zero, no transform needed.
+     * 512 * energy = 512 sum(v^2) - sum(v)^2 is an exact integer.
+     */
+    {
+        double t = min_ac * (0.5 - 1.0 / 1048576) - 1.0 / 1048576;
+        e->skip_e512 = t > 0 ? 512.0 * t * t : 0;
     }
     return 0;
 }
 
-/* Make the slab hold the 32 slices of macro-block row pz (edge-repeated). */
-static int load_slab(enc *e, uint32_t pz)
+/* ---- passes ------------------------------------------------------------------------ */
+
+void dctvol__enc_begin_pass(dctvol__enc *e, int pass)
+{
+    if (pass == 1) {
+        e->progress_base = 0;
+        e->progress_span = e->writing ? 0.45 : 0.5;
+    } else if (pass == 2) {
+        e->progress_base = 0.45;
+        e->progress_span = 0.1;
+        e->dc_size = 0;
+    } else {
+        e->ac_off = e->dc_off + e->dc_size;
+        e->dc_pos = e->dc_off;
+        e->ac_pos = e->ac_off;
+        e->progress_base = e->writing ? 0.55 : 0.5;
+        e->progress_span = e->writing ? 0.45 : 0.5;
+    }
+    memset(&e->part, 0, sizeof e->part);
+}
+
+void dctvol__enc_add_part(dctvol__enc *e, const dctvol__enc_part *w)
+{
+    unsigned k;
+    for (k = 0; k < DCTVOL_DC_SYMBOLS; k++)
+        e->part.dcfreq[k] += w->dcfreq[k];
+    for (k = 0; k < DCTVOL_AC_SYMBOLS; k++)
+        e->part.acfreq[k] += w->acfreq[k];
+    e->part.dc_bytes += w->dc_bytes;
+    if (w->max_dc_size > e->part.max_dc_size)
+        e->part.max_dc_size = w->max_dc_size;
+    if (w->max_ac_size > e->part.max_ac_size)
+        e->part.max_ac_size = w->max_ac_size;
+}
+
+static int build_tables(dctvol__enc *e)
+{
+    int r = dctvol__huff_lengths(e->part.dcfreq, DCTVOL_DC_SYMBOLS, e->dclen);
+    if (!r)
+        r = dctvol__huff_lengths(e->part.acfreq, DCTVOL_AC_SYMBOLS, e->aclen);
+    if (r)
+        return r;
+    dctvol__huff_codes(e->dclen, DCTVOL_DC_SYMBOLS, e->dccode);
+    dctvol__huff_codes(e->aclen, DCTVOL_AC_SYMBOLS, e->accode);
+    return 0;
+}
+
+int dctvol__enc_end_pass(dctvol__enc *e, int pass)
+{
+    if (pass == 1) {
+        uint8_t scratch[2 * DCTVOL__TABLE_MAX];
+        size_t dct, act;
+        int r = build_tables(e);
+        if (r)
+            return r;
+        dct = dctvol__huff_write_table(e->dclen, DCTVOL_DC_SYMBOLS, scratch, sizeof scratch);
+        act = dctvol__huff_write_table(e->aclen, DCTVOL_AC_SYMBOLS, scratch, sizeof scratch);
+        e->index_off = DCTVOL__HEADER_SIZE + dct + act + 4;
+        e->dc_off = e->index_off + (uint64_t)e->total_mb * DCTVOL__INDEX_ENTRY;
+    } else if (pass == 2) {
+        e->dc_size = e->part.dc_bytes;
+    } else {
+        e->st.max_dc_size = e->part.max_dc_size;
+        e->st.max_ac_size = e->part.max_ac_size;
+        if (e->writing && e->dc_pos != e->dc_off + e->dc_size)
+            return DCTVOL_E_ARG; /* pass 2 and 3 disagree: a bug, never a silent bad file */
+    }
+    return 0;
+}
+
+/* ---- input ------------------------------------------------------------------------- */
+
+/*
+ * Conversion of the slices just read: range check, level shift, and in
+ * pass 3 the sum of the squares of the stored values x = v + shift,
+ * sum(x^2) = sum(v^2) + 2 shift sum(v) + n shift^2 (exact). In chunks of
+ * CHUNK voxels so that the per-chunk sums fit 64 bits; u8 is widened in
+ * place from the end, one chunk through a copy.
+ */
+#define CHUNK 4096u
+
+/* Squares of the chunk of level-shifted v added to *sq. */
+static void chunk_squares(const int16_t *v, size_t n, int32_t shift, dctvol__u128 *sq)
+{
+    int64_t s = 0;
+    uint64_t s2 = 0;
+    size_t k;
+    for (k = 0; k < n; k++) {
+        int32_t a = v[k];
+        s += a;
+        s2 += (uint64_t)(a * a);
+    }
+    dctvol__u128_add(sq, (uint64_t)((int64_t)s2 + 2 * (int64_t)shift * s + (int64_t)n * shift * shift));
+}
+
+/* Portable: convert n voxels (the storage type, at v) to level-shifted
+ * int16 at v; 0 or DCTVOL_E_VOXEL. */
+static int convert_c(const dctvol__enc *e, int16_t *v, size_t n, dctvol__u128 *sq)
+{
+    const int32_t shift = e->shift, vmin = e->vmin, vmax = e->vmax;
+    size_t at = n, k, m;
+    while (at > 0) {
+        int32_t lo = 0, hi = 0;
+        m = at % CHUNK ? at % CHUNK : CHUNK;
+        at -= m;
+        if (e->type == DCTVOL_U8) {
+            uint8_t tmp[CHUNK];
+            memcpy(tmp, (const uint8_t *)v + at, m);
+            for (k = 0; k < m; k++) {
+                hi = tmp[k] > hi ? tmp[k] : hi;
+                v[at + k] = (int16_t)(tmp[k] - shift);
+            }
+        } else if (e->type == DCTVOL_U16) {
+            uint16_t *u = (uint16_t *)(void *)(v + at);
+            for (k = 0; k < m; k++) {
+                hi = u[k] > hi ? u[k] : hi;
+                v[at + k] = (int16_t)(u[k] - shift);
+            }
+        } else {
+            lo = vmin;
+            for (k = 0; k < m; k++) {
+                lo = v[at + k] < lo ? v[at + k] : lo;
+                hi = v[at + k] > hi ? v[at + k] : hi;
+            }
+        }
+        if (hi > vmax || lo < vmin)
+            return DCTVOL_E_VOXEL;
+        if (sq)
+            chunk_squares(v + at, m, shift, sq);
+    }
+    return 0;
+}
+
+#ifdef DCTVOL__ENC_AVX2
+/* The same with AVX2, 16 voxels a step (the tail of each chunk in C). */
+static AVX2 void chunk_squares_avx2(const int16_t *v, size_t n, int32_t shift, dctvol__u128 *sq)
+{
+    const __m256i one = _mm256_set1_epi16(1);
+    __m256i s = _mm256_setzero_si256(), s2 = _mm256_setzero_si256();
+    int64_t ts = 0;
+    uint64_t ts2 = 0, l[4];
+    int32_t ls[8];
+    size_t k, m = n & ~(size_t)15;
+    for (k = 0; k < m; k += 16) {
+        __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + k));
+        __m256i q = _mm256_madd_epi16(a, a); /* pairs: <= 2^31, unsigned */
+        s = _mm256_add_epi32(s, _mm256_madd_epi16(a, one));
+        s2 = _mm256_add_epi64(s2, _mm256_cvtepu32_epi64(_mm256_castsi256_si128(q)));
+        s2 = _mm256_add_epi64(s2, _mm256_cvtepu32_epi64(_mm256_extracti128_si256(q, 1)));
+    }
+    _mm256_storeu_si256((__m256i *)(void *)l, s2);
+    _mm256_storeu_si256((__m256i *)(void *)ls, s);
+    ts2 = l[0] + l[1] + l[2] + l[3];
+    for (k = 0; k < 8; k++)
+        ts += ls[k];
+    for (k = m; k < n; k++) {
+        int32_t a = v[k];
+        ts += a;
+        ts2 += (uint64_t)(a * a);
+    }
+    dctvol__u128_add(sq, (uint64_t)((int64_t)ts2 + 2 * (int64_t)shift * ts + (int64_t)n * shift * shift));
+}
+
+static AVX2 int convert_avx2(const dctvol__enc *e, int16_t *v, size_t n, dctvol__u128 *sq)
+{
+    const int32_t shift = e->shift, vmin = e->vmin, vmax = e->vmax;
+    const __m256i sh = _mm256_set1_epi16((int16_t)shift);
+    size_t at = n, k, m, m16;
+    while (at > 0) {
+        int32_t lo = 0, hi = 0;
+        m = at % CHUNK ? at % CHUNK : CHUNK;
+        at -= m;
+        m16 = m & ~(size_t)15;
+        if (e->type == DCTVOL_U8) {
+            uint8_t tmp[CHUNK];
+            __m128i mx = _mm_setzero_si128();
+            uint8_t b[16];
+            memcpy(tmp, (const uint8_t *)v + at, m);
+            for (k = 0; k < m16; k += 16) {
+                __m128i a = _mm_loadu_si128((const __m128i *)(const void *)(tmp + k));
+                mx = _mm_max_epu8(mx, a);
+                _mm256_storeu_si256((__m256i *)(void *)(v + at + k), _mm256_sub_epi16(_mm256_cvtepu8_epi16(a), sh));
+            }
+            _mm_storeu_si128((__m128i *)(void *)b, mx);
+            for (k = 0; k < 16; k++)
+                hi = b[k] > hi ? b[k] : hi;
+            for (k = m16; k < m; k++) {
+                hi = tmp[k] > hi ? tmp[k] : hi;
+                v[at + k] = (int16_t)(tmp[k] - shift);
+            }
+        } else if (e->type == DCTVOL_U16) {
+            uint16_t *u = (uint16_t *)(void *)(v + at), b[16];
+            __m256i mx = _mm256_setzero_si256();
+            for (k = 0; k < m16; k += 16) {
+                __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(u + k));
+                mx = _mm256_max_epu16(mx, a);
+                _mm256_storeu_si256((__m256i *)(void *)(u + k), _mm256_sub_epi16(a, sh));
+            }
+            _mm256_storeu_si256((__m256i *)(void *)b, mx);
+            for (k = 0; k < 16; k++)
+                hi = b[k] > hi ? b[k] : hi;
+            for (k = m16; k < m; k++) {
+                hi = u[k] > hi ? u[k] : hi;
+                v[at + k] = (int16_t)(u[k] - shift);
+            }
+        } else {
+            __m256i mn = _mm256_set1_epi16(INT16_MAX), mx = _mm256_set1_epi16(INT16_MIN);
+            int16_t b1[16], b2[16];
+            lo = vmin;
+            for (k = 0; k < m16; k += 16) {
+                __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(v + at + k));
+                mn = _mm256_min_epi16(mn, a);
+                mx = _mm256_max_epi16(mx, a);
+            }
+            _mm256_storeu_si256((__m256i *)(void *)b1, mn);
+            _mm256_storeu_si256((__m256i *)(void *)b2, mx);
+            for (k = 0; k < 16; k++) {
+                lo = b1[k] < lo ? b1[k] : lo;
+                hi = b2[k] > hi ? b2[k] : hi;
+            }
+            for (k = m16; k < m; k++) {
+                lo = v[at + k] < lo ? v[at + k] : lo;
+                hi = v[at + k] > hi ? v[at + k] : hi;
+            }
+        }
+        if (hi > vmax || lo < vmin)
+            return DCTVOL_E_VOXEL;
+        if (sq)
+            chunk_squares_avx2(v + at, m, shift, sq);
+    }
+    return 0;
+}
+#endif
+
+/* Read slices [z, z + n) into slab positions [at, at + n), level-shifted. */
+static int read_slices(const dctvol__enc *e, int16_t *slab, uint32_t z, uint32_t n, uint32_t at, dctvol__u128 *sq)
+{
+    int16_t *dst = slab + (size_t)at * e->slice_voxels;
+    size_t count = (size_t)n * e->slice_voxels;
+    int r = e->io->read_slices(e->io->in_ctx, z, n, dst);
+    if (r)
+        return r < 0 ? r : DCTVOL_E_IO;
+#ifdef DCTVOL__ENC_AVX2
+    if (e->simd)
+        return convert_avx2(e, dst, count, sq);
+#endif
+    return convert_c(e, dst, count, sq);
+}
+
+int dctvol__enc_load_slab(const dctvol__enc *e, int pass, uint32_t pz, int16_t *slab, const int16_t *prev,
+                          dctvol__u128 *sum_sq)
 {
     uint32_t Z = e->dims[2], o = dctvol_mb_origin(pz), at, z, end;
     int r;
@@ -165,203 +435,26 @@ static int load_slab(enc *e, uint32_t pz)
         at = 0;
     } else {
         /* the 3 shared slices: positions 29..31 of the previous slab */
-        memmove(e->slab, e->slab + (size_t)DCTVOL_MB_STRIDE * e->slice_voxels,
+        memmove(slab, prev + (size_t)DCTVOL_MB_STRIDE * e->slice_voxels,
                 (size_t)DCTVOL_MB_OVERLAP * e->slice_voxels * sizeof(int16_t));
         at = DCTVOL_MB_OVERLAP;
     }
     end = o + DCTVOL_MB < Z ? o + DCTVOL_MB : Z;
     if (o + at < end) {
-        r = read_slices(e, o + at, end - (o + at), at);
+        r = read_slices(e, slab, o + at, end - (o + at), at, pass == 3 ? sum_sq : NULL);
         if (r)
             return r;
     }
     /* repeat the last slice to fill the slab */
     for (z = end - o; z < DCTVOL_MB; z++)
-        memcpy(e->slab + (size_t)z * e->slice_voxels, e->slab + (size_t)(end - o - 1) * e->slice_voxels,
+        memcpy(slab + (size_t)z * e->slice_voxels, slab + (size_t)(end - o - 1) * e->slice_voxels,
                e->slice_voxels * sizeof(int16_t));
     return 0;
 }
 
-/* ---- one block -------------------------------------------------------------- */
+/* ---- output ------------------------------------------------------------------------ */
 
-typedef struct mbctx {
-    uint32_t pos[3], size[3], origin[3];
-    uint32_t own_lo[3], own_hi[3];
-    uint32_t xi[DCTVOL_MB], yi[DCTVOL_MB]; /* clamped global x, y */
-    int32_t pred;                          /* DC predictor */
-    int32_t vmin, vmax;                    /* reconstructed range */
-    dctvol__bitwriter dcw, acw;
-    uint64_t dcbits;
-} mbctx;
-
-static void gather(const enc *e, const mbctx *m, unsigned bx, unsigned by, unsigned bz, int32_t blk[512],
-                   int64_t *sum)
-{
-    unsigned x, y, z;
-    int64_t s = 0;
-    for (z = 0; z < 8; z++) {
-        for (y = 0; y < 8; y++) {
-            const int16_t *row = e->slab + ((size_t)(8 * bz + z) * e->dims[1] + m->yi[8 * by + y]) * e->dims[0];
-            int32_t *o = blk + (z * 8 + y) * 8;
-            for (x = 0; x < 8; x++) {
-                o[x] = row[m->xi[8 * bx + x]];
-                s += o[x];
-            }
-        }
-    }
-    *sum = s;
-}
-
-static int32_t round_half_away(double t)
-{
-    return (int32_t)(t < 0 ? t - 0.5 : t + 0.5);
-}
-
-/* Quantized DC from the exact block sum: f000 = sum / sqrt(512) (eq. 15). */
-static int32_t quant_dc(const enc *e, int64_t sum)
-{
-    return round_half_away((double)sum * 0.044194173824159216 / e->qeff[0]);
-}
-
-static void count_dc(enc *e, mbctx *m, int32_t dcq)
-{
-    unsigned size = dctvol__size_of(dcq - m->pred);
-    m->pred = dcq;
-    if (e->pass == 1)
-        e->dcfreq[size]++;
-    else
-        m->dcbits += e->dclen[size] + size;
-    if (size > e->st.max_dc_size)
-        e->st.max_dc_size = size;
-}
-
-static void put_dc(enc *e, mbctx *m, int32_t dcq)
-{
-    int32_t d = dcq - m->pred;
-    unsigned size = dctvol__size_of(d);
-    m->pred = dcq;
-    if (size > e->st.max_dc_size)
-        e->st.max_dc_size = size;
-    dctvol__bw_put(&m->dcw, e->dccode[size], e->dclen[size]);
-    dctvol__bw_put(&m->dcw, dctvol__amp_bits(d, size), size);
-}
-
-/* AC symbols of q (natural order) in zigzag order: count or emit. */
-static unsigned code_ac(enc *e, mbctx *m, const int32_t q[512])
-{
-    unsigned n, run = 0, last = 0;
-    for (n = 1; n < 512; n++) {
-        int32_t v = q[dctvol_zigzag[n]];
-        unsigned size, sym;
-        if (v == 0) {
-            run++;
-            continue;
-        }
-        while (run >= 16) {
-            if (e->pass == 1)
-                e->acfreq[0x1E0]++;
-            else
-                dctvol__bw_put(&m->acw, e->accode[0x1E0], e->aclen[0x1E0]);
-            run -= 16;
-        }
-        size = dctvol__size_of(v);
-        if (size > e->st.max_ac_size)
-            e->st.max_ac_size = size;
-        sym = (run << 5) | size;
-        if (e->pass == 1) {
-            e->acfreq[sym]++;
-        } else {
-            dctvol__bw_put(&m->acw, e->accode[sym], e->aclen[sym]);
-            dctvol__bw_put(&m->acw, dctvol__amp_bits(v, size), size);
-        }
-        run = 0;
-        last = n;
-    }
-    if (run > 0) {
-        if (e->pass == 1)
-            e->acfreq[0]++;
-        else
-            dctvol__bw_put(&m->acw, e->accode[0], e->aclen[0]);
-    }
-    return last;
-}
-
-/* Reconstruct the block exactly as the decoder will, and measure. */
-static int reconstruct(enc *e, mbctx *m, const int32_t q[512], const int32_t orig[512], unsigned bx,
-                       unsigned by, unsigned bz)
-{
-    int32_t coef[512];
-    int16_t out[512];
-    int64_t ss = 0, lim = dctvol__coef_max(e->bits);
-    unsigned n, x, y, z;
-    for (n = 0; n < 512; n++) {
-        int64_t f = dctvol__dequant(q[n], e->qstep[dctvol__plane_of[n]]);
-        if (f > lim || f < -lim)
-            return DCTVOL_E_COEF;
-        coef[n] = (int32_t)f;
-        ss += f * f;
-    }
-    if (ss > ((int64_t)1 << (2 * e->bits + 10)))
-        return DCTVOL_E_COEF;
-    dctvol__idct(coef, out, e->bits);
-    for (z = 0; z < 8; z++) {
-        uint32_t gz = m->origin[2] + 8 * bz + z;
-        int zin = gz >= m->own_lo[2] && gz <= m->own_hi[2];
-        for (y = 0; y < 8; y++) {
-            uint32_t gy = m->origin[1] + 8 * by + y;
-            int yin = zin && gy >= m->own_lo[1] && gy <= m->own_hi[1];
-            for (x = 0; x < 8; x++) {
-                unsigned i = (z * 8 + y) * 8 + x;
-                int32_t v = out[i] + e->shift;
-                uint32_t gx = m->origin[0] + 8 * bx + x;
-                if (v < m->vmin)
-                    m->vmin = v;
-                if (v > m->vmax)
-                    m->vmax = v;
-                if (yin && gx >= m->own_lo[0] && gx <= m->own_hi[0]) {
-                    int32_t o = orig[i] + e->shift, d = o - v;
-                    uint32_t ad = (uint32_t)(d < 0 ? -d : d);
-                    e->st.sum_sq += (double)o * o;
-                    e->st.err_sq += (double)d * d;
-                    if (ad > e->st.max_err)
-                        e->st.max_err = ad;
-                }
-            }
-        }
-    }
-    return 0;
-}
-
-static int code_block(enc *e, mbctx *m, unsigned bx, unsigned by, unsigned bz)
-{
-    int32_t blk[512], q[512];
-    double f[512];
-    int64_t sum;
-    unsigned n;
-    gather(e, m, bx, by, bz, blk, &sum);
-    if (e->pass == 2) {
-        count_dc(e, m, quant_dc(e, sum));
-        return 0;
-    }
-    dctvol__fdct(blk, f);
-    q[0] = quant_dc(e, sum);
-    for (n = 1; n < 512; n++)
-        q[n] = round_half_away(f[n] / e->qeff[n]);
-    if (e->pass == 1) {
-        count_dc(e, m, q[0]);
-        code_ac(e, m, q);
-        return 0;
-    }
-    put_dc(e, m, q[0]);
-    if (code_ac(e, m, q) == 0)
-        e->st.zero_ac_blocks++;
-    e->st.blocks++;
-    return reconstruct(e, m, q, blk, bx, by, bz);
-}
-
-/* ---- macro-blocks and passes --------------------------------------------------- */
-
-static int write_out(enc *e, uint64_t off, const void *src, size_t len)
+static int write_out(const dctvol__enc *e, uint64_t off, const void *src, size_t len)
 {
     int r;
     if (!e->writing || len == 0)
@@ -370,133 +463,64 @@ static int write_out(enc *e, uint64_t off, const void *src, size_t len)
     return r == 0 ? 0 : (r < 0 ? r : DCTVOL_E_IO);
 }
 
-static void mb_setup(const enc *e, mbctx *m, uint32_t px, uint32_t py, uint32_t pz)
+int dctvol__enc_commit_mb(dctvol__enc *e, const dctvol__enc_mb *mb, uint8_t *slab_index, size_t slot,
+                          uint8_t *slab_dc, size_t *dc_used)
 {
-    uint32_t p[3], a, k;
-    p[0] = px;
-    p[1] = py;
-    p[2] = pz;
-    for (a = 0; a < 3; a++) {
-        m->pos[a] = p[a];
-        m->size[a] = dctvol_mb_size(e->dims[a], p[a]);
-        m->origin[a] = dctvol_mb_origin(p[a]);
-        dctvol_mb_owned(e->dims[a], p[a], &m->own_lo[a], &m->own_hi[a]);
-    }
-    for (k = 0; k < DCTVOL_MB; k++) {
-        uint32_t gx = m->origin[0] + k, gy = m->origin[1] + k;
-        m->xi[k] = gx < e->dims[0] ? gx : e->dims[0] - 1;
-        m->yi[k] = gy < e->dims[1] ? gy : e->dims[1] - 1;
-    }
-    m->pred = 0;
-    m->vmin = INT32_MAX;
-    m->vmax = INT32_MIN;
-    m->dcbits = 0;
-}
-
-static int code_mb(enc *e, uint32_t px, uint32_t py, uint32_t pz, size_t slot, size_t *dc_used)
-{
-    mbctx m;
-    unsigned bx, by, bz;
-    int r;
-    mb_setup(e, &m, px, py, pz);
-    if (e->pass == 3) {
-        dctvol__bw_init(&m.dcw, e->slab_dc + *dc_used, DCTVOL__DC_SEG_MAX);
-        dctvol__bw_init(&m.acw, e->acseg, DCTVOL__AC_SEG_MAX);
-    }
-    for (bz = 0; bz < m.size[2] / 8; bz++)
-        for (by = 0; by < m.size[1] / 8; by++)
-            for (bx = 0; bx < m.size[0] / 8; bx++) {
-                r = code_block(e, &m, bx, by, bz);
-                if (r)
-                    return r;
-            }
-    if (e->pass == 2) {
-        e->dc_size += (m.dcbits + 7) / 8;
-    } else if (e->pass == 3) {
-        uint8_t *ent = e->slab_index + slot * DCTVOL__INDEX_ENTRY;
-        size_t dclen, aclen;
-        dctvol__bw_align(&m.dcw);
-        dctvol__bw_align(&m.acw);
-        if (m.dcw.overflow || m.acw.overflow)
-            return DCTVOL_E_NOSPACE; /* cannot happen: buffers hold the worst case */
-        dclen = (size_t)(m.dcw.p - (e->slab_dc + *dc_used));
-        aclen = (size_t)(m.acw.p - e->acseg);
-        r = write_out(e, e->ac_pos, e->acseg, aclen);
-        if (r)
-            return r;
-        memset(ent, 0, DCTVOL__INDEX_ENTRY);
-        dctvol__wr64(ent + DCTVOL__E_DCOFF, e->dc_pos);
-        dctvol__wr64(ent + DCTVOL__E_ACOFF, e->ac_pos);
-        dctvol__wr32(ent + DCTVOL__E_DCSIZE, (uint32_t)dclen);
-        dctvol__wr32(ent + DCTVOL__E_ACSIZE, (uint32_t)aclen);
-        dctvol__wr32(ent + DCTVOL__E_DCCRC, dctvol_crc32(0, e->slab_dc + *dc_used, dclen));
-        dctvol__wr32(ent + DCTVOL__E_ACCRC, dctvol_crc32(0, e->acseg, aclen));
-        dctvol__wr32(ent + DCTVOL__E_VMIN, (uint32_t)m.vmin);
-        dctvol__wr32(ent + DCTVOL__E_VMAX, (uint32_t)m.vmax);
-        dctvol__wr32(ent + DCTVOL__E_CRC, dctvol_crc32(0, ent, DCTVOL__E_CRC));
-        e->dc_pos += dclen;
-        e->ac_pos += aclen;
-        *dc_used += dclen;
-        e->st.dc_bytes += dclen;
-        e->st.ac_bytes += aclen;
-        if (dclen + aclen > e->st.max_mb_bytes)
-            e->st.max_mb_bytes = (uint32_t)(dclen + aclen);
-    }
+    uint8_t *ent = slab_index + slot * DCTVOL__INDEX_ENTRY;
+    int r = write_out(e, e->ac_pos, mb->ac, mb->ac_len);
+    if (r)
+        return r;
+    if (mb->dc != slab_dc + *dc_used)
+        memcpy(slab_dc + *dc_used, mb->dc, mb->dc_len);
+    memset(ent, 0, DCTVOL__INDEX_ENTRY);
+    dctvol__wr64(ent + DCTVOL__E_DCOFF, e->dc_pos);
+    dctvol__wr64(ent + DCTVOL__E_ACOFF, e->ac_pos);
+    dctvol__wr32(ent + DCTVOL__E_DCSIZE, (uint32_t)mb->dc_len);
+    dctvol__wr32(ent + DCTVOL__E_ACSIZE, (uint32_t)mb->ac_len);
+    dctvol__wr32(ent + DCTVOL__E_DCCRC, dctvol_crc32(0, mb->dc, mb->dc_len));
+    dctvol__wr32(ent + DCTVOL__E_ACCRC, dctvol_crc32(0, mb->ac, mb->ac_len));
+    dctvol__wr32(ent + DCTVOL__E_VMIN, (uint32_t)mb->vmin);
+    dctvol__wr32(ent + DCTVOL__E_VMAX, (uint32_t)mb->vmax);
+    dctvol__wr32(ent + DCTVOL__E_CRC, dctvol_crc32(0, ent, DCTVOL__E_CRC));
+    e->dc_pos += mb->dc_len;
+    e->ac_pos += mb->ac_len;
+    *dc_used += mb->dc_len;
+    e->st.dc_bytes += mb->dc_len;
+    e->st.ac_bytes += mb->ac_len;
+    if (mb->dc_len + mb->ac_len > e->st.max_mb_bytes)
+        e->st.max_mb_bytes = (uint32_t)(mb->dc_len + mb->ac_len);
+    e->st.blocks += mb->blocks;
+    e->st.zero_ac_blocks += mb->zero_ac_blocks;
+    if (mb->max_err > e->st.max_err)
+        e->st.max_err = mb->max_err;
+    if (mb->max_dc_size > e->part.max_dc_size)
+        e->part.max_dc_size = mb->max_dc_size;
+    if (mb->max_ac_size > e->part.max_ac_size)
+        e->part.max_ac_size = mb->max_ac_size;
+    dctvol__u128_addu(&e->err_sq, &mb->err_sq);
     return 0;
 }
 
-static int progress(enc *e, double frac)
+int dctvol__enc_commit_slab(dctvol__enc *e, uint32_t pz, const uint8_t *slab_index, const uint8_t *slab_dc,
+                            size_t dc_used)
 {
+    uint64_t row = (uint64_t)e->nmb[0] * e->nmb[1];
+    int r = write_out(e, e->index_off + (uint64_t)pz * row * DCTVOL__INDEX_ENTRY, slab_index,
+                      (size_t)row * DCTVOL__INDEX_ENTRY);
+    if (!r)
+        r = write_out(e, e->dc_pos - dc_used, slab_dc, dc_used);
+    return r;
+}
+
+int dctvol__enc_progress(const dctvol__enc *e, uint32_t pz)
+{
+    double frac = (double)(pz + 1) / e->nmb[2];
     if (e->io->progress && e->io->progress(e->io->progress_ctx, e->progress_base + e->progress_span * frac))
         return DCTVOL_E_CANCELED;
     return 0;
 }
 
-static int run_pass(enc *e, int pass)
-{
-    uint32_t px, py, pz;
-    int r;
-    e->pass = pass;
-    for (pz = 0; pz < e->nmb[2]; pz++) {
-        size_t slot = 0, dc_used = 0;
-        uint64_t dc_start = e->dc_pos, index_at;
-        r = load_slab(e, pz);
-        if (r)
-            return r;
-        for (py = 0; py < e->nmb[1]; py++)
-            for (px = 0; px < e->nmb[0]; px++) {
-                r = code_mb(e, px, py, pz, slot++, &dc_used);
-                if (r)
-                    return r;
-            }
-        if (pass == 3) {
-            index_at = e->index_off + (uint64_t)pz * e->nmb[0] * e->nmb[1] * DCTVOL__INDEX_ENTRY;
-            r = write_out(e, index_at, e->slab_index, slot * DCTVOL__INDEX_ENTRY);
-            if (!r)
-                r = write_out(e, dc_start, e->slab_dc, dc_used);
-            if (r)
-                return r;
-        }
-        r = progress(e, (double)(pz + 1) / e->nmb[2]);
-        if (r)
-            return r;
-    }
-    return 0;
-}
-
-/* ---- tables and header -------------------------------------------------------- */
-
-static int build_tables(enc *e)
-{
-    int r = dctvol__huff_lengths(e->dcfreq, DCTVOL_DC_SYMBOLS, e->dclen);
-    if (!r)
-        r = dctvol__huff_lengths(e->acfreq, DCTVOL_AC_SYMBOLS, e->aclen);
-    if (r)
-        return r;
-    dctvol__huff_codes(e->dclen, DCTVOL_DC_SYMBOLS, e->dccode);
-    dctvol__huff_codes(e->aclen, DCTVOL_AC_SYMBOLS, e->accode);
-    return 0;
-}
+/* ---- header and statistics ----------------------------------------------------------- */
 
 static void put_f32(uint8_t *p, float f)
 {
@@ -512,8 +536,7 @@ static void put_f64(uint8_t *p, double d)
     dctvol__wr64(p, u);
 }
 
-static size_t make_header(const enc *e, const dctvol_enc_params *p, double s, uint8_t *h,
-                          size_t cap)
+static size_t make_header(const dctvol__enc *e, const dctvol_enc_params *p, uint8_t *h, size_t cap)
 {
     size_t dct, act, n;
     unsigned c, a;
@@ -540,7 +563,7 @@ static size_t make_header(const enc *e, const dctvol_enc_params *p, double s, ui
     h[DCTVOL__H_BLOCK] = DCTVOL_BLOCK;
     h[DCTVOL__H_MBSIZE] = DCTVOL_MB;
     h[DCTVOL__H_OVERLAP] = DCTVOL_MB_OVERLAP;
-    put_f64(h + DCTVOL__H_SCALE, s);
+    put_f64(h + DCTVOL__H_SCALE, e->scale);
     for (c = 0; c < DCTVOL_QPLANES; c++)
         dctvol__wr32(h + DCTVOL__H_QSTEP + 4 * c, e->qstep[c]);
     dctvol__wr32(h + DCTVOL__H_SHIFT, (uint32_t)e->shift);
@@ -557,24 +580,59 @@ static size_t make_header(const enc *e, const dctvol_enc_params *p, double s, ui
     return n;
 }
 
-/* ---- entry point ------------------------------------------------------------------- */
+static double u128_double(const dctvol__u128 *a)
+{
+    return (double)a->hi * 18446744073709551616.0 + (double)a->lo;
+}
+
+int dctvol__enc_finish(dctvol__enc *e, const dctvol_enc_params *p, dctvol_enc_stats *stats)
+{
+    uint8_t hdr[DCTVOL__HEADER_SIZE + 2 * DCTVOL__TABLE_MAX + 4];
+    size_t hsize;
+    int r;
+    if (!e->writing) {
+        /* measure only: the sections as they would be laid out */
+        e->dc_size = e->st.dc_bytes;
+        e->ac_off = e->dc_off + e->dc_size;
+        e->ac_pos = e->ac_off + e->st.ac_bytes;
+    }
+    hsize = make_header(e, p, hdr, sizeof hdr);
+    r = hsize ? write_out(e, 0, hdr, hsize) : DCTVOL_E_NOMEM;
+    if (r)
+        return r;
+    e->st.file_size = e->ac_pos;
+    e->st.header_bytes = e->index_off;
+    e->st.index_bytes = (uint64_t)e->total_mb * DCTVOL__INDEX_ENTRY;
+    e->st.voxels = (uint64_t)e->dims[0] * e->dims[1] * e->dims[2];
+    e->st.macroblocks = e->total_mb;
+    e->st.sum_sq = u128_double(&e->sum_sq);
+    e->st.err_sq = u128_double(&e->err_sq);
+    e->st.snr_db = e->st.err_sq > 0 ? 10.0 * log10(e->st.sum_sq / e->st.err_sq) : HUGE_VAL;
+    {
+        double peak = (double)((1u << e->bits) - 1u);
+        double mse = e->st.err_sq / (double)e->st.voxels;
+        e->st.psnr_db = mse > 0 ? 10.0 * log10(peak * peak / mse) : HUGE_VAL;
+    }
+    if (stats)
+        *stats = e->st;
+    return 0;
+}
+
+/* ---- the one-thread encoder ------------------------------------------------------------ */
 
 int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvol_enc_stats *stats)
 {
-    enc e;
-    size_t need, s_slab, s_ac, s_idx, s_dc, hsize;
-    uint8_t *ws, *own = NULL, hdr[DCTVOL__HEADER_SIZE + 2 * DCTVOL__TABLE_MAX + 4];
-    double s;
-    unsigned c, n;
-    int r;
+    dctvol__enc e;
+    dctvol__enc_mb mb;
+    size_t need, s_slab, s_idx, s_dc;
+    uint8_t *ws, *own = NULL, *slab_index, *slab_dc;
+    int16_t *slab;
+    int pass, r;
 
-    if (!p || !io || !io->read_slices)
-        return DCTVOL_E_ARG;
-    memset(&e, 0, sizeof e);
-    r = check_params(p, &e.bits);
+    r = dctvol__enc_init(&e, p, io);
     if (r)
         return r;
-    need = layout(p, &s_slab, &s_ac, &s_idx, &s_dc);
+    need = layout(p, &s_slab, &s_idx, &s_dc);
     if (!need)
         return DCTVOL_E_NOMEM;
     if (io->workspace) {
@@ -590,87 +648,38 @@ int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvo
         ws = own;
     }
     ws = (uint8_t *)(((uintptr_t)ws + 15u) & ~(uintptr_t)15u);
-    e.slab = (int16_t *)(void *)ws;
-    e.acseg = ws + s_slab;
-    e.slab_index = e.acseg + s_ac;
-    e.slab_dc = e.slab_index + s_idx;
+    slab = (int16_t *)(void *)ws;
+    memset(&mb, 0, sizeof mb);
+    mb.ac = ws + s_slab;
+    slab_index = mb.ac + align16(DCTVOL__ENC_AC_BUF);
+    slab_dc = slab_index + s_idx;
 
-    e.io = io;
-    e.writing = io->write != NULL;
-    e.type = p->type;
-    e.vbytes = p->type == DCTVOL_U8 ? 1 : 2;
-    for (n = 0; n < 3; n++) {
-        e.dims[n] = p->dims[n];
-        e.nmb[n] = dctvol_mb_count(p->dims[n]);
+    for (pass = 1; pass <= 3 && !r; pass++) {
+        uint32_t px, py, pz;
+        if (pass == 2 && !e.writing)
+            continue;
+        dctvol__enc_begin_pass(&e, pass);
+        for (pz = 0; pz < e.nmb[2] && !r; pz++) {
+            size_t slot = 0, dc_used = 0;
+            r = dctvol__enc_load_slab(&e, pass, pz, slab, slab, &e.sum_sq);
+            for (py = 0; py < e.nmb[1] && !r; py++)
+                for (px = 0; px < e.nmb[0] && !r; px++) {
+                    mb.dc = slab_dc + dc_used; /* in place: commit_mb has nothing to copy */
+                    r = dctvol__enc_code_mb(&e, pass, slab, px, py, pz, &e.part, &mb);
+                    if (!r && pass == 3)
+                        r = dctvol__enc_commit_mb(&e, &mb, slab_index, slot++, slab_dc, &dc_used);
+                }
+            if (!r && pass == 3)
+                r = dctvol__enc_commit_slab(&e, pz, slab_index, slab_dc, dc_used);
+            if (!r)
+                r = dctvol__enc_progress(&e, pz);
+        }
+        if (!r)
+            r = dctvol__enc_end_pass(&e, pass);
     }
-    e.total_mb = e.nmb[0] * e.nmb[1] * e.nmb[2];
-    e.slice_voxels = (size_t)p->dims[0] * p->dims[1];
-    dctvol__range(e.type, e.bits, &e.shift, &e.vmin, &e.vmax);
-    s = p->scale != 0 ? p->scale : 1.0;
-    for (c = 0; c < DCTVOL_QPLANES; c++)
-        e.qstep[c] = dctvol__qstep(c, s, p->qbits ? p->qbits : e.bits);
-    for (n = 0; n < 512; n++)
-        e.qeff[n] = (double)e.qstep[dctvol__plane_of[n]] / DCTVOL_QSTEP_ONE;
-
-    /* pass 1: statistics */
-    e.progress_base = 0;
-    e.progress_span = e.writing ? 0.45 : 0.5;
-    r = run_pass(&e, 1);
     if (!r)
-        r = build_tables(&e);
-    /* pass 2: DC segment sizes (only needed to place the sections) */
-    if (!r) {
-        uint8_t scratch[2 * DCTVOL__TABLE_MAX];
-        size_t dct = dctvol__huff_write_table(e.dclen, DCTVOL_DC_SYMBOLS, scratch, sizeof scratch);
-        size_t act = dctvol__huff_write_table(e.aclen, DCTVOL_AC_SYMBOLS, scratch, sizeof scratch);
-        e.index_off = DCTVOL__HEADER_SIZE + dct + act + 4;
-        e.dc_off = e.index_off + (uint64_t)e.total_mb * DCTVOL__INDEX_ENTRY;
-        if (e.writing) {
-            e.progress_base = 0.45;
-            e.progress_span = 0.1;
-            e.st.max_dc_size = 0;
-            r = run_pass(&e, 2);
-        }
-    }
-    /* pass 3: coding */
-    if (!r) {
-        e.ac_off = e.dc_off + e.dc_size;
-        e.dc_pos = e.dc_off;
-        e.ac_pos = e.ac_off;
-        e.progress_base = e.writing ? 0.55 : 0.5;
-        e.progress_span = e.writing ? 0.45 : 0.5;
-        e.st.max_dc_size = e.st.max_ac_size = 0;
-        r = run_pass(&e, 3);
-    }
-    if (!r && e.writing && e.dc_pos != e.dc_off + e.dc_size)
-        r = DCTVOL_E_ARG; /* pass 2 and 3 disagree: a bug, never a silent bad file */
-    if (!r) {
-        if (!e.writing) {
-            /* measure only: the sections as they would be laid out */
-            e.dc_size = e.st.dc_bytes;
-            e.ac_off = e.dc_off + e.dc_size;
-            e.ac_pos = e.ac_off + e.st.ac_bytes;
-        }
-        hsize = make_header(&e, p, s, hdr, sizeof hdr);
-        r = hsize ? write_out(&e, 0, hdr, hsize) : DCTVOL_E_NOMEM;
-    }
+        r = dctvol__enc_finish(&e, p, stats);
     if (own && io->alloc.free)
         io->alloc.free(io->alloc.ctx, own);
-    if (r)
-        return r;
-
-    e.st.file_size = e.ac_pos;
-    e.st.header_bytes = e.index_off;
-    e.st.index_bytes = (uint64_t)e.total_mb * DCTVOL__INDEX_ENTRY;
-    e.st.voxels = (uint64_t)e.dims[0] * e.dims[1] * e.dims[2];
-    e.st.macroblocks = e.total_mb;
-    e.st.snr_db = e.st.err_sq > 0 ? 10.0 * log10(e.st.sum_sq / e.st.err_sq) : HUGE_VAL;
-    {
-        double peak = (double)((1u << e.bits) - 1u);
-        double mse = e.st.err_sq / (double)e.st.voxels;
-        e.st.psnr_db = mse > 0 ? 10.0 * log10(peak * peak / mse) : HUGE_VAL;
-    }
-    if (stats)
-        *stats = e.st;
-    return 0;
+    return r;
 }
