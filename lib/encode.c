@@ -426,6 +426,8 @@ static int read_slices(const dctvol__enc *e, int16_t *slab, uint32_t z, uint32_t
     return convert_c(e, dst, count, sq);
 }
 
+#define READ_BYTES (512u * 1024u)
+
 int dctvol__enc_load_slab(const dctvol__enc *e, int pass, uint32_t pz, int16_t *slab, const int16_t *prev,
                           dctvol__u128 *sum_sq)
 {
@@ -440,10 +442,15 @@ int dctvol__enc_load_slab(const dctvol__enc *e, int pass, uint32_t pz, int16_t *
         at = DCTVOL_MB_OVERLAP;
     }
     end = o + DCTVOL_MB < Z ? o + DCTVOL_MB : Z;
-    if (o + at < end) {
-        r = read_slices(e, slab, o + at, end - (o + at), at, pass == 3 ? sum_sq : NULL);
+    while (o + at < end) {
+        /* at most READ_BYTES (at least one slice) a call, converted while
+         * they are still in the cache */
+        uint32_t n = end - (o + at), k = (uint32_t)(READ_BYTES / (e->slice_voxels * 2));
+        n = k < 1 ? 1 : k < n ? k : n;
+        r = read_slices(e, slab, o + at, n, at, pass == 3 ? sum_sq : NULL);
         if (r)
             return r;
+        at += n;
     }
     /* repeat the last slice to fill the slab */
     for (z = end - o; z < DCTVOL_MB; z++)

@@ -180,11 +180,28 @@ int dctvol__enc_simd(void);
 void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int simd);
 
 /*
- * Quantize the AC coefficients f[1..511]: q[n] = round(f[n] / qeff[n]),
- * halves away from zero, exactly as the division would give, for every n
- * whose bit is set in the returned mask nz[8] (bit n & 63 of word n >> 6:
- * the non-zero q; q of a clear bit is not written). Bit 0 is never set.
+ * Quantize the AC coefficients f[1..511] (portable C): q[n] =
+ * round(f[n] / qeff[n]), halves away from zero, exactly as the division
+ * gives it, for the non-zero ones, whose bits it sets in nz[8] (bit n & 63
+ * of word n >> 6; bit 0, the DC, never); q of a clear bit is not written.
  */
-void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8], int simd);
+void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8]);
+
+/* Bits of |v| (0 for 0), JPEG's SSSS: dctvol__size_of without the loop
+ * where the compiler counts leading zeros. */
+static inline unsigned dctvol__size_fast(int32_t v)
+{
+#if defined(__GNUC__)
+    uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
+    return a ? 32u - (unsigned)__builtin_clz(a) : 0u;
+#else
+    return dctvol__size_of(v);
+#endif
+}
+
+/* dctvol__fdct16 into f, then dctvol__quantize (the AVX2 code quantizes
+ * each vector of coefficients as the transform makes it: the same q). */
+void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_t zs, double f[512], int32_t q[512],
+                        uint64_t nz[8], int simd);
 
 #endif /* DCTVOL_ENCODE_H */

@@ -69,17 +69,6 @@ static inline unsigned ctz64(uint64_t v)
 #endif
 }
 
-/* dctvol__size_of, without the loop where the compiler counts leading zeros. */
-static inline unsigned size_of(int32_t v)
-{
-#if defined(__GNUC__)
-    uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
-    return a ? 32u - (unsigned)__builtin_clz(a) : 0u;
-#else
-    return dctvol__size_of(v);
-#endif
-}
-
 static int32_t round_half_away(double t)
 {
     return (int32_t)(t < 0 ? t - 0.5 : t + 0.5);
@@ -266,26 +255,52 @@ static void recon_c(const int16_t *p, size_t ys, size_t zs, const int16_t out[51
 }
 
 #ifdef DCTVOL__ENC_AVX2
-static AVX2 void moments_avx2(const int16_t *p, size_t ys, size_t zs, int64_t *sum, int64_t *sumsq)
+/* Two rows (y, y + 1) of plane pl in one vector. */
+#define ROWS2(pl, y) \
+    _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)((pl) + (y) * ys))), \
+                            _mm_loadu_si128((const __m128i *)(const void *)((pl) + ((y) + 1) * ys)), 1)
+
+/* sum and, if sumsq is not NULL, sum of squares. The squares' pair sums
+ * (madd) are at most 2^25 below 2^13 in magnitude (bits <= 13), so 32 of
+ * them fit a 32-bit lane; else they go to 64-bit lanes each time. */
+static AVX2 void moments_avx2(const int16_t *p, size_t ys, size_t zs, int64_t *sum, int64_t *sumsq, unsigned bits)
 {
-    const __m128i one = _mm_set1_epi16(1);
-    __m128i s = _mm_setzero_si128();
-    __m256i s2 = _mm256_setzero_si256();
-    int32_t t[4];
+    const __m256i one = _mm256_set1_epi16(1);
+    __m256i s = _mm256_setzero_si256(), s2 = _mm256_setzero_si256(), s4 = _mm256_setzero_si256();
+    int32_t t[8];
     int64_t u[4];
-    unsigned y, z;
-    for (z = 0; z < 8; z++)
-        for (y = 0; y < 8; y++) {
-            __m128i a = _mm_loadu_si128((const __m128i *)(const void *)(p + z * zs + y * ys));
-            s = _mm_add_epi32(s, _mm_madd_epi16(a, one));
-            if (sumsq) /* pairs of squares: <= 2^31, as unsigned */
-                s2 = _mm256_add_epi64(s2, _mm256_cvtepu32_epi64(_mm_madd_epi16(a, a)));
+    unsigned z, k;
+    for (z = 0; z < 8; z++) {
+        const int16_t *pl = p + z * zs;
+        __m256i a = ROWS2(pl, 0), b = ROWS2(pl, 2), c = ROWS2(pl, 4), d = ROWS2(pl, 6);
+        s = _mm256_add_epi32(s, _mm256_add_epi32(_mm256_add_epi32(_mm256_madd_epi16(a, one), _mm256_madd_epi16(b, one)),
+                                                 _mm256_add_epi32(_mm256_madd_epi16(c, one), _mm256_madd_epi16(d, one))));
+        if (!sumsq)
+            continue;
+        if (bits <= 13) {
+            s2 = _mm256_add_epi32(s2, _mm256_add_epi32(_mm256_add_epi32(_mm256_madd_epi16(a, a), _mm256_madd_epi16(b, b)),
+                                                       _mm256_add_epi32(_mm256_madd_epi16(c, c), _mm256_madd_epi16(d, d))));
+        } else { /* each pair sum <= 2^31: unsigned */
+            __m256i q0 = _mm256_madd_epi16(a, a), q1 = _mm256_madd_epi16(b, b);
+            __m256i q2 = _mm256_madd_epi16(c, c), q3 = _mm256_madd_epi16(d, d);
+            __m256i lo = _mm256_set1_epi64x(0xffffffff);
+            s4 = _mm256_add_epi64(s4, _mm256_add_epi64(_mm256_and_si256(q0, lo), _mm256_srli_epi64(q0, 32)));
+            s4 = _mm256_add_epi64(s4, _mm256_add_epi64(_mm256_and_si256(q1, lo), _mm256_srli_epi64(q1, 32)));
+            s4 = _mm256_add_epi64(s4, _mm256_add_epi64(_mm256_and_si256(q2, lo), _mm256_srli_epi64(q2, 32)));
+            s4 = _mm256_add_epi64(s4, _mm256_add_epi64(_mm256_and_si256(q3, lo), _mm256_srli_epi64(q3, 32)));
         }
-    _mm_storeu_si128((__m128i *)(void *)t, s);
-    *sum = (int64_t)t[0] + t[1] + t[2] + t[3];
+    }
+    _mm256_storeu_si256((__m256i *)(void *)t, s);
+    *sum = (int64_t)t[0] + t[1] + t[2] + t[3] + t[4] + t[5] + t[6] + t[7];
     if (sumsq) {
-        _mm256_storeu_si256((__m256i *)(void *)u, s2);
-        *sumsq = u[0] + u[1] + u[2] + u[3];
+        uint64_t q = 0;
+        /* s2: unsigned 32-bit lanes (< 2^30 each); s4: 64-bit lanes */
+        s4 = _mm256_add_epi64(s4, _mm256_add_epi64(_mm256_and_si256(s2, _mm256_set1_epi64x(0xffffffff)),
+                                                   _mm256_srli_epi64(s2, 32)));
+        _mm256_storeu_si256((__m256i *)(void *)u, s4);
+        for (k = 0; k < 4; k++)
+            q += (uint64_t)u[k];
+        *sumsq = (int64_t)q;
     }
 }
 
@@ -360,15 +375,16 @@ static AVX2 void recon_avx2(const int16_t *p, size_t ys, size_t zs, const int16_
 }
 #endif
 
-static void moments(const int16_t *p, size_t ys, size_t zs, int64_t *sum, int64_t *sumsq, int simd)
+static void moments(const int16_t *p, size_t ys, size_t zs, int64_t *sum, int64_t *sumsq, unsigned bits, int simd)
 {
 #ifdef DCTVOL__ENC_AVX2
     if (simd) {
-        moments_avx2(p, ys, zs, sum, sumsq);
+        moments_avx2(p, ys, zs, sum, sumsq, bits);
         return;
     }
 #endif
     (void)simd;
+    (void)bits;
     moments_c(p, ys, zs, sum, sumsq);
 }
 
@@ -388,7 +404,7 @@ static void recon(const int16_t *p, size_t ys, size_t zs, const int16_t out[512]
 
 /* ---- quantization ------------------------------------------------------------------------- */
 
-static void quantize_c(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8])
+void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8])
 {
     unsigned n;
     memset(nz, 0, 8 * sizeof nz[0]);
@@ -405,136 +421,123 @@ static void quantize_c(const dctvol__enc *e, const double f[512], int32_t q[512]
     }
 }
 
-#ifdef DCTVOL__ENC_AVX2
-/* 4 coefficients at n (a multiple of 4); returns their non-zero bits. */
-static AVX2 unsigned quant4_avx2(const dctvol__enc *e, const double *f, int32_t *q, unsigned n)
-{
-    const __m256d sign = _mm256_set1_pd(-0.0), half = _mm256_set1_pd(0.5);
-    __m256d fv = _mm256_loadu_pd(f + n);
-    __m256d u = _mm256_mul_pd(fv, _mm256_loadu_pd(e->qrecip + n));
-    __m256d v = _mm256_add_pd(u, _mm256_or_pd(_mm256_and_pd(u, sign), half)); /* u +- 0.5 */
-    __m128i k = _mm256_cvttpd_epi32(v);
-    __m256d fr = _mm256_andnot_pd(sign, _mm256_sub_pd(v, _mm256_cvtepi32_pd(k)));
-    __m256d bad = _mm256_or_pd(_mm256_cmp_pd(fr, _mm256_set1_pd(Q_EPS), _CMP_LT_OQ),
-                               _mm256_cmp_pd(fr, _mm256_set1_pd(1 - Q_EPS), _CMP_GT_OQ));
-    unsigned b, nzb;
-    bad = _mm256_or_pd(bad, _mm256_cmp_pd(_mm256_andnot_pd(sign, v), _mm256_set1_pd(Q_BIG), _CMP_GE_OQ));
-    _mm_storeu_si128((__m128i *)(void *)(q + n), k);
-    b = (unsigned)_mm256_movemask_pd(bad);
-    while (b) {
-        unsigned l = (unsigned)__builtin_ctz(b);
-        q[n + l] = round_half_away(f[n + l] / e->qeff[n + l]);
-        b &= b - 1;
-    }
-    k = _mm_loadu_si128((const __m128i *)(const void *)(q + n));
-    nzb = (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(k, _mm_setzero_si128())));
-    return ~nzb & 15u;
-}
+/* ---- symbols ------------------------------------------------------------------------------- */
 
-static AVX2 void quantize_avx2(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8])
+/*
+ * The non-zero AC coefficients in zigzag order: value qz[p] and amplitude
+ * size sz[p] at zigzag position p, and the mask zm[8] of the positions
+ * (the other entries of qz are not written; sz is zero there: all of it
+ * is cleared after each block that set some).
+ */
+typedef struct zzblock {
+    int32_t qz[512];
+    uint8_t sz[512];
+    uint64_t zm[8];
+} zzblock;
+
+#ifdef DCTVOL__ENC_AVX2
+/* The mask of the non-zero bytes of sz[512], and sz cleared. */
+static AVX2 void zmask_avx2(uint8_t *sz, uint64_t zm[8])
 {
-    const __m256d sign = _mm256_set1_pd(-0.0);
-    uint64_t maybe[8];
-    unsigned w, i;
+    const __m256i zero = _mm256_setzero_si256();
+    unsigned w;
     for (w = 0; w < 8; w++) {
-        uint64_t m = 0;
-        for (i = 0; i < 64; i += 4) {
-            __m256d a = _mm256_andnot_pd(sign, _mm256_loadu_pd(f + 64 * w + i));
-            __m256d c = _mm256_cmp_pd(a, _mm256_loadu_pd(e->qzero + 64 * w + i), _CMP_GE_OQ);
-            m |= (uint64_t)(unsigned)_mm256_movemask_pd(c) << i;
-        }
-        maybe[w] = m;
-    }
-    maybe[0] &= ~(uint64_t)1; /* the DC is quantized from the exact sum */
-    for (w = 0; w < 8; w++) {
-        uint64_t m = maybe[w], r = 0;
-        while (m) {
-            unsigned g = ctz64(m) & ~3u;
-            r |= (uint64_t)quant4_avx2(e, f, q, 64 * w + g) << g;
-            m &= ~((uint64_t)15 << g);
-        }
-        if (w == 0)
-            r &= ~(uint64_t)1;
-        nz[w] = r;
+        __m256i a = _mm256_loadu_si256((const __m256i *)(const void *)(sz + 64 * w));
+        __m256i c = _mm256_loadu_si256((const __m256i *)(const void *)(sz + 64 * w + 32));
+        uint32_t lo = ~(uint32_t)_mm256_movemask_epi8(_mm256_cmpeq_epi8(a, zero));
+        uint32_t hi = ~(uint32_t)_mm256_movemask_epi8(_mm256_cmpeq_epi8(c, zero));
+        zm[w] = (uint64_t)lo | ((uint64_t)hi << 32);
     }
 }
 #endif
 
-void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8], int simd)
+/* The non-zero q (bits nz, natural order) into z, with the mask of their
+ * zigzag positions. */
+static void zigzag(const dctvol__enc *e, const uint64_t nz[8], const int32_t q[512], zzblock *z, int simd)
 {
+    unsigned w;
+    for (w = 0; w < 8; w++) {
+        uint64_t b = nz[w];
+        while (b) {
+            unsigned n = 64 * w + ctz64(b), p = e->zzpos[n];
+            z->qz[p] = q[n];
+            z->sz[p] = (uint8_t)dctvol__size_fast(q[n]);
+            b &= b - 1;
+        }
+    }
 #ifdef DCTVOL__ENC_AVX2
     if (simd) {
-        quantize_avx2(e, f, q, nz);
+        zmask_avx2(z->sz, z->zm);
         return;
     }
 #endif
     (void)simd;
-    quantize_c(e, f, q, nz);
-}
-
-/* ---- symbols ------------------------------------------------------------------------------- */
-
-/* The non-zero AC coefficients' zigzag positions, as a mask. */
-static void zigzag_mask(const dctvol__enc *e, const uint64_t nz[8], uint64_t zm[8])
-{
-    unsigned w;
-    memset(zm, 0, 8 * sizeof zm[0]);
     for (w = 0; w < 8; w++) {
-        uint64_t b = nz[w];
-        while (b) {
-            unsigned p = e->zzpos[64 * w + ctz64(b)];
-            zm[p >> 6] |= (uint64_t)1 << (p & 63);
-            b &= b - 1;
-        }
+        uint64_t m = 0;
+        unsigned i;
+        for (i = 0; i < 64; i++)
+            m |= (uint64_t)(z->sz[64 * w + i] != 0) << i;
+        z->zm[w] = m;
     }
 }
 
-/* Pass 1: count the AC symbols of one block (q at natural positions). */
-static void count_ac(dctvol__enc_part *part, const uint64_t zm[8], const int32_t q[512])
+/* Make sz all zero again. */
+static void zigzag_clear(zzblock *z)
 {
-    unsigned w, prev = 0;
+    memset(z->sz, 0, sizeof z->sz);
+}
+
+/* Pass 1: count the AC symbols of one block. */
+static void count_ac(dctvol__enc_part *part, const zzblock *z)
+{
+    unsigned w, prev = 0, maxs = part->max_ac_size;
     for (w = 0; w < 8; w++) {
-        uint64_t b = zm[w];
+        uint64_t b = z->zm[w];
         while (b) {
-            unsigned p = 64 * w + ctz64(b), run = p - prev - 1, size = size_of(q[dctvol_zigzag[p]]);
+            unsigned p = 64 * w + ctz64(b), run = p - prev - 1, size = z->sz[p];
             while (run >= 16) {
                 part->acfreq[0x1E0]++;
                 run -= 16;
             }
             part->acfreq[(run << 5) | size]++;
-            if (size > part->max_ac_size)
-                part->max_ac_size = size;
+            maxs = size > maxs ? size : maxs;
             prev = p;
             b &= b - 1;
         }
     }
+    part->max_ac_size = maxs;
     if (prev < 511)
         part->acfreq[0]++; /* EOB */
 }
 
-/* Pass 3: the same symbols, coded. */
-static void put_ac(const dctvol__enc *e, bitw *w, const uint64_t zm[8], const int32_t q[512], uint32_t *max_size)
+/* Pass 3: the same symbols, coded: the code and the amplitude bits in one
+ * write when they fit 32 bits. */
+static void put_ac(const dctvol__enc *e, bitw *w, const zzblock *z, uint32_t *max_size)
 {
-    unsigned k, prev = 0;
+    unsigned k, prev = 0, maxs = *max_size;
     for (k = 0; k < 8; k++) {
-        uint64_t b = zm[k];
+        uint64_t b = z->zm[k];
         while (b) {
-            unsigned p = 64 * k + ctz64(b), run = p - prev - 1;
-            int32_t v = q[dctvol_zigzag[p]];
-            unsigned size = size_of(v), sym;
+            unsigned p = 64 * k + ctz64(b), run = p - prev - 1, size = z->sz[p], sym, len;
+            uint32_t amp = dctvol__amp_bits(z->qz[p], size);
             while (run >= 16) {
                 bw_put(w, e->accode[0x1E0], e->aclen[0x1E0]);
                 run -= 16;
             }
             sym = (run << 5) | size;
-            bw_put(w, e->accode[sym], e->aclen[sym]);
-            bw_put(w, dctvol__amp_bits(v, size), size);
-            if (size > *max_size)
-                *max_size = size;
+            len = e->aclen[sym];
+            if (len + size <= 32)
+                bw_put(w, ((uint32_t)e->accode[sym] << size) | amp, len + size);
+            else {
+                bw_put(w, e->accode[sym], len);
+                bw_put(w, amp, size);
+            }
+            maxs = size > maxs ? size : maxs;
             prev = p;
             b &= b - 1;
         }
     }
+    *max_size = maxs;
     if (prev < 511)
         bw_put(w, e->accode[0], e->aclen[0]);
 }
@@ -544,6 +547,7 @@ static void put_ac(const dctvol__enc *e, bitw *w, const uint64_t zm[8], const in
 typedef struct mbrun {
     bitw dcw, acw;
     uint64_t dcbits;
+    zzblock zz;
 } mbrun;
 
 /* Dequantize, check as the decoder will, reconstruct, measure (pass 3). */
@@ -621,7 +625,8 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
     int16_t tmp[512];
     double f[512];
     int32_t q[512];
-    uint64_t nz[8], zm[8];
+    uint64_t nz[8];
+    zzblock *z = &run->zz;
     int64_t sum, sumsq;
     size_t ys, zs;
     const int16_t *p = block_src(e, slab, m, bx, by, bz, tmp, &ys, &zs);
@@ -630,44 +635,50 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
     int any_ac = 0, constant;
 
     if (pass == 2) {
-        moments(p, ys, zs, &sum, NULL, e->simd);
+        moments(p, ys, zs, &sum, NULL, e->bits, e->simd);
         dcq = quant_dc(e, sum);
-        size = size_of(dcq - m->pred);
+        size = dctvol__size_fast(dcq - m->pred);
         m->pred = dcq;
         run->dcbits += e->dclen[size] + size;
         return 0;
     }
-    moments(p, ys, zs, &sum, &sumsq, e->simd);
+    moments(p, ys, zs, &sum, &sumsq, e->bits, e->simd);
     dcq = quant_dc(e, sum);
     {
         int64_t e512 = 512 * sumsq - sum * sum; /* exact: |sum| <= 2^24, sumsq <= 2^39 */
         constant = e512 == 0;
         if ((double)e512 < e->skip_e512) {
             memset(nz, 0, sizeof nz);
-            memset(zm, 0, sizeof zm);
+            memset(z->zm, 0, sizeof z->zm);
         } else {
-            dctvol__fdct16(p, ys, zs, f, e->simd);
-            dctvol__quantize(e, f, q, nz, e->simd);
+            dctvol__fdct_quant(e, p, ys, zs, f, q, nz, e->simd);
             for (w = 0; w < 8; w++)
                 any_ac |= nz[w] != 0;
-            zigzag_mask(e, nz, zm);
+            if (any_ac)
+                zigzag(e, nz, q, z, e->simd);
+            else
+                memset(z->zm, 0, sizeof z->zm);
         }
     }
     d = dcq - m->pred;
-    size = size_of(d);
+    size = dctvol__size_fast(d);
     m->pred = dcq;
     if (pass == 1) {
         part->dcfreq[size]++;
         if (size > part->max_dc_size)
             part->max_dc_size = size;
-        count_ac(part, zm, q);
+        count_ac(part, z);
+        if (any_ac)
+            zigzag_clear(z);
         return 0;
     }
     if (size > mb->max_dc_size)
         mb->max_dc_size = size;
     bw_put(&run->dcw, e->dccode[size], e->dclen[size]);
     bw_put(&run->dcw, dctvol__amp_bits(d, size), size);
-    put_ac(e, &run->acw, zm, q, &mb->max_ac_size);
+    put_ac(e, &run->acw, z, &mb->max_ac_size);
+    if (any_ac)
+        zigzag_clear(z);
     if (!any_ac)
         mb->zero_ac_blocks++;
     mb->blocks++;
@@ -691,7 +702,10 @@ int dctvol__enc_code_mb(const dctvol__enc *e, int pass, const int16_t *slab, uin
     unsigned bx, by, bz;
     int r;
     mb_setup(e, &m, px, py, pz);
-    memset(&run, 0, sizeof run);
+    run.dcbits = 0;
+    run.dcw.acc = run.acw.acc = 0;
+    run.dcw.n = run.acw.n = 0;
+    memset(run.zz.sz, 0, sizeof run.zz.sz);
     if (pass == 3) {
         run.dcw.p = mb->dc;
         run.acw.p = mb->ac;

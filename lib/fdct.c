@@ -189,137 +189,217 @@ void dctvol__fdct(const int32_t in[512], double out[512])
 /* ---- int16 input: the encoder's entry point -------------------------------------- */
 
 #ifdef DCTVOL__FDCT_AVX2
-/* FDCT8 on four lanes, the same operations as the scalar macro. */
 #define V4 __m256d
 #define VADD _mm256_add_pd
 #define VSUB _mm256_sub_pd
 #define VMUL _mm256_mul_pd
 #define VC(c) _mm256_set1_pd(c)
 
-static AVX2 inline void fdct8_odd(V4 d0, V4 d1, V4 d2, V4 d3, V4 *X1, V4 *X3, V4 *X5, V4 *X7)
+/* The odd outputs of FDCT8 from d0..d3, the same operations in the same
+ * order as the scalar macro. */
+#define FDCT8V_ODD(d0, d1, d2, d3, X1, X3, X5, X7)                                                  \
+    do {                                                                                           \
+        X1 = VADD(VADD(VADD(VMUL(VC(H1), d0), VMUL(VC(H3), d1)), VMUL(VC(H5), d2)), VMUL(VC(H7), d3)); \
+        X3 = VSUB(VSUB(VSUB(VMUL(VC(H3), d0), VMUL(VC(H7), d1)), VMUL(VC(H1), d2)), VMUL(VC(H5), d3)); \
+        X5 = VADD(VADD(VSUB(VMUL(VC(H5), d0), VMUL(VC(H1), d1)), VMUL(VC(H7), d2)), VMUL(VC(H3), d3)); \
+        X7 = VSUB(VADD(VSUB(VMUL(VC(H7), d0), VMUL(VC(H5), d1)), VMUL(VC(H3), d2)), VMUL(VC(H1), d3)); \
+    } while (0)
+
+/* FDCT8 of four lanes: the scalar macro with vector operations. */
+#define FDCT8V(x0, x1, x2, x3, x4, x5, x6, x7, X0, X1, X2, X3, X4, X5, X6, X7)                     \
+    do {                                                                                           \
+        V4 s0_ = VADD(x0, x7), s1_ = VADD(x1, x6), s2_ = VADD(x2, x5), s3_ = VADD(x3, x4);          \
+        V4 d0_ = VSUB(x0, x7), d1_ = VSUB(x1, x6), d2_ = VSUB(x2, x5), d3_ = VSUB(x3, x4);          \
+        V4 p_ = VADD(s0_, s3_), q_ = VADD(s1_, s2_), m_ = VSUB(s0_, s3_), n_ = VSUB(s1_, s2_);      \
+        X0 = VMUL(VC(H4), VADD(p_, q_));                                                           \
+        X4 = VMUL(VC(H4), VSUB(p_, q_));                                                           \
+        X2 = VADD(VMUL(VC(H2), m_), VMUL(VC(H6), n_));                                             \
+        X6 = VSUB(VMUL(VC(H6), m_), VMUL(VC(H2), n_));                                             \
+        FDCT8V_ODD(d0_, d1_, d2_, d3_, X1, X3, X5, X7);                                            \
+    } while (0)
+
+/* (a b c d) as rows -> columns */
+#define TR4(a, b, c, d, o0, o1, o2, o3)                                                            \
+    do {                                                                                           \
+        V4 t0_ = _mm256_unpacklo_pd(a, b), t1_ = _mm256_unpackhi_pd(a, b);                         \
+        V4 t2_ = _mm256_unpacklo_pd(c, d), t3_ = _mm256_unpackhi_pd(c, d);                         \
+        o0 = _mm256_permute2f128_pd(t0_, t2_, 0x20);                                               \
+        o1 = _mm256_permute2f128_pd(t1_, t3_, 0x20);                                               \
+        o2 = _mm256_permute2f128_pd(t0_, t2_, 0x31);                                               \
+        o3 = _mm256_permute2f128_pd(t1_, t3_, 0x31);                                               \
+    } while (0)
+
+#define LO4(v) _mm256_cvtepi32_pd(_mm256_castsi256_si128(v))
+#define HI4(v) _mm256_cvtepi32_pd(_mm256_extracti128_si256(v, 1))
+
+/* Pass along x of one half (lanes y = 4h..4h+3) from the exact integer
+ * stages, and the transposes: R.a (x frequencies 0..3) and R.b (4..7)
+ * for the four rows. */
+#define XHALF(CV, R0a, R1a, R2a, R3a, R0b, R1b, R2b, R3b)                                          \
+    do {                                                                                           \
+        V4 X0_ = VMUL(VC(H4), CV(pq)), X4_ = VMUL(VC(H4), CV(pmq));                                 \
+        V4 M_ = CV(m), N_ = CV(n), X1_, X2_, X3_, X5_, X6_, X7_;                                   \
+        X2_ = VADD(VMUL(VC(H2), M_), VMUL(VC(H6), N_));                                            \
+        X6_ = VSUB(VMUL(VC(H6), M_), VMUL(VC(H2), N_));                                            \
+        FDCT8V_ODD(CV(d0), CV(d1), CV(d2), CV(d3), X1_, X3_, X5_, X7_);                            \
+        TR4(X0_, X1_, X2_, X3_, R0a, R1a, R2a, R3a);                                               \
+        TR4(X4_, X5_, X6_, X7_, R0b, R1b, R2b, R3b);                                               \
+    } while (0)
+
+/*
+ * Quantization of four coefficients W at natural index n (a multiple of
+ * 4), as encode_block.c's quant1 on each lane: u = W / qeff through the
+ * reciprocal, k = trunc(u +- 0.5), kept when u +- 0.5 is at least 2^-24
+ * from an integer and below 2^20 (then it is what the division gives),
+ * else the division. Stores k at q + n, returns the non-zero lanes' bits.
+ */
+static AVX2 inline unsigned quant4(const dctvol__enc *e, V4 W, int32_t *q, unsigned n)
 {
-    *X1 = VADD(VADD(VADD(VMUL(VC(H1), d0), VMUL(VC(H3), d1)), VMUL(VC(H5), d2)), VMUL(VC(H7), d3));
-    *X3 = VSUB(VSUB(VSUB(VMUL(VC(H3), d0), VMUL(VC(H7), d1)), VMUL(VC(H1), d2)), VMUL(VC(H5), d3));
-    *X5 = VADD(VADD(VSUB(VMUL(VC(H5), d0), VMUL(VC(H1), d1)), VMUL(VC(H7), d2)), VMUL(VC(H3), d3));
-    *X7 = VSUB(VADD(VSUB(VMUL(VC(H7), d0), VMUL(VC(H5), d1)), VMUL(VC(H3), d2)), VMUL(VC(H1), d3));
+    const V4 sign = _mm256_set1_pd(-0.0);
+    V4 u = VMUL(W, _mm256_loadu_pd(e->qrecip + n));
+    V4 v = VADD(u, _mm256_or_pd(_mm256_and_pd(u, sign), VC(0.5)));
+    __m128i k = _mm256_cvttpd_epi32(v);
+    /* |frac - 1/2| > 1/2 - 2^-24 means within 2^-24 of an integer */
+    V4 fr = _mm256_andnot_pd(sign, VSUB(_mm256_andnot_pd(sign, VSUB(v, _mm256_cvtepi32_pd(k))), VC(0.5)));
+    V4 bad = _mm256_or_pd(_mm256_cmp_pd(fr, VC(0.5 - 1.0 / 16777216), _CMP_GT_OQ),
+                          _mm256_cmp_pd(_mm256_andnot_pd(sign, v), VC(1048576.0), _CMP_GE_OQ));
+    unsigned b = (unsigned)_mm256_movemask_pd(bad);
+    if (b) {
+        double f[4];
+        int32_t t[4];
+        _mm256_storeu_pd(f, W);
+        _mm_storeu_si128((__m128i *)(void *)t, k);
+        while (b) {
+            unsigned l = (unsigned)__builtin_ctz(b);
+            double x = f[l] / e->qeff[n + l];
+            t[l] = (int32_t)(x < 0 ? x - 0.5 : x + 0.5);
+            b &= b - 1;
+        }
+        k = _mm_loadu_si128((const __m128i *)(const void *)t);
+    }
+    _mm_storeu_si128((__m128i *)(void *)(q + n), k);
+    return ~(unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(k, _mm_setzero_si128()))) & 15u;
 }
 
-static AVX2 inline void fdct8_v(const V4 x[8], V4 X[8])
-{
-    V4 s0 = VADD(x[0], x[7]), s1 = VADD(x[1], x[6]), s2 = VADD(x[2], x[5]), s3 = VADD(x[3], x[4]);
-    V4 d0 = VSUB(x[0], x[7]), d1 = VSUB(x[1], x[6]), d2 = VSUB(x[2], x[5]), d3 = VSUB(x[3], x[4]);
-    V4 p = VADD(s0, s3), q = VADD(s1, s2), m = VSUB(s0, s3), n = VSUB(s1, s2);
-    X[0] = VMUL(VC(H4), VADD(p, q));
-    X[4] = VMUL(VC(H4), VSUB(p, q));
-    X[2] = VADD(VMUL(VC(H2), m), VMUL(VC(H6), n));
-    X[6] = VSUB(VMUL(VC(H6), m), VMUL(VC(H2), n));
-    fdct8_odd(d0, d1, d2, d3, &X[1], &X[3], &X[5], &X[7]);
-}
+/* Output vector W of natural index n = 64 z + k: stored, and quantized
+ * when a lane may be non-zero (|W| >= qzero). */
+#define ZOUT(W, z)                                                                                 \
+    do {                                                                                           \
+        _mm256_storeu_pd(out + 64 * (z) + k, W);                                                   \
+        if (e && _mm256_movemask_pd(_mm256_cmp_pd(_mm256_andnot_pd(sgn, W),                        \
+                                                  _mm256_loadu_pd(e->qzero + 64 * (z) + k), _CMP_GE_OQ))) \
+            nz[z] |= (uint64_t)quant4(e, W, q, 64 * (z) + k) << k;                                 \
+    } while (0)
 
-/* (a b c d) rows -> columns */
-static AVX2 inline void tr4(V4 a, V4 b, V4 c, V4 d, V4 *o0, V4 *o1, V4 *o2, V4 *o3)
-{
-    V4 t0 = _mm256_unpacklo_pd(a, b), t1 = _mm256_unpackhi_pd(a, b);
-    V4 t2 = _mm256_unpacklo_pd(c, d), t3 = _mm256_unpackhi_pd(c, d);
-    *o0 = _mm256_permute2f128_pd(t0, t2, 0x20);
-    *o1 = _mm256_permute2f128_pd(t1, t3, 0x20);
-    *o2 = _mm256_permute2f128_pd(t0, t2, 0x31);
-    *o3 = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
-
-static AVX2 inline V4 lo4(__m256i v)
-{
-    return _mm256_cvtepi32_pd(_mm256_castsi256_si128(v));
-}
-
-static AVX2 inline V4 hi4(__m256i v)
-{
-    return _mm256_cvtepi32_pd(_mm256_extracti128_si256(v, 1));
-}
-
-static AVX2 void fdct16_avx2(const int16_t *src, size_t ys, size_t zs, double out[512])
+static AVX2 void fdct16_avx2(const int16_t *src, size_t ys, size_t zs, double *out, const dctvol__enc *e,
+                             int32_t *q, uint64_t nz[8])
 {
     double t2[512];
-    unsigned z, y, v, h, u;
+    unsigned z, v, u;
     for (z = 0; z < 8; z++) {
         const int16_t *pl = src + z * zs;
-        __m128i r[8], t[8], c[8];
-        __m256i C[8], s0, s1, s2, s3, d0, d1, d2, d3, e0, e4, m, n;
-        V4 X[8][2], R[8][2], Y[8];
-        for (y = 0; y < 8; y++)
-            r[y] = _mm_loadu_si128((const __m128i *)(const void *)(pl + y * ys));
-        /* 8x8 int16 transpose: c[x] holds x of rows y = 0..7 */
-        for (y = 0; y < 8; y += 2) {
-            t[y] = _mm_unpacklo_epi16(r[y], r[y + 1]);
-            t[y + 1] = _mm_unpackhi_epi16(r[y], r[y + 1]);
-        }
+        double *o = t2 + z * 64;
+        __m128i r0, r1, r2, r3, r4, r5, r6, r7, c0, c1, c2, c3, c4, c5, c6, c7;
+        __m256i s0, s1, s2, s3, d0, d1, d2, d3, m, n, pq, pmq;
+        V4 R0a, R1a, R2a, R3a, R4a, R5a, R6a, R7a, R0b, R1b, R2b, R3b, R4b, R5b, R6b, R7b;
+        V4 Y0, Y1, Y2, Y3, Y4, Y5, Y6, Y7;
+        r0 = _mm_loadu_si128((const __m128i *)(const void *)pl);
+        r1 = _mm_loadu_si128((const __m128i *)(const void *)(pl + ys));
+        r2 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 2 * ys));
+        r3 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 3 * ys));
+        r4 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 4 * ys));
+        r5 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 5 * ys));
+        r6 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 6 * ys));
+        r7 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 7 * ys));
+        /* 8x8 int16 transpose: c_x holds voxel x of rows y = 0..7 */
         {
-            __m128i u0 = _mm_unpacklo_epi32(t[0], t[2]), u1 = _mm_unpackhi_epi32(t[0], t[2]);
-            __m128i u2 = _mm_unpacklo_epi32(t[1], t[3]), u3 = _mm_unpackhi_epi32(t[1], t[3]);
-            __m128i u4 = _mm_unpacklo_epi32(t[4], t[6]), u5 = _mm_unpackhi_epi32(t[4], t[6]);
-            __m128i u6 = _mm_unpacklo_epi32(t[5], t[7]), u7 = _mm_unpackhi_epi32(t[5], t[7]);
-            c[0] = _mm_unpacklo_epi64(u0, u4);
-            c[1] = _mm_unpackhi_epi64(u0, u4);
-            c[2] = _mm_unpacklo_epi64(u1, u5);
-            c[3] = _mm_unpackhi_epi64(u1, u5);
-            c[4] = _mm_unpacklo_epi64(u2, u6);
-            c[5] = _mm_unpackhi_epi64(u2, u6);
-            c[6] = _mm_unpacklo_epi64(u3, u7);
-            c[7] = _mm_unpackhi_epi64(u3, u7);
+            __m128i t0 = _mm_unpacklo_epi16(r0, r1), t1 = _mm_unpackhi_epi16(r0, r1);
+            __m128i t2_ = _mm_unpacklo_epi16(r2, r3), t3 = _mm_unpackhi_epi16(r2, r3);
+            __m128i t4 = _mm_unpacklo_epi16(r4, r5), t5 = _mm_unpackhi_epi16(r4, r5);
+            __m128i t6 = _mm_unpacklo_epi16(r6, r7), t7 = _mm_unpackhi_epi16(r6, r7);
+            __m128i u0 = _mm_unpacklo_epi32(t0, t2_), u1 = _mm_unpackhi_epi32(t0, t2_);
+            __m128i u2 = _mm_unpacklo_epi32(t1, t3), u3 = _mm_unpackhi_epi32(t1, t3);
+            __m128i u4 = _mm_unpacklo_epi32(t4, t6), u5 = _mm_unpackhi_epi32(t4, t6);
+            __m128i u6 = _mm_unpacklo_epi32(t5, t7), u7 = _mm_unpackhi_epi32(t5, t7);
+            c0 = _mm_unpacklo_epi64(u0, u4);
+            c1 = _mm_unpackhi_epi64(u0, u4);
+            c2 = _mm_unpacklo_epi64(u1, u5);
+            c3 = _mm_unpackhi_epi64(u1, u5);
+            c4 = _mm_unpacklo_epi64(u2, u6);
+            c5 = _mm_unpackhi_epi64(u2, u6);
+            c6 = _mm_unpacklo_epi64(u3, u7);
+            c7 = _mm_unpackhi_epi64(u3, u7);
         }
-        for (u = 0; u < 8; u++)
-            C[u] = _mm256_cvtepi16_epi32(c[u]);
-        /* along x: the integer stages, exact */
-        s0 = _mm256_add_epi32(C[0], C[7]);
-        s1 = _mm256_add_epi32(C[1], C[6]);
-        s2 = _mm256_add_epi32(C[2], C[5]);
-        s3 = _mm256_add_epi32(C[3], C[4]);
-        d0 = _mm256_sub_epi32(C[0], C[7]);
-        d1 = _mm256_sub_epi32(C[1], C[6]);
-        d2 = _mm256_sub_epi32(C[2], C[5]);
-        d3 = _mm256_sub_epi32(C[3], C[4]);
-        e0 = _mm256_add_epi32(s0, s3); /* p */
-        e4 = _mm256_add_epi32(s1, s2); /* q */
+        /* along x: the integer stages (exact, as in double), one row a lane */
+        {
+            __m256i C0 = _mm256_cvtepi16_epi32(c0), C1 = _mm256_cvtepi16_epi32(c1);
+            __m256i C2 = _mm256_cvtepi16_epi32(c2), C3 = _mm256_cvtepi16_epi32(c3);
+            __m256i C4 = _mm256_cvtepi16_epi32(c4), C5 = _mm256_cvtepi16_epi32(c5);
+            __m256i C6 = _mm256_cvtepi16_epi32(c6), C7 = _mm256_cvtepi16_epi32(c7);
+            s0 = _mm256_add_epi32(C0, C7);
+            s1 = _mm256_add_epi32(C1, C6);
+            s2 = _mm256_add_epi32(C2, C5);
+            s3 = _mm256_add_epi32(C3, C4);
+            d0 = _mm256_sub_epi32(C0, C7);
+            d1 = _mm256_sub_epi32(C1, C6);
+            d2 = _mm256_sub_epi32(C2, C5);
+            d3 = _mm256_sub_epi32(C3, C4);
+        }
+        pq = _mm256_add_epi32(s0, s3);   /* p */
+        pmq = _mm256_add_epi32(s1, s2);  /* q */
         m = _mm256_sub_epi32(s0, s3);
         n = _mm256_sub_epi32(s1, s2);
-        s0 = _mm256_add_epi32(e0, e4); /* p + q */
-        s1 = _mm256_sub_epi32(e0, e4); /* p - q */
-        for (h = 0; h < 2; h++) {
-            V4 P = h ? hi4(s0) : lo4(s0), Q = h ? hi4(s1) : lo4(s1);
-            V4 M = h ? hi4(m) : lo4(m), N = h ? hi4(n) : lo4(n);
-            V4 D0 = h ? hi4(d0) : lo4(d0), D1 = h ? hi4(d1) : lo4(d1);
-            V4 D2 = h ? hi4(d2) : lo4(d2), D3 = h ? hi4(d3) : lo4(d3);
-            X[0][h] = VMUL(VC(H4), P);
-            X[4][h] = VMUL(VC(H4), Q);
-            X[2][h] = VADD(VMUL(VC(H2), M), VMUL(VC(H6), N));
-            X[6][h] = VSUB(VMUL(VC(H6), M), VMUL(VC(H2), N));
-            fdct8_odd(D0, D1, D2, D3, &X[1][h], &X[3][h], &X[5][h], &X[7][h]);
-        }
-        /* X[u][h] lanes y = 4h..4h+3 -> R[y][uh] lanes u = 4uh..4uh+3 */
-        for (h = 0; h < 2; h++)
-            for (u = 0; u < 2; u++)
-                tr4(X[4 * u][h], X[4 * u + 1][h], X[4 * u + 2][h], X[4 * u + 3][h], &R[4 * h][u], &R[4 * h + 1][u],
-                    &R[4 * h + 2][u], &R[4 * h + 3][u]);
-        /* along y */
-        for (u = 0; u < 2; u++) {
-            V4 x8[8];
-            for (y = 0; y < 8; y++)
-                x8[y] = R[y][u];
-            fdct8_v(x8, Y);
-            for (v = 0; v < 8; v++)
-                _mm256_storeu_pd(t2 + (z * 8 + v) * 8 + 4 * u, Y[v]);
-        }
+        s0 = _mm256_add_epi32(pq, pmq);  /* p + q */
+        pmq = _mm256_sub_epi32(pq, pmq); /* p - q */
+        pq = s0;
+        XHALF(LO4, R0a, R1a, R2a, R3a, R0b, R1b, R2b, R3b);
+        XHALF(HI4, R4a, R5a, R6a, R7a, R4b, R5b, R6b, R7b);
+        /* along y, for x frequencies 0..3 and 4..7 */
+        FDCT8V(R0a, R1a, R2a, R3a, R4a, R5a, R6a, R7a, Y0, Y1, Y2, Y3, Y4, Y5, Y6, Y7);
+        _mm256_storeu_pd(o, Y0);
+        _mm256_storeu_pd(o + 8, Y1);
+        _mm256_storeu_pd(o + 16, Y2);
+        _mm256_storeu_pd(o + 24, Y3);
+        _mm256_storeu_pd(o + 32, Y4);
+        _mm256_storeu_pd(o + 40, Y5);
+        _mm256_storeu_pd(o + 48, Y6);
+        _mm256_storeu_pd(o + 56, Y7);
+        FDCT8V(R0b, R1b, R2b, R3b, R4b, R5b, R6b, R7b, Y0, Y1, Y2, Y3, Y4, Y5, Y6, Y7);
+        _mm256_storeu_pd(o + 4, Y0);
+        _mm256_storeu_pd(o + 12, Y1);
+        _mm256_storeu_pd(o + 20, Y2);
+        _mm256_storeu_pd(o + 28, Y3);
+        _mm256_storeu_pd(o + 36, Y4);
+        _mm256_storeu_pd(o + 44, Y5);
+        _mm256_storeu_pd(o + 52, Y6);
+        _mm256_storeu_pd(o + 60, Y7);
     }
-    /* along z */
-    for (v = 0; v < 8; v++)
-        for (u = 0; u < 2; u++) {
-            V4 x8[8], W[8];
-            for (z = 0; z < 8; z++)
-                x8[z] = _mm256_loadu_pd(t2 + (z * 8 + v) * 8 + 4 * u);
-            fdct8_v(x8, W);
-            for (z = 0; z < 8; z++)
-                _mm256_storeu_pd(out + (z * 8 + v) * 8 + 4 * u, W[z]);
-        }
+    /* along z; natural index (z * 8 + v) * 8 + 4u is bit 8v + 4u of word z */
+    {
+        const V4 sgn = _mm256_set1_pd(-0.0);
+        if (e)
+            for (v = 0; v < 8; v++)
+                nz[v] = 0;
+        for (v = 0; v < 8; v++)
+            for (u = 0; u < 8; u += 4) {
+                const unsigned k = v * 8 + u;
+                V4 W0, W1, W2, W3, W4, W5, W6, W7;
+                FDCT8V(_mm256_loadu_pd(t2 + k), _mm256_loadu_pd(t2 + 64 + k), _mm256_loadu_pd(t2 + 128 + k),
+                       _mm256_loadu_pd(t2 + 192 + k), _mm256_loadu_pd(t2 + 256 + k), _mm256_loadu_pd(t2 + 320 + k),
+                       _mm256_loadu_pd(t2 + 384 + k), _mm256_loadu_pd(t2 + 448 + k), W0, W1, W2, W3, W4, W5, W6,
+                       W7);
+                ZOUT(W0, 0);
+                ZOUT(W1, 1);
+                ZOUT(W2, 2);
+                ZOUT(W3, 3);
+                ZOUT(W4, 4);
+                ZOUT(W5, 5);
+                ZOUT(W6, 6);
+                ZOUT(W7, 7);
+            }
+        if (e)
+            nz[0] &= ~(uint64_t)1; /* the DC is quantized from the exact sum */
+    }
 }
 #endif
 
@@ -329,7 +409,7 @@ void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int
     unsigned x, y, z;
 #ifdef DCTVOL__FDCT_AVX2
     if (simd) {
-        fdct16_avx2(p, ys, zs, out);
+        fdct16_avx2(p, ys, zs, out, NULL, NULL, NULL);
         return;
     }
 #endif
@@ -339,4 +419,17 @@ void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int
             for (x = 0; x < 8; x++)
                 blk[(z * 8 + y) * 8 + x] = p[z * zs + y * ys + x];
     dctvol__fdct(blk, out);
+}
+
+void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_t zs, double f[512], int32_t q[512],
+                        uint64_t nz[8], int simd)
+{
+#ifdef DCTVOL__FDCT_AVX2
+    if (simd) {
+        fdct16_avx2(p, ys, zs, f, e, q, nz);
+        return;
+    }
+#endif
+    dctvol__fdct16(p, ys, zs, f, 0);
+    dctvol__quantize(e, f, q, nz);
 }
