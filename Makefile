@@ -285,7 +285,7 @@ $(foreach h,$(FUZZ_HARNESSES),$(eval $(call FUZZ_HARNESS_RULES,$(h))))
 #   make gcc-analyzer   gcc -fanalyzer -Werror, a job per file
 #   make -j2 valgrind   every unit test (tests/test_*.c) and a chain of tool runs under
 #                       memcheck, built in $(VG_BUILD)/ with -O1 -g
-#   make tsan           tests/test_threads under ThreadSanitizer, built in $(TSAN_BUILD)/
+#   make tsan           tests/test_threads and test_thread_encode under ThreadSanitizer, in $(TSAN_BUILD)/
 #                       (TSAN_CC=clang TSAN_BUILD=build-tsan-clang for clang's)
 #   make coverage       gcov line and branch coverage of lib/ (tests/coverage.sh), in $(COV_BUILD)/
 # Debian 12 packages: cppcheck clang-tidy valgrind; gcc's TSan runtime (libtsan2) comes
@@ -336,7 +336,7 @@ $(ANALYZE_DIR)/fanalyzer/%.o: %.c $(ANALYZE_HDRS)
 	$(Q)$(ANALYZE_CC) $(FANALYZER_FLAGS) $(if $(filter examples/%,$<),$(TOOL_CFLAGS)) -c $< -o $@
 
 # The threads test needs POSIX threads (in every build, not only here).
-$(BUILD)/tests/test_threads: override LDFLAGS += -pthread
+$(BUILD)/tests/test_threads $(BUILD)/tests/test_thread_encode: override LDFLAGS += -pthread
 
 # valgrind: memcheck over every unit test, each in its own job (make -j2).
 VG_FLAGS      ?= --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
@@ -386,11 +386,15 @@ valgrind-tools: valgrind-build
 	if [ $$rc -eq 0 ] || [ $$rc -eq 99 ]; then cat $$d/log; echo "valgrind: truncated file: exit $$rc"; exit 1; fi; \
 	echo "  ok      tools: 11 runs clean, the truncated file fails with exit $$rc"
 
-tsan: ## tests/test_threads under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
+TSAN_TESTS := test_threads test_thread_encode
+
+tsan: ## tests/test_threads and tests/test_thread_encode under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
 	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(TSAN_BUILD) CC=$(TSAN_CC) OPT="-O1 -g" SAN=-fsanitize=thread \
-	  $(TSAN_BUILD)/tests/test_threads
-	@echo "  TSAN    $(TSAN_BUILD)/tests/test_threads ($(TSAN_CC))"
-	$(Q)TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 $(TSAN_OPTIONS)" $(TSAN_BUILD)/tests/test_threads
+	  $(TSAN_TESTS:%=$(TSAN_BUILD)/tests/%)
+	$(Q)for t in $(TSAN_TESTS); do \
+	  echo "  TSAN    $(TSAN_BUILD)/tests/$$t ($(TSAN_CC))"; \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 $(TSAN_OPTIONS)" $(TSAN_BUILD)/tests/$$t || exit 1; \
+	done
 
 coverage: ## gcov line and branch coverage of lib/ from all the tests (tests/coverage.sh)
 	+$(Q)MAKE="$(MAKE)" bash tests/coverage.sh $(COV_BUILD)

@@ -31,6 +31,45 @@ DCTVOL_API int dctvol_threads_available(void);
 
 /* ---- encoder (lib/thread_encode.c) ---------------------------------------- */
 
+/*
+ * Workspace bytes dctvol_encode_mt() needs for these parameters and this
+ * many threads (0 = dctvol_cpu_count()), or 0 if the parameters are
+ * invalid: two slabs of 32 slices as int16 (the next slab is read while
+ * the current one is coded), the coded bytes of threads + 2 macro-blocks
+ * (about 174 KB each), one slab's index entries and DC segments, 4.4 KB of
+ * symbol counts per thread. It grows with dims[0]*dims[1] and with threads,
+ * not with dims[2]; with one thread it is one slab (16 MiB for 512 x 512)
+ * and 0.5 MB more than dctvol_encoder_workspace_size().
+ */
+DCTVOL_API size_t dctvol_encoder_workspace_size_mt(const dctvol_enc_params *p, unsigned threads);
+
+/*
+ * dctvol_encode on threads threads (0 = dctvol_cpu_count(); at most 256;
+ * the calling thread is one of them): the same file, byte for byte, and
+ * the same *stats, for every thread count. The macro-blocks of a slab are
+ * coded in parallel while the next slab is read.
+ *
+ * Callbacks: io->read_slices, io->write and io->progress are each called
+ * in the same order as dctvol_encode calls them; read_slices never while
+ * another read_slices call runs, write and progress never while another
+ * write or progress call runs; from any of the threads (the calling one or
+ * the encoder's). So a context needs no lock, but must not depend on the
+ * thread (thread-local state, a FILE* locked by the caller). A read may
+ * run while a write or progress call runs. After an error the encoder may
+ * have read one slab (32 slices) more than dctvol_encode would have (it
+ * reads ahead), never anything after a failed read.
+ *
+ * io->workspace: at least dctvol_encoder_workspace_size_mt(p, threads)
+ * bytes, or NULL to make one allocation with io->alloc (freed before
+ * returning). Returns 0 or the DCTVOL_E_* code dctvol_encode would return
+ * for the same callbacks (the first failing step in dctvol_encode's
+ * order), DCTVOL_E_NOMEM also when a mutex cannot be made. The threads are
+ * joined before it returns, on success and on error. Built with
+ * DCTVOL_NO_THREADS it runs on the calling thread only (same result).
+ */
+DCTVOL_API int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, unsigned threads,
+                                dctvol_enc_stats *stats);
+
 /* ---- decoder and renderer (lib/thread_render.c) --------------------------- */
 
 #ifdef __cplusplus

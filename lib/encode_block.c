@@ -176,6 +176,7 @@ static void mb_setup(const dctvol__enc *e, mbctx *m, uint32_t px, uint32_t py, u
     }
     m->pred = 0;
     m->memo = 0;
+    m->memo_q = m->memo_v = 0;
 }
 
 /* Where the block's voxels are: in the slab, or gathered into tmp. */
