@@ -8,13 +8,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dctvol_thread.h"
 #include "tool.h"
 
 static void usage(void)
 {
     printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
-           "                       [--quiet]\n"
+           "                       [--threads N] [--quiet]\n"
            "\n"
            "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
            "required, and the file must be exactly that long) or a NRRD file (.nrrd/.nhdr\n"
@@ -28,13 +29,16 @@ static void usage(void)
            "  --qbits N         make the steps for N-bit data: s x Table I x 2^(N-12)\n"
            "                    (default: --bits, so s = 1 is the same quality at every\n"
            "                    depth; 12 = Table I's absolute steps, the paper's)\n"
+           "  --threads N       code on N threads, 1..%d (default: the online CPUs,\n"
+           "                    %u here); the same file for every N\n"
            "  --quiet           print nothing but errors\n",
-           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
+           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count());
 }
 
 typedef struct job {
     dctvol_enc_params p;
     dctvol_encoder_io io;
+    unsigned threads;
     tool_input in;
     tool_progress prog;
 } job;
@@ -46,7 +50,7 @@ static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_
     j->p.scale = s;
     j->io.out_ctx = out;
     j->io.write = out ? dctvol_file_write : NULL;
-    err = dctvol_encode(&j->p, &j->io, st);
+    err = j->threads > 1 ? dctvol_encode_mt(&j->p, &j->io, j->threads, st) : dctvol_encode(&j->p, &j->io, st);
     if (err == 0)
         return 0;
     tool_progress_end(&j->prog);
@@ -127,7 +131,7 @@ int main(int argc, char **argv)
     uint32_t dims[3] = {0, 0, 0};
     unsigned type = 0;
     float spacing[3] = {0, 0, 0};
-    long bits = 0, qbits = 0;
+    long bits = 0, qbits = 0, threads = (long)dctvol_cpu_count();
     double scale = 1.0, target = 0;
     int have_scale = 0, have_target = 0, quiet = 0, i, k;
     size_t ws_size;
@@ -170,12 +174,16 @@ int main(int argc, char **argv)
             if (tool_parse_double(v, -1000, 1000, &target) != 0)
                 tool_usage_error("--target-snr", "expected a number of dB, not \"%s\"", v);
             have_target = 1;
+        } else if (tool_opt(argc, argv, &i, "--threads", &v)) {
+            if (tool_parse_long(v, 1, TOOL_MAX_THREADS, &threads) != 0)
+                tool_usage_error("--threads", "expected 1..%d, not \"%s\"", TOOL_MAX_THREADS, v);
         } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
             quiet = 1;
         } else {
             tool_usage_error(argv[i], "unknown option");
         }
     }
+    j.threads = (unsigned)threads;
     if (have_scale && have_target)
         tool_usage_error("--target-snr", "cannot be combined with --scale");
 
@@ -218,7 +226,7 @@ int main(int argc, char **argv)
     for (k = 0; k < 3; k++)
         j.p.spacing[k] = spacing[0] > 0 ? spacing[k] : j.in.spacing[k];
     j.p.scale = scale;
-    ws_size = dctvol_encoder_workspace_size(&j.p);
+    ws_size = j.threads > 1 ? dctvol_encoder_workspace_size_mt(&j.p, j.threads) : dctvol_encoder_workspace_size(&j.p);
     if (ws_size == 0) {
         tool_error(in_path, "%s", dctvol_strerror(DCTVOL_E_DIMS));
         tool_input_close(&j.in);

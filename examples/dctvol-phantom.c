@@ -9,13 +9,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dctvol_thread.h"
 #include "tool.h"
 
 static void usage(void)
 {
     printf("usage: dctvol-phantom OUT.dcv --dims XxYxZ [--kind shepp|ct] [--type u8|u16|i16]\n"
            "                      [--bits N] [--noise HU] [--seed N] [--scale s]\n"
-           "                      [--spacing x,y,z] [--quiet]\n"
+           "                      [--spacing x,y,z] [--threads N] [--quiet]\n"
            "\n"
            "Compresses a built-in phantom (as dctvol-phantom-raw writes it) without\n"
            "storing it raw: memory is the encoder's workspace, 32 slices of X*Y 16-bit\n"
@@ -30,8 +31,10 @@ static void usage(void)
            "  --bits N       bits used, 1..8 or 1..16 (default 8 for u8, else 12)\n"
            "  --scale s      quantization scale, %g..%g (default 1)\n"
            "  --spacing x,y,z voxel spacing (default 1,1,1)\n"
+           "  --threads N    code on N threads, 1..%d (default: the online CPUs, %u\n"
+           "                 here); the same file for every N\n"
            "  --quiet        print nothing but errors\n",
-           DCTVOL_CT_NOISE, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX);
+           DCTVOL_CT_NOISE, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count());
 }
 
 int main(int argc, char **argv)
@@ -47,7 +50,7 @@ int main(int argc, char **argv)
     const char *out_path, *v;
     uint32_t dims[3] = {0, 0, 0};
     unsigned type = DCTVOL_U16;
-    long bits = -1;
+    long bits = -1, threads = (long)dctvol_cpu_count();
     double scale = 1.0;
     float spacing[3] = {0, 0, 0};
     size_t ws_size;
@@ -73,6 +76,9 @@ int main(int argc, char **argv)
             if (tool_parse_spacing(v, spacing) != 0)
                 tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
                                  v);
+        } else if (tool_opt(argc, argv, &i, "--threads", &v)) {
+            if (tool_parse_long(v, 1, TOOL_MAX_THREADS, &threads) != 0)
+                tool_usage_error("--threads", "expected 1..%d, not \"%s\"", TOOL_MAX_THREADS, v);
         } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
             quiet = 1;
         } else {
@@ -96,7 +102,7 @@ int main(int argc, char **argv)
     p.type = type;
     p.bits = (unsigned)bits;
     p.scale = scale;
-    ws_size = dctvol_encoder_workspace_size(&p);
+    ws_size = threads > 1 ? dctvol_encoder_workspace_size_mt(&p, (unsigned)threads) : dctvol_encoder_workspace_size(&p);
     if (ws_size == 0) {
         tool_error(out_path, "%s", dctvol_strerror(DCTVOL_E_DIMS));
         return TOOL_EXIT_FAIL;
@@ -119,7 +125,7 @@ int main(int argc, char **argv)
     }
     io.out_ctx = out.f;
     io.write = dctvol_file_write;
-    err = dctvol_encode(&p, &io, &st);
+    err = threads > 1 ? dctvol_encode_mt(&p, &io, (unsigned)threads, &st) : dctvol_encode(&p, &io, &st);
     tool_progress_end(&prog);
     free(io.workspace);
     if (err != 0) {

@@ -20,6 +20,7 @@
 #include "dctvol_stdio.h"
 
 #define TOOL_EXIT_FAIL 1   /* the job failed (I/O, corrupt data, ...) */
+#define TOOL_MAX_THREADS 256 /* --threads: dctvol_encode_mt's limit */
 #define TOOL_EXIT_USAGE 2  /* bad command line */
 
 /* ---- messages, tool_util.c ---------------------------------------------- */

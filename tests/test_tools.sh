@@ -228,6 +228,37 @@ done
 s30=$(field "$W/snr.stats" "s =")
 run "--target-snr 30 picks s > 1" ge "$s30" 1.0001
 
+# ---- --threads: the same file for every thread count -------------------------
+# compress from a raw file and from a gzip NRRD (a forward-only reader), the
+# phantom tool (both kinds), and the --target-snr search (measure-only runs).
+"$P-phantom-raw" "$W/th.raw" --dims 70x61x65 --kind ct
+{ printf 'NRRD0004\ntype: unsigned short\ndimension: 3\nsizes: 70 61 65\nencoding: gzip\nendian: little\n\n'
+  gzip -c "$W/th.raw"; } >"$W/th.nrrd"
+"$P-compress" "$W/th.raw" "$W/th1.dcv" --dims 70x61x65 --type u16 --bits 12 --threads 1 --quiet
+for n in 2 3 4 9; do
+    run "compress --threads $n = --threads 1" sh -c "'$P-compress' '$W/th.raw' '$W/thn.dcv' --dims 70x61x65 --type u16 --bits 12 --threads $n --quiet &&
+        cmp '$W/th1.dcv' '$W/thn.dcv'"
+    run "compress gzip NRRD --threads $n = raw --threads 1" sh -c "'$P-compress' '$W/th.nrrd' '$W/thg.dcv' --bits 12 --threads $n --quiet &&
+        cmp '$W/th1.dcv' '$W/thg.dcv'"
+done
+run "compress, default threads = --threads 1" sh -c "'$P-compress' '$W/th.raw' '$W/thd.dcv' --dims 70x61x65 --type u16 --bits 12 --quiet &&
+    cmp '$W/th1.dcv' '$W/thd.dcv'"
+run "compress --target-snr 40 --threads 3 = --threads 1" sh -c "'$P-compress' '$W/th.raw' '$W/ts1.dcv' --dims 70x61x65 --type u16 --bits 12 --target-snr 40 --threads 1 >'$W/ts1.txt' &&
+    '$P-compress' '$W/th.raw' '$W/ts3.dcv' --dims 70x61x65 --type u16 --bits 12 --target-snr 40 --threads 3 >'$W/ts3.txt' &&
+    cmp '$W/ts1.dcv' '$W/ts3.dcv' && sed 's/ts1.dcv/X/' '$W/ts1.txt' >'$W/ts1.cmp' && sed 's/ts3.dcv/X/' '$W/ts3.txt' >'$W/ts3.cmp' &&
+    cmp '$W/ts1.cmp' '$W/ts3.cmp'"
+for spec in "shepp u16 12 45x37x33" "ct i16 16 66x31x64" "ct u8 8 30x70x31"; do
+    read -r ki ty bi di <<<"$spec"
+    "$P-phantom" "$W/ph1.dcv" --kind "$ki" --dims "$di" --type "$ty" --bits "$bi" --threads 1 --quiet
+    for n in 2 4; do
+        run "phantom --kind $ki $ty/$bi $di --threads $n = --threads 1" sh -c "'$P-phantom' '$W/phn.dcv' --kind $ki --dims $di --type $ty --bits $bi --threads $n --quiet &&
+            cmp '$W/ph1.dcv' '$W/phn.dcv'"
+    done
+done
+must_fail "compress --threads 0" compress "threads" "$W/bad.dcv" "$P-compress" "$W/th.raw" "$W/bad.dcv" \
+    --dims 70x61x65 --type u16 --threads 0
+must_fail "phantom --threads 257" phantom "threads" "$W/bad.dcv" "$P-phantom" "$W/bad.dcv" --dims 8x8x8 --threads 257
+
 # ---- slice ----------------------------------------------------------------------
 for ax in "x 0" "y 25" "z 39" "z 20"; do
     read -r axis index <<<"$ax"
