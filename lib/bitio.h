@@ -28,7 +28,7 @@
 /* ---- writer ---------------------------------------------------------- */
 
 typedef struct dctvol__bitwriter {
-    uint64_t acc;  /* pending bits, right-aligned, 'n' of them */
+    uint64_t acc;  /* pending bits: the low 'n' ones (higher bits are stale) */
     unsigned n;    /* 0..31 between calls */
     uint8_t *p;    /* next output byte */
     uint8_t *end;  /* one past the last usable byte */
@@ -44,27 +44,51 @@ static inline void dctvol__bw_init(dctvol__bitwriter *bw, uint8_t *buf, size_t c
     bw->overflow = 0;
 }
 
-/* Append the low 'n' bits of 'v' (n <= 32). */
+/* Store the byte b, or note that it did not fit. */
+static inline void dctvol__bw_byte(dctvol__bitwriter *bw, unsigned b)
+{
+    if (bw->p < bw->end)
+        *bw->p++ = (uint8_t)b;
+    else
+        bw->overflow = 1;
+}
+
+/*
+ * Append the low 'n' bits of 'v' (n <= 32). Whole bytes go out 32 bits at
+ * a time (the bytes and the overflow flag are those of a byte at a time).
+ */
 static inline void dctvol__bw_put(dctvol__bitwriter *bw, uint32_t v, unsigned n)
 {
-    if (n == 0)
-        return;
     bw->acc = (bw->acc << n) | ((uint64_t)v & ((((uint64_t)1) << n) - 1u));
     bw->n += n;
-    while (bw->n >= 8) {
-        bw->n -= 8;
-        if (bw->p < bw->end)
-            *bw->p++ = (uint8_t)(bw->acc >> bw->n);
-        else
-            bw->overflow = 1;
+    if (bw->n >= 32) {
+        uint32_t o;
+        bw->n -= 32;
+        o = (uint32_t)(bw->acc >> bw->n);
+        if (bw->end - bw->p >= 4) {
+            bw->p[0] = (uint8_t)(o >> 24);
+            bw->p[1] = (uint8_t)(o >> 16);
+            bw->p[2] = (uint8_t)(o >> 8);
+            bw->p[3] = (uint8_t)o;
+            bw->p += 4;
+        } else {
+            dctvol__bw_byte(bw, o >> 24);
+            dctvol__bw_byte(bw, (o >> 16) & 0xFFu);
+            dctvol__bw_byte(bw, (o >> 8) & 0xFFu);
+            dctvol__bw_byte(bw, o & 0xFFu);
+        }
     }
 }
 
-/* Pad with zero bits to a byte boundary. */
+/* Pad with zero bits to a byte boundary, and store the pending bytes. */
 static inline void dctvol__bw_align(dctvol__bitwriter *bw)
 {
-    if (bw->n > 0)
-        dctvol__bw_put(bw, 0, 8u - bw->n);
+    if (bw->n & 7u)
+        dctvol__bw_put(bw, 0, 8u - (bw->n & 7u));
+    while (bw->n >= 8) {
+        bw->n -= 8;
+        dctvol__bw_byte(bw, (unsigned)(bw->acc >> bw->n) & 0xFFu);
+    }
     bw->acc = 0;
 }
 

@@ -187,18 +187,6 @@ void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int
  */
 void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8]);
 
-/* Bits of |v| (0 for 0), JPEG's SSSS: dctvol__size_of without the loop
- * where the compiler counts leading zeros. */
-static inline unsigned dctvol__size_fast(int32_t v)
-{
-#if defined(__GNUC__)
-    uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
-    return a ? 32u - (unsigned)__builtin_clz(a) : 0u;
-#else
-    return dctvol__size_of(v);
-#endif
-}
-
 /* dctvol__fdct16 into f, then dctvol__quantize (the AVX2 code quantizes
  * each vector of coefficients as the transform makes it: the same q). */
 void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_t zs, double f[512], int32_t q[512],

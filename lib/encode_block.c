@@ -97,43 +97,6 @@ static inline int32_t quant1(double f, double recip, double qeff)
     return round_half_away(f / qeff);
 }
 
-/* ---- the bit writer ------------------------------------------------------------------- */
-
-/* MSB first as dctvol__bitwriter (bitio.h), 32 bits stored at a time; the
- * caller's buffer holds the worst case, so there is no bound check. */
-typedef struct bitw {
-    uint64_t acc; /* the low n bits are pending */
-    unsigned n;   /* < 32 between calls */
-    uint8_t *p;
-} bitw;
-
-static inline void bw_put(bitw *w, uint32_t v, unsigned len) /* len <= 32, v < 2^len */
-{
-    w->acc = (w->acc << len) | v;
-    w->n += len;
-    if (w->n >= 32) {
-        uint32_t o;
-        w->n -= 32;
-        o = (uint32_t)(w->acc >> w->n);
-        w->p[0] = (uint8_t)(o >> 24);
-        w->p[1] = (uint8_t)(o >> 16);
-        w->p[2] = (uint8_t)(o >> 8);
-        w->p[3] = (uint8_t)o;
-        w->p += 4;
-    }
-}
-
-/* Zero bits to a byte boundary, and the pending bytes out. */
-static void bw_flush(bitw *w)
-{
-    if (w->n & 7u)
-        bw_put(w, 0, 8u - (w->n & 7u));
-    while (w->n >= 8) {
-        w->n -= 8;
-        *w->p++ = (uint8_t)(w->acc >> w->n);
-    }
-}
-
 /* ---- a macro-block ---------------------------------------------------------------------- */
 
 typedef struct mbctx {
@@ -462,7 +425,7 @@ static void zigzag(const dctvol__enc *e, const uint64_t nz[8], const int32_t q[5
         while (b) {
             unsigned n = 64 * w + ctz64(b), p = e->zzpos[n];
             z->qz[p] = q[n];
-            z->sz[p] = (uint8_t)dctvol__size_fast(q[n]);
+            z->sz[p] = (uint8_t)dctvol__size_of(q[n]);
             b &= b - 1;
         }
     }
@@ -513,7 +476,7 @@ static void count_ac(dctvol__enc_part *part, const zzblock *z)
 
 /* Pass 3: the same symbols, coded: the code and the amplitude bits in one
  * write when they fit 32 bits. */
-static void put_ac(const dctvol__enc *e, bitw *w, const zzblock *z, uint32_t *max_size)
+static void put_ac(const dctvol__enc *e, dctvol__bitwriter *w, const zzblock *z, uint32_t *max_size)
 {
     unsigned k, prev = 0, maxs = *max_size;
     for (k = 0; k < 8; k++) {
@@ -522,16 +485,16 @@ static void put_ac(const dctvol__enc *e, bitw *w, const zzblock *z, uint32_t *ma
             unsigned p = 64 * k + ctz64(b), run = p - prev - 1, size = z->sz[p], sym, len;
             uint32_t amp = dctvol__amp_bits(z->qz[p], size);
             while (run >= 16) {
-                bw_put(w, e->accode[0x1E0], e->aclen[0x1E0]);
+                dctvol__bw_put(w, e->accode[0x1E0], e->aclen[0x1E0]);
                 run -= 16;
             }
             sym = (run << 5) | size;
             len = e->aclen[sym];
             if (len + size <= 32)
-                bw_put(w, ((uint32_t)e->accode[sym] << size) | amp, len + size);
+                dctvol__bw_put(w, ((uint32_t)e->accode[sym] << size) | amp, len + size);
             else {
-                bw_put(w, e->accode[sym], len);
-                bw_put(w, amp, size);
+                dctvol__bw_put(w, e->accode[sym], len);
+                dctvol__bw_put(w, amp, size);
             }
             maxs = size > maxs ? size : maxs;
             prev = p;
@@ -540,13 +503,13 @@ static void put_ac(const dctvol__enc *e, bitw *w, const zzblock *z, uint32_t *ma
     }
     *max_size = maxs;
     if (prev < 511)
-        bw_put(w, e->accode[0], e->aclen[0]);
+        dctvol__bw_put(w, e->accode[0], e->aclen[0]);
 }
 
 /* ---- one block ------------------------------------------------------------------------------- */
 
 typedef struct mbrun {
-    bitw dcw, acw;
+    dctvol__bitwriter dcw, acw;
     uint64_t dcbits;
     zzblock zz;
 } mbrun;
@@ -638,7 +601,7 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
     if (pass == 2) {
         moments(p, ys, zs, &sum, NULL, e->bits, e->simd);
         dcq = quant_dc(e, sum);
-        size = dctvol__size_fast(dcq - m->pred);
+        size = dctvol__size_of(dcq - m->pred);
         m->pred = dcq;
         run->dcbits += e->dclen[size] + size;
         return 0;
@@ -662,7 +625,7 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
         }
     }
     d = dcq - m->pred;
-    size = dctvol__size_fast(d);
+    size = dctvol__size_of(d);
     m->pred = dcq;
     if (pass == 1) {
         part->dcfreq[size]++;
@@ -675,8 +638,8 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
     }
     if (size > mb->max_dc_size)
         mb->max_dc_size = size;
-    bw_put(&run->dcw, e->dccode[size], e->dclen[size]);
-    bw_put(&run->dcw, dctvol__amp_bits(d, size), size);
+    dctvol__bw_put(&run->dcw, e->dccode[size], e->dclen[size]);
+    dctvol__bw_put(&run->dcw, dctvol__amp_bits(d, size), size);
     put_ac(e, &run->acw, z, &mb->max_ac_size);
     if (any_ac)
         zigzag_clear(z);
@@ -704,12 +667,12 @@ int dctvol__enc_code_mb(const dctvol__enc *e, int pass, const int16_t *slab, uin
     int r;
     mb_setup(e, &m, px, py, pz);
     run.dcbits = 0;
-    run.dcw.acc = run.acw.acc = 0;
-    run.dcw.n = run.acw.n = 0;
+    memset(&run.dcw, 0, sizeof run.dcw);
+    memset(&run.acw, 0, sizeof run.acw);
     memset(run.zz.sz, 0, sizeof run.zz.sz);
     if (pass == 3) {
-        run.dcw.p = mb->dc;
-        run.acw.p = mb->ac;
+        dctvol__bw_init(&run.dcw, mb->dc, DCTVOL__DC_SEG_MAX);
+        dctvol__bw_init(&run.acw, mb->ac, DCTVOL__AC_SEG_MAX);
         mb->vmin = INT32_MAX;
         mb->vmax = INT32_MIN;
         mb->blocks = mb->zero_ac_blocks = 0;
@@ -726,8 +689,10 @@ int dctvol__enc_code_mb(const dctvol__enc *e, int pass, const int16_t *slab, uin
     if (pass == 2) {
         part->dc_bytes += (run.dcbits + 7) / 8;
     } else if (pass == 3) {
-        bw_flush(&run.dcw);
-        bw_flush(&run.acw);
+        dctvol__bw_align(&run.dcw);
+        dctvol__bw_align(&run.acw);
+        if (run.dcw.overflow || run.acw.overflow)
+            return DCTVOL_E_NOSPACE; /* cannot happen: the buffers hold the worst case */
         mb->dc_len = (size_t)(run.dcw.p - mb->dc);
         mb->ac_len = (size_t)(run.acw.p - mb->ac);
     }

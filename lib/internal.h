@@ -114,12 +114,16 @@ uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits);
 static inline unsigned dctvol__size_of(int32_t v)
 {
     uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
+#if defined(__GNUC__)
+    return a ? 32u - (unsigned)__builtin_clz(a) : 0u;
+#else
     unsigned n = 0;
     while (a) {
         n++;
         a >>= 1;
     }
     return n;
+#endif
 }
 
 /* Amplitude bits of v for size n (JPEG F.1.2.1: negative values are v - 1). */

@@ -216,12 +216,11 @@ static mtop pick(mtjob *j)
             return op;
         }
     }
-    op.kind = OP_NONE;
     return op;
 }
 
 /* Run a step (without the lock); returns 0 or an error code. */
-static int run(mtjob *j, const mtop *op, unsigned worker)
+static int run(mtjob *j, const mtop *op, unsigned wk)
 {
     dctvol__enc *e = &j->e;
     uint32_t s = op->s, pz = s < j->S ? s % j->npz : 0, nx = e->nmb[0];
@@ -232,7 +231,7 @@ static int run(mtjob *j, const mtop *op, unsigned worker)
     case OP_CODE: {
         uint64_t g = (uint64_t)pz * j->R + op->i;
         mtslot *sl = &j->slots[g % j->nslots];
-        return dctvol__enc_code_mb(e, pass, j->buf[s & 1], op->i % nx, op->i / nx, pz, &j->parts[worker], &sl->mb);
+        return dctvol__enc_code_mb(e, pass, j->buf[s & 1], op->i % nx, op->i / nx, pz, &j->parts[wk], &sl->mb);
     }
     default:
         break;
@@ -323,7 +322,7 @@ static void complete(mtjob *j, const mtop *op, int r)
     }
 }
 
-static void worker_main(void *ctx, unsigned worker)
+static void worker_main(void *ctx, unsigned wk)
 {
     mtjob *j = (mtjob *)ctx;
     dctvol__mutex_lock(&j->mu);
@@ -349,7 +348,7 @@ static void worker_main(void *ctx, unsigned worker)
             j->chaining = 1;
         j->running++;
         dctvol__mutex_unlock(&j->mu);
-        r = run(j, &op, worker);
+        r = run(j, &op, wk);
         dctvol__mutex_lock(&j->mu);
         j->running--;
         complete(j, &op, r);

@@ -26,7 +26,7 @@ VERSION_MINOR := $(call dctvol_ver,MINOR)
 VERSION_PATCH := $(call dctvol_ver,PATCH)
 VERSION      := $(VERSION_MAJOR).$(VERSION_MINOR).$(VERSION_PATCH)
 
-PUB_HDRS     := include/dctvol.h include/dctvol_render.h include/dctvol_stdio.h
+PUB_HDRS     := include/dctvol.h include/dctvol_render.h include/dctvol_stdio.h include/dctvol_thread.h
 SO_NAME      := libdctvol.so.$(VERSION_MAJOR)
 SO_FILE      := libdctvol.so.$(VERSION)
 SO_LIB       := $(BUILD)/$(SO_FILE)
@@ -47,7 +47,8 @@ $(BUILD)/obj-pic/lib/%.o: lib/%.c $(HDRS)
 
 $(SO_LIB): $(PIC_OBJ)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm -o $@
+	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm \
+	  $(if $(THREAD_LIBS),-Wl,--as-needed $(THREAD_LIBS) -Wl,--no-as-needed) -o $@
 
 $(BUILD)/$(SO_NAME) $(BUILD)/libdctvol.so: $(SO_LIB)
 	$(Q)ln -sf $(SO_FILE) $@
@@ -110,12 +111,12 @@ test-amalgamation: $(AMAL_DIR)/dctvol.c ## compile the amalgamation -Werror (gcc
 	for cc in $(AMAL_COMPILERS); do \
 	  if $$cc $(WARN) -Werror $(OPT) -c $$d/dctvol.c -o $$d/dctvol-$$cc.o && \
 	     $$cc $(WARN) -Werror $(OPT) -DDCTVOL_NO_STDIO -c $$d/dctvol.c -o $$d/dctvol-nostdio-$$cc.o && \
-	     $$cc $(WARN) -Werror $(OPT) -I$$d tests/consumer/consumer.c $$d/dctvol-$$cc.o -lm -o $$d/consumer-$$cc && \
+	     $$cc $(WARN) -Werror $(OPT) -I$$d tests/consumer/consumer.c $$d/dctvol-$$cc.o -lm $(THREAD_LIBS) -o $$d/consumer-$$cc && \
 	     $$d/consumer-$$cc >$$d/consumer-$$cc.out; then \
 	    echo "ok   amalgamation with $$cc -Werror (also -DDCTVOL_NO_STDIO): $$(tail -n 1 $$d/consumer-$$cc.out)"; \
 	  else cat $$d/consumer-$$cc.out 2>/dev/null || true; echo "FAIL amalgamation with $$cc"; fail=1; fi; \
 	done; \
-	if g++ -std=c++11 -Wall -Wextra -pedantic -Werror $(OPT) -I$$d tests/consumer/consumer.cpp $$d/dctvol-gcc.o -lm \
+	if g++ -std=c++11 -Wall -Wextra -pedantic -Werror $(OPT) -I$$d tests/consumer/consumer.cpp $$d/dctvol-gcc.o -lm $(THREAD_LIBS) \
 	     -o $$d/consumer-cxx && $$d/consumer-cxx >$$d/consumer-cxx.out; then \
 	  echo "ok   amalgamated header as C++ (g++ -std=c++11 -pedantic -Werror): $$(tail -n 1 $$d/consumer-cxx.out)"; \
 	else echo "FAIL amalgamated header as C++"; fail=1; fi; \

@@ -3,6 +3,9 @@
  * ../shared/data/pelvis_512x512x150_u16.raw (12-bit CT) at s = 1: encode,
  * full decode (entropy + IDCT), entropy decoding alone, and the IDCT and
  * Huffman kernels; the decoder's state size. Medians of several runs.
+ * Then the parallel encoder (dctvol_encode_mt) on 1 and 2 threads, runs
+ * interleaved (1 2 1 2 ...), min and median and their ratio, each file
+ * checked against dctvol_encode's.
  * Usage: build/bench [DATA_DIR] [--quick]
  */
 #define _POSIX_C_SOURCE 199309L
@@ -54,10 +57,10 @@ int main(int argc, char **argv)
     uint8_t *file = NULL;
     size_t size = 0;
     dctvol_enc_stats st;
-    double t_enc[7], t_dec[7], t_ent[7], t_fast[7], voxels, blocks_voxels;
+    double t_enc[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], voxels, blocks_voxels;
     timing tm;
 
-    printf("dctvol %s benchmark, single thread\n\n", DCTVOL_VERSION_STRING);
+    printf("dctvol %s benchmark, single thread (the parallel encoder last)\n\n", DCTVOL_VERSION_STRING);
     printf("decoder state: sizeof(dctvol_decoder) = %zu bytes (DCTVOL_IO_BUF = %d), no heap\n\n",
            sizeof(dctvol_decoder), DCTVOL_IO_BUF);
 
@@ -106,6 +109,38 @@ int main(int argc, char **argv)
                voxels / fa / 1e6, d / fa);
         printf("  entropy decode + block stats %8.3f s  %8.1f Mvoxels/s\n", h, voxels / h / 1e6);
         printf("  decode target: >= 200 Mvoxels/s per core: %s\n", voxels / d / 1e6 >= 200 ? "met" : "NOT met");
+        printf("  encode target: >= 100 Mvoxels/s per core: %s\n", voxels / e / 1e6 >= 100 ? "met" : "NOT met");
+    }
+    {
+        unsigned th;
+        double m1, m2, d1, d2;
+        int same = 1;
+        for (k = 0; k < runs; k++)
+            for (th = 1; th <= 2; th++) {
+                uint8_t *f2 = NULL;
+                size_t s2 = 0;
+                double t0 = now_s();
+                if (bvol_encode_mt(&v, 1.0, th, &f2, &s2, NULL)) {
+                    fprintf(stderr, "parallel encode failed\n");
+                    return 1;
+                }
+                t_mt[th - 1][k] = now_s() - t0;
+                same &= s2 == size && memcmp(f2, file, size) == 0;
+                free(f2);
+            }
+        m1 = median(t_mt[0], runs);
+        m2 = median(t_mt[1], runs);
+        d1 = t_mt[0][0]; /* sorted by median() */
+        d2 = t_mt[1][0];
+        printf("\nparallel encoder (dctvol_encode_mt), %d runs each, 1 and 2 threads interleaved, %u CPUs online:\n",
+               runs, dctvol_cpu_count());
+        printf("  1 thread   min %6.3f s (%6.1f Mvoxels/s)  median %6.3f s (%6.1f Mvoxels/s)\n", d1, voxels / d1 / 1e6,
+               m1, voxels / m1 / 1e6);
+        printf("  2 threads  min %6.3f s (%6.1f Mvoxels/s)  median %6.3f s (%6.1f Mvoxels/s)\n", d2, voxels / d2 / 1e6,
+               m2, voxels / m2 / 1e6);
+        printf("  2 threads / 1 thread: %.2fx (min), %.2fx (median); files %s dctvol_encode's\n", d1 / d2, m1 / m2,
+               same ? "identical to" : "DIFFERENT from");
+        printf("  parallel target: 2 threads >= 1.8x 1 thread: %s\n", m1 / m2 >= 1.8 ? "met" : "NOT met");
     }
     free(file);
     free(v.data);

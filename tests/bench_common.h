@@ -12,6 +12,7 @@
 #include <time.h>
 
 #include "dctvol.h"
+#include "dctvol_thread.h"
 
 typedef struct bvol {
     const char *name;
@@ -93,8 +94,10 @@ static inline void b_free(void *ctx, void *p)
     free(p);
 }
 
-/* Encode v at scale s; into *out (malloc'd) unless out is NULL. */
-static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
+/* Encode v at scale s with dctvol_encode (threads 0) or dctvol_encode_mt;
+ * into *out (malloc'd) unless out is NULL. */
+static inline int bvol_encode_mt(const bvol *v, double s, unsigned threads, uint8_t **out, size_t *size,
+                                 dctvol_enc_stats *st)
 {
     dctvol_enc_params p;
     dctvol_encoder_io io;
@@ -123,7 +126,7 @@ static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *si
         io.out_ctx = &w;
         io.write = dctvol_mem_write;
     }
-    r = dctvol_encode(&p, &io, st);
+    r = threads ? dctvol_encode_mt(&p, &io, threads, st) : dctvol_encode(&p, &io, st);
     if (out) {
         if (r) {
             free(w.data);
@@ -133,6 +136,12 @@ static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *si
         *size = w.size;
     }
     return r;
+}
+
+/* Encode v at scale s (dctvol_encode). */
+static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
+{
+    return bvol_encode_mt(v, s, 0, out, size, st);
 }
 
 #endif

@@ -12,7 +12,9 @@
  *           dctvol__fdct, quantized with the paper's Table I steps
  *           (dctvol_qtable, step q(i+j+k), s = 1; at 16 bits the data and
  *           the steps times 16) and dequantized, as the decoder sees them;
- * and the forward DCT dctvol__fdct. Each figure is the median of
+ * and the forward DCTs dctvol__fdct (the double reference) and
+ * dctvol__fdct16 (the encoder's, AVX2 where the CPU has it: the same
+ * bits). Each figure is the median of
  * BENCH_IDCT_RUNS timed passes over BENCH_IDCT_BLOCKS blocks.
  */
 #ifndef DCTVOL_BENCH_IDCT_H
@@ -26,6 +28,7 @@
 
 #include "dctvol.h"
 #include "internal.h"
+#include "encode.h"
 
 #define BENCH_IDCT_BLOCKS 4096
 #define BENCH_IDCT_RUNS 9
@@ -187,6 +190,23 @@ static void bench_idct(void)
     }
     printf("  forward DCT (dctvol__fdct, double): %.0f ns a block (%.1f Mvox/s)\n",
            bench_idct_median(tf, BENCH_IDCT_RUNS), 512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
+    for (r = 0; r < BENCH_IDCT_RUNS; r++) {
+        int16_t vox[512];
+        double f[512], t0;
+        int simd = dctvol__enc_simd();
+        for (n = 0; n < 512; n++)
+            vox[n] = (int16_t)((int32_t)(bench_idct_rng(&seed) % 4096) - 2048);
+        t0 = bench_idct_now();
+        for (b = 0; b < BENCH_IDCT_BLOCKS; b++) {
+            vox[b & 511] ^= 1;
+            dctvol__fdct16(vox, 8, 64, f, simd);
+            bench_idct_sink += (int32_t)f[b & 511];
+        }
+        tf[r] = (bench_idct_now() - t0) / BENCH_IDCT_BLOCKS * 1e9;
+    }
+    printf("  forward DCT of the encoder (dctvol__fdct16, %s, same bits): %.0f ns a block (%.1f Mvox/s)\n",
+           dctvol__enc_simd() ? "AVX2" : "portable C", bench_idct_median(tf, BENCH_IDCT_RUNS),
+           512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
     for (n = 0; n < 16 * 512; n++)
         bench_idct_sink += out[n];
 }

@@ -44,6 +44,7 @@ cat >"$tmp/expect" <<EOT
 ./include/dctvol.h
 ./include/dctvol_render.h
 ./include/dctvol_stdio.h
+./include/dctvol_thread.h
 ./lib/libdctvol.a
 ./lib/libdctvol.so
 ./lib/libdctvol.so.$MAJOR
@@ -68,7 +69,7 @@ nm -D --defined-only "$SO" | awk '{print $3}' | sort >"$tmp/exported"
 # Declared: preprocess the installed headers (comments and macros gone) and
 # take every dctvol_ name followed by "(" or "[" (a function or an array
 # object) but not after "(*" (function pointer typedefs: "(*dctvol_x_fn)(").
-printf '#include <dctvol.h>\n#include <dctvol_render.h>\n#include <dctvol_stdio.h>\n' >"$tmp/all.c"
+printf '#include <dctvol.h>\n#include <dctvol_render.h>\n#include <dctvol_stdio.h>\n#include <dctvol_thread.h>\n' >"$tmp/all.c"
 if $CC -E -P -DDCTVOL_API= -I"$P/include" "$tmp/all.c" >"$tmp/all.i" 2>>"$log"; then
   grep -oE '(\([[:space:]]*\*[[:space:]]*)?\bdctvol_[A-Za-z0-9_]+[[:space:]]*[([]' "$tmp/all.i" \
     | grep -v '^(' | sed -E 's/[[:space:]]*[([]$//' | sort -u >"$tmp/declared"
@@ -94,7 +95,7 @@ unset PKG_CONFIG_SYSROOT_DIR PKG_CONFIG_LIBDIR 2>/dev/null || true
 check "pkg-config --modversion dctvol is $VERSION" test "$($PKG_CONFIG --modversion dctvol 2>>"$log")" = "$VERSION"
 pcl() { echo $($PKG_CONFIG "$@" dctvol); } # word-split: pkg-config leaves a trailing blank
 check "pkg-config --libs dctvol: -L$P/lib -ldctvol" test "$(pcl --libs)" = "-L$P/lib -ldctvol"
-check "pkg-config --static --libs dctvol adds Libs.private -lm" test "$(pcl --static --libs)" = "-L$P/lib -ldctvol -lm"
+check "pkg-config --static --libs dctvol adds Libs.private -lm -lpthread" test "$(pcl --static --libs)" = "-L$P/lib -ldctvol -lm -lpthread"
 check "pkg-config --cflags dctvol: -I$P/include" test "$(pcl --cflags)" = "-I$P/include"
 
 # run NAME BINARY [ENV...]: run the consumer, its summary line in the log
@@ -121,7 +122,7 @@ else cat "$log"; bad "build consumer.c against libdctvol.a"; fi
 # C++
 if command -v "$CXX" >/dev/null 2>&1; then
   if (cd "$C" && $CXX $CXXWARN -O2 consumer.cpp $($PKG_CONFIG --cflags --libs dctvol) -o cxx-shared) >>"$log" 2>&1; then
-    ok "build consumer.cpp with $CXX $CXXWARN (all three headers)"
+    ok "build consumer.cpp with $CXX $CXXWARN (all four headers)"
     run c++ ./cxx-shared LD_LIBRARY_PATH="$P/lib"
   else cat "$log"; bad "build consumer.cpp with $CXX"; fi
 else bad "no C++ compiler $CXX"; fi

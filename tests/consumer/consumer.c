@@ -2,7 +2,8 @@
  * consumer.c - a program outside the source tree using the installed
  * libdctvol (tests/test_install.sh builds it against the shared library,
  * the static one, and as C++ through consumer.cpp). It must really use the
- * library: encode a volume to memory, decode it back through a memory and a
+ * library: encode a volume to memory (and again on two threads: the same
+ * bytes), decode it back through a memory and a
  * FILE* source and check every voxel, render it with the fixed-point path
  * and check the picture against an independent expectation and against a
  * render of the uncompressed volume.
@@ -14,6 +15,7 @@
 #include <dctvol.h>
 #include <dctvol_render.h>
 #include <dctvol_stdio.h>
+#include <dctvol_thread.h>
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -147,6 +149,31 @@ int main(void)
         return 1;
     }
     check(st.file_size == w.size && st.file_size < sizeof vol, "encoded size is the writer's and compresses");
+
+    /* The parallel encoder (dctvol_thread.h): the same file. */
+    {
+        dctvol_mem_writer w2;
+        dctvol_encoder_io io2 = io;
+        dctvol_enc_stats st2;
+        size_t need = dctvol_encoder_workspace_size_mt(&p, 2);
+        void *work2 = malloc(need);
+        memset(&w2, 0, sizeof w2);
+        w2.capacity = w.capacity;
+        w2.data = (uint8_t *)malloc(w2.capacity);
+        check(need > 0 && work2 && w2.data, "workspace of the parallel encoder");
+        if (work2 && w2.data) {
+            io2.out_ctx = &w2;
+            io2.workspace = work2;
+            io2.workspace_size = need;
+            rc = dctvol_encode_mt(&p, &io2, 2, &st2);
+            check(rc == 0 && w2.size == w.size && memcmp(w2.data, w.data, w.size) == 0 &&
+                      memcmp(&st2, &st, sizeof st) == 0,
+                  "dctvol_encode_mt on 2 threads: the same bytes and statistics");
+            check(dctvol_cpu_count() >= 1, "dctvol_cpu_count");
+        }
+        free(work2);
+        free(w2.data);
+    }
 
     /* Decode every macro-block; each voxel is owned by exactly one. */
     dctvol_source_memory(&src, &mr, w.data, w.size);
