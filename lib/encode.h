@@ -180,12 +180,13 @@ int dctvol__enc_simd(void);
 void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int simd);
 
 /*
- * Quantize the AC coefficients f[1..511] (portable C): q[n] =
- * round(f[n] / qeff[n]), halves away from zero, exactly as the division
- * gives it, for the non-zero ones, whose bits it sets in nz[8] (bit n & 63
- * of word n >> 6; bit 0, the DC, never); q of a clear bit is not written.
+ * Quantize the AC coefficients f[1..511]: q[n] = round(f[n] / qeff[n]),
+ * halves away from zero, exactly as the division gives it, for the
+ * non-zero ones, whose bits it sets in nz[8] (bit n & 63 of word n >> 6;
+ * bit 0, the DC, never); q of a clear bit may or may not be written (as 0).
+ * simd selects the AVX2 code (the same results).
  */
-void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8]);
+void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8], int simd);
 
 /* dctvol__fdct16 into f, then dctvol__quantize (the AVX2 code quantizes
  * each vector of coefficients as the transform makes it: the same q). */

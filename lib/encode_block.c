@@ -11,27 +11,21 @@
  *   - blocks whose AC energy is below a bound (encode.c) have every AC
  *     coefficient zero: no transform (constant air in CT: 29% of the
  *     pelvis' blocks);
- *   - otherwise dctvol__fdct16 and dctvol__quantize: the same coefficients
- *     as dctvol__fdct and the division f / step would give, bit for bit,
- *     with a mask of the non-zero ones;
+ *   - otherwise dctvol__fdct_quant: the same coefficients as dctvol__fdct
+ *     and the division f / step would give, bit for bit, with a mask of
+ *     the non-zero ones;
  *   - symbols: a zigzag-order mask of the non-zero coefficients is scanned
  *     for runs, instead of all 511 positions;
  *   - pass 3: the block reconstructed with the decoder's IDCT (dctvol__idct)
  *     for the macro-block's [min, max] and the error statistics, over the
  *     voxels the macro-block owns (eq. 14, a box per block).
  *
- * Quantization: q = round(f / qeff), halves away from zero, is computed as
- * f * (1 / qeff): the product differs from the quotient by at most 3 units
- * in the last place, i.e. by under 2^-31 while |f / qeff| < 2^20, so the
- * result is the same unless f / qeff + 0.5 lies within 2^-24 of an
- * integer; then (and for |f / qeff| >= 2^20) the division is done. The
- * results are therefore those of the division, on every host.
+ * The transform and the quantization are in fdct.c (dctvol__fdct_quant).
  *
  * Kernels: portable C, and AVX2 (GNU C on x86-64, chosen at run time with
- * __builtin_cpu_supports, DCTVOL_NO_SIMD removes it) for the sums, the
- * quantization and the error statistics; integer work is exact and the
- * floating-point kernels do, per lane, exactly the scalar operations, so
- * both give the same bits.
+ * __builtin_cpu_supports, DCTVOL_NO_SIMD removes it) for the sums and the
+ * error statistics; they are integer work, exact, so both give the same
+ * bits.
  */
 #include <string.h>
 
@@ -78,23 +72,6 @@ static int32_t round_half_away(double t)
 static int32_t quant_dc(const dctvol__enc *e, int64_t sum)
 {
     return round_half_away((double)sum * 0.044194173824159216 / e->qeff[0]);
-}
-
-#define Q_EPS (1.0 / 16777216)   /* 2^-24: the margin to a rounding boundary */
-#define Q_BIG 1048576.0          /* 2^20: above it, divide */
-
-/* round(f / qeff) through the reciprocal, or the division near a boundary. */
-static inline int32_t quant1(double f, double recip, double qeff)
-{
-    double u = f * recip, v = u < 0 ? u - 0.5 : u + 0.5, a = v < 0 ? -v : v;
-    if (a < Q_BIG) {
-        int32_t k = (int32_t)v;
-        double fr = v - (double)k;
-        fr = fr < 0 ? -fr : fr;
-        if (fr >= Q_EPS && fr <= 1 - Q_EPS)
-            return k;
-    }
-    return round_half_away(f / qeff);
 }
 
 /* ---- a macro-block ---------------------------------------------------------------------- */
@@ -364,25 +341,6 @@ static void recon(const int16_t *p, size_t ys, size_t zs, const int16_t out[512]
     (void)simd;
     (void)bits;
     recon_c(p, ys, zs, out, box, st);
-}
-
-/* ---- quantization ------------------------------------------------------------------------- */
-
-void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8])
-{
-    unsigned n;
-    memset(nz, 0, 8 * sizeof nz[0]);
-    for (n = 1; n < 512; n++) {
-        double a = f[n] < 0 ? -f[n] : f[n];
-        int32_t k;
-        if (a < e->qzero[n])
-            continue;
-        k = quant1(f[n], e->qrecip[n], e->qeff[n]);
-        if (k) {
-            q[n] = k;
-            nz[n >> 6] |= (uint64_t)1 << (n & 63);
-        }
-    }
 }
 
 /* ---- symbols ------------------------------------------------------------------------------- */

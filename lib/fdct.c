@@ -45,12 +45,24 @@
  *   - 4x4 transposes of the results make the lanes the x frequencies, the
  *     pass along y runs at once on the 8 rows of the plane in registers;
  *   - along z, 8 planes, x frequencies in the lanes.
- * Per block about 1,500 vector operations instead of about 12,000 scalar
- * ones (bench: 902 ns -> see docs/ACCURACY.md).
+ * About 4,500 instructions a block instead of about 12,000 (docs/ACCURACY.md
+ * has the times).
+ *
+ * dctvol__quantize: q = round(f / qeff), halves away from zero, computed as
+ * f * (1 / qeff): the product differs from the quotient by at most 3 units
+ * in the last place, i.e. by under 2^-31 while |f / qeff| < 2^20, so the
+ * result is the same unless f / qeff + 0.5 lies within 2^-24 of an
+ * integer; then (and for |f / qeff| >= 2^20) the division is done. The
+ * results are therefore those of the division, on every host. Coefficients
+ * below qzero = qeff (0.5 - 2^-20) in magnitude are zero without a test.
+ * The AVX2 code quantizes each vector of four coefficients as the z pass
+ * makes it (dctvol__fdct_quant), the same way.
  *
  * The constants are cos(m pi / 16) / 2 and 1/sqrt(8), to 21 significant
  * digits (more than double holds; the compiler rounds them correctly).
  */
+#include <string.h>
+
 #include "internal.h"
 #include "encode.h"
 
@@ -401,7 +413,69 @@ static AVX2 void fdct16_avx2(const int16_t *src, size_t ys, size_t zs, double *o
             nz[0] &= ~(uint64_t)1; /* the DC is quantized from the exact sum */
     }
 }
+/* quant4 over an array of coefficients, as the z pass runs it. */
+static AVX2 void quantize_avx2(const dctvol__enc *e, const double *f, int32_t *q, uint64_t nz[8])
+{
+    const V4 sgn = _mm256_set1_pd(-0.0);
+    unsigned n;
+    for (n = 0; n < 8; n++)
+        nz[n] = 0;
+    for (n = 0; n < 512; n += 4) {
+        V4 W = _mm256_loadu_pd(f + n);
+        if (_mm256_movemask_pd(_mm256_cmp_pd(_mm256_andnot_pd(sgn, W), _mm256_loadu_pd(e->qzero + n), _CMP_GE_OQ)))
+            nz[n >> 6] |= (uint64_t)quant4(e, W, q, n) << (n & 63);
+    }
+    nz[0] &= ~(uint64_t)1;
+}
 #endif
+
+/* ---- quantization (portable) ---------------------------------------------------- */
+
+static int32_t round_half_away(double t)
+{
+    return (int32_t)(t < 0 ? t - 0.5 : t + 0.5);
+}
+
+#define Q_EPS (1.0 / 16777216)   /* 2^-24: the margin to a rounding boundary */
+#define Q_BIG 1048576.0          /* 2^20: above it, divide */
+
+/* round(f / qeff) through the reciprocal, or the division near a boundary. */
+static inline int32_t quant1(double f, double recip, double qeff)
+{
+    double u = f * recip, v = u < 0 ? u - 0.5 : u + 0.5, a = v < 0 ? -v : v;
+    if (a < Q_BIG) {
+        int32_t k = (int32_t)v;
+        double fr = v - (double)k;
+        fr = fr < 0 ? -fr : fr;
+        if (fr >= Q_EPS && fr <= 1 - Q_EPS)
+            return k;
+    }
+    return round_half_away(f / qeff);
+}
+
+void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8], int simd)
+{
+    unsigned n;
+#ifdef DCTVOL__FDCT_AVX2
+    if (simd) {
+        quantize_avx2(e, f, q, nz);
+        return;
+    }
+#endif
+    (void)simd;
+    memset(nz, 0, 8 * sizeof nz[0]);
+    for (n = 1; n < 512; n++) {
+        double a = f[n] < 0 ? -f[n] : f[n];
+        int32_t k;
+        if (a < e->qzero[n])
+            continue;
+        k = quant1(f[n], e->qrecip[n], e->qeff[n]);
+        if (k) {
+            q[n] = k;
+            nz[n >> 6] |= (uint64_t)1 << (n & 63);
+        }
+    }
+}
 
 void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int simd)
 {
@@ -431,5 +505,5 @@ void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_
     }
 #endif
     dctvol__fdct16(p, ys, zs, f, 0);
-    dctvol__quantize(e, f, q, nz);
+    dctvol__quantize(e, f, q, nz, 0);
 }

@@ -5,8 +5,8 @@
 #
 # Builds the library, every unit test (tests/test_*.c) and the tools with gcc
 # --coverage -O0 in BUILD_DIR, and the library with -DDCTVOL_NO_SIMD in
-# BUILD_DIR/nosimd, clears the counters, runs the unit tests, the IDCT and
-# codec tests against the portable library, the tools' scripts
+# BUILD_DIR/nosimd, clears the counters, runs the unit tests, the IDCT,
+# codec, encoder-kernel and golden tests against the portable library, the tools' scripts
 # (tests/test_tools.sh, tests/test_render_tools.sh, with BIN=BUILD_DIR) and
 # the fuzz regression replay (make fuzz-replay) if the Makefile has it, then
 # reads the library's counters with gcov -b -c and prints, for
@@ -44,11 +44,12 @@ mk() {
 }
 
 # The portable build (-DDCTVOL_NO_SIMD, as on a CPU without AVX2) runs the
-# tests of the IDCT and the codec, so that the portable kernels that the
-# default build never takes on an AVX2 host are measured too.
+# tests of the IDCT, the codec, the encoder's kernels and the golden hashes,
+# so that the portable kernels that the default build never takes on an
+# AVX2 host are measured too.
 P=$B/nosimd
 tests=$(ls tests/test_*.c | sed "s#tests/\\(.*\\)\\.c#$B/tests/\\1#")
-ptests="$P/tests/test_idct $P/tests/test_codec"
+ptests="$P/tests/test_idct $P/tests/test_codec $P/tests/test_encode $P/tests/test_golden"
 fail=0
 if [ "${COV_REPORT_ONLY:-0}" = 1 ]; then
     echo "== coverage: the counters already in $B (COV_REPORT_ONLY=1)"
