@@ -68,6 +68,15 @@ static int32_t round_half_away(double t)
     return (int32_t)(t < 0 ? t - 0.5 : t + 0.5);
 }
 
+/* dctvol__dequant without a branch on the sign: the same values. */
+static inline int64_t dequant(int32_t q, uint32_t step)
+{
+    int64_t neg = -(int64_t)((uint32_t)q >> 31); /* 0 or -1 */
+    int64_t a = (((int64_t)q ^ neg) - neg) * (int64_t)step;
+    a = (a + DCTVOL_QSTEP_ONE / 2) / DCTVOL_QSTEP_ONE;
+    return (a ^ neg) - neg;
+}
+
 /* Quantized DC from the exact block sum: f000 = sum / sqrt(512) (eq. 15). */
 static int32_t quant_dc(const dctvol__enc *e, int64_t sum)
 {
@@ -482,7 +491,7 @@ static int reconstruct(const dctvol__enc *e, mbctx *m, const int16_t *p, size_t 
     int64_t lim = dctvol__coef_max(e->bits), f, ss;
     rstat st;
     unsigned w;
-    f = dctvol__dequant(dcq, e->nstep[0]);
+    f = dequant(dcq, e->nstep[0]);
     if (f > lim || f < -lim)
         return DCTVOL_E_COEF;
     ss = f * f;
@@ -500,7 +509,7 @@ static int reconstruct(const dctvol__enc *e, mbctx *m, const int16_t *p, size_t 
             uint64_t b = nz[w];
             while (b) {
                 unsigned n = 64 * w + ctz64(b);
-                int64_t g = dctvol__dequant(q[n], e->nstep[n]);
+                int64_t g = dequant(q[n], e->nstep[n]);
                 if (g > lim || g < -lim)
                     return DCTVOL_E_COEF;
                 coef[n] = (int32_t)g;

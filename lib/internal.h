@@ -110,12 +110,13 @@ void dctvol__range(unsigned type, unsigned bits, int32_t *shift, int32_t *vmin, 
 /* Quantization step (1/256 units) for plane c and scale s; 0 if s invalid. */
 uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits);
 
-/* Amplitude "size" of v: bits of |v| (0 for 0). JPEG's SSSS. */
+/* Amplitude "size" of v: bits of |v| (0 for 0). JPEG's SSSS. Without a
+ * branch on the sign (it is not predictable). */
 static inline unsigned dctvol__size_of(int32_t v)
 {
-    uint32_t a = v < 0 ? (uint32_t)(-(int64_t)v) : (uint32_t)v;
+    uint32_t m = 0u - ((uint32_t)v >> 31), a = ((uint32_t)v ^ m) - m;
 #if defined(__GNUC__)
-    return a ? 32u - (unsigned)__builtin_clz(a) : 0u;
+    return 32u - (unsigned)__builtin_clz(a | 1u) - (a == 0);
 #else
     unsigned n = 0;
     while (a) {
@@ -126,12 +127,12 @@ static inline unsigned dctvol__size_of(int32_t v)
 #endif
 }
 
-/* Amplitude bits of v for size n (JPEG F.1.2.1: negative values are v - 1). */
+/* Amplitude bits of v for size n (JPEG F.1.2.1: negative values are v - 1),
+ * without a branch on the sign. */
 static inline uint32_t dctvol__amp_bits(int32_t v, unsigned n)
 {
-    if (v < 0)
-        v -= 1;
-    return (uint32_t)v & ((n >= 32 ? 0u : (1u << n)) - 1u);
+    uint32_t u = (uint32_t)v - ((uint32_t)v >> 31);
+    return u & ((n >= 32 ? 0u : (1u << n)) - 1u);
 }
 
 /* Inverse of dctvol__amp_bits (JPEG's EXTEND). n in 1..24. */
