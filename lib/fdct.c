@@ -504,6 +504,7 @@ void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_
         return;
     }
 #endif
+    (void)simd;
     dctvol__fdct16(p, ys, zs, f, 0);
     dctvol__quantize(e, f, q, nz, 0);
 }

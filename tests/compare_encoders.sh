@@ -30,8 +30,9 @@ run() {
     if ! cmp -s "$OUT/ref/$name.dcv" "$OUT/new/$name.dcv"; then
         echo "DIFFERENT $name.dcv"; fail=1
     fi
-    sed "s|$OUT/ref|OUT|g" "$OUT/ref/$name.txt" >"$OUT/ref/$name.stats"
-    sed "s|$OUT/new|OUT|g" "$OUT/new/$name.txt" >"$OUT/new/$name.stats"
+    # the phantom tool prints its workspace, which depends on --threads
+    sed -e "s|$OUT/ref|OUT|g" -e 's/; workspace [0-9]* bytes//' "$OUT/ref/$name.txt" >"$OUT/ref/$name.stats"
+    sed -e "s|$OUT/new|OUT|g" -e 's/; workspace [0-9]* bytes//' "$OUT/new/$name.txt" >"$OUT/new/$name.stats"
     if ! diff -q "$OUT/ref/$name.stats" "$OUT/new/$name.stats" >/dev/null; then
         echo "stats differ: $name"; diff "$OUT/ref/$name.stats" "$OUT/new/$name.stats"
     fi
