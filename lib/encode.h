@@ -84,7 +84,7 @@ typedef struct dctvol__enc {
     int32_t shift, vmin, vmax;
     uint32_t qstep[DCTVOL_QPLANES];
     double scale;
-    int simd;                        /* the AVX2 kernels (x86-64, checked at run time) */
+    int simd;                        /* dctvol__enc_simd(): 0, 1 AVX2, 2 AVX-512 FDCT */
     uint32_t nmb[3], total_mb;
     size_t slice_voxels;
 
@@ -169,13 +169,14 @@ int dctvol__enc_finish(dctvol__enc *e, const dctvol_enc_params *p, dctvol_enc_st
 
 /* ---- kernels (encode_block.c, fdct.c), exposed for the tests ------------------ */
 
-/* 1 when the AVX2 kernels are built in and the CPU has AVX2. */
+/* The encoder's code path: 0 portable C; 1 AVX2 (built in, and the CPU has
+ * it); 2 AVX2 and the AVX-512F forward DCT. Every path gives the same bits. */
 int dctvol__enc_simd(void);
 
 /*
  * dctvol__fdct of the 8x8x8 int16 voxels at p + z*zs + y*ys + x: the same
  * bits as dctvol__fdct (the same operations on every coefficient, in the
- * same order), simd selecting the AVX2 code.
+ * same order), simd the code path (dctvol__enc_simd()).
  */
 void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int simd);
 
@@ -184,7 +185,7 @@ void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int
  * halves away from zero, exactly as the division gives it, for the
  * non-zero ones, whose bits it sets in nz[8] (bit n & 63 of word n >> 6;
  * bit 0, the DC, never); q of a clear bit may or may not be written (as 0).
- * simd selects the AVX2 code (the same results).
+ * simd selects the code path (the same results).
  */
 void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512], uint64_t nz[8], int simd);
 

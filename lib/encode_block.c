@@ -41,7 +41,9 @@
 int dctvol__enc_simd(void)
 {
 #ifdef DCTVOL__ENC_AVX2
-    return __builtin_cpu_supports("avx2") ? 1 : 0;
+    if (!__builtin_cpu_supports("avx2"))
+        return 0;
+    return __builtin_cpu_supports("avx512f") ? 2 : 1;
 #else
     return 0;
 #endif

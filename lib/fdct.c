@@ -33,11 +33,13 @@
  *
  * dctvol__fdct16 is the same transform of int16 voxels read in place (rows
  * of 8 at a given y and z stride), with the same bits: the portable code
- * converts them and calls dctvol__fdct; the AVX2 code (GNU C on x86-64,
- * chosen at run time, DCTVOL_NO_SIMD removes it) evaluates every
- * coefficient with the same operations in the same order, four lanes a
- * vector, and no FMA (intrinsics for the multiply and the add apart; gcc
- * and clang do not contract intrinsics either under -ffp-contract=off):
+ * converts them and calls dctvol__fdct; the AVX2 and AVX-512F codes (GNU C
+ * on x86-64, the best the CPU has chosen at run time, DCTVOL_NO_SIMD
+ * removes both) evaluate every coefficient with the same operations in the
+ * same order, four or eight lanes a vector, and no FMA (intrinsics for the
+ * multiply and the add apart; the compilers do not fuse intrinsics into an
+ * FMA under -ffp-contract=off, and the targets are avx2 and avx512f, not
+ * fma). AVX2:
  *   - along x, 8 rows of a plane at once: an 8x8 int16 transpose puts x in
  *     separate registers, one row a lane (8 int32 lanes); the first stages
  *     (s_n, d_n, s0+s3, ...) are sums of integers, exact in int32 as they
@@ -45,8 +47,8 @@
  *   - 4x4 transposes of the results make the lanes the x frequencies, the
  *     pass along y runs at once on the 8 rows of the plane in registers;
  *   - along z, 8 planes, x frequencies in the lanes.
- * About 4,500 instructions a block instead of about 12,000 (docs/ACCURACY.md
- * has the times).
+ * AVX-512F: the same with a whole row in one vector (one 8x8 transpose after
+ * the pass along x). docs/ACCURACY.md has the times a block (make bench).
  *
  * dctvol__quantize: q = round(f / qeff), halves away from zero, computed as
  * f * (1 / qeff): the product differs from the quotient by at most 3 units
@@ -427,6 +429,212 @@ static AVX2 void quantize_avx2(const dctvol__enc *e, const double *f, int32_t *q
     }
     nz[0] &= ~(uint64_t)1;
 }
+
+/*
+ * The same with AVX-512F, eight lanes: a whole row of x frequencies in one
+ * vector, an 8x8 transpose after the pass along x, the y and z passes on
+ * eight lanes. The same operations per lane as FDCT8.
+ */
+#define AVX512 __attribute__((target("avx2,avx512f")))
+#define V8 __m512d
+#define WADD _mm512_add_pd
+#define WSUB _mm512_sub_pd
+#define WMUL _mm512_mul_pd
+#define WC(c) _mm512_set1_pd(c)
+
+#define FDCT8W_ODD(d0, d1, d2, d3, X1, X3, X5, X7)                                                  \
+    do {                                                                                           \
+        X1 = WADD(WADD(WADD(WMUL(WC(H1), d0), WMUL(WC(H3), d1)), WMUL(WC(H5), d2)), WMUL(WC(H7), d3)); \
+        X3 = WSUB(WSUB(WSUB(WMUL(WC(H3), d0), WMUL(WC(H7), d1)), WMUL(WC(H1), d2)), WMUL(WC(H5), d3)); \
+        X5 = WADD(WADD(WSUB(WMUL(WC(H5), d0), WMUL(WC(H1), d1)), WMUL(WC(H7), d2)), WMUL(WC(H3), d3)); \
+        X7 = WSUB(WADD(WSUB(WMUL(WC(H7), d0), WMUL(WC(H5), d1)), WMUL(WC(H3), d2)), WMUL(WC(H1), d3)); \
+    } while (0)
+
+#define FDCT8W(x0, x1, x2, x3, x4, x5, x6, x7, X0, X1, X2, X3, X4, X5, X6, X7)                     \
+    do {                                                                                           \
+        V8 s0_ = WADD(x0, x7), s1_ = WADD(x1, x6), s2_ = WADD(x2, x5), s3_ = WADD(x3, x4);          \
+        V8 d0_ = WSUB(x0, x7), d1_ = WSUB(x1, x6), d2_ = WSUB(x2, x5), d3_ = WSUB(x3, x4);          \
+        V8 p_ = WADD(s0_, s3_), q_ = WADD(s1_, s2_), m_ = WSUB(s0_, s3_), n_ = WSUB(s1_, s2_);      \
+        X0 = WMUL(WC(H4), WADD(p_, q_));                                                           \
+        X4 = WMUL(WC(H4), WSUB(p_, q_));                                                           \
+        X2 = WADD(WMUL(WC(H2), m_), WMUL(WC(H6), n_));                                             \
+        X6 = WSUB(WMUL(WC(H6), m_), WMUL(WC(H2), n_));                                             \
+        FDCT8W_ODD(d0_, d1_, d2_, d3_, X1, X3, X5, X7);                                            \
+    } while (0)
+
+/* 8x8 transpose of doubles: rows a0..a7 in, columns out in place */
+#define TR8(a0, a1, a2, a3, a4, a5, a6, a7)                                                        \
+    do {                                                                                           \
+        V8 t0_ = _mm512_unpacklo_pd(a0, a1), t1_ = _mm512_unpackhi_pd(a0, a1);                     \
+        V8 t2_ = _mm512_unpacklo_pd(a2, a3), t3_ = _mm512_unpackhi_pd(a2, a3);                     \
+        V8 t4_ = _mm512_unpacklo_pd(a4, a5), t5_ = _mm512_unpackhi_pd(a4, a5);                     \
+        V8 t6_ = _mm512_unpacklo_pd(a6, a7), t7_ = _mm512_unpackhi_pd(a6, a7);                     \
+        V8 s0_ = _mm512_shuffle_f64x2(t0_, t2_, 0x88), s1_ = _mm512_shuffle_f64x2(t0_, t2_, 0xDD);  \
+        V8 s2_ = _mm512_shuffle_f64x2(t1_, t3_, 0x88), s3_ = _mm512_shuffle_f64x2(t1_, t3_, 0xDD);  \
+        V8 s4_ = _mm512_shuffle_f64x2(t4_, t6_, 0x88), s5_ = _mm512_shuffle_f64x2(t4_, t6_, 0xDD);  \
+        V8 s6_ = _mm512_shuffle_f64x2(t5_, t7_, 0x88), s7_ = _mm512_shuffle_f64x2(t5_, t7_, 0xDD);  \
+        a0 = _mm512_shuffle_f64x2(s0_, s4_, 0x88);                                                 \
+        a4 = _mm512_shuffle_f64x2(s0_, s4_, 0xDD);                                                 \
+        a2 = _mm512_shuffle_f64x2(s1_, s5_, 0x88);                                                 \
+        a6 = _mm512_shuffle_f64x2(s1_, s5_, 0xDD);                                                 \
+        a1 = _mm512_shuffle_f64x2(s2_, s6_, 0x88);                                                 \
+        a5 = _mm512_shuffle_f64x2(s2_, s6_, 0xDD);                                                 \
+        a3 = _mm512_shuffle_f64x2(s3_, s7_, 0x88);                                                 \
+        a7 = _mm512_shuffle_f64x2(s3_, s7_, 0xDD);                                                 \
+    } while (0)
+
+static AVX512 inline V8 abs8(V8 v)
+{
+    return _mm512_castsi512_pd(_mm512_and_si512(_mm512_castpd_si512(v), _mm512_set1_epi64(INT64_MAX)));
+}
+
+/* quant4 on eight lanes */
+static AVX512 inline unsigned quant8(const dctvol__enc *e, V8 W, int32_t *q, unsigned n)
+{
+    V8 u = WMUL(W, _mm512_loadu_pd(e->qrecip + n));
+    __m512i us = _mm512_and_si512(_mm512_castpd_si512(u), _mm512_set1_epi64(INT64_MIN));
+    V8 v = WADD(u, _mm512_castsi512_pd(_mm512_or_si512(us, _mm512_castpd_si512(WC(0.5)))));
+    __m256i k = _mm512_cvttpd_epi32(v);
+    V8 fr = abs8(WSUB(abs8(WSUB(v, _mm512_cvtepi32_pd(k))), WC(0.5)));
+    unsigned b = (unsigned)(_mm512_cmp_pd_mask(fr, WC(0.5 - 1.0 / 16777216), _CMP_GT_OQ) |
+                            _mm512_cmp_pd_mask(abs8(v), WC(1048576.0), _CMP_GE_OQ));
+    if (b) {
+        double f[8];
+        int32_t t[8];
+        _mm512_storeu_pd(f, W);
+        _mm256_storeu_si256((__m256i *)(void *)t, k);
+        while (b) {
+            unsigned l = (unsigned)__builtin_ctz(b);
+            double x = f[l] / e->qeff[n + l];
+            t[l] = (int32_t)(x < 0 ? x - 0.5 : x + 0.5);
+            b &= b - 1;
+        }
+        k = _mm256_loadu_si256((const __m256i *)(const void *)t);
+    }
+    _mm256_storeu_si256((__m256i *)(void *)(q + n), k);
+    return ~(unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(k, _mm256_setzero_si256()))) & 255u;
+}
+
+#define ZOUT8(W, z)                                                                                \
+    do {                                                                                           \
+        _mm512_storeu_pd(out + 64 * (z) + 8 * v, W);                                               \
+        if (e && _mm512_cmp_pd_mask(abs8(W), _mm512_loadu_pd(e->qzero + 64 * (z) + 8 * v), _CMP_GE_OQ)) \
+            nz[z] |= (uint64_t)quant8(e, W, q, 64 * (z) + 8 * v) << (8 * v);                      \
+    } while (0)
+
+static AVX512 void fdct16_avx512(const int16_t *src, size_t ys, size_t zs, double *out, const dctvol__enc *e,
+                                 int32_t *q, uint64_t nz[8])
+{
+    double t2[512];
+    unsigned z, v;
+    for (z = 0; z < 8; z++) {
+        const int16_t *pl = src + z * zs;
+        double *o = t2 + z * 64;
+        __m128i r0, r1, r2, r3, r4, r5, r6, r7, c0, c1, c2, c3, c4, c5, c6, c7;
+        __m256i s0, s1, s2, s3, d0, d1, d2, d3, m, n, pq, pmq;
+        V8 X0, X1, X2, X3, X4, X5, X6, X7, Y0, Y1, Y2, Y3, Y4, Y5, Y6, Y7;
+        r0 = _mm_loadu_si128((const __m128i *)(const void *)pl);
+        r1 = _mm_loadu_si128((const __m128i *)(const void *)(pl + ys));
+        r2 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 2 * ys));
+        r3 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 3 * ys));
+        r4 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 4 * ys));
+        r5 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 5 * ys));
+        r6 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 6 * ys));
+        r7 = _mm_loadu_si128((const __m128i *)(const void *)(pl + 7 * ys));
+        {
+            __m128i t0 = _mm_unpacklo_epi16(r0, r1), t1 = _mm_unpackhi_epi16(r0, r1);
+            __m128i t2_ = _mm_unpacklo_epi16(r2, r3), t3 = _mm_unpackhi_epi16(r2, r3);
+            __m128i t4 = _mm_unpacklo_epi16(r4, r5), t5 = _mm_unpackhi_epi16(r4, r5);
+            __m128i t6 = _mm_unpacklo_epi16(r6, r7), t7 = _mm_unpackhi_epi16(r6, r7);
+            __m128i u0 = _mm_unpacklo_epi32(t0, t2_), u1 = _mm_unpackhi_epi32(t0, t2_);
+            __m128i u2 = _mm_unpacklo_epi32(t1, t3), u3 = _mm_unpackhi_epi32(t1, t3);
+            __m128i u4 = _mm_unpacklo_epi32(t4, t6), u5 = _mm_unpackhi_epi32(t4, t6);
+            __m128i u6 = _mm_unpacklo_epi32(t5, t7), u7 = _mm_unpackhi_epi32(t5, t7);
+            c0 = _mm_unpacklo_epi64(u0, u4);
+            c1 = _mm_unpackhi_epi64(u0, u4);
+            c2 = _mm_unpacklo_epi64(u1, u5);
+            c3 = _mm_unpackhi_epi64(u1, u5);
+            c4 = _mm_unpacklo_epi64(u2, u6);
+            c5 = _mm_unpackhi_epi64(u2, u6);
+            c6 = _mm_unpacklo_epi64(u3, u7);
+            c7 = _mm_unpackhi_epi64(u3, u7);
+        }
+        {
+            __m256i C0 = _mm256_cvtepi16_epi32(c0), C1 = _mm256_cvtepi16_epi32(c1);
+            __m256i C2 = _mm256_cvtepi16_epi32(c2), C3 = _mm256_cvtepi16_epi32(c3);
+            __m256i C4 = _mm256_cvtepi16_epi32(c4), C5 = _mm256_cvtepi16_epi32(c5);
+            __m256i C6 = _mm256_cvtepi16_epi32(c6), C7 = _mm256_cvtepi16_epi32(c7);
+            s0 = _mm256_add_epi32(C0, C7);
+            s1 = _mm256_add_epi32(C1, C6);
+            s2 = _mm256_add_epi32(C2, C5);
+            s3 = _mm256_add_epi32(C3, C4);
+            d0 = _mm256_sub_epi32(C0, C7);
+            d1 = _mm256_sub_epi32(C1, C6);
+            d2 = _mm256_sub_epi32(C2, C5);
+            d3 = _mm256_sub_epi32(C3, C4);
+        }
+        pq = _mm256_add_epi32(s0, s3);
+        pmq = _mm256_add_epi32(s1, s2);
+        m = _mm256_sub_epi32(s0, s3);
+        n = _mm256_sub_epi32(s1, s2);
+        s0 = _mm256_add_epi32(pq, pmq);
+        pmq = _mm256_sub_epi32(pq, pmq);
+        pq = s0;
+        {
+            V8 M = _mm512_cvtepi32_pd(m), N = _mm512_cvtepi32_pd(n);
+            X0 = WMUL(WC(H4), _mm512_cvtepi32_pd(pq));
+            X4 = WMUL(WC(H4), _mm512_cvtepi32_pd(pmq));
+            X2 = WADD(WMUL(WC(H2), M), WMUL(WC(H6), N));
+            X6 = WSUB(WMUL(WC(H6), M), WMUL(WC(H2), N));
+            FDCT8W_ODD(_mm512_cvtepi32_pd(d0), _mm512_cvtepi32_pd(d1), _mm512_cvtepi32_pd(d2),
+                       _mm512_cvtepi32_pd(d3), X1, X3, X5, X7);
+        }
+        /* X_u lanes y -> rows y lanes u */
+        TR8(X0, X1, X2, X3, X4, X5, X6, X7);
+        FDCT8W(X0, X1, X2, X3, X4, X5, X6, X7, Y0, Y1, Y2, Y3, Y4, Y5, Y6, Y7);
+        _mm512_storeu_pd(o, Y0);
+        _mm512_storeu_pd(o + 8, Y1);
+        _mm512_storeu_pd(o + 16, Y2);
+        _mm512_storeu_pd(o + 24, Y3);
+        _mm512_storeu_pd(o + 32, Y4);
+        _mm512_storeu_pd(o + 40, Y5);
+        _mm512_storeu_pd(o + 48, Y6);
+        _mm512_storeu_pd(o + 56, Y7);
+    }
+    if (e)
+        for (v = 0; v < 8; v++)
+            nz[v] = 0;
+    for (v = 0; v < 8; v++) {
+        V8 W0, W1, W2, W3, W4, W5, W6, W7;
+        FDCT8W(_mm512_loadu_pd(t2 + 8 * v), _mm512_loadu_pd(t2 + 64 + 8 * v), _mm512_loadu_pd(t2 + 128 + 8 * v),
+               _mm512_loadu_pd(t2 + 192 + 8 * v), _mm512_loadu_pd(t2 + 256 + 8 * v), _mm512_loadu_pd(t2 + 320 + 8 * v),
+               _mm512_loadu_pd(t2 + 384 + 8 * v), _mm512_loadu_pd(t2 + 448 + 8 * v), W0, W1, W2, W3, W4, W5, W6, W7);
+        ZOUT8(W0, 0);
+        ZOUT8(W1, 1);
+        ZOUT8(W2, 2);
+        ZOUT8(W3, 3);
+        ZOUT8(W4, 4);
+        ZOUT8(W5, 5);
+        ZOUT8(W6, 6);
+        ZOUT8(W7, 7);
+    }
+    if (e)
+        nz[0] &= ~(uint64_t)1;
+}
+
+/* quant8 over an array, as the z pass runs it */
+static AVX512 void quantize_avx512(const dctvol__enc *e, const double *f, int32_t *q, uint64_t nz[8])
+{
+    unsigned n;
+    for (n = 0; n < 8; n++)
+        nz[n] = 0;
+    for (n = 0; n < 512; n += 8) {
+        V8 W = _mm512_loadu_pd(f + n);
+        if (_mm512_cmp_pd_mask(abs8(W), _mm512_loadu_pd(e->qzero + n), _CMP_GE_OQ))
+            nz[n >> 6] |= (uint64_t)quant8(e, W, q, n) << (n & 63);
+    }
+    nz[0] &= ~(uint64_t)1;
+}
 #endif
 
 /* ---- quantization (portable) ---------------------------------------------------- */
@@ -457,6 +665,10 @@ void dctvol__quantize(const dctvol__enc *e, const double f[512], int32_t q[512],
 {
     unsigned n;
 #ifdef DCTVOL__FDCT_AVX2
+    if (simd >= 2) {
+        quantize_avx512(e, f, q, nz);
+        return;
+    }
     if (simd) {
         quantize_avx2(e, f, q, nz);
         return;
@@ -482,6 +694,10 @@ void dctvol__fdct16(const int16_t *p, size_t ys, size_t zs, double out[512], int
     int32_t blk[512];
     unsigned x, y, z;
 #ifdef DCTVOL__FDCT_AVX2
+    if (simd >= 2) {
+        fdct16_avx512(p, ys, zs, out, NULL, NULL, NULL);
+        return;
+    }
     if (simd) {
         fdct16_avx2(p, ys, zs, out, NULL, NULL, NULL);
         return;
@@ -499,6 +715,10 @@ void dctvol__fdct_quant(const dctvol__enc *e, const int16_t *p, size_t ys, size_
                         uint64_t nz[8], int simd)
 {
 #ifdef DCTVOL__FDCT_AVX2
+    if (simd >= 2) {
+        fdct16_avx512(p, ys, zs, f, e, q, nz);
+        return;
+    }
     if (simd) {
         fdct16_avx2(p, ys, zs, f, e, q, nz);
         return;

@@ -57,7 +57,8 @@ int main(int argc, char **argv)
     uint8_t *file = NULL;
     size_t size = 0;
     dctvol_enc_stats st;
-    double t_enc[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], voxels, blocks_voxels;
+    double t_enc[7], t_fresh[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], voxels, blocks_voxels;
+    benc be;
     timing tm;
 
     printf("dctvol %s benchmark, single thread (the parallel encoder last)\n\n", DCTVOL_VERSION_STRING);
@@ -72,14 +73,36 @@ int main(int argc, char **argv)
     if (bvol_load(&v, dir, "pelvis_512x512x150_u16.raw", 512, 512, 150, DCTVOL_U16, 12, 1, 1, 1))
         return 1;
     voxels = (double)v.dims[0] * v.dims[1] * v.dims[2];
+    /* dctvol_encode into a workspace and an output buffer kept from run to
+     * run (their pages touched once, by a first run not timed); then the
+     * same with the workspace and output allocated afresh for each run */
+    if (benc_init(&be, &v, 2) || benc_encode(&be, &v, 1.0, 0, &st)) {
+        fprintf(stderr, "encode failed\n");
+        return 1;
+    }
     for (k = 0; k < runs; k++) {
         double t0 = now_s();
-        free(file);
-        if (bvol_encode(&v, 1.0, &file, &size, &st)) {
+        if (benc_encode(&be, &v, 1.0, 0, &st)) {
             fprintf(stderr, "encode failed\n");
             return 1;
         }
         t_enc[k] = now_s() - t0;
+    }
+    size = be.w.size;
+    file = (uint8_t *)malloc(size);
+    if (!file)
+        return 1;
+    memcpy(file, be.w.data, size);
+    for (k = 0; k < runs; k++) {
+        uint8_t *f2 = NULL;
+        size_t s2 = 0;
+        double t0 = now_s();
+        if (bvol_encode(&v, 1.0, &f2, &s2, NULL)) {
+            fprintf(stderr, "encode failed\n");
+            return 1;
+        }
+        t_fresh[k] = now_s() - t0;
+        free(f2);
     }
     blocks_voxels = (double)st.blocks * 512;
     for (k = 0; k < runs; k++) {
@@ -102,7 +125,11 @@ int main(int argc, char **argv)
     printf("  medians of %d runs; Mvoxels/s counts the volume's %.0f voxels\n", runs, voxels);
     {
         double e = median(t_enc, runs), d = median(t_dec, runs), h = median(t_ent, runs), fa = median(t_fast, runs);
-        printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s\n", e, voxels / e / 1e6);
+        double fr = median(t_fresh, runs);
+        printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s  (workspace and output kept; min %.3f s)\n", e,
+               voxels / e / 1e6, t_enc[0]);
+        printf("  encode, workspace and output allocated for each run  %.3f s  %.1f Mvoxels/s (their page faults)\n", fr,
+               voxels / fr / 1e6);
         printf("  decode (entropy + IDCT)      %8.3f s  %8.1f Mvoxels/s  (%.1f Mvoxels/s of decoded blocks)\n", d,
                voxels / d / 1e6, blocks_voxels / d / 1e6);
         printf("  decode with the fast IDCT    %8.3f s  %8.1f Mvoxels/s  (%.2fx the default, same run)\n", fa,
@@ -117,16 +144,13 @@ int main(int argc, char **argv)
         int same = 1;
         for (k = 0; k < runs; k++)
             for (th = 1; th <= 2; th++) {
-                uint8_t *f2 = NULL;
-                size_t s2 = 0;
                 double t0 = now_s();
-                if (bvol_encode_mt(&v, 1.0, th, &f2, &s2, NULL)) {
+                if (benc_encode(&be, &v, 1.0, th, NULL)) {
                     fprintf(stderr, "parallel encode failed\n");
                     return 1;
                 }
                 t_mt[th - 1][k] = now_s() - t0;
-                same &= s2 == size && memcmp(f2, file, size) == 0;
-                free(f2);
+                same &= be.w.size == size && memcmp(be.w.data, file, size) == 0;
             }
         m1 = median(t_mt[0], runs);
         m2 = median(t_mt[1], runs);
@@ -142,6 +166,7 @@ int main(int argc, char **argv)
                same ? "identical to" : "DIFFERENT from");
         printf("  parallel target: 2 threads >= 1.8x 1 thread: %s\n", m1 / m2 >= 1.8 ? "met" : "NOT met");
     }
+    benc_free(&be);
     free(file);
     free(v.data);
     return 0;

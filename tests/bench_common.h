@@ -138,6 +138,67 @@ static inline int bvol_encode_mt(const bvol *v, double s, unsigned threads, uint
     return r;
 }
 
+/* Encoding into buffers kept from one call to the next: the workspace
+ * (for up to 'threads' threads) and the output, as a program that encodes
+ * many volumes keeps them; a fresh allocation of the 17 MB workspace costs
+ * its page faults, 10 to 40 us a 4 KiB page on the project's VM. */
+typedef struct benc {
+    void *ws;
+    size_t ws_size;
+    dctvol_mem_writer w;
+} benc;
+
+static inline int benc_init(benc *b, const bvol *v, unsigned threads)
+{
+    dctvol_enc_params p;
+    memset(&p, 0, sizeof p);
+    memcpy(p.dims, v->dims, sizeof p.dims);
+    p.type = v->type;
+    p.bits = v->bits;
+    b->ws_size = dctvol_encoder_workspace_size_mt(&p, threads);
+    if (dctvol_encoder_workspace_size(&p) > b->ws_size)
+        b->ws_size = dctvol_encoder_workspace_size(&p);
+    b->ws = malloc(b->ws_size);
+    b->w.capacity = v->bytes * 3 + (1u << 20);
+    b->w.data = (uint8_t *)malloc(b->w.capacity);
+    b->w.size = 0;
+    return b->ws && b->w.data ? 0 : -1;
+}
+
+static inline void benc_free(benc *b)
+{
+    free(b->ws);
+    free(b->w.data);
+}
+
+/* Encode v at scale s into b (dctvol_encode for threads 0, else
+ * dctvol_encode_mt); the file is b->w.data[0 .. b->w.size). */
+static inline int benc_encode(benc *b, const bvol *v, double s, unsigned threads, dctvol_enc_stats *st)
+{
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    dctvol_mem_volume mv;
+    memset(&p, 0, sizeof p);
+    memset(&io, 0, sizeof io);
+    memcpy(p.dims, v->dims, sizeof p.dims);
+    memcpy(p.spacing, v->spacing, sizeof p.spacing);
+    p.type = v->type;
+    p.bits = v->bits;
+    p.scale = s;
+    p.qbits = v->qbits;
+    mv.voxels = v->data;
+    memcpy(mv.dims, v->dims, sizeof mv.dims);
+    mv.type = v->type;
+    io.in_ctx = &mv;
+    io.read_slices = dctvol_mem_read_slices;
+    io.workspace = b->ws;
+    io.workspace_size = b->ws_size;
+    b->w.size = 0;
+    io.out_ctx = &b->w;
+    io.write = dctvol_mem_write;
+    return threads ? dctvol_encode_mt(&p, &io, threads, st) : dctvol_encode(&p, &io, st);
+}
+
 /* Encode v at scale s (dctvol_encode). */
 static inline int bvol_encode(const bvol *v, double s, uint8_t **out, size_t *size, dctvol_enc_stats *st)
 {

@@ -2,13 +2,13 @@
  * test_encode.c - the encoder's kernels (lib/fdct.c, lib/encode_block.c,
  * lib/encode.c) against independent references.
  *
- *  - dctvol__fdct16, portable and AVX2 (when the CPU has it): bit for bit
+ *  - dctvol__fdct16, portable, AVX2 and AVX-512 (those the CPU has): bit for bit
  *    dctvol__fdct (memcmp of the doubles), on random blocks of every
  *    range up to the full int16 one, extremes, constants, impulses, read
  *    in place with row and plane strides of a larger array; and within
  *    1e-9 of the block norm of the double matrix reference
  *    dctvol_fdct_double.
- *  - dctvol__quantize and dctvol__fdct_quant, portable and AVX2: exactly
+ *  - dctvol__quantize and dctvol__fdct_quant, every code path: exactly
  *    round(f / step) by division (computed here) for every coefficient,
  *    on transformed blocks at scales 1/64 to 1024 and 8, 12, 16 bits, and
  *    on coefficients made to lie on and within a few units in the last
@@ -112,13 +112,17 @@ static void test_fdct16(void **state)
             dctvol__fdct16(p, ys, zs, out, (int)simd);
             if (memcmp(out, ref, sizeof ref) != 0)
                 fail_msg("block %u (kind %u), %s: not the bits of dctvol__fdct", k, k % 24,
-                         simd ? "AVX2" : "portable");
+                         simd == 2 ? "AVX-512" : simd ? "AVX2" : "portable");
             exact++;
         }
     }
     print_message("fdct16: %u transforms bit-identical to dctvol__fdct (%s); dctvol__fdct within %.2g of the "
                   "block norm of dctvol_fdct_double\n",
-                  exact, dctvol__enc_simd() ? "portable and AVX2" : "portable; no AVX2 here", maxrel);
+                  exact,
+                  dctvol__enc_simd() >= 2 ? "portable, AVX2, AVX-512"
+                  : dctvol__enc_simd()    ? "portable and AVX2; no AVX-512 here"
+                                          : "portable; no AVX2 here",
+                  maxrel);
     assert_true(maxrel < 1e-9);
 }
 
