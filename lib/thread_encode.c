@@ -13,8 +13,9 @@
  * under one mutex and run them outside it:
  *   - READ(s), one at a time, in order, into the slab buffer s & 1 (two
  *     buffers: the next slab is read while the workers code the current
- *     one), when slab s - 2 is coded and its chain done (so at most one
- *     slab is read beyond the chain's);
+ *     one), when slab s - 2 is coded and slab s - 1's chain done (so at
+ *     most one slab is read beyond the chain's); with one thread, one
+ *     buffer, and READ(s) when slab s - 1 is coded;
  *   - CODE(s,i), any number at once, in order of hand-out: the pass's
  *     tables are ready (its first slab waits for the previous END_PASS),
  *     the slab is read, and in pass 3 a slot for its coded bytes is free
@@ -66,6 +67,7 @@ typedef struct mtjob {
     dctvol__mutex mu;
     dctvol__cond cv;
     int16_t *buf[2];
+    unsigned nbuf;                /* slab buffers: 2, or 1 with one thread */
     uint8_t *slab_index, *slab_dc;
     size_t dc_used;
     mtslot *slots;
@@ -101,7 +103,7 @@ static unsigned nthreads(unsigned threads)
     return t > DCTVOL__MAX_THREADS ? DCTVOL__MAX_THREADS : t;
 }
 
-/* Bytes of the workspace: two slabs, the slots' DC and AC buffers, one
+/* Bytes of the workspace: two slabs (one with one thread), the slots' DC and AC buffers, one
  * slab's index entries and DC segments, the workers' parts, 16 of
  * alignment; 0 when invalid or too large for size_t. */
 static size_t mt_layout(const dctvol_enc_params *p, unsigned t, size_t *slab, size_t *idx, size_t *dc, size_t *slot)
@@ -110,7 +112,7 @@ static size_t mt_layout(const dctvol_enc_params *p, unsigned t, size_t *slab, si
     if (!dctvol__enc_sizes(p, slab, idx, dc))
         return 0;
     *slot = al16(DCTVOL__ENC_DC_BUF) + al16(DCTVOL__ENC_AC_BUF);
-    total = 2 * (uint64_t)*slab + (uint64_t)(t + 2) * (*slot + al16(sizeof(mtslot))) + *idx + *dc +
+    total = (t > 1 ? 2 : 1) * (uint64_t)*slab + (uint64_t)(t + 2) * (*slot + al16(sizeof(mtslot))) + *idx + *dc +
             (uint64_t)t * al16(sizeof(dctvol__enc_part)) + 16;
     return total > SIZE_MAX ? 0 : (size_t)total;
 }
@@ -192,7 +194,7 @@ static mtop pick(mtjob *j)
     }
     /* the next read */
     s = j->loaded;
-    if (!j->reading && s < j->S && (s < 2 || (j->cnt[(s - 2) & 3] == j->R && j->chain_s + 1 >= s))) {
+    if (!j->reading && s < j->S && (s < j->nbuf || (j->cnt[(s - j->nbuf) & 3] == j->R && j->chain_s + 1 >= s))) {
         op.key = key_of(j, s, 0);
         if (allowed(j, op.key)) {
             op.kind = OP_READ;
@@ -227,11 +229,11 @@ static int run(mtjob *j, const mtop *op, unsigned wk)
     int pass = s < j->S ? slab_pass(j, s) : 0;
     switch (op->kind) {
     case OP_READ:
-        return dctvol__enc_load_slab(e, pass, pz, j->buf[s & 1], j->buf[(s + 1) & 1], &e->sum_sq);
+        return dctvol__enc_load_slab(e, pass, pz, j->buf[s % j->nbuf], j->buf[(s + 1) % j->nbuf], &e->sum_sq);
     case OP_CODE: {
         uint64_t g = (uint64_t)pz * j->R + op->i;
         mtslot *sl = &j->slots[g % j->nslots];
-        return dctvol__enc_code_mb(e, pass, j->buf[s & 1], op->i % nx, op->i / nx, pz, &j->parts[wk], &sl->mb);
+        return dctvol__enc_code_mb(e, pass, j->buf[s % j->nbuf], op->i % nx, op->i / nx, pz, &j->parts[wk], &sl->mb);
     }
     default:
         break;
@@ -388,9 +390,10 @@ int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, un
         ws = own;
     }
     ws = (uint8_t *)(((uintptr_t)ws + 15u) & ~(uintptr_t)15u);
+    j.nbuf = t > 1 ? 2 : 1;
     j.buf[0] = (int16_t *)(void *)ws;
     j.buf[1] = (int16_t *)(void *)(ws + s_slab);
-    ws += 2 * s_slab;
+    ws += j.nbuf * s_slab;
     j.nslots = t + 2;
     j.slots = (mtslot *)(void *)ws;
     ws += (size_t)j.nslots * al16(sizeof(mtslot));
