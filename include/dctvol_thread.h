@@ -36,9 +36,10 @@ DCTVOL_API int dctvol_threads_available(void);
  * many threads (0 = dctvol_cpu_count()), or 0 if the parameters are
  * invalid: two slabs of 32 slices as int16 (the next slab is read while
  * the current one is coded; one slab with one thread), the coded bytes of
- * threads + 2 macro-blocks (174,208 bytes each), one slab's index entries
- * and DC segments, 4,368 bytes of symbol counts per thread: for 512 x 512
- * voxels a slice, 34.4 MB with 2 threads (dctvol_encode: 17.1 MB). It
+ * 2 threads + 4 macro-blocks (174,208 bytes each, mostly untouched), one
+ * slab's index entries and DC segments, 4,368 bytes of symbol counts per
+ * thread: for 512 x 512 voxels a slice, 35.1 MB with 2 threads
+ * (dctvol_encode: 17.1 MB). It
  * grows with dims[0]*dims[1] and with threads, not with dims[2].
  */
 DCTVOL_API size_t dctvol_encoder_workspace_size_mt(const dctvol_enc_params *p, unsigned threads);

@@ -19,7 +19,7 @@
  *   - CODE(s,i), any number at once, in order of hand-out: the pass's
  *     tables are ready (its first slab waits for the previous END_PASS),
  *     the slab is read, and in pass 3 a slot for its coded bytes is free
- *     (slots = workers + 2, a ring over the pass's macro-blocks);
+ *     (slots = 2 workers + 4, a ring over the pass's macro-blocks);
  *   - the chain, one step at a time, in key order: COMMIT (write, index
  *     entry, statistics; once CODE is done), COMMIT_SLAB, PROGRESS (in
  *     passes 1 and 2 once every CODE of the slab is done), END_PASS (the
@@ -92,6 +92,11 @@ typedef struct mtjob {
 
 /* ---- sizes ---------------------------------------------------------------------------- */
 
+/* Coded macro-blocks waiting for their commit: enough that a worker can
+ * run ahead of one slower macro-block (dense tissue codes 3x slower than
+ * air) without waiting for its commit. */
+#define NSLOTS(t) (2 * (t) + 4)
+
 static size_t al16(size_t n)
 {
     return (n + 15u) & ~(size_t)15u;
@@ -112,7 +117,7 @@ static size_t mt_layout(const dctvol_enc_params *p, unsigned t, size_t *slab, si
     if (!dctvol__enc_sizes(p, slab, idx, dc))
         return 0;
     *slot = al16(DCTVOL__ENC_DC_BUF) + al16(DCTVOL__ENC_AC_BUF);
-    total = (t > 1 ? 2 : 1) * (uint64_t)*slab + (uint64_t)(t + 2) * (*slot + al16(sizeof(mtslot))) + *idx + *dc +
+    total = (t > 1 ? 2 : 1) * (uint64_t)*slab + (uint64_t)NSLOTS(t) * (*slot + al16(sizeof(mtslot))) + *idx + *dc +
             (uint64_t)t * al16(sizeof(dctvol__enc_part)) + 16;
     return total > SIZE_MAX ? 0 : (size_t)total;
 }
@@ -394,7 +399,7 @@ int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, un
     j.buf[0] = (int16_t *)(void *)ws;
     j.buf[1] = (int16_t *)(void *)(ws + s_slab);
     ws += j.nbuf * s_slab;
-    j.nslots = t + 2;
+    j.nslots = NSLOTS(t);
     j.slots = (mtslot *)(void *)ws;
     ws += (size_t)j.nslots * al16(sizeof(mtslot));
     for (n = 0; n < j.nslots; n++) {
