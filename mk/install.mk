@@ -33,6 +33,10 @@ SO_LIB       := $(BUILD)/$(SO_FILE)
 PIC_OBJ      := $(LIB_SRC:lib/%.c=$(BUILD)/obj-pic/lib/%.o)
 PC_FILE      := $(BUILD)/dctvol.pc
 SO_LDFLAGS   ?= -Wl,--no-undefined -Wl,-z,defs -Wl,-z,relro -Wl,-z,now
+# The parallel module's POSIX threads: in libc since glibc 2.34 (then no NEEDED
+# is added), in libpthread before.
+comma := ,
+SO_THREAD_LIBS := $(if $(THREAD_LIBS),-Wl$(comma)--as-needed $(THREAD_LIBS) -Wl$(comma)--no-as-needed)
 
 .PHONY: shared pc install uninstall test-install amalgamation test-amalgamation install-check-config
 
@@ -47,8 +51,7 @@ $(BUILD)/obj-pic/lib/%.o: lib/%.c $(HDRS)
 
 $(SO_LIB): $(PIC_OBJ)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm \
-	  $(if $(THREAD_LIBS),-Wl,--as-needed $(THREAD_LIBS) -Wl,--no-as-needed) -o $@
+	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm $(SO_THREAD_LIBS) -o $@
 
 $(BUILD)/$(SO_NAME) $(BUILD)/libdctvol.so: $(SO_LIB)
 	$(Q)ln -sf $(SO_FILE) $@

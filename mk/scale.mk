@@ -1,5 +1,6 @@
 # ==== scaling measurements (docs/SCALING.md) =========================================
 # `make scaling` compresses the CT-like phantom at SCALE_SIZES^3 straight into .dcv
+# (one thread: --threads 1, the figures of docs/SCALING.md)
 # files in SCALE_DIR (1024^3: 2 GiB raw that never exists; its .dcv is 100 MB, and
 # SCALE_DIR needs about 130 MB) and renders each from the file: 1024x1024 one tile
 # across (--tile 1024x64) and whole (one 8 MiB accumulation buffer), 4096x4096 with
@@ -36,7 +37,7 @@ scaling: tools ## time and peak memory of compress and render, CT phantom 256^3.
 	for n in $(SCALE_SIZES); do \
 	    runs=$(SCALE_RUNS); if [ $$n -ge 1024 ]; then runs=$(SCALE_RUNS_BIG); fi; \
 	    for r in $$(seq $$runs); do \
-	        meas $$n compress $$b/dctvol-phantom "$$d/ct$$n.dcv" --kind ct --dims $${n}x$${n}x$$n --quiet; done; \
+	        meas $$n compress $$b/dctvol-phantom "$$d/ct$$n.dcv" --kind ct --dims $${n}x$${n}x$$n --threads 1 --quiet; done; \
 	    for r in $$(seq $$runs); do \
 	        meas $$n band1k $$b/dctvol-render "$$d/ct$$n.dcv" "$$d/r1k.png" $(SCALE_VIEW) --size 1024x1024 --tile 1024x64 --stats; \
 	        meas $$n whole1k $$b/dctvol-render "$$d/ct$$n.dcv" "$$d/w1k.png" $(SCALE_VIEW) --size 1024x1024 --stats; \

@@ -57,7 +57,7 @@ int main(int argc, char **argv)
     uint8_t *file = NULL;
     size_t size = 0;
     dctvol_enc_stats st;
-    double t_enc[7], t_fresh[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], voxels, blocks_voxels;
+    double t_enc[7], t_fresh[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], t_p[3][7], voxels, blocks_voxels;
     benc be;
     timing tm;
 
@@ -87,6 +87,9 @@ int main(int argc, char **argv)
             return 1;
         }
         t_enc[k] = now_s() - t0;
+        t_p[0][k] = be.t_pass1;
+        t_p[1][k] = be.t_pass2 - be.t_pass1;
+        t_p[2][k] = t_enc[k] - be.t_pass2;
     }
     size = be.w.size;
     file = (uint8_t *)malloc(size);
@@ -128,6 +131,8 @@ int main(int argc, char **argv)
         double fr = median(t_fresh, runs);
         printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s  (workspace and output kept; min %.3f s)\n", e,
                voxels / e / 1e6, t_enc[0]);
+        printf("    passes (medians): 1 statistics %.3f s, 2 DC sizes %.3f s, 3 coding + reconstruction %.3f s\n",
+               median(t_p[0], runs), median(t_p[1], runs), median(t_p[2], runs));
         printf("  encode, workspace and output allocated for each run  %.3f s  %.1f Mvoxels/s (their page faults)\n", fr,
                voxels / fr / 1e6);
         printf("  decode (entropy + IDCT)      %8.3f s  %8.1f Mvoxels/s  (%.1f Mvoxels/s of decoded blocks)\n", d,

@@ -146,7 +146,18 @@ typedef struct benc {
     void *ws;
     size_t ws_size;
     dctvol_mem_writer w;
+    double t0, t_pass1, t_pass2; /* when passes 1 and 2 ended (progress 0.45, 0.55) */
 } benc;
+
+static inline int benc_progress(void *ctx, double f)
+{
+    benc *b = (benc *)ctx;
+    if (f > 0.45 - 1e-9 && f < 0.45 + 1e-9)
+        b->t_pass1 = now_s() - b->t0;
+    if (f > 0.55 - 1e-9 && f < 0.55 + 1e-9)
+        b->t_pass2 = now_s() - b->t0;
+    return 0;
+}
 
 static inline int benc_init(benc *b, const bvol *v, unsigned threads)
 {
@@ -196,6 +207,9 @@ static inline int benc_encode(benc *b, const bvol *v, double s, unsigned threads
     b->w.size = 0;
     io.out_ctx = &b->w;
     io.write = dctvol_mem_write;
+    io.progress = benc_progress;
+    io.progress_ctx = b;
+    b->t0 = now_s();
     return threads ? dctvol_encode_mt(&p, &io, threads, st) : dctvol_encode(&p, &io, st);
 }
 

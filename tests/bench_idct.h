@@ -190,23 +190,27 @@ static void bench_idct(void)
     }
     printf("  forward DCT (dctvol__fdct, double): %.0f ns a block (%.1f Mvox/s)\n",
            bench_idct_median(tf, BENCH_IDCT_RUNS), 512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
-    for (r = 0; r < BENCH_IDCT_RUNS; r++) {
-        int16_t vox[512];
-        double f[512], t0;
-        int simd = dctvol__enc_simd();
-        for (n = 0; n < 512; n++)
-            vox[n] = (int16_t)((int32_t)(bench_idct_rng(&seed) % 4096) - 2048);
-        t0 = bench_idct_now();
-        for (b = 0; b < BENCH_IDCT_BLOCKS; b++) {
-            vox[b & 511] ^= 1;
-            dctvol__fdct16(vox, 8, 64, f, simd);
-            bench_idct_sink += (int32_t)f[b & 511];
+    {
+        static const char *const path[3] = {"portable C", "AVX2", "AVX-512"};
+        int simd;
+        for (simd = 0; simd <= dctvol__enc_simd(); simd++) {
+            for (r = 0; r < BENCH_IDCT_RUNS; r++) {
+                int16_t vox[512];
+                double f[512], t0;
+                for (n = 0; n < 512; n++)
+                    vox[n] = (int16_t)((int32_t)(bench_idct_rng(&seed) % 4096) - 2048);
+                t0 = bench_idct_now();
+                for (b = 0; b < BENCH_IDCT_BLOCKS; b++) {
+                    vox[b & 511] ^= 1;
+                    dctvol__fdct16(vox, 8, 64, f, simd);
+                    bench_idct_sink += (int32_t)f[b & 511];
+                }
+                tf[r] = (bench_idct_now() - t0) / BENCH_IDCT_BLOCKS * 1e9;
+            }
+            printf("  forward DCT of the encoder (dctvol__fdct16, %s, same bits): %.0f ns a block (%.1f Mvox/s)\n",
+                   path[simd], bench_idct_median(tf, BENCH_IDCT_RUNS), 512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
         }
-        tf[r] = (bench_idct_now() - t0) / BENCH_IDCT_BLOCKS * 1e9;
     }
-    printf("  forward DCT of the encoder (dctvol__fdct16, %s, same bits): %.0f ns a block (%.1f Mvox/s)\n",
-           dctvol__enc_simd() ? "AVX2" : "portable C", bench_idct_median(tf, BENCH_IDCT_RUNS),
-           512e3 / bench_idct_median(tf, BENCH_IDCT_RUNS));
     for (n = 0; n < 16 * 512; n++)
         bench_idct_sink += out[n];
 }
