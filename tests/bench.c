@@ -3,9 +3,9 @@
  * ../shared/data/pelvis_512x512x150_u16.raw (12-bit CT) at s = 1: encode,
  * full decode (entropy + IDCT), entropy decoding alone, and the IDCT and
  * Huffman kernels; the decoder's state size. Medians of several runs.
- * Then the parallel encoder (dctvol_encode_mt) on 1 and 2 threads, runs
- * interleaved (1 2 1 2 ...), min and median and their ratio, each file
- * checked against dctvol_encode's.
+ * The encoder runs interleaved with the parallel encoder (dctvol_encode_mt)
+ * on 1 and 2 threads (0 1 2 0 1 2 ...): min and median of each, the ratio of
+ * 2 threads to 1 in the same run, every file checked against the first.
  * Usage: build/bench [DATA_DIR] [--quick]
  */
 #define _POSIX_C_SOURCE 199309L
@@ -59,6 +59,7 @@ int main(int argc, char **argv)
     dctvol_enc_stats st;
     double t_enc[7], t_fresh[7], t_dec[7], t_ent[7], t_fast[7], t_mt[2][7], t_p[3][7], voxels, blocks_voxels;
     benc be;
+    int same = 1;
     timing tm;
 
     printf("dctvol %s benchmark, single thread (the parallel encoder last)\n\n", DCTVOL_VERSION_STRING);
@@ -73,29 +74,41 @@ int main(int argc, char **argv)
     if (bvol_load(&v, dir, "pelvis_512x512x150_u16.raw", 512, 512, 150, DCTVOL_U16, 12, 1, 1, 1))
         return 1;
     voxels = (double)v.dims[0] * v.dims[1] * v.dims[2];
-    /* dctvol_encode into a workspace and an output buffer kept from run to
-     * run (their pages touched once, by a first run not timed); then the
-     * same with the workspace and output allocated afresh for each run */
+    /* Encodes into a workspace and an output buffer kept from run to run
+     * (their pages touched once, by a first run not timed), interleaved:
+     * dctvol_encode, dctvol_encode_mt on 1 thread, on 2 threads, and again,
+     * so that the three see the same load of this shared machine; every
+     * file checked against the first. Then dctvol_encode with the
+     * workspace and output allocated afresh for each run. */
     if (benc_init(&be, &v, 2) || benc_encode(&be, &v, 1.0, 0, &st)) {
         fprintf(stderr, "encode failed\n");
         return 1;
-    }
-    for (k = 0; k < runs; k++) {
-        double t0 = now_s();
-        if (benc_encode(&be, &v, 1.0, 0, &st)) {
-            fprintf(stderr, "encode failed\n");
-            return 1;
-        }
-        t_enc[k] = now_s() - t0;
-        t_p[0][k] = be.t_pass1;
-        t_p[1][k] = be.t_pass2 - be.t_pass1;
-        t_p[2][k] = t_enc[k] - be.t_pass2;
     }
     size = be.w.size;
     file = (uint8_t *)malloc(size);
     if (!file)
         return 1;
     memcpy(file, be.w.data, size);
+    for (k = 0; k < runs; k++) {
+        unsigned th;
+        for (th = 0; th <= 2; th++) {
+            double t0 = now_s(), t;
+            if (benc_encode(&be, &v, 1.0, th, th ? NULL : &st)) {
+                fprintf(stderr, "encode failed\n");
+                return 1;
+            }
+            t = now_s() - t0;
+            same &= be.w.size == size && memcmp(be.w.data, file, size) == 0;
+            if (th) {
+                t_mt[th - 1][k] = t;
+                continue;
+            }
+            t_enc[k] = t;
+            t_p[0][k] = be.t_pass1;
+            t_p[1][k] = be.t_pass2 - be.t_pass1;
+            t_p[2][k] = t - be.t_pass2;
+        }
+    }
     for (k = 0; k < runs; k++) {
         uint8_t *f2 = NULL;
         size_t s2 = 0;
@@ -129,8 +142,8 @@ int main(int argc, char **argv)
     {
         double e = median(t_enc, runs), d = median(t_dec, runs), h = median(t_ent, runs), fa = median(t_fast, runs);
         double fr = median(t_fresh, runs);
-        printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s  (workspace and output kept; min %.3f s)\n", e,
-               voxels / e / 1e6, t_enc[0]);
+        printf("  encode (3 passes)            %8.3f s  %8.1f Mvoxels/s  (workspace and output kept; min %.3f s, %.1f)\n", e,
+               voxels / e / 1e6, t_enc[0], voxels / t_enc[0] / 1e6);
         printf("    passes (medians): 1 statistics %.3f s, 2 DC sizes %.3f s, 3 coding + reconstruction %.3f s\n",
                median(t_p[0], runs), median(t_p[1], runs), median(t_p[2], runs));
         printf("  encode, workspace and output allocated for each run  %.3f s  %.1f Mvoxels/s (their page faults)\n", fr,
@@ -144,24 +157,12 @@ int main(int argc, char **argv)
         printf("  encode target: >= 100 Mvoxels/s per core: %s\n", voxels / e / 1e6 >= 100 ? "met" : "NOT met");
     }
     {
-        unsigned th;
         double m1, m2, d1, d2;
-        int same = 1;
-        for (k = 0; k < runs; k++)
-            for (th = 1; th <= 2; th++) {
-                double t0 = now_s();
-                if (benc_encode(&be, &v, 1.0, th, NULL)) {
-                    fprintf(stderr, "parallel encode failed\n");
-                    return 1;
-                }
-                t_mt[th - 1][k] = now_s() - t0;
-                same &= be.w.size == size && memcmp(be.w.data, file, size) == 0;
-            }
         m1 = median(t_mt[0], runs);
         m2 = median(t_mt[1], runs);
         d1 = t_mt[0][0]; /* sorted by median() */
         d2 = t_mt[1][0];
-        printf("\nparallel encoder (dctvol_encode_mt), %d runs each, 1 and 2 threads interleaved, %u CPUs online:\n",
+        printf("\nparallel encoder (dctvol_encode_mt), %d runs each, interleaved with the encodes above, %u CPUs online:\n",
                runs, dctvol_cpu_count());
         printf("  1 thread   min %6.3f s (%6.1f Mvoxels/s)  median %6.3f s (%6.1f Mvoxels/s)\n", d1, voxels / d1 / 1e6,
                m1, voxels / m1 / 1e6);
