@@ -22,8 +22,8 @@
  *  - Thread safety (tests/test_threads.c checks it under ThreadSanitizer,
  *    `make tsan`):
  *    . The library has no global mutable state: no writable static data, no
- *      lazy initialisation (the x86-64 AVX2 choice reads the CPU model the C
- *      runtime sets up before main). Every function is reentrant;
+ *      lazy initialisation (the x86-64 AVX2 and AVX-512 choices read the CPU
+ *      model the C runtime sets up before main). Every function is reentrant;
  *      dctvol_strerror() and dctvol_version() return constants.
  *    . One object, one thread at a time: a dctvol_decoder, a dctvol_renderer,
  *      a tile's buffer and a dctvol_mem_writer are changed by the calls that
@@ -43,6 +43,8 @@
  *      has its own workspace (or allocator hooks that are thread-safe, such
  *      as malloc) and its own output; their input context may be shared if
  *      the slice callback only reads it (dctvol_phantom, dctvol_mem_volume).
+ *      dctvol_encode_mt() (dctvol_thread.h) runs one encode on several
+ *      threads and says from which threads it calls the callbacks.
  */
 #ifndef DCTVOL_H
 #define DCTVOL_H

@@ -25,9 +25,11 @@
  *     passes 1 and 2 once every CODE of the slab is done), END_PASS (the
  *     workers' symbol counts summed, the Huffman codes built), FINISH.
  * So read_slices, write and progress are each called in dctvol_encode's
- * order and never two at once (from whichever worker runs the step); the
- * coding only reads the job; every sum is exact or of integers, so the
- * order of the workers changes nothing.
+ * order (from whichever worker runs the step), read_slices never while
+ * another read_slices runs, write and progress never while another write
+ * or progress runs (a read may overlap a write); the coding only reads the
+ * job; every sum is exact or of integers, so the order of the workers
+ * changes nothing.
  *
  * Errors: the first failing step in key order decides, as in
  * dctvol_encode: after a step with key K fails, steps with a key above K
