@@ -33,7 +33,7 @@ CROSS_FAULT_STRIDE  ?= 40
 CROSS_MUTATE_STRIDE ?= 16
 CROSS_QUICK         ?= 1
 CROSS_TOOLS_SH      ?= 1
-CROSS_SLOW          := test_render test_faults test_badinput test_codec test_threads
+CROSS_SLOW          := test_render test_faults test_badinput test_codec test_threads test_thread_encode
 CROSS_TESTS         := $(filter $(CROSS_SLOW),$(TEST_SRC:tests/%.c=%)) \
                        $(filter-out $(CROSS_SLOW),$(TEST_SRC:tests/%.c=%))
 CROSS_HOST_BUILD    ?= $(BUILD)

@@ -24,6 +24,8 @@
  *    twice at once, nor write/progress; every allocation freed; a clean
  *    run afterwards gives the file again. (No deadlock: every run ends.)
  * Prints the number of faults. Run under ThreadSanitizer by `make tsan`.
+ * DCTVOL_TEST_QUICK=1 (the cross tests under qemu) tries 1 and 2 threads
+ * and, of the failing calls, the first two, the middle one and the last.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -433,6 +435,13 @@ static void compare(const char *name, const char *what, unsigned threads, int ra
           name, what, threads, b->alloc_calls, b->frees);
 }
 
+/* DCTVOL_TEST_QUICK (the cross tests under qemu): fewer calls and threads. */
+static int quick(void)
+{
+    const char *q = getenv("DCTVOL_TEST_QUICK");
+    return q && q[0] && strcmp(q, "0") != 0;
+}
+
 static void test_faults(void **state)
 {
     static const vcase fx[] = {
@@ -441,7 +450,7 @@ static void test_faults(void **state)
         {"smooth-i16b12-70x61x33", VOL_SMOOTH, 70, 61, 33, DCTVOL_I16, 12, 0, 2.0, 0},    /* 6 a slab, 2 slabs */
     };
     static const unsigned threads[] = {1, 2, 3, 4};
-    unsigned c, before = g_faults;
+    unsigned c, before = g_faults, nthreads = quick() ? 2 : 4;
     (void)state;
     for (c = 0; c < sizeof fx / sizeof fx[0]; c++) {
         tvol t;
@@ -474,11 +483,13 @@ static void test_faults(void **state)
                 for (k = 1; k <= n + 1; k++) {
                     char what[96];
                     int ra, rb;
+                    if (quick() && k > 2 && k != n / 2 && k < n)
+                        continue;
                     snprintf(what, sizeof what, "%s %s at call %u of %u", cat_name[cat], mode_name[mode], k, n);
                     arm(&a, cat, k, mode);
                     ra = run_enc(&p, &a, 0, cat == C_READ_MEASURE, NULL, 0, NULL);
                     CHECK(k > n ? ra == 0 : ra != 0, "%s: %s: dctvol_encode gave %d\n", fx[c].name, what, ra);
-                    for (ti = 0; ti < sizeof threads / sizeof threads[0]; ti++) {
+                    for (ti = 0; ti < nthreads; ti++) {
                         arm(&b, cat, k, mode);
                         rb = run_enc(&p, &b, threads[ti], cat == C_READ_MEASURE, NULL, 0, NULL);
                         compare(fx[c].name, what, threads[ti], ra, &a, rb, &b);
