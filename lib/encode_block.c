@@ -18,9 +18,13 @@
  *     for runs, instead of all 511 positions;
  *   - pass 3: the block reconstructed with the decoder's IDCT (dctvol__idct)
  *     for the macro-block's [min, max] and the error statistics, over the
- *     voxels the macro-block owns (eq. 14, a box per block).
+ *     voxels the macro-block owns (eq. 14, a box per block); a block of a
+ *     DC alone takes the last such block's constant when its DC is the
+ *     same (the IDCT of a DC is checked to be a constant before reuse).
  *
  * The transform and the quantization are in fdct.c (dctvol__fdct_quant).
+ * Precision: nothing is traded; every path writes the bytes of the 1.0
+ * encoder (tests/test_golden.c, tests/compare_encoders.sh).
  *
  * Kernels: portable C, and AVX2 (GNU C on x86-64, chosen at run time with
  * __builtin_cpu_supports, DCTVOL_NO_SIMD removes it) for the sums and the
