@@ -362,7 +362,7 @@ $(ANALYZE_DIR)/fanalyzer/%.o: %.c $(ANALYZE_HDRS)
 	$(Q)$(ANALYZE_CC) $(FANALYZER_FLAGS) $(if $(filter examples/%,$<),$(TOOL_CFLAGS)) -c $< -o $@
 
 # The threads test needs POSIX threads (in every build, not only here).
-$(BUILD)/tests/test_threads: override LDFLAGS += -pthread
+$(BUILD)/tests/test_threads $(BUILD)/tests/test_thread_encode: override LDFLAGS += -pthread
 
 # valgrind: memcheck over every unit test, each in its own job (make -j2).
 VG_FLAGS      ?= --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \

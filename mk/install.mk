@@ -26,13 +26,17 @@ VERSION_MINOR := $(call dctvol_ver,MINOR)
 VERSION_PATCH := $(call dctvol_ver,PATCH)
 VERSION      := $(VERSION_MAJOR).$(VERSION_MINOR).$(VERSION_PATCH)
 
-PUB_HDRS     := include/dctvol.h include/dctvol_render.h include/dctvol_stdio.h
+PUB_HDRS     := include/dctvol.h include/dctvol_render.h include/dctvol_stdio.h include/dctvol_thread.h
 SO_NAME      := libdctvol.so.$(VERSION_MAJOR)
 SO_FILE      := libdctvol.so.$(VERSION)
 SO_LIB       := $(BUILD)/$(SO_FILE)
 PIC_OBJ      := $(LIB_SRC:lib/%.c=$(BUILD)/obj-pic/lib/%.o)
 PC_FILE      := $(BUILD)/dctvol.pc
 SO_LDFLAGS   ?= -Wl,--no-undefined -Wl,-z,defs -Wl,-z,relro -Wl,-z,now
+# The parallel module's POSIX threads: in libc since glibc 2.34 (then no NEEDED
+# is added), in libpthread before.
+comma := ,
+SO_THREAD_LIBS := $(if $(THREAD_LIBS),-Wl$(comma)--as-needed $(THREAD_LIBS) -Wl$(comma)--no-as-needed)
 
 .PHONY: shared pc install uninstall test-install amalgamation test-amalgamation install-check-config
 
@@ -47,7 +51,7 @@ $(BUILD)/obj-pic/lib/%.o: lib/%.c $(HDRS)
 
 $(SO_LIB): $(PIC_OBJ)
 	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm -o $@
+	$(Q)$(CC) -shared $(OPT) $(SAN) -Wl,-soname,$(SO_NAME) $(SO_LDFLAGS) $^ $(LDFLAGS) -lm $(SO_THREAD_LIBS) -o $@
 
 $(BUILD)/$(SO_NAME) $(BUILD)/libdctvol.so: $(SO_LIB)
 	$(Q)ln -sf $(SO_FILE) $@
@@ -110,12 +114,12 @@ test-amalgamation: $(AMAL_DIR)/dctvol.c ## compile the amalgamation -Werror (gcc
 	for cc in $(AMAL_COMPILERS); do \
 	  if $$cc $(WARN) -Werror $(OPT) -c $$d/dctvol.c -o $$d/dctvol-$$cc.o && \
 	     $$cc $(WARN) -Werror $(OPT) -DDCTVOL_NO_STDIO -c $$d/dctvol.c -o $$d/dctvol-nostdio-$$cc.o && \
-	     $$cc $(WARN) -Werror $(OPT) -I$$d tests/consumer/consumer.c $$d/dctvol-$$cc.o -lm -o $$d/consumer-$$cc && \
+	     $$cc $(WARN) -Werror $(OPT) -I$$d tests/consumer/consumer.c $$d/dctvol-$$cc.o -lm $(THREAD_LIBS) -o $$d/consumer-$$cc && \
 	     $$d/consumer-$$cc >$$d/consumer-$$cc.out; then \
 	    echo "ok   amalgamation with $$cc -Werror (also -DDCTVOL_NO_STDIO): $$(tail -n 1 $$d/consumer-$$cc.out)"; \
 	  else cat $$d/consumer-$$cc.out 2>/dev/null || true; echo "FAIL amalgamation with $$cc"; fail=1; fi; \
 	done; \
-	if g++ -std=c++11 -Wall -Wextra -pedantic -Werror $(OPT) -I$$d tests/consumer/consumer.cpp $$d/dctvol-gcc.o -lm \
+	if g++ -std=c++11 -Wall -Wextra -pedantic -Werror $(OPT) -I$$d tests/consumer/consumer.cpp $$d/dctvol-gcc.o -lm $(THREAD_LIBS) \
 	     -o $$d/consumer-cxx && $$d/consumer-cxx >$$d/consumer-cxx.out; then \
 	  echo "ok   amalgamated header as C++ (g++ -std=c++11 -pedantic -Werror): $$(tail -n 1 $$d/consumer-cxx.out)"; \
 	else echo "FAIL amalgamated header as C++"; fail=1; fi; \
