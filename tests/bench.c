@@ -6,6 +6,9 @@
  * The encoder runs interleaved with the parallel encoder (dctvol_encode_mt)
  * on 1 and 2 threads (0 1 2 0 1 2 ...): min and median of each, the ratio of
  * 2 threads to 1 in the same run, every file checked against the first.
+ * Then the parallel decoder (dctvol_pool_decode) on 1 and 2 workers,
+ * interleaved, every macro-block's voxels checked against the one-thread
+ * decoder's (a checksum per macro-block).
  * Usage: build/bench [DATA_DIR] [--quick]
  */
 #define _POSIX_C_SOURCE 199309L
@@ -15,6 +18,99 @@
 #include "bench_idct.h"
 
 static dctvol_decoder dec;
+
+/* ---- the parallel decoder (dctvol_pool_decode) ---------------------------------- */
+
+/* FNV-1a of the macro-block's voxels inside its size (x fastest). */
+static uint32_t mb_hash(const dctvol_mb_info *mi, const void *voxels, unsigned bytes)
+{
+    const uint8_t *b = (const uint8_t *)voxels;
+    uint32_t h = 2166136261u, y, z;
+    size_t i;
+    for (z = 0; z < mi->size[2]; z++)
+        for (y = 0; y < mi->size[1]; y++) {
+            const uint8_t *row = b + ((size_t)z * 32 + y) * 32 * bytes;
+            for (i = 0; i < (size_t)mi->size[0] * bytes; i++)
+                h = (h ^ row[i]) * 16777619u;
+        }
+    return h;
+}
+
+typedef struct pdec {
+    uint32_t *sum;   /* per macro-block, or NULL: timing only */
+    unsigned bytes;
+} pdec;
+
+static int put_mb(void *ctx, uint32_t mb, const dctvol_mb_info *mi, const void *voxels)
+{
+    pdec *d = (pdec *)ctx;
+    if (d->sum)
+        d->sum[mb] = mb_hash(mi, voxels, d->bytes);
+    return 0;
+}
+
+/* The pool decodes the file on 1 and 2 workers, interleaved, runs times
+ * each; first checked macro-block by macro-block against dctvol_decode_mb. */
+static void bench_pool_decode(const uint8_t *file, size_t size, int runs, double voxels)
+{
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    dctvol_pool *p[2] = {NULL, NULL};
+    pdec d;
+    uint32_t *ref, mb;
+    double t[2][7], q[7];
+    int k, w, same = 1;
+    dctvol_source_memory(&src, &m, file, size);
+    if (dctvol_decoder_open(&dec, &src, NULL) || dctvol_decoder_info(&dec, &info))
+        return;
+    d.bytes = info.type == DCTVOL_U8 ? 1 : 2;
+    ref = (uint32_t *)malloc(info.mb_total * sizeof *ref);
+    d.sum = (uint32_t *)malloc(info.mb_total * sizeof *d.sum);
+    if (!ref || !d.sum || dctvol_pool_new(&p[0], &src, NULL, 1, NULL) || dctvol_pool_new(&p[1], &src, NULL, 2, NULL)) {
+        fprintf(stderr, "bench: pool failed\n");
+        return;
+    }
+    for (mb = 0; mb < info.mb_total; mb++) {
+        dctvol_mb_info mi;
+        if (dctvol_mb_info_get(&dec, mb, &mi) || dctvol_decode_mb(&dec, mb, buf, sizeof buf))
+            return;
+        ref[mb] = mb_hash(&mi, buf, d.bytes);
+    }
+    for (w = 0; w < 2; w++) {
+        memset(d.sum, 0, info.mb_total * sizeof *d.sum);
+        if (dctvol_pool_decode(p[w], 0, info.mb_total, put_mb, &d) ||
+            memcmp(d.sum, ref, info.mb_total * sizeof *ref) != 0)
+            same = 0;
+    }
+    d.sum = NULL;
+    for (k = 0; k < runs; k++)
+        for (w = 0; w < 2; w++) {
+            double t0 = now_s();
+            if (dctvol_pool_decode(p[w], 0, info.mb_total, put_mb, &d))
+                return;
+            t[w][k] = now_s() - t0;
+        }
+    for (k = 0; k < runs; k++)
+        q[k] = t[0][k] / t[1][k];
+    printf("\nparallel decoder (dctvol_pool_decode, every macro-block), %d runs each, 1 and 2 workers interleaved:\n",
+           runs);
+    {
+        double m1 = median(t[0], runs), m2 = median(t[1], runs), mq = median(q, runs);
+        printf("  1 worker   min %6.3f s (%6.1f Mvoxels/s)  median %6.3f s (%6.1f Mvoxels/s)\n", t[0][0],
+               voxels / t[0][0] / 1e6, m1, voxels / m1 / 1e6);
+        printf("  2 workers  min %6.3f s (%6.1f Mvoxels/s)  median %6.3f s (%6.1f Mvoxels/s)\n", t[1][0],
+               voxels / t[1][0] / 1e6, m2, voxels / m2 / 1e6);
+        printf("  2 workers / 1: %.2fx (median of the per-pair ratios, min %.2fx max %.2fx); voxels %s dctvol_decode_mb's\n",
+               mq, q[0], q[runs - 1], same ? "identical to" : "DIFFERENT from");
+        printf("  parallel target: 2 workers >= 1.8x 1: %s\n", mq >= 1.8 ? "met" : "NOT met");
+    }
+    dctvol_pool_free(p[0]);
+    dctvol_pool_free(p[1]);
+    free(ref);
+    free(d.sum);
+}
 
 typedef struct timing {
     double seconds;
@@ -172,6 +268,7 @@ int main(int argc, char **argv)
                same ? "identical to" : "DIFFERENT from");
         printf("  parallel target: 2 threads >= 1.8x 1 thread: %s\n", m1 / m2 >= 1.8 ? "met" : "NOT met");
     }
+    bench_pool_decode(file, size, runs, voxels);
     benc_free(&be);
     free(file);
     free(v.data);
