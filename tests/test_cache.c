@@ -188,13 +188,20 @@ static void turntable(const fixture *f, enum tf_kind k, unsigned path, int dc, s
     free(mem);
 }
 
+/* DCTVOL_TEST_QUICK=1 (cross builds under qemu-user): one voxel type. */
+static int quick(void)
+{
+    const char *e = getenv("DCTVOL_TEST_QUICK");
+    return e && e[0] == '1';
+}
+
 static void test_turntables(void **state)
 {
     fixture f;
     static const unsigned types[][2] = {{DCTVOL_U16, 12}, {DCTVOL_U8, 8}, {DCTVOL_I16, 16}};
     unsigned t, path, k;
     (void)state;
-    for (t = 0; t < 3; t++) {
+    for (t = 0; t < (quick() ? 1u : 3u); t++) {
         fixture_make(&f, VOL_PHANTOM, 70, 61, 45, types[t][0], types[t][1]);
         for (path = 0; path < 2; path++)
             for (k = TF_SHADED_GW; k <= TF_MIP; k++)

@@ -36,6 +36,15 @@ static dctvol_renderer g_r;
 static dctvol_decoder g_dec;
 static uint16_t g_a[NPX * 4], g_b[NPX * 4];
 static const unsigned nthreads[] = {1, 2, 3, 4, 7};
+static unsigned n_nthreads = sizeof nthreads / sizeof nthreads[0];
+
+/* DCTVOL_TEST_QUICK=1 (cross builds under qemu-user, mk/cross.mk): 1, 2
+ * and 3 workers and one voxel type; the pictures are still checked. */
+static int quick(void)
+{
+    const char *e = getenv("DCTVOL_TEST_QUICK");
+    return e && e[0] == '1';
+}
 
 typedef struct fixture {
     tvol t;
@@ -152,7 +161,7 @@ static void compare_frames(const fixture *f, const dctvol_raw_volume *raw, enum 
     }
     set_tile(&ta, g_a, x0, y0, w, h);
     ref_frame(f, raw, cam, &tf, &o, &ta, &sa);
-    for (ti = 0; ti < sizeof nthreads / sizeof nthreads[0]; ti++) {
+    for (ti = 0; ti < n_nthreads; ti++) {
         dctvol_pool *p;
         unsigned c;
         assert_int_equal(dctvol_pool_new(&p, raw ? NULL : &f->src, raw, nthreads[ti], NULL), 0);
@@ -191,7 +200,7 @@ static void test_frames(void **state)
     static const unsigned types[][2] = {{DCTVOL_U16, 12}, {DCTVOL_U8, 8}, {DCTVOL_I16, 16}};
     unsigned t, path, k;
     (void)state;
-    for (t = 0; t < 3; t++) {
+    for (t = 0; t < (quick() ? 1u : 3u); t++) {
         fixture_make(&f, VOL_PHANTOM, 75, 64, 52, types[t][0], types[t][1]);
         for (path = 0; path < 2; path++)
             for (k = TF_SHADED_GW; k <= TF_MIP; k++) {
@@ -288,7 +297,7 @@ static void test_decode(void **state)
     unsigned ti;
     (void)state;
     fixture_make(&f, VOL_PHANTOM, 100, 61, 70, DCTVOL_U8, 8);
-    for (ti = 0; ti < sizeof nthreads / sizeof nthreads[0]; ti++) {
+    for (ti = 0; ti < n_nthreads; ti++) {
         dctvol_pool *p;
         dctx d;
         uint32_t mb;
@@ -348,7 +357,7 @@ static void test_errors(void **state)
     f.file[mi.ac_offset + mi.ac_size / 2] ^= 0x5a;
     make_tf(&tf, &f.info, TF_PLAIN);
     make_cam(&cam, 10, 10, 1.0f);
-    for (ti = 0; ti < sizeof nthreads / sizeof nthreads[0]; ti++) {
+    for (ti = 0; ti < n_nthreads; ti++) {
         dctvol_pool *p;
         assert_int_equal(dctvol_pool_new(&p, &f.src, NULL, nthreads[ti], NULL), 0);
         for (rep = 0; rep < 3; rep++) {
@@ -453,5 +462,7 @@ int main(void)
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_allocator),
     };
+    if (quick())
+        n_nthreads = 3;
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
