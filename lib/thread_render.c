@@ -138,10 +138,15 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
     } else {
         p->src = *src;
     }
-    for (i = 0; i < threads && !err && !raw; i++) {
-        err = dctvol_decoder_open(&p->w[i].dec, &p->src, NULL);
-        if (!err && i == 0)
+    if (!raw) {
+        /* read the header and tables once: a worker's decoder is a copy of
+         * the first (the state holds no pointers into itself), so a remote
+         * source sees one open, not one per worker */
+        err = dctvol_decoder_open(&p->w[0].dec, &p->src, NULL);
+        if (!err)
             err = dctvol_decoder_info(&p->w[0].dec, &p->info);
+        for (i = 1; i < threads && !err; i++)
+            p->w[i].dec = p->w[0].dec;
     }
     if (err) {
         dctvol_pool_free(p);

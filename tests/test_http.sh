@@ -207,19 +207,32 @@ for pr in phantom ct-bone-skin mip; do
 done
 
 # ---- bytes fetched -------------------------------------------------------------------------
-# Without read-ahead: the render's bytes_read (macro-blocks and index entries)
-# plus the header and tables that the decoder read at open (dctvol-info's
-# "header+tables 0 (N bytes)"), nothing else.
+# Without read-ahead, one thread: the render's bytes_read (macro-blocks and
+# index entries) plus the header and tables that the decoder read at open
+# (dctvol-info's "header+tables 0 (N bytes)"), nothing else. With workers the
+# pool opens the file once more (its workers share that one open), so at most
+# one more header and tables.
 HT=$("$P-info" "$W/p.dcv" --summary | sed -n 's/.*header+tables 0 (\([0-9]*\) bytes).*/\1/p')
 for v in "--view 30,20" "--view 200,-40 --zoom 3" "--view 90,0 --no-skip"; do
     DCTVOL_HTTP_READAHEAD=0 "$P-render" "$U/p.dcv" "$W/b.png" --preset ct-bone-skin --size 96x80 $v \
-        --stats >"$W/st1" 2>"$W/err" || true
+        --threads 1 --stats >"$W/st1" 2>"$W/err" || true
     br=$(key "$W/st1" bytes_read)
     hb=$(key "$W/st1" http_bytes)
     if [ -n "$br" ] && [ -n "$HT" ] && [ "$hb" = $((br + HT)) ]; then
         ok "render $v, no read-ahead: fetched $hb bytes = bytes_read $br + header and tables $HT"
     else
         bad "render $v, no read-ahead: fetched ${hb:-?} bytes, bytes_read ${br:-?} + $HT"
+    fi
+    DCTVOL_HTTP_READAHEAD=0 "$P-render" "$U/p.dcv" "$W/b.png" --preset ct-bone-skin --size 96x80 $v \
+        --threads 3 --stats >"$W/st1" 2>"$W/err" || true
+    br3=$(key "$W/st1" bytes_read)
+    hb3=$(key "$W/st1" http_bytes)
+    # (the workers may read a few macro-blocks that one thread culls: a
+    # worker tests for terminated rays while earlier blocks are in flight)
+    if [ -n "$hb3" ] && [ "$br3" -ge "$br" ] && [ $((hb3 - br3)) -gt "$HT" ] && [ $((hb3 - br3)) -le $((2 * HT)) ]; then
+        ok "render $v, 3 workers: fetched $hb3 bytes <= bytes_read $br3 + 2 x $HT (one more open)"
+    else
+        bad "render $v, 3 workers: fetched ${hb3:-?} bytes, bytes_read ${br3:-?} (1 thread: $br) + 2 x $HT"
     fi
 done
 DCTVOL_HTTP_READAHEAD=0 "$P-render" "$U/p.dcv" "$W/b.png" --preset ct-bone-skin --size 96x80 \
