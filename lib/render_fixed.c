@@ -185,6 +185,7 @@ typedef struct fx_consts {
     int32_t xp[DCTVOL_MB], xm[DCTVOL_MB]; /* index steps to the x neighbours (0 outside x0..x1) */
     int32_t x1_fix;         /* 1: x1 is the volume's high face (one-sided there) */
     int k32;                /* 1: |ambient + diffuse sum| < 2^31 in Q16 for every voxel */
+    int gw32;               /* 1: efull <= 2^32 and wrecip < 2^32 */
 } fx_consts;
 
 /* clz of a 32-bit x > 0 (31 for x = 0) as selects, which vectorize */
@@ -351,12 +352,23 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
             const uint64_t up = sq << (h <= 2 ? 2 - h : 0);
             const uint64_t dn = ((sq >> (h >= 3 ? h - 3 : 0)) + 1) >> 1;
             const uint64_t mag = m2[x] == 0 ? 0 : h <= 2 ? up : dn;
-            const uint64_t w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
-            const uint64_t g0 = g[x];
-            gg[x] = w < 65536 ? (g0 * w + 32768) >> 16 : g0;
+            gg[x] = mag;
         }
-        for (x = 0; x < DCTVOL_MB; x++)
-            g[x] = (uint32_t)gg[x];
+        if (k->gw32) {
+            /* efull <= 2^32 and wrecip < 2^32: where mag < efull, mag < 2^32 too, so
+             * mag * wrecip is a 32 x 32 -> 64-bit product (the same integer) */
+            const uint32_t wr32 = (uint32_t)wrecip;
+            for (x = 0; x < DCTVOL_MB; x++) {
+                const uint32_t lo = (uint32_t)gg[x];
+                const uint32_t w = gg[x] >= efull ? 65536u : (uint32_t)(((uint64_t)lo * wr32) >> 32);
+                /* g <= 2^16, w < 2^16: g w + 2^15 < 2^32 */
+                g[x] = w < 65536u ? (g[x] * w + 32768u) >> 16 : g[x];
+            }
+        } else
+            for (x = 0; x < DCTVOL_MB; x++) {
+                const uint64_t w = gg[x] >= efull ? 65536 : (gg[x] * wrecip) >> 32;
+                g[x] = w < 65536 ? (g[x] * (uint32_t)w + 32768u) >> 16 : g[x];
+            }
     }
     /* opacity correction 1 - (1 - g)^step = 1 - 2^(step log2(1 - g)) */
     if (k->ex16 == 65536) {
@@ -674,6 +686,7 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
     /* |k| <= |amb| + |kd| nl 65540 / 2^16 + 1: a light adds (|n.l| + 2^15) / 2^16 < 65540 */
     k.k32 = (uint64_t)(k.amb < 0 ? -k.amb : k.amb) + ((uint64_t)(k.kd < 0 ? -k.kd : k.kd) * k.nl * 65540 >> 16) + 1 <
             ((uint64_t)1 << 31);
+    k.gw32 = k.efull <= ((uint64_t)1 << 32) && k.wrecip < ((uint64_t)1 << 32);
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
         const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
         const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;
