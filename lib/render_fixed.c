@@ -375,24 +375,35 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         for (x = 0; x < DCTVOL_MB; x++)
             a16[x] = g[x] >= 65536 ? 65535u : (g[x] * 65535u + 32768u) >> 16;
     } else {
-        uint32_t li[DCTVOL_MB], lf[DCTVOL_MB], lt0[DCTVOL_MB], lt1[DCTVOL_MB], ei[DCTVOL_MB], ef[DCTVOL_MB];
-        uint32_t es[DCTVOL_MB], et0[DCTVOL_MB], et1[DCTVOL_MB], big[DCTVOL_MB];
+        /* 32-bit lanes where the products allow (the same integers as ilog2q and iexp2q):
+         * v <= 2^16 has n + 1 bits, so the fraction m & (2^23 - 1) of m = v 2^(31-n) is
+         * vl 2^(31-n), vl the n - 8 bits of v below the table index (none for n <= 8):
+         * (dl (vl 2^(31-n))) >> 23 = (dl vl) >> (n - 8), dl vl < 2^17 2^8 */
+        uint32_t li[DCTVOL_MB], vl[DCTVOL_MB], vs[DCTVOL_MB], lt0[DCTVOL_MB], lt1[DCTVOL_MB], ei[DCTVOL_MB];
+        uint32_t ef[DCTVOL_MB], es[DCTVOL_MB], et0[DCTVOL_MB], et1[DCTVOL_MB], big[DCTVOL_MB], nlg[DCTVOL_MB];
         int32_t ln[DCTVOL_MB];
+        const uint32_t ex16 = k->ex16;
         for (x = 0; x < DCTVOL_MB; x++) {
             /* ilog2q(65536 - g) for g < 65536 */
             const uint32_t v = g[x] >= 65536 ? 1u : 65536u - g[x], n = 31u - vclz32(v), m = v << (31u - n);
+            const uint32_t s8 = n >= 8 ? n - 8 : 0u;
             ln[x] = (int32_t)n - 16;
             li[x] = (m >> 23) & 255u;
-            lf[x] = m & 0x7fffffu;
+            vs[x] = s8;
+            vl[x] = v & ((1u << s8) - 1u);
         }
         for (x = 0; x < DCTVOL_MB; x++) {
             lt0[x] = r->log2t[li[x]];
             lt1[x] = r->log2t[li[x] + 1];
         }
         for (x = 0; x < DCTVOL_MB; x++) {
-            const uint32_t lv = lt0[x] + (uint32_t)(((uint64_t)(lt1[x] - lt0[x]) * lf[x]) >> 23);
-            const int32_t lg = ln[x] * (1 << 24) + (int32_t)lv;
-            const uint64_t nt = ((uint64_t)(-(int64_t)lg) * k->ex16) >> 16;
+            const uint32_t lv = lt0[x] + (((lt1[x] - lt0[x]) * vl[x]) >> vs[x]);
+            /* -lg = -(ln 2^24 + lv) in 0..2^28 */
+            nlg[x] = (uint32_t)(-(ln[x] * (1 << 24) + (int32_t)lv));
+        }
+        for (x = 0; x < DCTVOL_MB; x++) {
+            /* nt < 2^28 2^23: a 32 x 32 -> 64-bit product */
+            const uint64_t nt = ((uint64_t)nlg[x] * ex16) >> 16;
             /* iexp2q(nt) */
             const uint32_t ntc = nt >= ((uint64_t)31 << 24) ? 0u : (uint32_t)nt;
             const uint32_t s = (ntc + 0xffffffu) >> 24, f = (s << 24) - ntc;
@@ -407,8 +418,11 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         }
         for (x = 0; x < DCTVOL_MB; x++) {
             const uint32_t e = et0[x] + (uint32_t)(((uint64_t)(et1[x] - et0[x]) * ef[x]) >> 16);
-            const uint64_t a30 = (1u << 30) - (big[x] ? 0u : e >> es[x]);
-            a16[x] = g[x] >= 65536 ? 65535u : (uint32_t)((a30 * 65535u + (1u << 29)) >> 30);
+            /* a30 in 0..2^30; (a30 65535 + 2^29) >> 30 in 32 bits: with a30 = q 2^14 + rr,
+             * it is q + ((rr 2^16 + 2^29 + 2^30 - a30) >> 30) - 1, the sum below 2^32 */
+            const uint32_t a30 = (1u << 30) - (big[x] ? 0u : e >> es[x]);
+            const uint32_t t2 = ((a30 & 0x3fffu) << 16) + (1u << 29) + ((1u << 30) - a30);
+            a16[x] = g[x] >= 65536 ? 65535u : (a30 >> 14) + (t2 >> 30) - 1u;
         }
     }
     for (x = 0; x < DCTVOL_MB; x++) {
