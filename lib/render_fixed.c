@@ -184,8 +184,8 @@ typedef struct fx_consts {
     int32_t wx[DCTVOL_MB];  /* x weight of the gradient: 0 outside x0..x1 */
     int32_t xp[DCTVOL_MB], xm[DCTVOL_MB]; /* index steps to the x neighbours (0 outside x0..x1) */
     int32_t x1_fix;         /* 1: x1 is the volume's high face (one-sided there) */
-    int k32;                /* 1: |ambient + diffuse sum| < 2^31 in Q16 for every voxel */
-    int gw32;               /* 1: efull <= 2^32 and wrecip < 2^32 */
+    int s32;                /* 1: |ambient + diffuse sum| < 2^30 in Q16 for every voxel, |ks| nl < 2^30 */
+    int gw32;               /* 1: efull < 2^32 and wrecip < 2^32 */
 } fx_consts;
 
 /* clz of a 32-bit x > 0 (31 for x = 0) as selects, which vectorize */
@@ -208,16 +208,80 @@ FX_INLINE unsigned vclz32(uint32_t x)
     return n + s;
 }
 
-FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const uint16_t *row, const uint16_t *ryp,
-                            const uint16_t *rym, const uint16_t *rzp, const uint16_t *rzm, int32_t wy, int32_t wz,
-                            const uint8_t nz[DCTVOL_MB], uint16_t *alpha, uint8_t (*rgb)[3], uint32_t *mask)
+#ifdef DCTVOL__FX_AVX2
+#include <immintrin.h>
+
+/*
+ * AVX2 helpers on 8 lanes of 32 bits: the products of the row form whose
+ * operands fit in 32 bits, as the even and odd lanes' 64-bit products
+ * (_mm256_mul_epu32 / _mm256_mul_epi32) cut back to 32-bit lanes. Each is
+ * the same integer as the C expression it replaces, (uint32_t)((uint64_t)a
+ * * b >> s) for a result below 2^32 (the bounds are at the call sites).
+ */
+#define FX_AVX2 static inline __attribute__((always_inline, target("avx2")))
+
+/* (uint32_t)(((uint64_t)a * b) >> s), 0 <= s <= 32, per lane */
+FX_AVX2 __m256i fx_mulshr(__m256i a, __m256i b, int s)
+{
+    const __m256i pe = _mm256_mul_epu32(a, b);
+    const __m256i po = _mm256_mul_epu32(_mm256_srli_epi64(a, 32), _mm256_srli_epi64(b, 32));
+    return _mm256_blend_epi32(_mm256_srl_epi64(pe, _mm_cvtsi32_si128(s)), _mm256_sll_epi64(po, _mm_cvtsi32_si128(32 - s)),
+                              0xaa);
+}
+
+/* (uint32_t)(((uint64_t)a * b) >> c), 0 <= c <= 63 per lane */
+FX_AVX2 __m256i fx_mulshrv(__m256i a, __m256i b, __m256i c)
+{
+    const __m256i lo = _mm256_set1_epi64x(0xffffffff);
+    const __m256i pe = _mm256_mul_epu32(a, b);
+    const __m256i po = _mm256_mul_epu32(_mm256_srli_epi64(a, 32), _mm256_srli_epi64(b, 32));
+    const __m256i re = _mm256_srlv_epi64(pe, _mm256_and_si256(c, lo));
+    const __m256i ro = _mm256_slli_epi64(_mm256_srlv_epi64(po, _mm256_srli_epi64(c, 32)), 32);
+    return _mm256_blend_epi32(re, ro, 0xaa);
+}
+
+/* d = n0 L0 + n1 L1 + n2 L2 (64 bits; |n| <= 2^16 + 1, |L| <= 2^16), |d| if ts,
+ * then d > 0 ? (d + 2^15) >> 16 : 0 (below 2^18), per lane */
+FX_AVX2 __m256i fx_dot16(__m256i n0, __m256i n1, __m256i n2, int32_t L0, int32_t L1, int32_t L2, int ts)
+{
+    const __m256i l0 = _mm256_set1_epi32(L0), l1 = _mm256_set1_epi32(L1), l2 = _mm256_set1_epi32(L2);
+    const __m256i zero = _mm256_setzero_si256(), half = _mm256_set1_epi64x(32768);
+    __m256i de = _mm256_add_epi64(_mm256_add_epi64(_mm256_mul_epi32(n0, l0), _mm256_mul_epi32(n1, l1)),
+                                  _mm256_mul_epi32(n2, l2));
+    __m256i dd = _mm256_add_epi64(_mm256_add_epi64(_mm256_mul_epi32(_mm256_srli_epi64(n0, 32), l0),
+                                                   _mm256_mul_epi32(_mm256_srli_epi64(n1, 32), l1)),
+                                  _mm256_mul_epi32(_mm256_srli_epi64(n2, 32), l2));
+    if (ts) {
+        const __m256i se = _mm256_cmpgt_epi64(zero, de), so = _mm256_cmpgt_epi64(zero, dd);
+        de = _mm256_sub_epi64(_mm256_xor_si256(de, se), se);
+        dd = _mm256_sub_epi64(_mm256_xor_si256(dd, so), so);
+    }
+    de = _mm256_and_si256(_mm256_srli_epi64(_mm256_add_epi64(de, half), 16), _mm256_cmpgt_epi64(de, zero));
+    dd = _mm256_and_si256(_mm256_srli_epi64(_mm256_add_epi64(dd, half), 16), _mm256_cmpgt_epi64(dd, zero));
+    return _mm256_blend_epi32(de, _mm256_slli_epi64(dd, 32), 0xaa);
+}
+
+#define FX_LD(p) _mm256_loadu_si256((const __m256i *)(const void *)(p))
+#define FX_ST(p, v) _mm256_storeu_si256((__m256i *)(void *)(p), (v))
+
+/*
+ * The row form (AVX2 only): the same integers as row_scalar, lane by lane;
+ * the loops the compiler vectorizes well are C, the products of 32-bit
+ * operands are the helpers above.
+ */
+__attribute__((target("avx2"))) static void classify_row(const dctvol_renderer *r, const fx_consts *k,
+                                                         const uint16_t *row, const uint16_t *ryp, const uint16_t *rym,
+                                                         const uint16_t *rzp, const uint16_t *rzm, int32_t wy,
+                                                         int32_t wz, const uint8_t nz[DCTVOL_MB], uint16_t *alpha,
+                                                         uint8_t (*rgb)[3], uint32_t *mask)
 {
     const dctvol__map *am = &r->map;
     const unsigned bshift = am->bshift;
     const int32_t x0 = k->x0, x1 = k->x1;
     uint32_t g[DCTVOL_MB], col[3][DCTVOL_MB], a16[DCTVOL_MB], any = 0, bits = 0;
     int32_t e0[DCTVOL_MB], e1[DCTVOL_MB], e2[DCTVOL_MB], t[DCTVOL_MB + 2];
-    uint64_t m2[DCTVOL_MB], sh[DCTVOL_MB];
+    uint64_t m2[DCTVOL_MB];
+    uint32_t sh[DCTVOL_MB], xq[DCTVOL_MB], mz[DCTVOL_MB]; /* mz: all ones where m2 != 0 */
     uint32_t ry[DCTVOL_MB]; /* 1/sqrt < 2^31 in Q30: the products below are 32 x 32 -> 64 bits */
     int32_t x;
     unsigned c, l;
@@ -296,7 +360,8 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
     if (!k->grad)
         for (x = 0; x < DCTVOL_MB; x++) {
             e0[x] = e1[x] = e2[x] = 0;
-            m2[x] = ry[x] = sh[x] = 0;
+            m2[x] = 0;
+            ry[x] = sh[x] = xq[x] = mz[x] = 0;
         }
     else {
         for (x = 0; x < DCTVOL_MB; x++)
@@ -317,56 +382,73 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
         {
             /* xq < 2^31; y < 2^31 (from below: y (3 - x y^2) / 2 <= 1 / sqrt(x), x >= 1/4), so
              * y^2 >> 30 < 2^32, and x y^2 stays near 2^30: 3 2^30 - xy2 does not wrap */
-            uint32_t idx[DCTVOL_MB], xq[DCTVOL_MB], y[DCTVOL_MB];
-            unsigned it;
+            uint32_t idx[DCTVOL_MB], y[DCTVOL_MB];
+            uint64_t s64[DCTVOL_MB];
             for (x = 0; x < DCTVOL_MB; x++) /* one instruction a lane beats selects in vectors */
-                sh[x] = clz64(m2[x] | (m2[x] == 0)) & ~1u;
+                s64[x] = clz64(m2[x] | (m2[x] == 0)) & ~1u;
             for (x = 0; x < DCTVOL_MB; x++) {
-                const uint64_t mn = (m2[x] | (m2[x] == 0)) << sh[x];
+                const uint64_t mn = (m2[x] | (m2[x] == 0)) << s64[x];
                 xq[x] = (uint32_t)(mn >> 33);
                 idx[x] = (uint32_t)(mn >> 58) - 16u;
+                mz[x] = m2[x] ? 0xffffffffu : 0u;
+                sh[x] = m2[x] ? (uint32_t)s64[x] : 0u;
             }
             for (x = 0; x < DCTVOL_MB; x++)
                 y[x] = r->rsq[idx[x]];
-            for (it = 0; it < 2; it++)
-                for (x = 0; x < DCTVOL_MB; x++) {
-                    const uint32_t y2 = (uint32_t)(((uint64_t)y[x] * y[x]) >> 30),
-                                   xy2 = (uint32_t)(((uint64_t)y2 * xq[x]) >> 31);
-                    y[x] = (uint32_t)(((uint64_t)y[x] * ((3u << 30) - xy2)) >> 31);
+            for (x = 0; x < DCTVOL_MB; x += 8) {
+                const __m256i c3 = _mm256_set1_epi32(3 << 30), q = FX_LD(xq + x);
+                __m256i yv = FX_LD(y + x);
+                int it;
+                for (it = 0; it < 2; it++) {
+                    const __m256i y2 = fx_mulshr(yv, yv, 30), xy2 = fx_mulshr(y2, q, 31);
+                    yv = fx_mulshr(yv, _mm256_sub_epi32(c3, xy2), 31);
                 }
-            for (x = 0; x < DCTVOL_MB; x++) {
-                ry[x] = m2[x] ? y[x] : 0;
-                sh[x] = m2[x] ? sh[x] : 0;
+                FX_ST(ry + x, _mm256_and_si256(yv, FX_LD(mz + x)));
             }
         }
     }
     if (k->gw) {
-        /* g *= min(1, |e| / efull): sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30 */
-        uint64_t gg[DCTVOL_MB];
+        /* g *= min(1, |e| / efull): sqrt(m2) = sqrt(x) 2^(32 - sh/2), sqrt(x) = x y in Q30,
+         * where x 2^31 = xq = (m2 << sh) >> 33 (0 where m2 = 0, with ry) */
         const uint64_t efull = k->efull, wrecip = k->wrecip;
-        for (x = 0; x < DCTVOL_MB; x++) {
-            const uint64_t sq = ((uint64_t)(uint32_t)((m2[x] << sh[x]) >> 33) * ry[x]) >> 31;
-            const uint64_t h = sh[x] >> 1;
-            /* (sq + 2^(h-3)) >> (h-2) = ((sq >> (h-3)) + 1) >> 1: no shift of a constant,
-             * which compilers do not vectorize */
-            const uint64_t up = sq << (h <= 2 ? 2 - h : 0);
-            const uint64_t dn = ((sq >> (h >= 3 ? h - 3 : 0)) + 1) >> 1;
-            const uint64_t mag = m2[x] == 0 ? 0 : h <= 2 ? up : dn;
-            gg[x] = mag;
-        }
         if (k->gw32) {
-            /* efull <= 2^32 and wrecip < 2^32: where mag < efull, mag < 2^32 too, so
-             * mag * wrecip is a 32 x 32 -> 64-bit product (the same integer) */
-            const uint32_t wr32 = (uint32_t)wrecip;
-            for (x = 0; x < DCTVOL_MB; x++) {
-                const uint32_t lo = (uint32_t)gg[x];
-                const uint32_t w = gg[x] >= efull ? 65536u : (uint32_t)(((uint64_t)lo * wr32) >> 32);
-                /* g <= 2^16, w < 2^16: g w + 2^15 < 2^32 */
-                g[x] = w < 65536u ? (g[x] * w + 32768u) >> 16 : g[x];
+            /* efull < 2^32, wrecip < 2^32: sq < 2^31; mag = sq << (2 - h) (h <= 2) may pass
+             * 2^32, then it is >= efull (big); else mag fits in 32 bits; mag * wrecip
+             * and g w (g <= 2^16, w < 2^16) are 32 x 32-bit products */
+            const __m256i ef = _mm256_set1_epi32((int)(uint32_t)efull), wr = _mm256_set1_epi32((int)(uint32_t)wrecip);
+            const __m256i one = _mm256_set1_epi32(1), two = _mm256_set1_epi32(2), three = _mm256_set1_epi32(3);
+            const __m256i c16 = _mm256_set1_epi32(65536), c15 = _mm256_set1_epi32(65535), rh = _mm256_set1_epi32(32768);
+            const __m256i lim = _mm256_set1_epi32(1 << 30);
+            for (x = 0; x < DCTVOL_MB; x += 8) {
+                const __m256i sq = fx_mulshr(FX_LD(xq + x), FX_LD(ry + x), 31);
+                const __m256i h = _mm256_srli_epi32(FX_LD(sh + x), 1), nz2 = FX_LD(mz + x);
+                const __m256i low = _mm256_cmpgt_epi32(three, h); /* h <= 2 */
+                const __m256i up = _mm256_sllv_epi32(sq, _mm256_sub_epi32(two, _mm256_min_epu32(h, two)));
+                const __m256i dn = _mm256_srli_epi32(
+                    _mm256_add_epi32(_mm256_srlv_epi32(sq, _mm256_sub_epi32(_mm256_max_epu32(h, three), three)), one),
+                    1);
+                /* up >= 2^32: sq >= 2^(30 + h) = 2^30 << h */
+                const __m256i low01 = _mm256_cmpgt_epi32(two, h); /* h <= 1: the shift may overflow */
+                const __m256i ovf =
+                    _mm256_and_si256(low01, _mm256_cmpeq_epi32(_mm256_max_epu32(sq, _mm256_sllv_epi32(lim, h)), sq));
+                const __m256i mag = _mm256_and_si256(_mm256_blendv_epi8(dn, up, low), nz2);
+                const __m256i ge = _mm256_or_si256(_mm256_and_si256(ovf, nz2),
+                                                   _mm256_cmpeq_epi32(_mm256_max_epu32(mag, ef), mag));
+                const __m256i w = _mm256_blendv_epi8(fx_mulshr(mag, wr, 32), c16, ge);
+                const __m256i gv = FX_LD(g + x);
+                const __m256i gm = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi32(gv, w), rh), 16);
+                FX_ST(g + x, _mm256_blendv_epi8(gv, gm, _mm256_cmpeq_epi32(_mm256_min_epu32(w, c15), w)));
             }
         } else
             for (x = 0; x < DCTVOL_MB; x++) {
-                const uint64_t w = gg[x] >= efull ? 65536 : (gg[x] * wrecip) >> 32;
+                const uint64_t sq = ((uint64_t)xq[x] * ry[x]) >> 31;
+                const unsigned h = sh[x] >> 1;
+                /* (sq + 2^(h-3)) >> (h-2) = ((sq >> (h-3)) + 1) >> 1: no shift of a constant,
+                 * which compilers do not vectorize */
+                const uint64_t up = sq << (h <= 2 ? 2 - h : 0);
+                const uint64_t dn = ((sq >> (h >= 3 ? h - 3 : 0)) + 1) >> 1;
+                const uint64_t mag = m2[x] == 0 ? 0 : h <= 2 ? up : dn;
+                const uint64_t w = mag >= efull ? 65536 : (mag * wrecip) >> 32;
                 g[x] = w < 65536 ? (g[x] * (uint32_t)w + 32768u) >> 16 : g[x];
             }
     }
@@ -401,23 +483,31 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
             /* -lg = -(ln 2^24 + lv) in 0..2^28 */
             nlg[x] = (uint32_t)(-(ln[x] * (1 << 24) + (int32_t)lv));
         }
-        for (x = 0; x < DCTVOL_MB; x++) {
-            /* nt < 2^28 2^23: a 32 x 32 -> 64-bit product */
-            const uint64_t nt = ((uint64_t)nlg[x] * ex16) >> 16;
+        for (x = 0; x < DCTVOL_MB; x += 8) {
+            /* nt = (nlg ex16) >> 16, a 32 x 32 -> 64-bit product; nt >= 31 2^24 is
+             * (nlg ex16) >> 32 >= 31 2^8, and else nt < 2^29 */
+            const __m256i nv = FX_LD(nlg + x), e16 = _mm256_set1_epi32((int)ex16);
+            const __m256i bg = _mm256_cmpgt_epi32(fx_mulshr(nv, e16, 32), _mm256_set1_epi32(31 * 256 - 1));
             /* iexp2q(nt) */
-            const uint32_t ntc = nt >= ((uint64_t)31 << 24) ? 0u : (uint32_t)nt;
-            const uint32_t s = (ntc + 0xffffffu) >> 24, f = (s << 24) - ntc;
-            big[x] = nt >= ((uint64_t)31 << 24);
-            es[x] = s;
-            ei[x] = f >> 16;
-            ef[x] = f & 0xffffu;
+            const __m256i ntc = _mm256_andnot_si256(bg, fx_mulshr(nv, e16, 16));
+            const __m256i sv = _mm256_srli_epi32(_mm256_add_epi32(ntc, _mm256_set1_epi32(0xffffff)), 24);
+            const __m256i f = _mm256_sub_epi32(_mm256_slli_epi32(sv, 24), ntc);
+            FX_ST(big + x, bg);
+            FX_ST(es + x, sv);
+            FX_ST(ei + x, _mm256_srli_epi32(f, 16));
+            FX_ST(ef + x, _mm256_and_si256(f, _mm256_set1_epi32(0xffff)));
         }
         for (x = 0; x < DCTVOL_MB; x++) {
             et0[x] = r->exp2t[ei[x]];
             et1[x] = r->exp2t[ei[x] + 1];
         }
+        for (x = 0; x < DCTVOL_MB; x += 8) {
+            /* et1 - et0 < 2^22, ef < 2^16 */
+            const __m256i t0 = FX_LD(et0 + x);
+            FX_ST(et0 + x, _mm256_add_epi32(t0, fx_mulshr(_mm256_sub_epi32(FX_LD(et1 + x), t0), FX_LD(ef + x), 16)));
+        }
         for (x = 0; x < DCTVOL_MB; x++) {
-            const uint32_t e = et0[x] + (uint32_t)(((uint64_t)(et1[x] - et0[x]) * ef[x]) >> 16);
+            const uint32_t e = et0[x];
             /* a30 in 0..2^30; (a30 65535 + 2^29) >> 30 in 32 bits: with a30 = q 2^14 + rr,
              * it is q + ((rr 2^16 + 2^29 + 2^30 - a30) >> 30) - 1, the sum below 2^32 */
             const uint32_t a30 = (1u << 30) - (big[x] ? 0u : e >> es[x]);
@@ -436,52 +526,36 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
     if (!bits)
         return;
     if (k->shade) {
-        int64_t kk[DCTVOL_MB], spec[DCTVOL_MB];
-        int64_t f0[DCTVOL_MB], f1[DCTVOL_MB], f2[DCTVOL_MB], q0[DCTVOL_MB], q1[DCTVOL_MB], q2[DCTVOL_MB];
         int32_t n0[DCTVOL_MB], n1[DCTVOL_MB], n2[DCTVOL_MB];
-        uint32_t hq[DCTVOL_MAX_LIGHTS][DCTVOL_MB];
-        int64_t diff[DCTVOL_MB];
-        /* n = -e / |e| in Q16 (nothing from the lights where |e| = 0) */
-        for (x = 0; x < DCTVOL_MB; x++) {
-            f0[x] = e0[x];
-            f1[x] = e1[x];
-            f2[x] = e2[x];
+        uint32_t diff[DCTVOL_MB], spec[DCTVOL_MB], hq[DCTVOL_MAX_LIGHTS][DCTVOL_MB];
+        /* n = -e / |e| in Q16: (((|e| ry) >> (45 - sh/2)) + 1) >> 1 <= 2^16 + 1 with |e| < 2^31,
+         * ry < 2^31 (0 where |e| = 0: nothing from the lights there) */
+        for (x = 0; x < DCTVOL_MB; x += 8) {
+            const __m256i one = _mm256_set1_epi32(1), zero = _mm256_setzero_si256(), yv = FX_LD(ry + x);
+            const __m256i s1 = _mm256_sub_epi32(_mm256_set1_epi32(45), _mm256_srli_epi32(FX_LD(sh + x), 1));
+            const __m256i f0 = FX_LD(e0 + x), f1 = FX_LD(e1 + x), f2 = FX_LD(e2 + x);
+            const __m256i v0 = _mm256_srli_epi32(_mm256_add_epi32(fx_mulshrv(_mm256_abs_epi32(f0), yv, s1), one), 1);
+            const __m256i v1 = _mm256_srli_epi32(_mm256_add_epi32(fx_mulshrv(_mm256_abs_epi32(f1), yv, s1), one), 1);
+            const __m256i v2 = _mm256_srli_epi32(_mm256_add_epi32(fx_mulshrv(_mm256_abs_epi32(f2), yv, s1), one), 1);
+            /* -v where e > 0, else v */
+            FX_ST(n0 + x, _mm256_sign_epi32(v0, _mm256_sub_epi32(zero, f0)));
+            FX_ST(n1 + x, _mm256_sign_epi32(v1, _mm256_sub_epi32(zero, f1)));
+            FX_ST(n2 + x, _mm256_sign_epi32(v2, _mm256_sub_epi32(zero, f2)));
+            FX_ST(diff + x, zero);
+            FX_ST(spec + x, zero);
         }
-        for (x = 0; x < DCTVOL_MB; x++) {
-            /* (v + 2^(s-1)) >> s = ((v >> (s-1)) + 1) >> 1 */
-            const uint64_t s1 = 45u - (sh[x] >> 1);
-            const uint32_t a0 = (uint32_t)(f0[x] < 0 ? -f0[x] : f0[x]), a1 = (uint32_t)(f1[x] < 0 ? -f1[x] : f1[x]),
-                           a2 = (uint32_t)(f2[x] < 0 ? -f2[x] : f2[x]); /* |e| < 2^31 */
-            const int64_t v0 = (int64_t)(((((uint64_t)a0 * ry[x]) >> s1) + 1) >> 1),
-                          v1 = (int64_t)(((((uint64_t)a1 * ry[x]) >> s1) + 1) >> 1),
-                          v2 = (int64_t)(((((uint64_t)a2 * ry[x]) >> s1) + 1) >> 1);
-            q0[x] = f0[x] > 0 ? -v0 : v0;
-            q1[x] = f1[x] > 0 ? -v1 : v1;
-            q2[x] = f2[x] > 0 ? -v2 : v2;
-            diff[x] = 0;
-        }
-        /* |n| <= 2^16 + 1: 32-bit lanes for the products with the lights */
-        for (x = 0; x < DCTVOL_MB; x++) {
-            n0[x] = (int32_t)q0[x];
-            n1[x] = (int32_t)q1[x];
-            n2[x] = (int32_t)q2[x];
-        }
+        /* n.l and n.h in 64 bits (|n| <= 2^16 + 1, |l| <= 2^16), |.| if two-sided; a light
+         * adds (n.l + 2^15) >> 16 < 65540 to diff */
         for (l = 0; l < k->nl; l++) {
             const int32_t L0 = k->L[l][0], L1 = k->L[l][1], L2 = k->L[l][2];
             const int32_t H0 = k->Hv[l][0], H1 = k->Hv[l][1], H2 = k->Hv[l][2];
-            const int ts = k->ts;
-            for (x = 0; x < DCTVOL_MB; x++) {
-                int64_t d = (int64_t)n0[x] * L0 + (int64_t)n1[x] * L1 + (int64_t)n2[x] * L2;
-                int64_t h = (int64_t)n0[x] * H0 + (int64_t)n1[x] * H1 + (int64_t)n2[x] * H2;
-                d = ts && d < 0 ? -d : d; /* two-sided: |n.l|, |n.h| */
-                h = ts && h < 0 ? -h : h;
-                diff[x] += d > 0 ? (d + 32768) >> 16 : 0;
-                hq[l][x] = h > 0 ? (uint32_t)((h + 32768) >> 16) : 0u;
+            for (x = 0; x < DCTVOL_MB; x += 8) {
+                const __m256i a0 = FX_LD(n0 + x), a1 = FX_LD(n1 + x), a2 = FX_LD(n2 + x);
+                FX_ST(diff + x, _mm256_add_epi32(FX_LD(diff + x), fx_dot16(a0, a1, a2, L0, L1, L2, k->ts)));
+                FX_ST(hq[l] + x, fx_dot16(a0, a1, a2, H0, H1, H2, k->ts));
             }
         }
-        /* x^shininess: the table, or log and exp per voxel beyond it */
-        for (x = 0; x < DCTVOL_MB; x++)
-            spec[x] = 0;
+        /* x^shininess: the table, or log and exp per voxel beyond it (<= 2^16 a light) */
         for (l = 0; l < k->nl; l++) {
             if (k->lut) {
                 uint32_t ti[DCTVOL_MB], tf[DCTVOL_MB], s0[DCTVOL_MB], s1[DCTVOL_MB];
@@ -502,33 +576,38 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
                         spec[x] += ipow16(r, hq[l][x]);
             }
         }
-        for (x = 0; x < DCTVOL_MB; x++) {
-            const int64_t kx = k->amb + sdiv16(k->kd * diff[x]);
-            kk[x] = m2[x] ? kx : k->amb;
-            spec[x] = m2[x] ? sdiv16(k->ks * spec[x]) : 0;
-        }
-        if (k->k32) {
-            /* the frame's |k| < 2^31: 32-bit lanes for k (widening products) */
-            int32_t k32[DCTVOL_MB], cs[3][DCTVOL_MB];
-            for (x = 0; x < DCTVOL_MB; x++)
-                k32[x] = (int32_t)kk[x];
-            for (c = 0; c < 3; c++)
-                for (x = 0; x < DCTVOL_MB; x++)
-                    cs[c][x] = (int32_t)col[c][x];
-            for (c = 0; c < 3; c++)
-                for (x = 0; x < DCTVOL_MB; x++) {
-                    int64_t v = sdiv16((int64_t)cs[c][x] * k32[x]) + spec[x];
+        if (k->s32) {
+            /* |k| < 2^30 and |ks| nl < 2^30 (classify_all): with diff, spec, col >= 0,
+             * sdiv16(kd diff) = sign(kd) ((|kd| diff) >> 16), likewise ks spec and col k,
+             * all below 2^30 */
+            const __m256i amb = _mm256_set1_epi32((int32_t)k->amb), zero = _mm256_setzero_si256();
+            const __m256i akd = _mm256_set1_epi32((int32_t)(k->kd < 0 ? -k->kd : k->kd));
+            const __m256i aks = _mm256_set1_epi32((int32_t)(k->ks < 0 ? -k->ks : k->ks));
+            const __m256i c16 = _mm256_set1_epi32(65536);
+            const int nkd = k->kd < 0, nks = k->ks < 0;
+            for (x = 0; x < DCTVOL_MB; x += 8) {
+                const __m256i nzm = FX_LD(mz + x);
+                __m256i t1 = fx_mulshr(FX_LD(diff + x), akd, 16), sp = fx_mulshr(FX_LD(spec + x), aks, 16), kv, ka;
+                t1 = nkd ? _mm256_sub_epi32(zero, t1) : t1;
+                sp = nks ? _mm256_sub_epi32(zero, sp) : sp;
+                kv = _mm256_blendv_epi8(amb, _mm256_add_epi32(amb, t1), nzm);
+                sp = _mm256_and_si256(sp, nzm);
+                ka = _mm256_abs_epi32(kv);
+                for (c = 0; c < 3; c++) {
+                    const __m256i p = _mm256_sign_epi32(fx_mulshr(FX_LD(col[c] + x), ka, 16), kv);
+                    FX_ST(col[c] + x, _mm256_min_epi32(_mm256_max_epi32(_mm256_add_epi32(p, sp), zero), c16));
+                }
+            }
+        } else
+            for (x = 0; x < DCTVOL_MB; x++) {
+                const int64_t kx = m2[x] ? k->amb + sdiv16(k->kd * (int64_t)diff[x]) : k->amb;
+                const int64_t sp = m2[x] ? sdiv16(k->ks * (int64_t)spec[x]) : 0;
+                for (c = 0; c < 3; c++) {
+                    int64_t v = sdiv16((int64_t)col[c][x] * kx) + sp;
                     v = v > 0 ? v : 0;
                     col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
                 }
-        } else {
-            for (c = 0; c < 3; c++)
-                for (x = 0; x < DCTVOL_MB; x++) {
-                    int64_t v = sdiv16((int64_t)col[c][x] * kk[x]) + spec[x];
-                    v = v > 0 ? v : 0;
-                    col[c][x] = (uint32_t)(v < 65536 ? v : 65536);
-                }
-        }
+            }
     }
     for (x = x0; x <= x1; x++)
         if ((bits >> x) & 1u) {
@@ -538,6 +617,8 @@ FX_INLINE void classify_row(const dctvol_renderer *r, const fx_consts *k, const 
             o[2] = (uint8_t)((col[2][x] * 255u + 32768u) >> 16);
         }
 }
+
+#endif /* DCTVOL__FX_AVX2 */
 
 /*
  * The voxel-by-voxel form of a row, skipping transparent voxels early: the
@@ -670,6 +751,9 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
     int32_t x, y, z;
     unsigned l, c;
 
+#ifndef DCTVOL__FX_AVX2
+    (void)vec;
+#endif
     k.gw = (int)r->gw;
     k.shade = (int)r->shade;
     k.grad = k.gw || k.shade;
@@ -697,10 +781,12 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
         k.xm[x] = in ? r->gm[0][x] : 0;
     }
     k.x1_fix = r->gd[0][k.x1] == 1 && k.x1 > k.x0;
-    /* |k| <= |amb| + |kd| nl 65540 / 2^16 + 1: a light adds (|n.l| + 2^15) / 2^16 < 65540 */
-    k.k32 = (uint64_t)(k.amb < 0 ? -k.amb : k.amb) + ((uint64_t)(k.kd < 0 ? -k.kd : k.kd) * k.nl * 65540 >> 16) + 1 <
-            ((uint64_t)1 << 31);
-    k.gw32 = k.efull <= ((uint64_t)1 << 32) && k.wrecip < ((uint64_t)1 << 32);
+    /* |k| <= |amb| + |kd| nl 65540 / 2^16 + 1: a light adds (|n.l| + 2^15) / 2^16 < 65540;
+     * the specular sum is at most nl 2^16 */
+    k.s32 = (uint64_t)(k.amb < 0 ? -k.amb : k.amb) + ((uint64_t)(k.kd < 0 ? -k.kd : k.kd) * k.nl * 65540 >> 16) + 1 <
+                ((uint64_t)1 << 30) &&
+            (uint64_t)(k.ks < 0 ? -k.ks : k.ks) * k.nl < ((uint64_t)1 << 30);
+    k.gw32 = k.efull < ((uint64_t)1 << 32) && k.wrecip < ((uint64_t)1 << 32);
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
         const int32_t zp = r->gp[2][z], zm = r->gm[2][z];
         const int32_t wz = r->gd[2][z] == 2 ? r->i_grad[2] : r->gd[2][z] == 1 ? 2 * r->i_grad[2] : 0;
@@ -713,6 +799,7 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
             r->mask[z * DCTVOL_MB + y] = 0;
             if (!dctvol__row_flags(r, row, nz))
                 continue;
+#ifdef DCTVOL__FX_AVX2
             if (vec) {
                 unsigned n = 0;
                 for (x = 0; x < DCTVOL_MB; x++)
@@ -723,6 +810,7 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
                     continue;
                 }
             }
+#endif
             row_scalar(r, &k, vox, base, yp, ym, zp, zm, wy, wz, nz, alpha, rgb, &r->mask[z * DCTVOL_MB + y]);
         }
     }
