@@ -886,19 +886,62 @@ static inline void weights16(uint32_t fx, uint32_t fy, uint32_t fz, uint32_t w[8
 /* 2^48 / (65535 * 255), rounded: colour sums to Q24 */
 #define RGB_TO_Q24 16843266u
 
+#ifdef DCTVOL__FX_AVX2
+/*
+ * The opacity and colour sums of one sample with AVX2: the same integers
+ * as the sample loop's C (weights16, then the eight corners), lane k the
+ * corner k. The corners' 16-bit opacities and 3-byte colours are read as
+ * 32-bit words (gathers); the bytes past the last voxel's are still inside
+ * the renderer (rgb follows alpha, and the voxel union is longer than both).
+ * Products and sums wrap modulo 2^32 as in C (they do not overflow).
+ */
+__attribute__((target("avx2"))) static inline void fx_sums(const uint16_t *alpha, const uint8_t (*rgb)[3],
+                                                            const int32_t off[8], int32_t i, uint32_t fx, uint32_t fy, uint32_t fz,
+                                                            uint32_t s[4])
+{
+    const uint32_t w11 = (uint32_t)(((uint64_t)fy * fz + 32768u) >> 16);
+    const uint32_t w10 = fy - w11, w01 = fz - w11, w00 = 65536u - fy - fz + w11;
+    /* the yz weights in the low halves of 64-bit lanes, h = (w fx + 2^15) >> 16 in 64 bits */
+    const __m256i wyz = _mm256_cvtepu32_epi64(_mm_setr_epi32((int)w00, (int)w10, (int)w01, (int)w11));
+    const __m256i hv = _mm256_srli_epi64(_mm256_add_epi64(_mm256_mul_epu32(wyz, _mm256_set1_epi32((int)fx)),
+                                                          _mm256_set1_epi64x(32768)),
+                                         16);
+    const __m256i hd = _mm256_shuffle_epi32(hv, 0xa0); /* h in both halves */
+    const __m256i wt = _mm256_blend_epi32(_mm256_sub_epi32(wyz, hd), hd, 0xaa);
+    const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(i), FX_LD(off));
+    const __m256i m8 = _mm256_set1_epi32(255);
+    const __m256i av = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)alpha, idx, 2),
+                                        _mm256_set1_epi32(0xffff));
+    const __m256i cv = _mm256_i32gather_epi32((const int *)(const void *)rgb,
+                                              _mm256_add_epi32(idx, _mm256_add_epi32(idx, idx)), 1);
+    const __m256i a = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi32(wt, av), _mm256_set1_epi32(128)), 8);
+    const __m256i pr = _mm256_mullo_epi32(a, _mm256_and_si256(cv, m8));
+    const __m256i pg = _mm256_mullo_epi32(a, _mm256_and_si256(_mm256_srli_epi32(cv, 8), m8));
+    const __m256i pb = _mm256_mullo_epi32(a, _mm256_and_si256(_mm256_srli_epi32(cv, 16), m8));
+    const __m256i h3 = _mm256_hadd_epi32(_mm256_hadd_epi32(a, pr), _mm256_hadd_epi32(pg, pb));
+    _mm_storeu_si128((__m128i *)(void *)s, _mm_add_epi32(_mm256_castsi256_si128(h3), _mm256_extracti128_si256(h3, 1)));
+}
+#endif
+
 /* Front-to-back compositing of the segments of every ray of rc: the walk
- * (render_ray.h) stops at each sample in a cell that is not transparent. */
-void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+ * (render_ray.h) stops at each sample in a cell that is not transparent;
+ * with vec, the sums of a sample by fx_sums. */
+FX_INLINE void segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc, int vec)
 {
     const size_t stride = dctvol__tile_stride(t);
     const uint16_t *alpha = r->w.c.alpha;
     const uint8_t(*rgb)[3] = (const uint8_t(*)[3])r->w.c.rgb;
     const int32_t dx = r->corner[0], dy = r->corner[1], dz = r->corner[2];
     const uint32_t term16 = r->term16, term24 = r->term24;
+    const int32_t off[8] = {0, dx, dy, dx + dy, dz, dx + dz, dy + dz, dx + dy + dz}; /* the corners, as weights16 */
     dctvol__walker g;
     uint64_t ns = 0;
     int32_t px, py;
 
+#ifndef DCTVOL__FX_AVX2
+    (void)vec;
+    (void)off;
+#endif
     dctvol__walker_init(r, &g);
     for (py = rc->y0; py <= rc->y1; py++) {
         dctvol__ray ray;
@@ -914,26 +957,40 @@ void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
             cb = in24(pix[2]);
             acc = in24(pix[3]);
             do {
-                uint32_t wt[8], A, R, G, B;
+                uint32_t A, R, G, B;
                 uint64_t T, A24;
-                weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16), dctvol__frac(w.lz, w.cz, 16),
-                          wt);
+#ifdef DCTVOL__FX_AVX2
+                if (vec) {
+                    uint32_t sums[4];
+                    fx_sums(alpha, rgb, off, w.i, dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16),
+                            dctvol__frac(w.lz, w.cz, 16), sums);
+                    A = sums[0];
+                    R = sums[1];
+                    G = sums[2];
+                    B = sums[3];
+                } else
+#endif
                 {
                     /* the 8 corners, written out (sums of exact integers: any order) */
                     const int32_t i = w.i, j1 = i + dx, j2 = i + dy, j3 = i + dx + dy, j4 = i + dz, j5 = i + dx + dz,
                                   j6 = i + dy + dz, j7 = i + dx + dy + dz;
-                    const uint32_t a0 = (wt[0] * alpha[i] + 128u) >> 8, a1 = (wt[1] * alpha[j1] + 128u) >> 8,
-                                   a2 = (wt[2] * alpha[j2] + 128u) >> 8, a3 = (wt[3] * alpha[j3] + 128u) >> 8,
-                                   a4 = (wt[4] * alpha[j4] + 128u) >> 8, a5 = (wt[5] * alpha[j5] + 128u) >> 8,
-                                   a6 = (wt[6] * alpha[j6] + 128u) >> 8, a7 = (wt[7] * alpha[j7] + 128u) >> 8;
+                    uint32_t wt[8];
+                    weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16),
+                              dctvol__frac(w.lz, w.cz, 16), wt);
+                    {
+                        const uint32_t a0 = (wt[0] * alpha[i] + 128u) >> 8, a1 = (wt[1] * alpha[j1] + 128u) >> 8,
+                                       a2 = (wt[2] * alpha[j2] + 128u) >> 8, a3 = (wt[3] * alpha[j3] + 128u) >> 8,
+                                       a4 = (wt[4] * alpha[j4] + 128u) >> 8, a5 = (wt[5] * alpha[j5] + 128u) >> 8,
+                                       a6 = (wt[6] * alpha[j6] + 128u) >> 8, a7 = (wt[7] * alpha[j7] + 128u) >> 8;
 #define DCTVOL__SUM(c)                                                                                      \
     (((a0 * rgb[i][c] + a1 * rgb[j1][c]) + (a2 * rgb[j2][c] + a3 * rgb[j3][c])) +                              \
      ((a4 * rgb[j4][c] + a5 * rgb[j5][c]) + (a6 * rgb[j6][c] + a7 * rgb[j7][c])))
-                    A = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)); /* Q8 * (65535 = 1) */
-                    R = DCTVOL__SUM(0);
-                    G = DCTVOL__SUM(1);
-                    B = DCTVOL__SUM(2);
+                        A = ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)); /* Q8 * (65535 = 1) */
+                        R = DCTVOL__SUM(0);
+                        G = DCTVOL__SUM(1);
+                        B = DCTVOL__SUM(2);
 #undef DCTVOL__SUM
+                    }
                 }
                 /* acc <= 2^24 stays true: A24 is clamped to 1 (the rounding of
                  * the eight corner terms may add a few units) */
@@ -954,6 +1011,25 @@ void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
         }
     }
     r->stats.samples += ns;
+}
+
+#ifdef DCTVOL__FX_AVX2
+__attribute__((target("avx2"))) static void segments_avx2(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+{
+    segments_fixed(r, t, rc, 1);
+}
+#endif
+
+/* The sample loop: the sums with AVX2, else the portable C; the same bits. */
+void dctvol__segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *rc)
+{
+#ifdef DCTVOL__FX_AVX2
+    if (__builtin_cpu_supports("avx2")) {
+        segments_avx2(r, t, rc);
+        return;
+    }
+#endif
+    segments_fixed(r, t, rc, 0);
 }
 
 /* MIP: the 16-bit value shown for a sample value v (value - vmin, Q16);
