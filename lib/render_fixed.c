@@ -20,6 +20,10 @@
  *  - samples: Q16 fractions of the Q32 positions, 8 corner weights that sum
  *    to exactly 2^16, opacity and colour sums in 32 bits, compositing in Q24
  *    (uint64 products) within a macro-block.
+ * On x86-64 with AVX2 (chosen at run time) the row form of classification
+ * and the sums of a sample are AVX2 code; they compute the same integers as
+ * the portable C (row_scalar, the sample loop's C sums), which
+ * -DDCTVOL_NO_SIMD builds alone: the same image bits either way.
  * The image agrees with a double-precision reference to about 60 dB PSNR
  * (docs/RENDER.md section 7).
  */
@@ -155,15 +159,20 @@ static inline uint32_t map16(const dctvol__map *m, unsigned j, unsigned c, int32
 #endif
 
 /*
- * Classification of one row of 32 voxels in integers, in loops of fixed
- * length 32 over local arrays without branches, which compilers vectorize
- * (the maps and the specular power beyond the table are read per voxel).
- * Every lane computes the formulas of classify_scalar below exactly (the
- * same integers; two roundings are rewritten as the identity
- * (v + 2^(s-1)) >> s = ((v >> (s-1)) + 1) >> 1, since compilers do not
- * vectorize a shift of a constant); lanes outside the row's voxels or
- * transparent ones compute something defined and are dropped. Compiled for
- * AVX2 on x86-64 with GNU C and chosen at run time, as lib/idct.c does.
+ * Classification of one row of 32 voxels in integers (classify_row, AVX2
+ * only), in loops of fixed length 32 over local arrays without branches:
+ * C loops that compilers vectorize, and AVX2 intrinsics in 8 lanes of 32
+ * bits where the compilers' code is poor (products of 32-bit operands that
+ * they widen to 64-bit lanes and multiply as 64 x 64 bits). The maps and
+ * the specular power beyond the table are read per voxel. Every lane
+ * computes the formulas of row_scalar below exactly (the same integers;
+ * roundings are rewritten as the identity (v + 2^(s-1)) >> s =
+ * ((v >> (s-1)) + 1) >> 1, since compilers do not vectorize a shift of a
+ * constant, and where a product's bounds allow, in 32-bit lanes, as the
+ * comments at each say); lanes outside the row's voxels or transparent
+ * ones compute something defined and are dropped. Compiled for AVX2 on
+ * x86-64 with GNU C and chosen at run time, as lib/idct.c does; the
+ * portable twin is row_scalar for every row.
  */
 #if defined(__GNUC__) || defined(__clang__)
 #define FX_INLINE static inline __attribute__((always_inline))
@@ -265,9 +274,9 @@ FX_AVX2 __m256i fx_dot16(__m256i n0, __m256i n1, __m256i n2, int32_t L0, int32_t
 #define FX_ST(p, v) _mm256_storeu_si256((__m256i *)(void *)(p), (v))
 
 /*
- * The row form (AVX2 only): the same integers as row_scalar, lane by lane;
- * the loops the compiler vectorizes well are C, the products of 32-bit
- * operands are the helpers above.
+ * The row form (AVX2 only): the same integers as row_scalar (the portable
+ * twin), lane by lane; the loops the compiler vectorizes well are C, the
+ * products of 32-bit operands are the helpers above.
  */
 __attribute__((target("avx2"))) static void classify_row(const dctvol_renderer *r, const fx_consts *k,
                                                          const uint16_t *row, const uint16_t *ryp, const uint16_t *rym,
