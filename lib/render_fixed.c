@@ -197,6 +197,9 @@ typedef struct fx_consts {
     int gw32;               /* 1: efull < 2^32 and wrecip < 2^32 */
 } fx_consts;
 
+#ifdef DCTVOL__FX_AVX2
+#include <immintrin.h>
+
 /* clz of a 32-bit x > 0 (31 for x = 0) as selects, which vectorize */
 FX_INLINE unsigned vclz32(uint32_t x)
 {
@@ -216,9 +219,6 @@ FX_INLINE unsigned vclz32(uint32_t x)
     s = (x >> 31) == 0 ? 1u : 0u;
     return n + s;
 }
-
-#ifdef DCTVOL__FX_AVX2
-#include <immintrin.h>
 
 /*
  * AVX2 helpers on 8 lanes of 32 bits: the products of the row form whose
