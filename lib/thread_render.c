@@ -339,12 +339,15 @@ static void fail(render_job *j, wstate *w, int err, uint32_t mb)
 
 /*
  * Composite: 1 if every pixel of rc whose ray meets the macro-block has
- * terminated, looking only at screen tiles no earlier macro-block is busy
- * with (a busy one counts as not terminated).
+ * terminated. Screen tiles that an earlier macro-block is still busy with
+ * are not final: when every other tile (one at least) has terminated, wait for those
+ * (earlier macro-blocks never wait for this one) and test them too, so
+ * that the workers cull what one thread culls instead of decoding it.
  */
 static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
 {
     int32_t tx, ty;
+    int nbusy = 0, err;
     for (ty = w->ty0; ty <= w->ty1; ty++)
         for (tx = w->tx0; tx <= w->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
@@ -352,7 +355,33 @@ static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
             dctvol__mutex_lock(&j->mu);
             busy = blocked(j, w->k, tx, ty);
             dctvol__mutex_unlock(&j->mu);
-            if (busy || !dctvol__all_terminated(&w->r, j->tile, &s))
+            if (busy)
+                nbusy++;
+            else if (!dctvol__all_terminated(&w->r, j->tile, &s))
+                return 0;
+        }
+    if (nbusy == 0)
+        return 1;
+    if (nbusy == (w->tx1 - w->tx0 + 1) * (w->ty1 - w->ty0 + 1))
+        return 0; /* nothing known: do not wait */
+    dctvol__mutex_lock(&j->mu);
+    for (;;) {
+        int any = 0;
+        for (ty = w->ty0; ty <= w->ty1 && !any; ty++)
+            for (tx = w->tx0; tx <= w->tx1 && !any; tx++)
+                any = blocked(j, w->k, tx, ty);
+        if (!any || j->err)
+            break;
+        dctvol__cond_wait(&j->cv, &j->mu);
+    }
+    err = j->err;
+    dctvol__mutex_unlock(&j->mu);
+    if (err)
+        return 0;
+    for (ty = w->ty0; ty <= w->ty1; ty++)
+        for (tx = w->tx0; tx <= w->tx1; tx++) {
+            dctvol__rect s = tile_rect(j, tx, ty, rc);
+            if (!dctvol__all_terminated(&w->r, j->tile, &s))
                 return 0;
         }
     return 1;
