@@ -59,6 +59,7 @@ typedef struct wstate {
     uint32_t k;                     /* its place in the order, NOK if none */
     int32_t tx0, tx1, ty0, ty1;     /* its screen tiles (empty: tx0 > tx1) */
     uint8_t *done;                  /* per screen tile of the frame: traced by it */
+    int32_t cur;                    /* MIP: the screen tile it is tracing, -1 if none */
 } wstate;
 
 struct dctvol_pool {
@@ -268,6 +269,7 @@ typedef struct render_job {
     int32_t tile_px;            /* screen tile edge */
     int32_t ntx, nty;           /* screen tiles across and down */
     int rev_x, rev_y;           /* trace a macro-block's tiles right to left, bottom up */
+    int mip;                    /* MIP: the order of macro-blocks on a pixel does not matter */
     int err;
     uint32_t err_mb;
 } render_job;
@@ -282,10 +284,21 @@ static void cache_unlock(void *ctx)
     dctvol__mutex_unlock((dctvol__mutex *)ctx);
 }
 
-/* Under j->mu: 1 if screen tile (tx, ty) waits for a macro-block before k. */
+/*
+ * Under j->mu: 1 if screen tile (tx, ty) waits for a macro-block before k.
+ * MIP keeps the largest value of the samples on a pixel, whatever their
+ * order: there a tile waits only while another worker is tracing it.
+ */
 static int blocked(const render_job *j, uint32_t k, int32_t tx, int32_t ty)
 {
     unsigned i;
+    if (j->mip) {
+        const int32_t t = ty * j->ntx + tx;
+        for (i = 0; i < j->p->n; i++)
+            if (j->p->w[i].k != k && j->p->w[i].cur == t)
+                return 1;
+        return 0;
+    }
     for (i = 0; i < j->p->n; i++) {
         const wstate *o = &j->p->w[i];
         if (o->k != NOK && o->k < k && tx >= o->tx0 && tx <= o->tx1 && ty >= o->ty0 && ty <= o->ty1 &&
@@ -408,11 +421,13 @@ static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
                 tx = j->rev_x ? w->tx0 + w->tx1 - ix : ix;
                 if (w->done[ty * j->ntx + tx] || blocked(j, w->k, tx, ty))
                     continue;
+                w->cur = ty * j->ntx + tx;
                 dctvol__mutex_unlock(&j->mu);
                 s = tile_rect(j, tx, ty, rc);
                 if (s.x0 <= s.x1 && s.y0 <= s.y1)
                     dctvol__mb_segments(&w->r, j->tile, &s);
                 dctvol__mutex_lock(&j->mu);
+                w->cur = -1;
                 w->done[ty * j->ntx + tx] = 1;
                 left--;
                 any = 1;
@@ -525,6 +540,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
         j.rev_x = r0->order_sign[a] * r0->v.fx[a] > 0;
         j.rev_y = r0->order_sign[a] * r0->v.fy[a] > 0;
     }
+    j.mip = r0->mode == DCTVOL_MODE_MIP;
     nw = p->n < r0->mb_total ? p->n : (r0->mb_total ? r0->mb_total : 1);
     if ((done = (uint8_t *)p->alloc.alloc(p->alloc.ctx, ntiles * nw)) == NULL)
         return DCTVOL_E_NOMEM;
@@ -551,6 +567,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
         if (i > 0)
             memcpy(&w->r, r0, offsetof(dctvol_renderer, mb));
         w->k = NOK;
+        w->cur = -1;
         w->tx0 = 0;
         w->tx1 = -1;
         w->ty0 = 0;
