@@ -70,10 +70,13 @@ minmed() { sort -g | awk '{ v[NR] = $1 } END { if (NR == 0) { print "- -"; exit 
     m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "%.3f %.3f\n", v[1], m }'; }
 frame_times() { awk '/^frame:/ { f = $2 } /^time_ms:/ { if (f >= 1) print $2 }' "$@"; }
 
-# One thread for dctvol too when dctvol-render has --threads (its default is every CPU).
+# One thread for dctvol too when dctvol-render has --threads (its default is every CPU);
+# then also a row "dctvol-mt" with the default (every CPU), when there are several.
 DT=""
+MT=""
 if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--threads'; then
     DT="--threads 1"
+    [ "$(nproc)" -gt 1 ] && MT=dctvol-mt
 fi
 if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--frames'; then
     DCTVOL_FRAMES=1
@@ -139,17 +142,19 @@ run_peer() {
         "$PB/runstat" "$st" "$PB/vp_render" "$file" "$W/out/$tag" --dims "$dims" --type "$type" --bits "$bits" \
             --spacing "$sp" --tf "$W/tf/$tf.tf" --view "$AZ0,$EL" --frames "$nf" --orbit "$ORBIT" \
             --size "$SIZE" >"$log" 2>"$log.err" ;;
-    dctvol)
+    dctvol | dctvol-mt)
+        local dt=$DT
+        [ "$peer" = dctvol-mt ] && dt=""
         if [ "$DCTVOL_FRAMES" = 1 ] && [ "$nf" -gt 1 ]; then # OUT.png -> OUT-0000.png, ...
             # shellcheck disable=SC2086
-            "$PB/runstat" "$st" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag.png" $DT --tf "$W/tf/$tf.tf" \
+            "$PB/runstat" "$st" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag.png" $dt --tf "$W/tf/$tf.tf" \
                 --view "$AZ0,$EL" --size "$SIZE" --frames "$nf" --orbit "$ORBIT" --stats >"$log" 2>"$log.err"
         else
             : >"$log"
             : >"$st"
             for k in $(seq 0 $((nf - 1))); do
                 # shellcheck disable=SC2086
-                "$PB/runstat" "$st.$k" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-$(printf %04d "$k").png" $DT \
+                "$PB/runstat" "$st.$k" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag-$(printf %04d "$k").png" $dt \
                     --tf "$W/tf/$tf.tf" --view "$(awk -v a="$AZ0" -v k="$k" -v o="$ORBIT" 'BEGIN { print a + k * o }'),$EL" \
                     --size "$SIZE" --stats >"$log.$k" 2>>"$log.err"
                 { echo "frame: $k"; cat "$log.$k"; } >>"$log"
@@ -197,7 +202,7 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
         need "$rpre"
         need "$rpost"
         for rep in $(seq 1 "$REPS"); do
-            for peer in vtk volpack dctvol; do
+            for peer in vtk volpack dctvol $MT; do
                 run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" 1 "$name-$t-$peer-first-$rep"
                 run_peer "$peer" "$name" "$file" "$dims" "$type" "$bits" "$sp" "$t" "$NF" "$name-$t-$peer-orbit-$rep"
             done
@@ -218,11 +223,12 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
         say ""
         say "| renderer | first image s (min / median) | CPU s of it (median) | per frame ms (min / median) | peak RSS MB, first image / turntable | PSNR dB vs pre-classified ref | PSNR dB vs post-classified ref |"
         say "|---|---|---|---|---|---|---|"
-        for peer in vtk volpack dctvol dctvol-raw dctvol-fine vtk-fine; do
+        for peer in vtk volpack dctvol $MT dctvol-raw dctvol-fine vtk-fine; do
             case $peer in
             vtk) label="VTK FixedPointVolumeRayCast" ;;
             volpack) label="VolPack shear-warp" ;;
             dctvol) label="dctvol-render, .dcv (s = 1)" ;;
+            dctvol-mt) label="dctvol-render, .dcv (s = 1), $(nproc) threads (its default)" ;;
             dctvol-raw) label="dctvol-render, raw original (not timed)" ;;
             dctvol-fine) label="dctvol-render, raw original, step 1/8, no early termination (not timed)" ;;
             vtk-fine) label="VTK, step 1/8 (not timed)" ;;
@@ -249,6 +255,14 @@ for v in $(echo "$VOLS" | awk '{ print NR }'); do
             ppost=$("$PB/imgstat" psnr "$rpost" "$img" | kv /dev/stdin psnr_db)
             say "| $label | $first | $cpu | $pf | $rss | $ppre | $ppost |"
             [ "$peer" = dctvol-fine ] && check "$name $t: dctvol at the reference's step vs the pre-classified reference, dB" "$ppre" ">=" 50
+            if [ "$peer" = dctvol-mt ]; then
+                # the threads change no pixel: the turntables' PNGs byte for byte
+                nd=0
+                for f in "$W"/out/"$name-$t"-dctvol-orbit-1-*.png; do
+                    cmp -s "$f" "${f/-dctvol-orbit-/-dctvol-mt-orbit-}" || nd=$((nd + 1))
+                done
+                check "$name $t: turntable PNGs that differ between --threads 1 and $(nproc) threads" "$nd" "<=" 0
+            fi
         done
         echo "  ($(( $(date +%s) - T_START )) s so far)"
     done
