@@ -24,13 +24,21 @@
  * flight is never blocked, so the job cannot deadlock; with one worker it
  * is the single-thread loop.
  *
+ * Within a macro-block, the tiles on the side of the next macro-block in
+ * the order (its neighbour along the innermost axis) are traced first: the
+ * next one shares them and starts on its far side. MIP keeps the largest
+ * sample of each pixel, which does not depend on the order, so there a
+ * tile waits only while another worker is tracing it.
+ *
  * Early termination: before decoding, a worker skips its macro-block when
  * every pixel of the footprint whose ray meets it has terminated, as the
- * one-thread renderer does, but it looks only at screen tiles no earlier
- * macro-block is still busy with (their pixels are final for it); a tile
- * that is still busy counts as not terminated. The picture is unchanged;
- * only the work counters can differ from one thread's (and the MIP
- * "already covered" skipping is left out: it would read busy pixels).
+ * one-thread renderer does. Tiles an earlier macro-block is still busy
+ * with are not final; when every other tile (one at least) has terminated,
+ * the worker waits for the busy ones and tests them too, so that it culls
+ * what one thread culls rather than decoding it. The picture never
+ * depends on this; the counters then match one thread's in the common
+ * case (and the MIP "already covered" skipping is left out: it would read
+ * busy pixels).
  *
  * Memory: per worker a renderer, a decoder (or nothing for raw volumes),
  * and for rendering a byte per screen tile of the frame, from the pool's
