@@ -405,7 +405,7 @@ __attribute__((target("avx2"))) static void classify_row(const dctvol_renderer *
             for (x = 0; x < DCTVOL_MB; x++)
                 y[x] = r->rsq[idx[x]];
             for (x = 0; x < DCTVOL_MB; x += 8) {
-                const __m256i c3 = _mm256_set1_epi32(3 << 30), q = FX_LD(xq + x);
+                const __m256i c3 = _mm256_set1_epi32(-(1 << 30)) /* the bits of 3 2^30 */, q = FX_LD(xq + x);
                 __m256i yv = FX_LD(y + x);
                 int it;
                 for (it = 0; it < 2; it++) {
