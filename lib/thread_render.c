@@ -24,11 +24,8 @@
  * flight is never blocked, so the job cannot deadlock; with one worker it
  * is the single-thread loop.
  *
- * Within a macro-block, the tiles on the side of the next macro-block in
- * the order (its neighbour along the innermost axis) are traced first: the
- * next one shares them and starts on its far side. MIP keeps the largest
- * sample of each pixel, which does not depend on the order, so there a
- * tile waits only while another worker is tracing it.
+ * MIP keeps the largest sample of each pixel, which does not depend on the
+ * order, so there a tile waits only while another worker is tracing it.
  *
  * Early termination: before decoding, a worker skips its macro-block when
  * every pixel of the footprint whose ray meets it has terminated, as the
@@ -276,7 +273,6 @@ typedef struct render_job {
     uint32_t next, total;
     int32_t tile_px;            /* screen tile edge */
     int32_t ntx, nty;           /* screen tiles across and down */
-    int rev_x, rev_y;           /* trace a macro-block's tiles right to left, bottom up */
     int mip;                    /* MIP: the order of macro-blocks on a pixel does not matter */
     int err;
     uint32_t err_mb;
@@ -421,12 +417,9 @@ static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
     left = (w->tx1 - w->tx0 + 1) * (w->ty1 - w->ty0 + 1);
     while (left > 0 && !j->err) {
         int any = 0;
-        int32_t iy, ix;
-        for (iy = w->ty0; iy <= w->ty1; iy++)
-            for (ix = w->tx0; ix <= w->tx1; ix++) {
+        for (ty = w->ty0; ty <= w->ty1; ty++)
+            for (tx = w->tx0; tx <= w->tx1; tx++) {
                 dctvol__rect s;
-                ty = j->rev_y ? w->ty0 + w->ty1 - iy : iy;
-                tx = j->rev_x ? w->tx0 + w->tx1 - ix : ix;
                 if (w->done[ty * j->ntx + tx] || blocked(j, w->k, tx, ty))
                     continue;
                 w->cur = ty * j->ntx + tx;
@@ -539,15 +532,6 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
             break;
     }
     ntiles = (size_t)j.ntx * (size_t)j.nty;
-    {
-        /* the next macro-block in the order is the neighbour along the
-         * innermost axis: trace first the tiles on its side of the screen,
-         * which it shares with this one, and it starts on the far side
-         * (the order of tiles within a macro-block changes no pixel) */
-        const int a = r0->order_axes[2];
-        j.rev_x = r0->order_sign[a] * r0->v.fx[a] > 0;
-        j.rev_y = r0->order_sign[a] * r0->v.fy[a] > 0;
-    }
     j.mip = r0->mode == DCTVOL_MODE_MIP;
     nw = p->n < r0->mb_total ? p->n : (r0->mb_total ? r0->mb_total : 1);
     if ((done = (uint8_t *)p->alloc.alloc(p->alloc.ctx, ntiles * nw)) == NULL)
