@@ -247,8 +247,10 @@ static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect 
     return rc->x0 <= rc->x1 && rc->y0 <= rc->y1;
 }
 
-int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc)
+int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc, int cull_done,
+                        const dctvol__live *lv)
 {
+    dctvol__live own;
     if (r->mode == DCTVOL_MODE_MIP) {
         unsigned b;
         dctvol__brick_max(r);
@@ -263,6 +265,14 @@ int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *
 #endif
         return 1;
     }
+    if (r->opts.no_skip) /* every row, as a reference for the tests */
+        lv = NULL;
+    else if (!lv && cull_done && r->term16 <= 65535) {
+        dctvol__live_init(&own, rc);
+        dctvol__live_scan(&own, r, t, rc);
+        lv = &own;
+    }
+    dctvol__live_rows(r, lv);
 #if !DCTVOL_NO_FLOAT
     if (r->path != DCTVOL_PATH_FIXED)
         dctvol__classify_float(r);
@@ -546,7 +556,7 @@ static void to_cache(const dctvol_renderer *r, dctvol_mb_cache *c, uint32_t mb)
 }
 
 int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
-                       const dctvol_tile *t, int cull_done, dctvol__rect *rc)
+                       const dctvol_tile *t, int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     uint64_t b0 = dctvol_decoder_bytes_read(dec), exact = 0;
     uint32_t h = DCTVOL__CACHE_NONE;
@@ -588,7 +598,7 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
         if (served) {
             r->stats.mb_cached++;
             r->stats.mb_rendered++;
-            return dctvol__mb_classify(r, t, rc);
+            return dctvol__mb_classify(r, t, rc, cull_done, lv);
         }
     } else if (c) {
         dctvol__cache_release(c, DCTVOL__CACHE_NONE, 0);
@@ -612,13 +622,13 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
     if (c)
         to_cache(r, c, mb);
     r->stats.mb_rendered++;
-    return dctvol__mb_classify(r, t, rc);
+    return dctvol__mb_classify(r, t, rc, cull_done, lv);
 }
 
 static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb, dctvol_tile *t)
 {
     dctvol__rect rc;
-    int n = dctvol__mb_prepare(r, dec, c, mb, t, 1, &rc);
+    int n = dctvol__mb_prepare(r, dec, c, mb, t, 1, NULL, &rc);
     if (n > 0)
         dctvol__mb_segments(r, t, &rc);
     return n < 0 ? n : 0;
@@ -666,7 +676,7 @@ int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
 /* ---- raw volumes (render_raw.c fills vox) ---------------------------------------- */
 
 int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
-                           int cull_done, dctvol__rect *rc)
+                           int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     int err;
     if (!mb_begin(r, mb, t, cull_done, rc))
@@ -674,7 +684,7 @@ int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint3
     if ((err = dctvol__raw_fill(r, v)) != 0)
         return err;
     r->stats.mb_rendered++;
-    return dctvol__mb_classify(r, t, rc);
+    return dctvol__mb_classify(r, t, rc, cull_done, lv);
 }
 
 int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
@@ -692,7 +702,7 @@ int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
 static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *t)
 {
     dctvol__rect rc;
-    int n = dctvol__mb_prepare_raw(r, v, mb, t, 1, &rc);
+    int n = dctvol__mb_prepare_raw(r, v, mb, t, 1, NULL, &rc);
     if (n > 0)
         dctvol__mb_segments(r, t, &rc);
     return n < 0 ? n : 0;

@@ -803,10 +803,11 @@ FX_INLINE void classify_all(dctvol_renderer *r, int vec)
             const int32_t base = (z * DCTVOL_MB + y) * DCTVOL_MB, yp = r->gp[1][y], ym = r->gm[1][y];
             const int32_t wy = r->gd[1][y] == 2 ? r->i_grad[1] : r->gd[1][y] == 1 ? 2 * r->i_grad[1] : 0;
             const uint16_t *row = vox + base;
+            const uint32_t need = r->mask[z * DCTVOL_MB + y]; /* dctvol__live_rows */
             uint8_t nz[DCTVOL_MB];
             memset(alpha + base + k.x0, 0, (size_t)(k.x1 - k.x0 + 1) * sizeof *alpha);
             r->mask[z * DCTVOL_MB + y] = 0;
-            if (!dctvol__row_flags(r, row, nz))
+            if (!need || !dctvol__row_flags(r, row, nz))
                 continue;
 #ifdef DCTVOL__FX_AVX2
             if (vec) {

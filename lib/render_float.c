@@ -161,8 +161,9 @@ void dctvol__classify_float(dctvol_renderer *r)
             float iv[DCTVOL_MB], g[DCTVOL_MB], a[DCTVOL_MB], k[DCTVOL_MB], sp[DCTVOL_MB];
             float hl[DCTVOL_MAX_LIGHTS][DCTVOL_MB];
             uint32_t bits = 0;
+            const uint32_t need = r->mask[z * DCTVOL_MB + y]; /* dctvol__live_rows */
             r->mask[z * DCTVOL_MB + y] = 0;
-            if (!dctvol__row_flags(r, row, nz)) {
+            if (!need || !dctvol__row_flags(r, row, nz)) {
                 memset(alpha + base + x0, 0, (size_t)(x1 - x0 + 1) * sizeof *alpha);
                 continue;
             }

@@ -143,6 +143,26 @@ int dctvol__footprint(const dctvol_renderer *r, const dctvol_tile *t, dctvol__re
 int dctvol__all_terminated(const dctvol_renderer *r, const dctvol_tile *t, const dctvol__rect *rc);
 /* Cell and brick masks from the per-row voxel masks in r->mask. */
 void dctvol__build_masks(dctvol_renderer *r);
+/* Pixels of a macro-block's footprint whose rays may still take samples,
+ * on a grid of at most 32 x 32 cells of cw = 2^sx x ch = 2^sy pixels: bit
+ * cx of bits[cy] set when a pixel of cell (cx, cy) has not terminated (or
+ * may not have). */
+#define DCTVOL__LIVE_N 32
+typedef struct dctvol__live {
+    dctvol__rect rc;
+    int32_t cw, ch;
+    unsigned sx, sy;
+    uint32_t bits[DCTVOL__LIVE_N];
+} dctvol__live;
+/* No cell of rc live yet. */
+void dctvol__live_init(dctvol__live *lv, const dctvol__rect *rc);
+/* The cells of s live, unread (pixels another thread may still change). */
+void dctvol__live_mark(dctvol__live *lv, const dctvol__rect *s);
+/* The cells of s with a pixel that has not terminated live (reads t). */
+void dctvol__live_scan(dctvol__live *lv, const dctvol_renderer *r, const dctvol_tile *t, const dctvol__rect *s);
+/* Before classification: r->mask[z * 32 + y] = 1 for the voxel rows a ray
+ * of a live cell of lv (NULL: every row) may read, else 0. */
+void dctvol__live_rows(dctvol_renderer *r, const dctvol__live *lv);
 /* MIP: r->bmax from vox. */
 void dctvol__brick_max(dctvol_renderer *r);
 /* MIP: 1 if no ray of rc that meets the region can change (m16: the largest
@@ -182,8 +202,11 @@ int dctvol__raw_fill(dctvol_renderer *r, const dctvol_raw_volume *v);
 /* Classification of the macro-block in r->w.v.vox and everything a ray
  * segment needs (cell masks and the sample region shrunk to them; MIP: the
  * brick maxima as shown values); rc, the pixels its region may cover, is
- * narrowed. 0 when no pixel can change. */
-int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc);
+ * narrowed. Only the voxel rows that rays of live pixels may read are
+ * classified: those of lv, else with cull_done those of the pixels of rc in
+ * t that have not terminated, else all. 0 when no pixel can change. */
+int dctvol__mb_classify(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc, int cull_done,
+                        const dctvol__live *lv);
 /* The ray segments of the classified macro-block for the pixels of rc (any
  * sub-rectangle of the classified rc: each pixel's segment depends on the
  * pixel alone, so a macro-block may be traced a piece at a time). */
@@ -192,13 +215,13 @@ void dctvol__mb_segments(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect 
  * it when every pixel of its footprint has terminated, or for MIP already
  * shows more than it can, reading the tile; 0: never read the tile),
  * index entry or cache entry, skipping, decoding or the cache's voxels,
- * classification. 1 with rc set when it has segments to trace, 0 when not,
- * < 0 for an error of the decoder. */
+ * classification (lv as dctvol__mb_classify's). 1 with rc set when it has
+ * segments to trace, 0 when not, < 0 for an error of the decoder. */
 int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
-                       const dctvol_tile *t, int cull_done, dctvol__rect *rc);
+                       const dctvol_tile *t, int cull_done, const dctvol__live *lv, dctvol__rect *rc);
 /* The same for a macro-block of a raw volume. */
 int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
-                           int cull_done, dctvol__rect *rc);
+                           int cull_done, const dctvol__live *lv, dctvol__rect *rc);
 /* 0 if dec / v holds the volume r was set up for. */
 int dctvol__match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec);
 int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v);

@@ -443,3 +443,145 @@ int dctvol__mip_covered(const dctvol_renderer *r, const dctvol_tile *t, const dc
     }
     return 1;
 }
+
+/* ---- rows that rays still taking samples can reach -------------------------- */
+
+void dctvol__live_init(dctvol__live *lv, const dctvol__rect *rc)
+{
+    /* cells of 2^sx x 2^sy pixels, the fewest that take at most 32 a side */
+    lv->rc = *rc;
+    for (lv->sx = 0; ((rc->x1 - rc->x0) >> lv->sx) >= DCTVOL__LIVE_N; lv->sx++)
+        ;
+    for (lv->sy = 0; ((rc->y1 - rc->y0) >> lv->sy) >= DCTVOL__LIVE_N; lv->sy++)
+        ;
+    lv->cw = (int32_t)1 << lv->sx;
+    lv->ch = (int32_t)1 << lv->sy;
+    memset(lv->bits, 0, sizeof lv->bits);
+}
+
+/* The cells of lv that s (clipped to lv->rc) touches, as inclusive ranges;
+ * 0 if it touches none. */
+static int live_cells(const dctvol__live *lv, int64_t x0, int64_t x1, int64_t y0, int64_t y1, int32_t c[4])
+{
+    x0 = x0 > lv->rc.x0 ? x0 : lv->rc.x0;
+    y0 = y0 > lv->rc.y0 ? y0 : lv->rc.y0;
+    x1 = x1 < lv->rc.x1 ? x1 : lv->rc.x1;
+    y1 = y1 < lv->rc.y1 ? y1 : lv->rc.y1;
+    if (x0 > x1 || y0 > y1)
+        return 0;
+    c[0] = (int32_t)((x0 - lv->rc.x0) >> lv->sx);
+    c[1] = (int32_t)((x1 - lv->rc.x0) >> lv->sx);
+    c[2] = (int32_t)((y0 - lv->rc.y0) >> lv->sy);
+    c[3] = (int32_t)((y1 - lv->rc.y0) >> lv->sy);
+    return 1;
+}
+
+static uint32_t cell_bits(int32_t c0, int32_t c1)
+{
+    return (c1 - c0 == 31 ? 0xffffffffu : ((1u << (c1 - c0 + 1)) - 1u)) << c0;
+}
+
+void dctvol__live_mark(dctvol__live *lv, const dctvol__rect *s)
+{
+    int32_t c[4], y;
+    if (!live_cells(lv, s->x0, s->x1, s->y0, s->y1, c))
+        return;
+    for (y = c[2]; y <= c[3]; y++)
+        lv->bits[y] |= cell_bits(c[0], c[1]);
+}
+
+void dctvol__live_scan(dctvol__live *lv, const dctvol_renderer *r, const dctvol_tile *t, const dctvol__rect *s)
+{
+    const size_t stride = dctvol__tile_stride(t);
+    int32_t c[4], cx, cy, x, y;
+    if (r->term16 > 65535) {
+        dctvol__live_mark(lv, s);
+        return;
+    }
+    if (!live_cells(lv, s->x0, s->x1, s->y0, s->y1, c))
+        return;
+    for (cy = c[2]; cy <= c[3]; cy++) {
+        const int32_t ya = lv->rc.y0 + cy * lv->ch, yb = ya + lv->ch - 1;
+        const int32_t y0 = ya > s->y0 ? ya : s->y0, y1 = yb < s->y1 ? yb : s->y1;
+        for (cx = c[0]; cx <= c[1]; cx++) {
+            const int32_t xa = lv->rc.x0 + cx * lv->cw, xb = xa + lv->cw - 1;
+            const int32_t x0 = xa > s->x0 ? xa : s->x0, x1 = xb < s->x1 ? xb : s->x1;
+            int live = 0;
+            if ((lv->bits[cy] >> cx) & 1u)
+                continue;
+            for (y = y0; y <= y1 && !live; y++) {
+                const uint16_t *p = t->rgba + ((size_t)(y - (int32_t)t->y0) * stride + (size_t)(x0 - (int32_t)t->x0)) * 4;
+                for (x = x0; x <= x1; x++, p += 4)
+                    if (p[3] < r->term16) {
+                        live = 1;
+                        break;
+                    }
+            }
+            if (live)
+                lv->bits[cy] |= 1u << cx;
+        }
+    }
+}
+
+/* Range of q * f over q in [q0, q1], Q16. */
+static void span(int64_t q0, int64_t q1, int64_t f, int64_t *lo, int64_t *hi)
+{
+    int64_t a = q0 * f, b = q1 * f;
+    *lo = a < b ? a : b;
+    *hi = a < b ? b : a;
+}
+
+/*
+ * r->mask[z * 32 + y] = 1 for the voxel rows of the macro-block set up
+ * whose classification a ray of lv's live cells (NULL: any ray) may read,
+ * else 0. A sample reads the 8 corners of its cell, so voxel (x, y, z)
+ * serves only samples within one voxel of it on each axis: the row serves
+ * samples in the box [x0 - 1, x1 + 1] x [y - 1, y + 1] x [z - 1, z + 1],
+ * and a ray (orthographic: the points that project to its pixel) meets the
+ * box only if its pixel lies in the box's projection, bounded here with
+ * the margins of dctvol__footprint and one pixel more. Rows no such pixel
+ * can reach are left out of classification; the rays that would read them
+ * have terminated (a pixel's alpha only grows), so the picture is the same.
+ */
+void dctvol__live_rows(dctvol_renderer *r, const dctvol__live *lv)
+{
+    const int64_t ox = r->mb.origin[0], oy = r->mb.origin[1], oz = r->mb.origin[2];
+    int64_t xl, xh, yl, yh, al, ah, bl, bh, cl, ch;
+    int32_t y, z, k, all[4];
+    int full = 1;
+    if (lv && live_cells(lv, lv->rc.x0, lv->rc.x1, lv->rc.y0, lv->rc.y1, all)) {
+        const uint32_t cb = cell_bits(all[0], all[1]);
+        for (k = all[2]; k <= all[3] && full; k++)
+            full = (lv->bits[k] & cb) == cb;
+    }
+    if (!lv || full) { /* every pixel live: every row */
+        for (z = r->v0[2]; z <= r->v1[2]; z++)
+            for (y = r->v0[1]; y <= r->v1[1]; y++)
+                r->mask[z * DCTVOL_MB + y] = 1;
+        return;
+    }
+    span(ox + r->v0[0] - 1, ox + r->v1[0] + 1, r->v.fx[0], &xl, &xh);
+    span(ox + r->v0[0] - 1, ox + r->v1[0] + 1, r->v.fy[0], &yl, &yh);
+    xl += r->v.fx[3];
+    xh += r->v.fx[3];
+    yl += r->v.fy[3];
+    yh += r->v.fy[3];
+    for (z = r->v0[2]; z <= r->v1[2]; z++) {
+        span(oz + z - 1, oz + z + 1, r->v.fx[2], &al, &ah);
+        span(oz + z - 1, oz + z + 1, r->v.fy[2], &bl, &bh);
+        for (y = r->v0[1]; y <= r->v1[1]; y++) {
+            int32_t c[4];
+            int64_t dl, dh;
+            uint32_t m = 0, cb;
+            span(oy + y - 1, oy + y + 1, r->v.fx[1], &cl, &ch);
+            span(oy + y - 1, oy + y + 1, r->v.fy[1], &dl, &dh);
+            if (live_cells(lv, dctvol__floor16(xl + al + cl) - 1, dctvol__floor16(xh + ah + ch) + 2,
+                           dctvol__floor16(yl + bl + dl) - 1, dctvol__floor16(yh + bh + dh) + 2, c)) {
+                cb = cell_bits(c[0], c[1]);
+                for (k = c[2]; k <= c[3] && !m; k++)
+                    m = lv->bits[k] & cb;
+            }
+            r->mask[z * DCTVOL_MB + y] = m != 0;
+        }
+    }
+}

@@ -404,6 +404,27 @@ static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
     return 1;
 }
 
+/* Composite: the pixels of rc whose rays may still take samples, for
+ * classification (dctvol__live_rows): read in the tiles no earlier
+ * macro-block is busy with, the busy ones taken as live. */
+static void live_pixels(render_job *j, wstate *w, const dctvol__rect *rc, dctvol__live *lv)
+{
+    int32_t tx, ty;
+    dctvol__live_init(lv, rc);
+    for (ty = w->ty0; ty <= w->ty1; ty++)
+        for (tx = w->tx0; tx <= w->tx1; tx++) {
+            dctvol__rect s = tile_rect(j, tx, ty, rc);
+            int busy;
+            dctvol__mutex_lock(&j->mu);
+            busy = blocked(j, w->k, tx, ty);
+            dctvol__mutex_unlock(&j->mu);
+            if (busy)
+                dctvol__live_mark(lv, &s);
+            else
+                dctvol__live_scan(lv, &w->r, j->tile, &s);
+        }
+}
+
 /* Trace the classified macro-block a screen tile at a time, each when it
  * is not blocked. */
 static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
@@ -450,6 +471,8 @@ static void render_worker(void *ctx, unsigned wi)
     dctvol_renderer *r = &w->r;
     for (;;) {
         dctvol__rect rc;
+        dctvol__live lv;
+        const dctvol__live *lvp = r->mode == DCTVOL_MODE_COMPOSITE && r->term16 <= 65535 ? &lv : NULL;
         uint32_t k, mb;
         int n;
         dctvol__mutex_lock(&j->mu);
@@ -475,13 +498,16 @@ static void render_worker(void *ctx, unsigned wi)
                     w->done[ty * j->ntx + tx] = 0;
         }
         dctvol__mutex_unlock(&j->mu);
-        if (r->mode == DCTVOL_MODE_COMPOSITE && terminated(j, w, &rc)) {
-            r->stats.mb_culled++;
-            finish_mb(j, w);
-            continue;
+        if (r->mode == DCTVOL_MODE_COMPOSITE) {
+            if (terminated(j, w, &rc)) {
+                r->stats.mb_culled++;
+                finish_mb(j, w);
+                continue;
+            }
+            live_pixels(j, w, &rc, &lv);
         }
-        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, &rc)
-                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, &rc);
+        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, lvp, &rc)
+                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, lvp, &rc);
         if (n < 0) {
             fail(j, w, n, p->raw ? mb : dctvol_decoder_error_mb(&w->dec));
             return;

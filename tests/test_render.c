@@ -1793,12 +1793,14 @@ static void test_skipping_exact(void **state)
                 dctvol_transfer tf;
                 unsigned path;
                 tf_make(&tf, c.info.vmin, c.info.vmax, conf);
-                for (path = 0; path < 2; path++) {
+                for (path = 0; path < 4; path++) {
+                    /* paths 2, 3: with early termination, which also leaves out
+                     * the voxel rows only terminated rays reach (dctvol__live_rows) */
                     dctvol_render_opts o;
                     dctvol_render_stats s0, s1;
                     uint8_t a[40 * 40 * 4], b[40 * 40 * 4];
                     cmp8 r;
-                    opts_make(&o, path, 1.0f);
+                    opts_make(&o, path & 1, path > 1 ? 0.9f : 1.0f);
                     assert_int_equal(render_full(&c, &cam, &tf, &o, a, &s0), 0);
                     o.no_skip = 1;
                     assert_int_equal(render_full(&c, &cam, &tf, &o, b, &s1), 0);
