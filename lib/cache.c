@@ -372,7 +372,7 @@ uint32_t dctvol__cache_find(dctvol_mb_cache *c, uint32_t mb, dctvol_mb_info *mi,
     return e;
 }
 
-void dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[DCTVOL_MB_BLOCKS])
+uint32_t dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[DCTVOL_MB_BLOCKS])
 {
     const entry *x = &ents(c)[h];
     uint32_t k, ch = x->first;
@@ -380,6 +380,7 @@ void dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[D
         chunk[k] = c->chunks + (size_t)ch * DCTVOL__CACHE_CHUNK;
         ch = c->chunk_next[ch];
     }
+    return x->nblocks;
 }
 
 void dctvol__cache_release(dctvol_mb_cache *c, uint32_t h, int hit)

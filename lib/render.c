@@ -502,7 +502,11 @@ static int from_cache(dctvol_renderer *r, dctvol_mb_cache *c, uint32_t h, uint64
     uint8_t *chunk[DCTVOL_MB_BLOCKS];
     unsigned b;
     int decisions = r->two_pass || r->opts.dc_approx || skip_single(r);
-    dctvol__cache_chunks(c, h, chunk);
+    /* an entry of the index entry only, kept for a macro-block a frame
+     * skipped: MIP's culling of covered macro-blocks depends on the view,
+     * so a later frame may need its voxels */
+    if (dctvol__cache_chunks(c, h, chunk) != r->mb.blocks)
+        return 0;
     for (b = 0; b < r->mb.blocks; b++)
         memcpy(&r->bstats[b], chunk[b] + DCTVOL_BLOCK_VOXELS * 2, sizeof r->bstats[b]);
     if (r->two_pass)

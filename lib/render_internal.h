@@ -237,8 +237,9 @@ int dctvol__cache_bind(dctvol_mb_cache *c, const dctvol_info *in, unsigned idct)
 /* The ready entry of mb, pinned (its index entry and exact-block mask
  * copied out), or DCTVOL__CACHE_NONE. */
 uint32_t dctvol__cache_find(dctvol_mb_cache *c, uint32_t mb, dctvol_mb_info *mi, uint64_t *exact);
-/* The chunks of a pinned entry, in block order. */
-void dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[DCTVOL_MB_BLOCKS]);
+/* The chunks of a pinned entry, in block order; their number (0 for an
+ * entry that holds the index entry only). */
+uint32_t dctvol__cache_chunks(const dctvol_mb_cache *c, uint32_t h, uint8_t *chunk[DCTVOL_MB_BLOCKS]);
 /* Unpin h (if not NONE) and count a hit or a miss. */
 void dctvol__cache_release(dctvol_mb_cache *c, uint32_t h, int hit);
 /* A new entry of nblocks chunks (0: the index entry only) for mb, pinned

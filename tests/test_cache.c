@@ -212,6 +212,55 @@ static void test_turntables(void **state)
     }
 }
 
+/*
+ * MIP culls a macro-block when every ray of it already shows what its
+ * index maximum would: that depends on the view. A bright half in front
+ * of a dim one, then behind it: the dim macro-blocks skipped by one frame
+ * (the cache keeps their index entries only) are read by a later one, which
+ * must decode them rather than take voxels the entry does not hold.
+ */
+static void test_mip_covered(void **state)
+{
+    fixture f;
+    dctvol_mb_cache c;
+    dctvol_camera cam;
+    dctvol_transfer tf;
+    dctvol_render_opts o;
+    dctvol_render_stats sa, sb;
+    size_t b = 0;
+    void *mem;
+    uint32_t x, y, z, culled = 0, cached = 0;
+    unsigned fno;
+    (void)state;
+    memset(&f, 0, sizeof f);
+    tvol_make(&f.t, VOL_PHANTOM, 96, 40, 40, DCTVOL_U8, 8, 0);
+    for (z = 0; z < 40; z++)
+        for (y = 0; y < 40; y++)
+            for (x = 0; x < 96; x++)
+                f.t.v[((size_t)z * 40 + y) * 96 + x] = x < 40 ? 250 : 40 + (x + y + z) % 7;
+    assert_int_equal(t_encode(&f.t, 1.0, &f.file, &f.size, NULL), 0);
+    dctvol_source_memory(&f.src, &f.mem, f.file, f.size);
+    assert_int_equal(dctvol_decoder_open(&g_dec, &f.src, NULL), 0);
+    assert_int_equal(dctvol_decoder_info(&g_dec, &f.info), 0);
+    mem = cache_mem(&f, &c, &b);
+    make_tf(&tf, &f.info, TF_MIP);
+    memset(&o, 0, sizeof o);
+    for (fno = 0; fno < 8; fno++) {
+        make_cam(&cam, 45.0f * (float)fno, 10.0f);
+        frame(&f, &cam, &tf, &o, NULL, g_a, &sa);
+        frame(&f, &cam, &tf, &o, &c, g_b, &sb);
+        assert_memory_equal(g_a, g_b, sizeof g_a);
+        culled += sb.mb_culled;
+        if (fno > 0)
+            cached += sb.mb_cached;
+    }
+    print_message("mip covered: %u macro-blocks culled, %u from the cache over 8 frames\n", culled, cached);
+    assert_true(culled > 0); /* the case happened */
+    assert_true(cached > 0);
+    free(mem);
+    fixture_free(&f);
+}
+
 static void test_fast_idct(void **state)
 {
     fixture f;
@@ -414,7 +463,8 @@ static void test_tables(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_turntables), cmocka_unit_test(test_fast_idct), cmocka_unit_test(test_tf_change),
+        cmocka_unit_test(test_turntables),
+        cmocka_unit_test(test_mip_covered), cmocka_unit_test(test_fast_idct), cmocka_unit_test(test_tf_change),
         cmocka_unit_test(test_small_budgets), cmocka_unit_test(test_rebind), cmocka_unit_test(test_tables),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
