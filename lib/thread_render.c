@@ -24,6 +24,18 @@
  * flight is never blocked, so the job cannot deadlock; with one worker it
  * is the single-thread loop.
  *
+ * Taking ahead: a worker has two slots (a renderer state and a macro-block
+ * in flight each). When every tile its macro-block still has to trace is
+ * blocked and the other slot is empty, it takes the next macro-block of
+ * the order into the other slot (footprint, culling without waiting,
+ * decoding, classification) instead of waiting, then goes back to the
+ * first; it traces the later one when the first is done. Its own earlier
+ * slot is then one of the macro-blocks the later one waits for, which it
+ * never waits on while culling (it would wait for itself). The earliest
+ * macro-block in flight still never waits, and its worker traces it as
+ * soon as a take-ahead in progress ends. Measured: 2 workers 1.82-2.00x
+ * one on every configuration of make bench-render (1.25-1.98x without).
+ *
  * MIP keeps the largest sample of each pixel, which does not depend on the
  * order, so there a tile waits only while another worker is tracing it.
  *
@@ -37,8 +49,8 @@
  * case (and the MIP "already covered" skipping is left out: it would read
  * busy pixels).
  *
- * Memory: per worker a renderer, a decoder (or nothing for raw volumes),
- * and for rendering a byte per screen tile of the frame, from the pool's
+ * Memory: per worker two renderers, a decoder (or nothing for raw volumes),
+ * and for rendering two bytes per screen tile of the frame, from the pool's
  * allocator. The cache, when given, is shared under its own mutex.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -56,15 +68,22 @@
 #define MAX_TILES 65536        /* more screen tiles than this: larger tiles */
 #define NOK UINT32_MAX
 
-typedef struct wstate {
+/* A macro-block in flight and the renderer that holds it classified. */
+typedef struct slot {
     dctvol_renderer r;
-    dctvol_decoder dec;
-    uint16_t vox[DCTVOL_MB_VOXELS]; /* dctvol_pool_decode's buffer */
-    /* rendering: the macro-block in flight */
+    dctvol__rect rc;                /* the pixels it has segments for */
     uint32_t k;                     /* its place in the order, NOK if none */
     int32_t tx0, tx1, ty0, ty1;     /* its screen tiles (empty: tx0 > tx1) */
     uint8_t *done;                  /* per screen tile of the frame: traced by it */
     int32_t cur;                    /* MIP: the screen tile it is tracing, -1 if none */
+} slot;
+
+/* A worker: two slots, so that while the earlier macro-block waits for
+ * screen tiles it can read and classify the next one into the other. */
+typedef struct wstate {
+    slot s[2];
+    dctvol_decoder dec;
+    uint16_t vox[DCTVOL_MB_VOXELS]; /* dctvol_pool_decode's buffer */
 } wstate;
 
 struct dctvol_pool {
@@ -291,24 +310,26 @@ static void cache_unlock(void *ctx)
 /*
  * Under j->mu: 1 if screen tile (tx, ty) waits for a macro-block before k.
  * MIP keeps the largest value of the samples on a pixel, whatever their
- * order: there a tile waits only while another worker is tracing it.
+ * order: there a tile waits only while another slot is tracing it.
  */
 static int blocked(const render_job *j, uint32_t k, int32_t tx, int32_t ty)
 {
-    unsigned i;
+    unsigned i, h;
     if (j->mip) {
         const int32_t t = ty * j->ntx + tx;
         for (i = 0; i < j->p->n; i++)
-            if (j->p->w[i].k != k && j->p->w[i].cur == t)
-                return 1;
+            for (h = 0; h < 2; h++)
+                if (j->p->w[i].s[h].k != k && j->p->w[i].s[h].cur == t)
+                    return 1;
         return 0;
     }
-    for (i = 0; i < j->p->n; i++) {
-        const wstate *o = &j->p->w[i];
-        if (o->k != NOK && o->k < k && tx >= o->tx0 && tx <= o->tx1 && ty >= o->ty0 && ty <= o->ty1 &&
-            !o->done[ty * j->ntx + tx])
-            return 1;
-    }
+    for (i = 0; i < j->p->n; i++)
+        for (h = 0; h < 2; h++) {
+            const slot *o = &j->p->w[i].s[h];
+            if (o->k != NOK && o->k < k && tx >= o->tx0 && tx <= o->tx1 && ty >= o->ty0 && ty <= o->ty1 &&
+                !o->done[ty * j->ntx + tx])
+                return 1;
+        }
     return 0;
 }
 
@@ -324,32 +345,36 @@ static dctvol__rect tile_rect(const render_job *j, int32_t tx, int32_t ty, const
     return s;
 }
 
-/* Publish the screen tiles of rc for worker w (under j->mu). */
-static void set_tiles(const render_job *j, wstate *w, const dctvol__rect *rc)
+/* Publish the screen tiles of rc for slot s, none traced (under j->mu). */
+static void set_tiles(const render_job *j, slot *s, const dctvol__rect *rc)
 {
-    w->tx0 = (rc->x0 - (int32_t)j->tile->x0) / j->tile_px;
-    w->tx1 = (rc->x1 - (int32_t)j->tile->x0) / j->tile_px;
-    w->ty0 = (rc->y0 - (int32_t)j->tile->y0) / j->tile_px;
-    w->ty1 = (rc->y1 - (int32_t)j->tile->y0) / j->tile_px;
+    int32_t tx, ty;
+    s->tx0 = (rc->x0 - (int32_t)j->tile->x0) / j->tile_px;
+    s->tx1 = (rc->x1 - (int32_t)j->tile->x0) / j->tile_px;
+    s->ty0 = (rc->y0 - (int32_t)j->tile->y0) / j->tile_px;
+    s->ty1 = (rc->y1 - (int32_t)j->tile->y0) / j->tile_px;
+    for (ty = s->ty0; ty <= s->ty1; ty++)
+        for (tx = s->tx0; tx <= s->tx1; tx++)
+            s->done[ty * j->ntx + tx] = 0;
 }
 
 /* Leave the macro-block in flight: nothing waits for it any more. */
-static void finish_mb(render_job *j, wstate *w)
+static void finish_mb(render_job *j, slot *s)
 {
     dctvol__mutex_lock(&j->mu);
-    w->k = NOK;
+    s->k = NOK;
     dctvol__cond_broadcast(&j->cv);
     dctvol__mutex_unlock(&j->mu);
 }
 
-static void fail(render_job *j, wstate *w, int err, uint32_t mb)
+static void fail(render_job *j, slot *s, int err, uint32_t mb)
 {
     dctvol__mutex_lock(&j->mu);
     if (!j->err) {
         j->err = err;
         j->err_mb = mb;
     }
-    w->k = NOK;
+    s->k = NOK;
     dctvol__cond_broadcast(&j->cv);
     dctvol__mutex_unlock(&j->mu);
 }
@@ -359,34 +384,36 @@ static void fail(render_job *j, wstate *w, int err, uint32_t mb)
  * terminated. Screen tiles that an earlier macro-block is still busy with
  * are not final: when every other tile (one at least) has terminated, wait for those
  * (earlier macro-blocks never wait for this one) and test them too, so
- * that the workers cull what one thread culls instead of decoding it.
+ * that the workers cull what one thread culls instead of decoding it. A
+ * slot taken ahead (may_wait 0) does not wait: the busy tiles may be its
+ * own worker's other slot's.
  */
-static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
+static int terminated(render_job *j, slot *sl, const dctvol__rect *rc, int may_wait)
 {
     int32_t tx, ty;
     int nbusy = 0, err;
-    for (ty = w->ty0; ty <= w->ty1; ty++)
-        for (tx = w->tx0; tx <= w->tx1; tx++) {
+    for (ty = sl->ty0; ty <= sl->ty1; ty++)
+        for (tx = sl->tx0; tx <= sl->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
             int busy;
             dctvol__mutex_lock(&j->mu);
-            busy = blocked(j, w->k, tx, ty);
+            busy = blocked(j, sl->k, tx, ty);
             dctvol__mutex_unlock(&j->mu);
             if (busy)
                 nbusy++;
-            else if (!dctvol__all_terminated(&w->r, j->tile, &s))
+            else if (!dctvol__all_terminated(&sl->r, j->tile, &s))
                 return 0;
         }
     if (nbusy == 0)
         return 1;
-    if (nbusy == (w->tx1 - w->tx0 + 1) * (w->ty1 - w->ty0 + 1))
+    if (!may_wait || nbusy == (sl->tx1 - sl->tx0 + 1) * (sl->ty1 - sl->ty0 + 1))
         return 0; /* nothing known: do not wait */
     dctvol__mutex_lock(&j->mu);
     for (;;) {
         int any = 0;
-        for (ty = w->ty0; ty <= w->ty1 && !any; ty++)
-            for (tx = w->tx0; tx <= w->tx1 && !any; tx++)
-                any = blocked(j, w->k, tx, ty);
+        for (ty = sl->ty0; ty <= sl->ty1 && !any; ty++)
+            for (tx = sl->tx0; tx <= sl->tx1 && !any; tx++)
+                any = blocked(j, sl->k, tx, ty);
         if (!any || j->err)
             break;
         dctvol__cond_wait(&j->cv, &j->mu);
@@ -395,10 +422,10 @@ static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
     dctvol__mutex_unlock(&j->mu);
     if (err)
         return 0;
-    for (ty = w->ty0; ty <= w->ty1; ty++)
-        for (tx = w->tx0; tx <= w->tx1; tx++) {
+    for (ty = sl->ty0; ty <= sl->ty1; ty++)
+        for (tx = sl->tx0; tx <= sl->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
-            if (!dctvol__all_terminated(&w->r, j->tile, &s))
+            if (!dctvol__all_terminated(&sl->r, j->tile, &s))
                 return 0;
         }
     return 1;
@@ -407,58 +434,126 @@ static int terminated(render_job *j, wstate *w, const dctvol__rect *rc)
 /* Composite: the pixels of rc whose rays may still take samples, for
  * classification (dctvol__live_rows): read in the tiles no earlier
  * macro-block is busy with, the busy ones taken as live. */
-static void live_pixels(render_job *j, wstate *w, const dctvol__rect *rc, dctvol__live *lv)
+static void live_pixels(render_job *j, slot *sl, const dctvol__rect *rc, dctvol__live *lv)
 {
     int32_t tx, ty;
     dctvol__live_init(lv, rc);
-    for (ty = w->ty0; ty <= w->ty1; ty++)
-        for (tx = w->tx0; tx <= w->tx1; tx++) {
+    for (ty = sl->ty0; ty <= sl->ty1; ty++)
+        for (tx = sl->tx0; tx <= sl->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
             int busy;
             dctvol__mutex_lock(&j->mu);
-            busy = blocked(j, w->k, tx, ty);
+            busy = blocked(j, sl->k, tx, ty);
             dctvol__mutex_unlock(&j->mu);
             if (busy)
                 dctvol__live_mark(lv, &s);
             else
-                dctvol__live_scan(lv, &w->r, j->tile, &s);
+                dctvol__live_scan(lv, &sl->r, j->tile, &s);
         }
 }
 
-/* Trace the classified macro-block a screen tile at a time, each when it
- * is not blocked. */
-static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
+/*
+ * Take the next macro-block of the order that has segments to trace into
+ * slot s: footprint and publication, culling, reading, decoding and
+ * classification. 1 when s holds one, 0 when none is left or on an error.
+ */
+static int take(render_job *j, wstate *w, slot *s, int may_wait)
+{
+    dctvol_pool *p = j->p;
+    dctvol_renderer *r = &s->r;
+    for (;;) {
+        dctvol__live lv;
+        const dctvol__live *lvp = NULL;
+        uint32_t k, mb;
+        int n;
+        dctvol__mutex_lock(&j->mu);
+        if (j->err || j->next >= j->total) {
+            dctvol__mutex_unlock(&j->mu);
+            return 0;
+        }
+        k = j->next++;
+        mb = dctvol_render_order_at(r, k);
+        /* the footprint, from the geometry alone, before anyone can look */
+        dctvol__mb_setup(r, mb);
+        if (!dctvol__footprint(r, j->tile, &s->rc)) {
+            r->stats.mb_culled++;
+            dctvol__mutex_unlock(&j->mu);
+            continue;
+        }
+        s->k = k;
+        set_tiles(j, s, &s->rc);
+        dctvol__mutex_unlock(&j->mu);
+        if (r->mode == DCTVOL_MODE_COMPOSITE) {
+            if (terminated(j, s, &s->rc, may_wait)) {
+                r->stats.mb_culled++;
+                finish_mb(j, s);
+                continue;
+            }
+            if (r->term16 <= 65535) {
+                live_pixels(j, s, &s->rc, &lv);
+                lvp = &lv;
+            }
+        }
+        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, lvp, &s->rc)
+                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, lvp, &s->rc);
+        if (n < 0) {
+            fail(j, s, n, p->raw ? mb : dctvol_decoder_error_mb(&w->dec));
+            return 0;
+        }
+        if (n == 0) {
+            finish_mb(j, s);
+            continue;
+        }
+        /* classification narrowed rc: publish the tiles it still has */
+        dctvol__mutex_lock(&j->mu);
+        set_tiles(j, s, &s->rc);
+        dctvol__cond_broadcast(&j->cv);
+        dctvol__mutex_unlock(&j->mu);
+        return 1;
+    }
+}
+
+/*
+ * Trace the classified macro-block of slot s a screen tile at a time, each
+ * when it is not blocked. When every tile left is blocked and the other
+ * slot is empty, take the next macro-block into it instead of waiting.
+ */
+static void trace(render_job *j, wstate *w, slot *s, slot *other)
 {
     int32_t left, tx, ty;
+    int ahead = 1;
     dctvol__mutex_lock(&j->mu);
-    set_tiles(j, w, rc);
-    for (ty = w->ty0; ty <= w->ty1; ty++)
-        for (tx = w->tx0; tx <= w->tx1; tx++)
-            w->done[ty * j->ntx + tx] = 0;
-    left = (w->tx1 - w->tx0 + 1) * (w->ty1 - w->ty0 + 1);
+    left = (s->tx1 - s->tx0 + 1) * (s->ty1 - s->ty0 + 1);
     while (left > 0 && !j->err) {
         int any = 0;
-        for (ty = w->ty0; ty <= w->ty1; ty++)
-            for (tx = w->tx0; tx <= w->tx1; tx++) {
-                dctvol__rect s;
-                if (w->done[ty * j->ntx + tx] || blocked(j, w->k, tx, ty))
+        for (ty = s->ty0; ty <= s->ty1; ty++)
+            for (tx = s->tx0; tx <= s->tx1; tx++) {
+                dctvol__rect t;
+                if (s->done[ty * j->ntx + tx] || blocked(j, s->k, tx, ty))
                     continue;
-                w->cur = ty * j->ntx + tx;
+                s->cur = ty * j->ntx + tx;
                 dctvol__mutex_unlock(&j->mu);
-                s = tile_rect(j, tx, ty, rc);
-                if (s.x0 <= s.x1 && s.y0 <= s.y1)
-                    dctvol__mb_segments(&w->r, j->tile, &s);
+                t = tile_rect(j, tx, ty, &s->rc);
+                if (t.x0 <= t.x1 && t.y0 <= t.y1)
+                    dctvol__mb_segments(&s->r, j->tile, &t);
                 dctvol__mutex_lock(&j->mu);
-                w->cur = -1;
-                w->done[ty * j->ntx + tx] = 1;
+                s->cur = -1;
+                s->done[ty * j->ntx + tx] = 1;
                 left--;
                 any = 1;
                 dctvol__cond_broadcast(&j->cv);
             }
-        if (!any && left > 0 && !j->err)
-            dctvol__cond_wait(&j->cv, &j->mu);
+        if (any || left == 0 || j->err)
+            continue;
+        if (ahead && other->k == NOK && j->next < j->total) {
+            dctvol__mutex_unlock(&j->mu);
+            ahead = take(j, w, other, 0);
+            dctvol__mutex_lock(&j->mu);
+            continue;
+        }
+        dctvol__cond_wait(&j->cv, &j->mu);
     }
-    w->k = NOK;
+    s->k = NOK;
     dctvol__cond_broadcast(&j->cv);
     dctvol__mutex_unlock(&j->mu);
 }
@@ -466,57 +561,20 @@ static void trace(render_job *j, wstate *w, const dctvol__rect *rc)
 static void render_worker(void *ctx, unsigned wi)
 {
     render_job *j = (render_job *)ctx;
-    dctvol_pool *p = j->p;
-    wstate *w = &p->w[wi];
-    dctvol_renderer *r = &w->r;
+    wstate *w = &j->p->w[wi];
+    unsigned c = 0;
     for (;;) {
-        dctvol__rect rc;
-        dctvol__live lv;
-        const dctvol__live *lvp = r->mode == DCTVOL_MODE_COMPOSITE && r->term16 <= 65535 ? &lv : NULL;
-        uint32_t k, mb;
-        int n;
-        dctvol__mutex_lock(&j->mu);
-        if (j->err || j->next >= j->total) {
-            dctvol__mutex_unlock(&j->mu);
+        /* the slot taken ahead, if any, is later than the one just traced */
+        if (w->s[c].k == NOK) {
+            if (w->s[c ^ 1].k != NOK)
+                c ^= 1;
+            else if (!take(j, w, &w->s[c], 1))
+                return;
+        }
+        trace(j, w, &w->s[c], &w->s[c ^ 1]);
+        if (j->err)
             return;
-        }
-        k = j->next++;
-        mb = dctvol_render_order_at(r, k);
-        /* the footprint, from the geometry alone, before anyone can look */
-        dctvol__mb_setup(r, mb);
-        if (!dctvol__footprint(r, j->tile, &rc)) {
-            r->stats.mb_culled++;
-            dctvol__mutex_unlock(&j->mu);
-            continue;
-        }
-        w->k = k;
-        set_tiles(j, w, &rc);
-        {
-            int32_t tx, ty;
-            for (ty = w->ty0; ty <= w->ty1; ty++)
-                for (tx = w->tx0; tx <= w->tx1; tx++)
-                    w->done[ty * j->ntx + tx] = 0;
-        }
-        dctvol__mutex_unlock(&j->mu);
-        if (r->mode == DCTVOL_MODE_COMPOSITE) {
-            if (terminated(j, w, &rc)) {
-                r->stats.mb_culled++;
-                finish_mb(j, w);
-                continue;
-            }
-            live_pixels(j, w, &rc, &lv);
-        }
-        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, lvp, &rc)
-                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, lvp, &rc);
-        if (n < 0) {
-            fail(j, w, n, p->raw ? mb : dctvol_decoder_error_mb(&w->dec));
-            return;
-        }
-        if (n == 0) {
-            finish_mb(j, w);
-            continue;
-        }
-        trace(j, w, &rc);
+        c ^= 1;
     }
 }
 
@@ -536,7 +594,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     if (!pool_ok(p) || !tile)
         return DCTVOL_E_ARG;
     p->error_mb = UINT32_MAX;
-    r0 = &p->w[0].r;
+    r0 = &p->w[0].s[0].r;
     if ((err = dctvol_render_init(r0, info ? info : &p->info, cam, tf, opts)) != 0)
         return err;
     if (!tile->rgba || tile->width < 1 || tile->height < 1 || (tile->stride && tile->stride < tile->width) ||
@@ -560,7 +618,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     ntiles = (size_t)j.ntx * (size_t)j.nty;
     j.mip = r0->mode == DCTVOL_MODE_MIP;
     nw = p->n < r0->mb_total ? p->n : (r0->mb_total ? r0->mb_total : 1);
-    if ((done = (uint8_t *)p->alloc.alloc(p->alloc.ctx, ntiles * nw)) == NULL)
+    if ((done = (uint8_t *)p->alloc.alloc(p->alloc.ctx, ntiles * nw * 2)) == NULL)
         return DCTVOL_E_NOMEM;
     if ((err = dctvol__mutex_init(&j.mu)) != 0) {
         p->alloc.free(p->alloc.ctx, done);
@@ -581,16 +639,19 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     }
     /* the same frame set-up for all: the state holds no pointer */
     for (i = 0; i < p->n; i++) {
-        wstate *w = &p->w[i];
-        if (i > 0)
-            memcpy(&w->r, r0, offsetof(dctvol_renderer, mb));
-        w->k = NOK;
-        w->cur = -1;
-        w->tx0 = 0;
-        w->tx1 = -1;
-        w->ty0 = 0;
-        w->ty1 = -1;
-        w->done = i < nw ? done + (size_t)i * ntiles : NULL;
+        unsigned h;
+        for (h = 0; h < 2; h++) {
+            slot *s = &p->w[i].s[h];
+            if (i > 0 || h > 0)
+                memcpy(&s->r, r0, offsetof(dctvol_renderer, mb));
+            s->k = NOK;
+            s->cur = -1;
+            s->tx0 = 0;
+            s->tx1 = -1;
+            s->ty0 = 0;
+            s->ty1 = -1;
+            s->done = i < nw ? done + ((size_t)i * 2 + h) * ntiles : NULL;
+        }
     }
     (void)dctvol__run(nw, render_worker, &j);
     if (j.cache) {
@@ -607,8 +668,8 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
     if (stats) {
         dctvol_render_stats s;
         memset(&s, 0, sizeof s);
-        for (i = 0; i < nw; i++) {
-            const dctvol_render_stats *t = &p->w[i].r.stats;
+        for (i = 0; i < nw * 2; i++) {
+            const dctvol_render_stats *t = &p->w[i / 2].s[i % 2].r.stats;
             s.mb_rendered += t->mb_rendered;
             s.mb_skipped += t->mb_skipped;
             s.mb_culled += t->mb_culled;
