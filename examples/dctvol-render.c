@@ -84,8 +84,9 @@ static void usage(void)
         "  --termination a     early ray termination opacity, 0 < a <= 1 (default\n"
         "                      0.98; 1 = never)\n"
         "  --dc-approx n,sd    fill 8^3 blocks whose last non-zero zigzag index is <= n\n"
-        "                      (0..511) and standard deviation <= sd with their mean\n"
-        "                      (paper, Section VIII.C; not exact)\n"
+        "                      (0..511) and standard deviation <= sd (0..1e30, voxel\n"
+        "                      units; from 2^24 on every block qualifies) with their\n"
+        "                      mean (paper, Section VIII.C; not exact)\n"
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
         "  --jitter on|off|auto  ray starts jittered by a hash of the pixel (moire of\n"
         "                      coarse steps becomes fine noise) or all at t = 0;\n"
@@ -297,8 +298,8 @@ static void parse_options(int argc, char **argv, options *o)
         } else if (tool_opt(argc, argv, &i, "--tf", &v)) {
             o->tf_path = v;
         } else if (tool_opt(argc, argv, &i, "--dc-approx", &v)) {
-            if (parse_list(v, 2, 2, 0, 1e6, d, &n) != 0 || d[0] > 511 || d[0] != floor(d[0]))
-                tool_usage_error("--dc-approx", "expected n,sd with n in 0..511 and sd >= 0, "
+            if (parse_list(v, 2, 2, 0, 1e30, d, &n) != 0 || d[0] > 511 || d[0] != floor(d[0]))
+                tool_usage_error("--dc-approx", "expected n,sd with n in 0..511 and 0 <= sd <= 1e30, "
                                                 "not \"%s\"",
                                  v);
             o->ro.dc_approx = 1;

@@ -267,6 +267,11 @@ done
 run "--dc-approx 0,2" "$P-render" "$W/p.dcv" "$W/dc.png" --preset phantom --size $S --view 30,20 --dc-approx 0,2 --stats
 if ge "$(key "$W/out" blocks_dc)" 1; then ok "--dc-approx approximates blocks ($(key "$W/out" blocks_dc))"; else bad "--dc-approx: blocks_dc $(key "$W/out" blocks_dc)"; fi
 close "--dc-approx 0,2 vs exact" "$W/dc.png" "$W/phantom-float.png" 20
+# sd is a bound in voxel units: from 2^24 on, every block qualifies (the renderer saturates it)
+run "--dc-approx 511,1e9" "$P-render" "$W/p.dcv" "$W/dc9.png" --preset phantom --size $S --view 30,20 --dc-approx 511,1e9
+run "--dc-approx 511,16777216" "$P-render" "$W/p.dcv" "$W/dc24.png" --preset phantom --size $S --view 30,20 --dc-approx 511,16777216
+same "--dc-approx 511,1e9 = 511,2^24 (saturated bound)" "$W/dc9.png" "$W/dc24.png"
+must_fail "--dc-approx 1,1e31" render "--dc-approx" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --dc-approx 1,1e31
 run "--termination 1" "$P-render" "$W/p.dcv" "$W/term.png" --preset phantom --size $S --view 30,20 --termination 1
 close "--termination 1 vs 0.98" "$W/term.png" "$W/phantom-float.png" 25
 run "--jitter off" "$P-render" "$W/p.dcv" "$W/nojit.png" --preset phantom --size $S --view 30,20 --jitter off
