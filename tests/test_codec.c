@@ -211,11 +211,11 @@ static void test_phantom_quality(void **state)
     tvol_free(&t);
 }
 
-/* A constant volume comes back exact while the DC step is below
- * 2 * sqrt(512) / 2 voxel levels, i.e. s < 1.41 (DC step 16 s). */
+/* A constant volume comes back exact while the DC step 16 s is small
+ * enough: s <= 1.35 (test_constant_every_value; docs/ACCURACY.md). */
 static void test_constant_exact(void **state)
 {
-    static const double scales[] = {1.0 / 64, 0.25, 1.0, 1.4};
+    static const double scales[] = {1.0 / 64, 0.25, 1.0, 1.35};
     static const struct {
         unsigned type, bits;
         int32_t v;
@@ -253,6 +253,81 @@ static void test_constant_exact(void **state)
                 free(file);
                 tvol_free(&t);
             }
+}
+
+/*
+ * Constant blocks, every value of a type: one 32^3 macro-block of 64 blocks
+ * of 8^3, block b constant at value lo + (base + b) * stride. Returns how
+ * many values came back changed at scale s with Table I's absolute steps
+ * (qbits 12); *worst is one of them.
+ */
+static unsigned constant_blocks_off(unsigned type, unsigned bits, double s, int32_t stride, int32_t *worst)
+{
+    const int32_t lo = type == DCTVOL_I16 ? -(1 << (bits - 1)) : 0;
+    const int64_t nvals = ((int64_t)1 << bits) / stride;
+    unsigned off = 0;
+    int64_t base;
+    for (base = 0; base < nvals; base += 64) {
+        tvol t;
+        uint8_t *file;
+        size_t size, x, y, z, u;
+        dctvol_info info;
+        int32_t *dec;
+        tvol_make(&t, VOL_CONST, 32, 32, 32, type, bits, lo);
+        t.qbits = 12;
+        for (z = 0; z < 32; z++)
+            for (y = 0; y < 32; y++)
+                for (x = 0; x < 32; x++) {
+                    int64_t b = base + (int64_t)((z / 8 * 4 + y / 8) * 4 + x / 8);
+                    t.v[(z * 32 + y) * 32 + x] = (int32_t)(lo + (b < nvals ? b : nvals - 1) * stride);
+                }
+        assert_int_equal(t_encode(&t, s, &file, &size, NULL), 0);
+        assert_int_equal(t_decode_all(file, size, &dec, &info), 0);
+        for (x = 0; x < 64; x++) {
+            /* one voxel per block, then the whole block */
+            const size_t i0 = ((x / 16 * 8) * 32 + (x / 4 % 4) * 8) * 32 + (x % 4) * 8;
+            int bad = 0;
+            for (z = 0; z < 8 && !bad; z++)
+                for (y = 0; y < 8 && !bad; y++)
+                    for (u = 0; u < 8; u++)
+                        if (dec[i0 + (z * 32 + y) * 32 + u] != t.v[i0 + (z * 32 + y) * 32 + u]) {
+                            bad = 1;
+                            break;
+                        }
+            if (bad) {
+                off++;
+                *worst = t.v[i0];
+            }
+        }
+        free(dec);
+        free(file);
+        tvol_free(&t);
+    }
+    return off;
+}
+
+/* Every value of 8-, 12- and 16-bit data comes back exact from a constant
+ * block for s 2^(qbits - 12) <= 1.35 (docs/ACCURACY.md); 1.40, inside the
+ * naive bound s < 1.41, changes some 12-bit values. */
+static void test_constant_every_value(void **state)
+{
+    static const struct {
+        unsigned type, bits;
+    } cases[] = {{DCTVOL_U8, 8}, {DCTVOL_U16, 12}, {DCTVOL_U16, 16}, {DCTVOL_I16, 16}, {DCTVOL_I16, 12}};
+    size_t k;
+    int32_t w = 0;
+    unsigned n;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        n = constant_blocks_off(cases[k].type, cases[k].bits, 1.35, 1, &w);
+        if (n)
+            print_message("type %u, %u bits, s = 1.35: %u values changed (e.g. %d)\n", cases[k].type, cases[k].bits,
+                          n, w);
+        assert_int_equal(n, 0);
+    }
+    n = constant_blocks_off(DCTVOL_U16, 12, 1.40, 1, &w);
+    print_message("12-bit constant blocks at s = 1.40: %u of 4096 values changed (e.g. %d)\n", n, w);
+    assert_true(n > 0);
 }
 
 /* Worst cases for the alphabet: full-range 16-bit extremes side by side. */
@@ -806,7 +881,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_roundtrip_types_sizes), cmocka_unit_test(test_roundtrip_kinds_scales),
-        cmocka_unit_test(test_phantom_quality),       cmocka_unit_test(test_constant_exact),
+        cmocka_unit_test(test_phantom_quality),       cmocka_unit_test(test_constant_exact), cmocka_unit_test(test_constant_every_value),
         cmocka_unit_test(test_extreme_alphabet),      cmocka_unit_test(test_random_access),
         cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
         cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
