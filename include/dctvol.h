@@ -226,7 +226,10 @@ DCTVOL_API void dctvol_idct_double(const double in[512], double out[512]);
  */
 DCTVOL_API int dctvol_idct_fixed(const int32_t coef[512], int16_t out[512], unsigned bits);
 
-/* Faster, less precise variant with the same contract; see docs/ACCURACY.md. */
+/* Faster, less precise variant with the same contract. NOT IEEE 1180-
+ * conformant: outside the 1180 limits at every depth where it differs from
+ * dctvol_idct_fixed (bits 1..12; peak error 3 at 12 bits); from 13 bits on it
+ * is dctvol_idct_fixed. docs/ACCURACY.md gives its error at every depth. */
 DCTVOL_API int dctvol_idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
 
 /* ---- zigzag and quantization (Section III.A) -------------------------------- */
@@ -542,7 +545,8 @@ DCTVOL_API int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_
 /* IDCT used by dctvol_decode_mb. */
 #define DCTVOL_IDCT_ACCURATE 0  /* dctvol_idct_fixed: within 1 of the exact IDCT (default) */
 #define DCTVOL_IDCT_FAST 1      /* dctvol_idct_fast: about 2x faster for bits <= 12, less
-                                 * accurate (docs/ACCURACY.md); with it the lo/hi of
+                                 * accurate and not IEEE 1180-conformant at bits <= 12
+                                 * (docs/ACCURACY.md); with it the lo/hi of
                                  * dctvol_block_stats are the whole value range, since no
                                  * rigorous error bound is known for it */
 /* Select the IDCT; DCTVOL_E_ARG for an unknown kind. */

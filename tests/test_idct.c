@@ -8,6 +8,8 @@
  *    rounded and clipped to the bit depth. The default IDCT must meet the
  *    1180 limits (peak 1, MSE 0.06 per position and 0.02 overall, mean error
  *    0.015 per position and 0.0015 overall); the fast one is reported;
+ *    the same at every depth 1..16 on the depth's whole range, where the
+ *    fast one is shown outside the limits (not 1180-conformant);
  *  - worst cases at the precondition bound sum(coef^2) = 2^(2 bits + 10)
  *    (single coefficients, patterns along the flow's largest nodes, sign
  *    patterns, random blocks scaled to the bound) against the double IDCT
@@ -270,6 +272,41 @@ static void test_ieee1180_3d(void **state)
         }
     }
     fflush(stdout);
+}
+
+static int meets1180(const fig1180 *f)
+{
+    return f->peak <= 1 && f->pmse <= 0.06 && f->omse <= 0.02 && f->pme <= 0.015 && f->ome <= 0.0015;
+}
+
+/* The same test at every depth on the depth's whole range: the default
+ * meets the 1180 limits at each; the fast variant's figures are printed
+ * (docs/ACCURACY.md: where it differs from the default, bits 1..12, it is
+ * not 1180-conformant). */
+static void test_ieee1180_depths(void **state)
+{
+    static acc1180 def, fast;
+    unsigned bits, nfail = 0;
+    int sign;
+    (void)state;
+    skip_if_quick();
+    printf("| bits | range | sign | default: peak, worst pos. MSE, overall MSE, worst pos. mean, overall mean | "
+           "fast: the same | fast meets 1180 |\n|---|---|---|---|---|---|\n");
+    for (bits = 1; bits <= 16; bits++)
+        for (sign = 1; sign >= -1; sign -= 2) {
+            const int32_t lo = -(1 << (bits - 1)), hi = (1 << (bits - 1)) - 1;
+            fig1180 fd, ff;
+            run1180(lo, hi, bits, sign, 2026u + 31u * bits, 10000, &def, &fast);
+            fd = figures(&def);
+            ff = figures(&fast);
+            printf("| %u | [%d, %d] | %+d | %.0f, %.4f, %.5f, %.4f, %.5f | %.0f, %.4f, %.5f, %.4f, %.5f | %s |\n", bits,
+                   lo, hi, sign, fd.peak, fd.pmse, fd.omse, fd.pme, fd.ome, ff.peak, ff.pmse, ff.omse, ff.pme, ff.ome,
+                   meets1180(&ff) ? "yes" : "no");
+            assert_true(meets1180(&fd));
+            nfail += !meets1180(&ff);
+        }
+    fflush(stdout);
+    assert_true(nfail > 0); /* what docs/ACCURACY.md and dctvol.h say of the fast variant */
 }
 
 static void test_zero_block(void **state)
@@ -609,6 +646,7 @@ int main(void)
         cmocka_unit_test(test_shortcuts_exact),
         cmocka_unit_test(test_worst_cases),
         cmocka_unit_test(test_ieee1180_3d),
+        cmocka_unit_test(test_ieee1180_depths),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
