@@ -41,7 +41,56 @@ typedef struct job {
     unsigned threads;
     tool_input in;
     tool_progress prog;
+    int32_t lo, hi;         /* the data's range, from the slices read */
 } job;
+
+/* The input's slices, and the range of their values on the way (the bits
+ * the data needs are known after the encoder's first pass). */
+static int read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    job *j = (job *)ctx;
+    const size_t n = (size_t)j->p.dims[0] * j->p.dims[1] * nz;
+    int32_t lo = j->lo, hi = j->hi;
+    size_t i;
+    int err = tool_input_read_slices(&j->in, z, nz, dst);
+    if (err)
+        return err;
+    if (j->p.type == DCTVOL_U8) {
+        const uint8_t *v = (const uint8_t *)dst;
+        for (i = 0; i < n; i++) {
+            lo = v[i] < lo ? v[i] : lo;
+            hi = v[i] > hi ? v[i] : hi;
+        }
+    } else if (j->p.type == DCTVOL_U16) {
+        const uint16_t *v = (const uint16_t *)dst;
+        for (i = 0; i < n; i++) {
+            lo = v[i] < lo ? v[i] : lo;
+            hi = v[i] > hi ? v[i] : hi;
+        }
+    } else {
+        const int16_t *v = (const int16_t *)dst;
+        for (i = 0; i < n; i++) {
+            lo = v[i] < lo ? v[i] : lo;
+            hi = v[i] > hi ? v[i] : hi;
+        }
+    }
+    j->lo = lo;
+    j->hi = hi;
+    return 0;
+}
+
+/* The fewest bits that hold lo..hi in the type (at least 1). */
+static unsigned bits_needed(unsigned type, int32_t lo, int32_t hi)
+{
+    unsigned b = 1;
+    if (type == DCTVOL_I16)
+        while (b < 16 && (lo < -(1L << (b - 1)) || hi > (1L << (b - 1)) - 1))
+            b++;
+    else
+        while (b < 16 && hi > (1L << b) - 1)
+            b++;
+    return b;
+}
 
 /* One encode at scale s; out NULL measures only. Prints the error. */
 static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_stats *st)
@@ -122,6 +171,32 @@ static void report(const job *j, const char *out_path, double s, const dctvol_en
            vox * bytes / size, 8 * bytes, vox * bits / 8.0 / size, bits, size * 8.0 / vox);
     printf("  SNR %.2f dB (eq. 19), PSNR %.2f dB, max error %lu\n", st->snr_db, st->psnr_db,
            (unsigned long)st->max_err);
+    if (j->lo <= j->hi) {
+        /* PSNR against what the data spans, beside the declared peak 2^bits - 1 */
+        const double range = (double)j->hi - (double)j->lo, mse = vox > 0 ? st->err_sq / vox : 0;
+        printf("  data %ld..%ld, %u of the %u bits declared needed; PSNR ", (long)j->lo, (long)j->hi,
+               bits_needed(j->p.type, j->lo, j->hi), bits);
+        if (mse > 0 && range > 0)
+            printf("%.2f dB against the data's range (%.0f)\n", 10 * log10(range * range / mse), range);
+        else
+            printf("inf (exact) against the data's range\n");
+    }
+}
+
+/* Warn (stderr) when the steps are for the declared bits and the data
+ * needs 2 or more fewer: the steps are then 4x or more too coarse. */
+static void check_bits(const job *j, int quiet)
+{
+    const unsigned bits = j->p.bits ? j->p.bits : tool_type_bits(j->p.type);
+    unsigned need;
+    if (quiet || j->p.qbits || j->lo > j->hi)
+        return;
+    need = bits_needed(j->p.type, j->lo, j->hi);
+    if (bits >= need + 2)
+        tool_error(j->in.path,
+                   "warning: the data (%ld..%ld) needs %u bits of the %u declared: steps for %u bits are %lux "
+                   "those for %u (--bits %u, or --qbits %u for the paper's absolute steps)",
+                   (long)j->lo, (long)j->hi, need, bits, bits, 1ul << (bits - need), need, need, need);
 }
 
 int main(int argc, char **argv)
@@ -240,8 +315,10 @@ int main(int argc, char **argv)
         tool_input_close(&j.in);
         return TOOL_EXIT_FAIL;
     }
-    j.io.in_ctx = &j.in;
-    j.io.read_slices = tool_input_read_slices;
+    j.io.in_ctx = &j;
+    j.io.read_slices = read_slices;
+    j.lo = INT32_MAX;
+    j.hi = INT32_MIN;
     j.io.progress = tool_progress_cb;
     j.io.progress_ctx = &j.prog;
     tool_progress_init(&j.prog, quiet, have_target ? "searching s" : "compressing");
@@ -264,6 +341,7 @@ int main(int argc, char **argv)
     tool_input_close(&j.in);
     if (!quiet)
         report(&j, out_path, scale, &st);
+    check_bits(&j, quiet);
     return tool_stdout_done();
 
 fail_early:

@@ -100,6 +100,30 @@ if [ "$(wc -c <"$W/p16.raw")" -eq $((2 * N)) ]; then ok "phantom-raw size"; else
 run "compress u16/12 s=0.5" "$P-compress" "$W/p16.raw" "$W/p16.dcv" --dims $D --type u16 --bits 12 --scale 0.5
 cp "$W/out" "$W/p16.stats"
 run "decompress u16" "$P-decompress" "$W/p16.dcv" "$W/p16.out"
+# The bits in use: the phantom's 12-bit values declared as 16 bits get a warning (steps 16x
+# coarser) and a PSNR against the data's range besides the declared peak; the right --bits none.
+if [ ! -s "$W/err" ] && grep -q "12 of the 12 bits declared needed; PSNR" "$W/p16.stats"; then
+    ok "compress: data range and bits needed reported, no warning for --bits 12"
+else
+    bad "compress --bits 12: $(cat "$W/err") / $(grep data "$W/p16.stats")"
+fi
+run "compress u16 declared 16 bits" "$P-compress" "$W/p16.raw" "$W/p16w.dcv" --dims $D --type u16 --scale 0.5
+if [ "$(wc -l <"$W/err")" -eq 1 ] && grep -q "warning: the data (0\.\.4095) needs 12 bits of the 16 declared: steps for 16 bits are 16x" "$W/err" &&
+    grep -q "data 0\.\.4095, 12 of the 16 bits declared needed" "$W/out"; then
+    ok "compress: warning when the data needs 4 fewer bits than declared"
+else
+    bad "compress declared 16 bits: $(cat "$W/err")"
+fi
+# PSNR against the data's range, computed here from the printed MSE terms: 10 log10(4095^2 / mse)
+# must lie below the declared-peak PSNR by 20 log10(65535 / 4095) = 24.08 dB
+if awk -v a="$(field "$W/out" PSNR)" -v b="$(awk '/against the data/ { for (i = 1; i <= NF; i++) if ($i == "PSNR") print $(i + 1) }' "$W/out")" \
+    'BEGIN { d = a - b - 24.08; exit !(d < 0.01 && d > -0.01) }'; then
+    ok "compress: PSNR against the data's range = declared PSNR - 20 log10(65535 / 4095)"
+else
+    bad "compress: PSNR against the data's range ($(grep against "$W/out"))"
+fi
+run "compress u16 declared 16 bits, --qbits 16: no warning" "$P-compress" "$W/p16.raw" "$W/p16w.dcv" --dims $D --type u16 --qbits 16 --scale 0.5
+if [ ! -s "$W/err" ]; then ok "compress: no warning with --qbits given"; else bad "compress --qbits: $(cat "$W/err")"; fi
 if [ "$(wc -c <"$W/p16.out")" -eq $((2 * N)) ]; then ok "decompress size"; else bad "decompress size"; fi
 run "compare u16: max error <= 120, SNR >= 38 dB" \
     "$P-compare-raw" "$W/p16.raw" "$W/p16.out" --dims $D --type u16 --bits 12 --max-err 120 --min-snr 38
