@@ -15,7 +15,9 @@ static void usage(void)
 {
     printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
-           "                       [--threads N] [--quiet]\n"
+           "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
+           "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
+           "                       [--rescale slope,intercept] [--unit NAME]\n"
            "\n"
            "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
            "required, and the file must be exactly that long) or a NRRD file (.nrrd/.nhdr\n"
@@ -31,7 +33,17 @@ static void usage(void)
            "                    depth; 12 = Table I's absolute steps, the paper's)\n"
            "  --threads N       code on N threads, 1..%d (default: the online CPUs,\n"
            "                    %u here); the same file for every N\n"
-           "  --quiet           print nothing but errors\n",
+           "  --quiet           print nothing but errors\n"
+           "\n"
+           "Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
+           "NRRD's space, space directions and space origin when given there; these\n"
+           "options override them):\n"
+           "  --space S         none, LPS (DICOM patient space) or RAS (NIfTI, 3D Slicer)\n"
+           "  --origin x,y,z    centre of voxel (0,0,0) in the space, millimetres\n"
+           "  --direction ...   the unit vectors of the x, y and z axes in the space, nine\n"
+           "                    numbers (each vector of length 1 within 0.001: normalized)\n"
+           "  --rescale m,b     a stored value v means m v + b (e.g. 1,-1024 for HU)\n"
+           "  --unit NAME       unit of m v + b, at most 15 printable characters (\"HU\")\n",
            DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count());
 }
 
@@ -42,6 +54,7 @@ typedef struct job {
     tool_input in;
     tool_progress prog;
     int32_t lo, hi;         /* the data's range, from the slices read */
+    const dctvol_geometry *geom; /* NULL: no geometry block (format 1.0) */
 } job;
 
 /* The input's slices, and the range of their values on the way (the bits
@@ -99,7 +112,8 @@ static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_
     j->p.scale = s;
     j->io.out_ctx = out;
     j->io.write = out ? dctvol_file_write : NULL;
-    err = j->threads > 1 ? dctvol_encode_mt(&j->p, &j->io, j->threads, st) : dctvol_encode(&j->p, &j->io, st);
+    err = j->threads > 1 ? dctvol_encode_mt_ex(&j->p, j->geom, &j->io, j->threads, st)
+                         : dctvol_encode_ex(&j->p, j->geom, &j->io, st);
     if (err == 0)
         return 0;
     tool_progress_end(&j->prog);
@@ -209,6 +223,10 @@ int main(int argc, char **argv)
     long bits = 0, qbits = 0, threads = (long)dctvol_cpu_count();
     double scale = 1.0, target = 0;
     int have_scale = 0, have_target = 0, quiet = 0, i, k;
+    /* geometry options: given[] for space, origin, direction, rescale, unit */
+    int given[5] = {0, 0, 0, 0, 0};
+    dctvol_geometry gopt;
+    const dctvol_geometry *geom = NULL;
     size_t ws_size;
     dctvol_enc_stats st;
     tool_out out;
@@ -222,7 +240,10 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "needs an input and an output file");
     in_path = argv[1];
     out_path = argv[2];
+    dctvol_geometry_default(&gopt);
     for (i = 3; i < argc; i++) {
+        double d[9];
+        unsigned n;
         if (tool_opt(argc, argv, &i, "--dims", &v)) {
             if (tool_parse_dims(v, dims) != 0)
                 tool_usage_error("--dims", "expected XxYxZ, each 1..%lu, not \"%s\"",
@@ -254,6 +275,53 @@ int main(int argc, char **argv)
                 tool_usage_error("--threads", "expected 1..%d, not \"%s\"", TOOL_MAX_THREADS, v);
         } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
             quiet = 1;
+        } else if (tool_opt(argc, argv, &i, "--space", &v)) {
+            if (strcmp(v, "none") == 0)
+                gopt.space = DCTVOL_SPACE_NONE;
+            else if (strcmp(v, "LPS") == 0 || strcmp(v, "lps") == 0)
+                gopt.space = DCTVOL_SPACE_LPS;
+            else if (strcmp(v, "RAS") == 0 || strcmp(v, "ras") == 0)
+                gopt.space = DCTVOL_SPACE_RAS;
+            else
+                tool_usage_error("--space", "expected none, LPS or RAS, not \"%s\"", v);
+            given[0] = 1;
+        } else if (tool_opt(argc, argv, &i, "--origin", &v)) {
+            if (tool_parse_list(v, 3, 3, -1e12, 1e12, d, &n) != 0)
+                tool_usage_error("--origin", "expected three numbers x,y,z within +-1e12, not \"%s\"", v);
+            memcpy(gopt.origin, d, sizeof gopt.origin);
+            given[1] = 1;
+        } else if (tool_opt(argc, argv, &i, "--direction", &v)) {
+            int a;
+            if (tool_parse_list(v, 9, 9, -2, 2, d, &n) != 0)
+                tool_usage_error("--direction", "expected nine numbers (the x, y, z axes' unit vectors), not \"%s\"",
+                                 v);
+            for (a = 0; a < 3; a++) {
+                const double len = sqrt(d[3 * a] * d[3 * a] + d[3 * a + 1] * d[3 * a + 1] + d[3 * a + 2] * d[3 * a + 2]);
+                if (!(fabs(len - 1) <= 1e-3))
+                    tool_usage_error("--direction", "the %c axis' vector has length %g, not 1", "xyz"[a], len);
+                for (k = 0; k < 3; k++)
+                    gopt.direction[a][k] = d[3 * a + k] / len;
+            }
+            given[2] = 1;
+        } else if (tool_opt(argc, argv, &i, "--rescale", &v)) {
+            if (tool_parse_list(v, 2, 2, -1e30, 1e30, d, &n) != 0 || !(fabs(d[0]) >= 1e-30))
+                tool_usage_error("--rescale", "expected slope,intercept with a slope of magnitude 1e-30..1e30, "
+                                              "not \"%s\"",
+                                 v);
+            gopt.slope = d[0];
+            gopt.intercept = d[1];
+            given[3] = 1;
+        } else if (tool_opt(argc, argv, &i, "--unit", &v)) {
+            size_t len = strlen(v), c;
+            for (c = 0; c < len; c++)
+                if ((unsigned char)v[c] < 0x20 || (unsigned char)v[c] > 0x7e)
+                    break;
+            if (len >= sizeof gopt.unit || c < len)
+                tool_usage_error("--unit", "expected at most %u printable ASCII characters, not \"%s\"",
+                                 (unsigned)sizeof gopt.unit - 1, v);
+            memset(gopt.unit, 0, sizeof gopt.unit);
+            memcpy(gopt.unit, v, len);
+            given[4] = 1;
         } else {
             tool_usage_error(argv[i], "unknown option");
         }
@@ -293,6 +361,28 @@ int main(int argc, char **argv)
         tool_input_close(&j.in);
         return TOOL_EXIT_FAIL;
     }
+    /* the geometry block: the NRRD's frame, then the options over it */
+    if (j.in.has_geom || given[0] || given[1] || given[2] || given[3] || given[4]) {
+        dctvol_geometry *g = &j.in.geom;
+        if (given[0])
+            g->space = gopt.space;
+        if (given[1])
+            memcpy(g->origin, gopt.origin, sizeof g->origin);
+        if (given[2])
+            memcpy(g->direction, gopt.direction, sizeof g->direction);
+        if (given[3]) {
+            g->slope = gopt.slope;
+            g->intercept = gopt.intercept;
+        }
+        if (given[4])
+            memcpy(g->unit, gopt.unit, sizeof g->unit);
+        if (dctvol_geometry_check(g) != 0) {
+            tool_input_close(&j.in);
+            tool_usage_error("--direction", "the three axes do not make a frame (determinant below 0.001)");
+        }
+        geom = g;
+    }
+    j.geom = geom;
 
     memcpy(j.p.dims, j.in.dims, sizeof j.p.dims);
     j.p.type = j.in.type;

@@ -32,8 +32,10 @@ static int cmp_u32(const void *a, const void *b)
 static void print_header(const char *path, const dctvol_info *h)
 {
     unsigned c;
-    printf("file       %s: %llu bytes, format %u.%u\n", path, (unsigned long long)h->file_size,
-           h->format_major, h->format_minor);
+    /* 1.1 and later: the geometry block follows the coded data */
+    printf("file       %s: %llu bytes, format %u.%u\n", path,
+           (unsigned long long)(h->file_size + (h->format_minor ? DCTVOL_GEOMETRY_BYTES : 0)), h->format_major,
+           h->format_minor);
     printf("volume     %lu x %lu x %lu voxels, %s, %u bits used, values [%ld, %ld]\n",
            (unsigned long)h->dims[0], (unsigned long)h->dims[1], (unsigned long)h->dims[2],
            tool_type_name(h->type), h->bits, (long)h->vmin, (long)h->vmax);
@@ -91,6 +93,26 @@ int main(int argc, char **argv)
         return TOOL_EXIT_FAIL;
     }
     print_header(path, &h);
+    {
+        static const char *const spaces[] = {"none (storage axes)", "LPS", "RAS"};
+        dctvol_geometry g;
+        if ((err = dctvol_decoder_geometry(&dec, &g)) != 0) {
+            tool_error_code(path, err);
+            tool_dcv_close(&in);
+            return TOOL_EXIT_FAIL;
+        }
+        if (h.format_minor == 0) {
+            printf("geometry   none (format 1.0): storage axes, stored values\n");
+        } else {
+            printf("geometry   space %s, origin (%.17g, %.17g, %.17g)\n", spaces[g.space], g.origin[0], g.origin[1],
+                   g.origin[2]);
+            for (i = 0; i < 3; i++)
+                printf("%s %c axis (%.17g, %.17g, %.17g)\n", i ? "          " : "directions", "xyz"[i],
+                       g.direction[i][0], g.direction[i][1], g.direction[i][2]);
+            printf("values     stored v means %.17g v + %.17g%s%s\n", g.slope, g.intercept, g.unit[0] ? " " : "",
+                   g.unit);
+        }
+    }
 
     sizes = (uint32_t *)malloc((size_t)h.mb_total * sizeof *sizes);
     if (sizes == NULL) {

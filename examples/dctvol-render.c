@@ -179,32 +179,6 @@ typedef struct options {
 /* ---- option values ------------------------------------------------------------------- */
 
 /* "a,b[,c...]": between nmin and nmax finite numbers in [lo, hi]. */
-static int parse_list(const char *s, unsigned nmin, unsigned nmax, double lo, double hi,
-                      double *out, unsigned *n)
-{
-    char buf[64];
-    unsigned k = 0;
-
-    for (;;) {
-        const char *comma = strchr(s, ',');
-        size_t len = comma ? (size_t)(comma - s) : strlen(s);
-        if (k == nmax || len == 0 || len >= sizeof buf)
-            return -1;
-        memcpy(buf, s, len);
-        buf[len] = '\0';
-        if (tool_parse_double(buf, lo, hi, &out[k]) != 0)
-            return -1;
-        k++;
-        if (comma == NULL)
-            break;
-        s = comma + 1;
-    }
-    if (k < nmin)
-        return -1;
-    *n = k;
-    return 0;
-}
-
 /* "WxH", each 1..max. */
 static int parse_wh(const char *s, long max, uint32_t *w, uint32_t *h)
 {
@@ -268,7 +242,7 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
                                  v);
         } else if (tool_opt(argc, argv, &i, "--view", &v)) {
-            if (parse_list(v, 2, 3, -1e6, 1e6, d, &n) != 0)
+            if (tool_parse_list(v, 2, 3, -1e6, 1e6, d, &n) != 0)
                 tool_usage_error("--view", "expected az,el or az,el,roll in degrees, not \"%s\"",
                                  v);
             o->cam.azimuth = (float)d[0];
@@ -283,7 +257,7 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--zoom", "expected a number in 0.001..1000, not \"%s\"", v);
             o->cam.zoom = (float)d[0];
         } else if (tool_opt(argc, argv, &i, "--pan", &v)) {
-            if (parse_list(v, 2, 2, -1e6, 1e6, d, &n) != 0)
+            if (tool_parse_list(v, 2, 2, -1e6, 1e6, d, &n) != 0)
                 tool_usage_error("--pan", "expected x,y in pixels, not \"%s\"", v);
             o->cam.pan[0] = (float)d[0];
             o->cam.pan[1] = (float)d[1];
@@ -298,7 +272,7 @@ static void parse_options(int argc, char **argv, options *o)
         } else if (tool_opt(argc, argv, &i, "--tf", &v)) {
             o->tf_path = v;
         } else if (tool_opt(argc, argv, &i, "--dc-approx", &v)) {
-            if (parse_list(v, 2, 2, 0, 1e30, d, &n) != 0 || d[0] > 511 || d[0] != floor(d[0]))
+            if (tool_parse_list(v, 2, 2, 0, 1e30, d, &n) != 0 || d[0] > 511 || d[0] != floor(d[0]))
                 tool_usage_error("--dc-approx", "expected n,sd with n in 0..511 and 0 <= sd <= 1e30, "
                                                 "not \"%s\"",
                                  v);
@@ -324,7 +298,7 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--tile", "expected WxH, each 1..%d, not \"%s\"",
                                  DCTVOL_MAX_IMAGE, v);
         } else if (tool_opt(argc, argv, &i, "--background", &v)) {
-            if (parse_list(v, 3, 3, 0, 255, d, &n) != 0)
+            if (tool_parse_list(v, 3, 3, 0, 255, d, &n) != 0)
                 tool_usage_error("--background", "expected R,G,B, each 0..255, not \"%s\"", v);
             for (k = 0; k < 3; k++) {
                 if (d[k] != floor(d[k]))

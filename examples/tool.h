@@ -99,6 +99,8 @@ int tool_parse_spacing(const char *s, float sp[3]);
 int tool_parse_long(const char *s, long lo, long hi, long *out);
 /* Finite number in [lo, hi]. */
 int tool_parse_double(const char *s, double lo, double hi, double *out);
+/* "a,b,...": nmin..nmax numbers in lo..hi into out, their count in *n; -1 if not. */
+int tool_parse_list(const char *s, unsigned nmin, unsigned nmax, double lo, double hi, double *out, unsigned *n);
 /* "u8", "u16", "i16" -> DCTVOL_U8, DCTVOL_U16, DCTVOL_I16. */
 int tool_parse_type(const char *s, unsigned *type);
 /* A byte count: a decimal integer with an optional K, M or G (powers of
@@ -184,6 +186,8 @@ typedef struct tool_input {
     uint32_t dims[3];     /* from the NRRD header, or set by the caller for raw */
     unsigned type;        /* idem; 0 = unknown */
     float spacing[3];     /* from the header; 0 = not given */
+    int has_geom;         /* NRRD space, space directions or space origin given */
+    dctvol_geometry geom; /* from them (directions normalized; the rest the default) */
     /* data */
     char *data_path;      /* file holding the voxels (malloc'd) */
     uint64_t data_offset; /* where the voxels (or the gzip stream) start */

@@ -8,7 +8,9 @@
  *   dimension: 3; sizes: X Y Z; type: uchar/unsigned char/uint8/uint8_t,
  *   ushort/unsigned short [int]/uint16/uint16_t, short/short int/
  *   signed short [int]/int16/int16_t; endian: little|big; encoding: raw or
- *   gzip|gz; spacings: or space directions: (voxel spacing); data file:
+ *   gzip|gz; spacings: or space directions: (voxel spacing and, with
+ *   space: and space origin:, the frame in patient space: LPS and RAS kept,
+ *   LAS turned into RAS); data file:
  *   (detached data, relative to the header's directory); line skip:,
  *   byte skip: (-1 = data at the end of the file, raw only).
  *
@@ -132,32 +134,69 @@ static int parse_spacings(const char *v, float sp[3])
     return *skip_blanks(v) == '\0' ? 0 : -1;
 }
 
-/* "space directions: (a,b,c) (d,e,f) (g,h,i)": spacing = vector lengths. */
-static int parse_directions(const char *v, float sp[3])
+/* "(a,b,c)": three finite numbers of magnitude below 1e30; the text after it. */
+static const char *parse_vector(const char *v, double out[3])
+{
+    int c;
+    v = skip_blanks(v);
+    if (*v++ != '(')
+        return NULL;
+    for (c = 0; c < 3; c++) {
+        char *e;
+        double d = strtod(v, &e);
+        if (e == v || !(fabs(d) < 1e30))
+            return NULL;
+        out[c] = d;
+        v = skip_blanks(e);
+        if (*v++ != (c < 2 ? ',' : ')'))
+            return NULL;
+    }
+    return v;
+}
+
+/* "space directions: (a,b,c) (d,e,f) (g,h,i)": spacing = vector lengths,
+ * directions the vectors over them (signs and rotations kept). */
+static int parse_directions(const char *v, float sp[3], double dir[3][3])
 {
     int k, c;
     for (k = 0; k < 3; k++) {
-        double sum = 0;
+        double d[3], len;
         v = skip_blanks(v);
         if (strncmp(v, "none", 4) == 0)
             return -1;
-        if (*v++ != '(')
+        if ((v = parse_vector(v, d)) == NULL)
             return -1;
-        for (c = 0; c < 3; c++) {
-            char *e;
-            double d = strtod(v, &e);
-            if (e == v || !(fabs(d) < 1e30))
-                return -1;
-            sum += d * d;
-            v = skip_blanks(e);
-            if (*v++ != (c < 2 ? ',' : ')'))
-                return -1;
-        }
-        if (!(sqrt(sum) < 1e30))
+        len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (!(len > 0 && len < 1e30) || !((float)len > 0))
             return -1;
-        sp[k] = (float)sqrt(sum);
+        sp[k] = (float)len;
+        for (c = 0; c < 3; c++)
+            dir[k][c] = d[c] / len;
     }
     return *skip_blanks(v) == '\0' ? 0 : -1;
+}
+
+/* "space: ..." of a 3D space: DCTVOL_SPACE_*, and whether x is left-right
+ * flipped against it (LAS is RAS with x mirrored); -1 if not known. */
+static int parse_space(const char *v, int *flip_x)
+{
+    static const struct {
+        const char *name;
+        int space, flip;
+    } spaces[] = {
+        {"left-posterior-superior", DCTVOL_SPACE_LPS, 0}, {"LPS", DCTVOL_SPACE_LPS, 0},
+        {"right-anterior-superior", DCTVOL_SPACE_RAS, 0}, {"RAS", DCTVOL_SPACE_RAS, 0},
+        {"left-anterior-superior", DCTVOL_SPACE_RAS, 1},  {"LAS", DCTVOL_SPACE_RAS, 1},
+        {"scanner-xyz", DCTVOL_SPACE_NONE, 0},            {"3D-right-handed", DCTVOL_SPACE_NONE, 0},
+        {"3D-left-handed", DCTVOL_SPACE_NONE, 0},
+    };
+    size_t k;
+    for (k = 0; k < sizeof spaces / sizeof spaces[0]; k++)
+        if (strcmp(v, spaces[k].name) == 0) {
+            *flip_x = spaces[k].flip;
+            return spaces[k].space;
+        }
+    return -1;
 }
 
 /* Read one header line into buf without its newline; -1 at end of file,
@@ -204,9 +243,11 @@ static int parse_header(tool_input *in, FILE *f)
 {
     char line[LINE_MAX_BYTES];
     uint64_t pos = 0;
-    int have_dim = 0, have_sizes = 0, have_enc = 0, attached = 0, rc;
+    int have_dim = 0, have_sizes = 0, have_enc = 0, attached = 0, rc, flip_x = 0;
     long line_skip = 0, byte_skip = 0;
     const char *p = in->path;
+
+    dctvol_geometry_default(&in->geom);
 
     rc = read_line(f, line, sizeof line, &pos);
     if (rc != 0 || strncmp(line, "NRRD000", 7) != 0 || line[7] < '1' || line[7] > '5' ||
@@ -291,8 +332,31 @@ static int parse_header(tool_input *in, FILE *f)
                 return -1;
             }
         } else if (strcmp(line, "space directions") == 0) {
-            if (parse_directions(val, in->spacing) != 0) {
+            if (parse_directions(val, in->spacing, in->geom.direction) != 0) {
                 tool_error(p, "bad NRRD space directions \"%s\"", val);
+                return -1;
+            }
+            in->has_geom = 1;
+        } else if (strcmp(line, "space origin") == 0) {
+            const char *e = parse_vector(val, in->geom.origin);
+            if (e == NULL || *skip_blanks(e) != '\0') {
+                tool_error(p, "bad NRRD space origin \"%s\"", val);
+                return -1;
+            }
+            in->has_geom = 1;
+        } else if (strcmp(line, "space") == 0) {
+            int sp = parse_space(val, &flip_x);
+            if (sp < 0) {
+                tool_error(p, "NRRD space \"%s\" not supported (a 3D space: LPS, RAS, LAS, scanner-xyz, "
+                              "3D-right-handed, 3D-left-handed)",
+                           val);
+                return -1;
+            }
+            in->geom.space = (unsigned)sp;
+            in->has_geom = 1;
+        } else if (strcmp(line, "space dimension") == 0) {
+            if (strcmp(val, "3") != 0) {
+                tool_error(p, "NRRD space dimension %s: only 3 is supported", val);
                 return -1;
             }
         } else if (strcmp(line, "data file") == 0 || strcmp(line, "datafile") == 0) {
@@ -317,7 +381,17 @@ static int parse_header(tool_input *in, FILE *f)
                 return -1;
             }
         }
-        /* Other fields (kinds, space, content, ...) do not matter here. */
+        /* Other fields (kinds, space units, content, ...) do not matter here. */
+    }
+    if (flip_x) { /* LAS: the same vectors in RAS with x negated */
+        int k;
+        in->geom.origin[0] = -in->geom.origin[0];
+        for (k = 0; k < 3; k++)
+            in->geom.direction[k][0] = -in->geom.direction[k][0];
+    }
+    if (in->has_geom && dctvol_geometry_check(&in->geom) != 0) {
+        tool_error(p, "NRRD space directions and origin do not make a valid frame (degenerate, or out of range)");
+        return -1;
     }
 
     if (!have_dim || !have_sizes || in->type == 0 || !have_enc) {
@@ -382,6 +456,7 @@ int tool_input_probe(tool_input *in, const char *path)
     int rc = 0;
 
     memset(in, 0, sizeof *in);
+    dctvol_geometry_default(&in->geom);
     in->path = path;
     f = fopen(path, "rb");
     if (f == NULL) {

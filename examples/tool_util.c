@@ -310,6 +310,32 @@ int tool_parse_double(const char *s, double lo, double hi, double *out)
     return 0;
 }
 
+int tool_parse_list(const char *s, unsigned nmin, unsigned nmax, double lo, double hi,
+                    double *out, unsigned *n)
+{
+    char buf[64];
+    unsigned k = 0;
+
+    for (;;) {
+        const char *comma = strchr(s, ',');
+        size_t len = comma ? (size_t)(comma - s) : strlen(s);
+        if (k == nmax || len == 0 || len >= sizeof buf)
+            return -1;
+        memcpy(buf, s, len);
+        buf[len] = '\0';
+        if (tool_parse_double(buf, lo, hi, &out[k]) != 0)
+            return -1;
+        k++;
+        if (comma == NULL)
+            break;
+        s = comma + 1;
+    }
+    if (k < nmin)
+        return -1;
+    *n = k;
+    return 0;
+}
+
 int tool_parse_type(const char *s, unsigned *type)
 {
     if (strcmp(s, "u8") == 0)

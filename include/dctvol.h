@@ -86,18 +86,20 @@ extern "C" {
 /* ---- versions ---------------------------------------------------------- */
 
 #define DCTVOL_VERSION_MAJOR 1
-#define DCTVOL_VERSION_MINOR 0
+#define DCTVOL_VERSION_MINOR 1
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "1.0.0"
+#define DCTVOL_VERSION_STRING "1.1.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
 /* Library version, DCTVOL_VERSION_NUMBER of the compiled library. */
 DCTVOL_API unsigned dctvol_version(void);
 
-/* Version of the .dcv file format written; the decoder accepts this major. */
+/* Version of the .dcv file format: the decoder accepts this major and any
+ * minor; the encoder writes minor 1 when it writes a geometry block
+ * (dctvol_encode_ex), else minor 0, the same bytes as before 1.1. */
 #define DCTVOL_FORMAT_MAJOR 1
-#define DCTVOL_FORMAT_MINOR 0
+#define DCTVOL_FORMAT_MINOR 1
 
 /* ---- geometry constants (fixed by the format) ---------------------------- */
 
@@ -177,13 +179,14 @@ DCTVOL_API unsigned dctvol_version(void);
     X(DCTVOL_E_CANCELED, -23, "canceled by the progress callback")                       \
     X(DCTVOL_E_NOSPACE, -24, "output buffer too small")                                  \
     X(DCTVOL_E_LIMIT, -25, "file exceeds a limit set by the caller")                    \
-    X(DCTVOL_E_TF, -26, "invalid transfer function")
+    X(DCTVOL_E_TF, -26, "invalid transfer function")                                     \
+    X(DCTVOL_E_GEOMETRY, -27, "invalid geometry block")
 
 enum dctvol_error {
 #define DCTVOL__ENUM(name, value, text) name = value,
     DCTVOL_ERROR_LIST(DCTVOL__ENUM)
 #undef DCTVOL__ENUM
-    DCTVOL_E_LAST = -26
+    DCTVOL_E_LAST = -27
 };
 
 /* A static string naming the code (never NULL; "unknown error" if unknown). */
@@ -403,6 +406,46 @@ DCTVOL_API uint64_t dctvol_compress_bound(const dctvol_enc_params *p);
 DCTVOL_API int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io,
                              dctvol_enc_stats *stats);
 
+/* ---- where the voxels are, what their values mean (format 1.1) ------------- */
+
+#define DCTVOL_SPACE_NONE 0 /* storage axes only: no patient or scanner space */
+#define DCTVOL_SPACE_LPS 1  /* DICOM patient space: +x left, +y posterior, +z superior */
+#define DCTVOL_SPACE_RAS 2  /* +x right, +y anterior, +z superior (NIfTI, 3D Slicer) */
+#define DCTVOL_GEOMETRY_BYTES 160 /* the geometry block after the AC section */
+
+/*
+ * The volume in world space and its values in physical units. Voxel
+ * (i, j, k) has its centre at origin + i s0 d[0] + j s1 d[1] + k s2 d[2]
+ * (s the spacing of dctvol_info, d = direction, rows of unit vectors, in
+ * the space's axes, millimetres); a stored value v means slope v +
+ * intercept in unit (e.g. "HU").
+ */
+typedef struct dctvol_geometry {
+    unsigned space;          /* DCTVOL_SPACE_* */
+    double origin[3];        /* finite, |.| <= 1e12 */
+    double direction[3][3];  /* direction[a]: axis a; unit length within 1e-6, |det| >= 1e-3 */
+    double slope, intercept; /* finite, 1e-30 <= |slope| <= 1e30, |intercept| <= 1e30 */
+    char unit[16];           /* printable ASCII, NUL-terminated (at most 15 characters) */
+} dctvol_geometry;
+
+/* Space none, origin 0, identity directions, slope 1, intercept 0, no unit:
+ * what a file without a geometry block (format 1.0) means. */
+DCTVOL_API void dctvol_geometry_default(dctvol_geometry *g);
+
+/* 0 if g holds what a geometry block may hold, else DCTVOL_E_GEOMETRY. */
+DCTVOL_API int dctvol_geometry_check(const dctvol_geometry *g);
+
+/*
+ * dctvol_encode, with a geometry block (g not NULL): the file is format 1.1,
+ * the block (DCTVOL_GEOMETRY_BYTES) right after the AC section, where
+ * readers of 1.0 stop reading; the rest is the bytes dctvol_encode writes
+ * but for the header's minor version and CRC. g NULL is dctvol_encode.
+ * DCTVOL_E_GEOMETRY if dctvol_geometry_check fails. The file is at most
+ * dctvol_compress_bound() + DCTVOL_GEOMETRY_BYTES bytes.
+ */
+DCTVOL_API int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
+                                dctvol_enc_stats *stats);
+
 /* ---- decoder ---------------------------------------------------------------- */
 
 /* Limits a caller may tighten for untrusted files; zero means no extra limit. */
@@ -499,6 +542,15 @@ DCTVOL_API int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src
 
 /* Copy of the header information (after a successful open). */
 DCTVOL_API int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info);
+
+/*
+ * The file's geometry block (format 1.1 and later; one read of
+ * DCTVOL_GEOMETRY_BYTES at info.file_size), checked: magic, size, CRC, then
+ * dctvol_geometry_check. A 1.0 file gives dctvol_geometry_default. Errors:
+ * DCTVOL_E_EOF (the block is missing), DCTVOL_E_GEOMETRY, I/O errors; they
+ * do not make the decoder unusable.
+ */
+DCTVOL_API int dctvol_decoder_geometry(dctvol_decoder *dec, dctvol_geometry *out);
 
 /* Read and check the index entry of macro-block mb (file order: x fastest). */
 DCTVOL_API int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out);

@@ -72,6 +72,11 @@ DCTVOL_API size_t dctvol_encoder_workspace_size_mt(const dctvol_enc_params *p, u
 DCTVOL_API int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, unsigned threads,
                                 dctvol_enc_stats *stats);
 
+/* dctvol_encode_mt with a geometry block (dctvol_encode_ex); g NULL is
+ * dctvol_encode_mt. The same file as dctvol_encode_ex. */
+DCTVOL_API int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
+                                   unsigned threads, dctvol_enc_stats *stats);
+
 /* ---- decoder and renderer (lib/thread_render.c) --------------------------- */
 
 /*

@@ -16,7 +16,7 @@
 #include "internal.h"
 #include "huffman.h"
 
-#define OPEN_MAGIC 0x44435644u /* "DVCD" */
+#define OPEN_MAGIC DCTVOL__DEC_MAGIC
 
 typedef char dcbuf_size_check[sizeof(((dctvol_decoder *)0)->dcbuf) == DCTVOL__DC_SEG_MAX ? 1 : -1];
 

@@ -559,7 +559,7 @@ static size_t make_header(const dctvol__enc *e, const dctvol_enc_params *p, uint
     memset(h, 0, DCTVOL__HEADER_SIZE);
     memcpy(h + DCTVOL__H_MAGIC, dctvol__magic, 8);
     dctvol__wr16(h + DCTVOL__H_MAJOR, DCTVOL_FORMAT_MAJOR);
-    dctvol__wr16(h + DCTVOL__H_MINOR, DCTVOL_FORMAT_MINOR);
+    dctvol__wr16(h + DCTVOL__H_MINOR, e->geom ? 1 : 0);
     dctvol__wr32(h + DCTVOL__H_HSIZE, (uint32_t)n);
     for (a = 0; a < 3; a++) {
         dctvol__wr32(h + DCTVOL__H_DIMS + 4 * a, e->dims[a]);
@@ -605,9 +605,16 @@ int dctvol__enc_finish(dctvol__enc *e, const dctvol_enc_params *p, dctvol_enc_st
     }
     hsize = make_header(e, p, hdr, sizeof hdr);
     r = hsize ? write_out(e, 0, hdr, hsize) : DCTVOL_E_NOMEM;
+    if (!r && e->geom) {
+        /* format 1.1: the geometry block where a 1.0 reader stops */
+        uint8_t gb[DCTVOL_GEOMETRY_BYTES];
+        r = dctvol__geometry_put(e->geom, gb);
+        if (!r)
+            r = write_out(e, e->ac_pos, gb, sizeof gb);
+    }
     if (r)
         return r;
-    e->st.file_size = e->ac_pos;
+    e->st.file_size = e->ac_pos + (e->geom ? DCTVOL_GEOMETRY_BYTES : 0);
     e->st.header_bytes = e->index_off;
     e->st.index_bytes = (uint64_t)e->total_mb * DCTVOL__INDEX_ENTRY;
     e->st.voxels = (uint64_t)e->dims[0] * e->dims[1] * e->dims[2];
@@ -629,6 +636,12 @@ int dctvol__enc_finish(dctvol__enc *e, const dctvol_enc_params *p, dctvol_enc_st
 
 int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvol_enc_stats *stats)
 {
+    return dctvol_encode_ex(p, NULL, io, stats);
+}
+
+int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
+                     dctvol_enc_stats *stats)
+{
     dctvol__enc e;
     dctvol__enc_mb mb;
     size_t need, s_slab, s_idx, s_dc;
@@ -636,9 +649,12 @@ int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvo
     int16_t *slab;
     int pass, r;
 
+    if (g && dctvol_geometry_check(g) != 0)
+        return DCTVOL_E_GEOMETRY;
     r = dctvol__enc_init(&e, p, io);
     if (r)
         return r;
+    e.geom = g;
     need = layout(p, &s_slab, &s_idx, &s_dc);
     if (!need)
         return DCTVOL_E_NOMEM;

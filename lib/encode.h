@@ -79,6 +79,7 @@ typedef struct dctvol__enc_mb {
 
 typedef struct dctvol__enc {
     const dctvol_encoder_io *io;
+    const dctvol_geometry *geom;  /* NULL: format 1.0, else 1.1 with its block */
     uint32_t dims[3];
     unsigned type, bits;
     int32_t shift, vmin, vmax;

@@ -146,6 +146,13 @@ static inline int32_t dctvol__extend(uint32_t bits, unsigned n)
 
 /* ---- header and index layout (docs/FORMAT.md) ---------------------------- */
 
+/* dctvol_decoder.magic_open of an opened decoder (decode.c, geometry.c) */
+#define DCTVOL__DEC_MAGIC 0x44435644u /* "DVCD" */
+
+/* geometry.c: the geometry block (docs/FORMAT.md section 12), checked */
+int dctvol__geometry_put(const dctvol_geometry *g, uint8_t out[DCTVOL_GEOMETRY_BYTES]);
+int dctvol__geometry_get(const uint8_t in[DCTVOL_GEOMETRY_BYTES], dctvol_geometry *g);
+
 enum {
     DCTVOL__H_MAGIC = 0,     /* 8 bytes */
     DCTVOL__H_MAJOR = 8,     /* u16 */

@@ -371,6 +371,12 @@ static void worker_main(void *ctx, unsigned wk)
 int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, unsigned threads,
                      dctvol_enc_stats *stats)
 {
+    return dctvol_encode_mt_ex(p, NULL, io, threads, stats);
+}
+
+int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
+                        unsigned threads, dctvol_enc_stats *stats)
+{
     mtjob j;
     size_t need, s_slab, s_idx, s_dc, s_slot, k;
     uint8_t *ws, *own = NULL;
@@ -378,9 +384,12 @@ int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, un
     int r;
 
     memset(&j, 0, sizeof j);
+    if (g && dctvol_geometry_check(g) != 0)
+        return DCTVOL_E_GEOMETRY;
     r = dctvol__enc_init(&j.e, p, io);
     if (r)
         return r;
+    j.e.geom = g;
     need = mt_layout(p, t, &s_slab, &s_idx, &s_dc, &s_slot);
     if (!need)
         return DCTVOL_E_NOMEM;

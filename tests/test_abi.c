@@ -56,7 +56,7 @@
 
 /* The version this table describes. */
 #define ABI_VERSION_MAJOR 1
-#define ABI_VERSION_MINOR 0
+#define ABI_VERSION_MINOR 1
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -66,7 +66,8 @@
  */
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
-    X(1, 0, 0xb1bbaa88623c0530)
+    X(1, 0, 0xb1bbaa88623c0530) \
+    X(1, 1, 0xf9fdc7858129b8f5)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190080
@@ -111,7 +112,8 @@
     X(dctvol_render_stats, 64, 64) \
     X(dctvol_raw_volume, 64, 56) \
     X(dctvol_cache_stats, 56, 56) \
-    X(dctvol_mb_cache, 200, 176)
+    X(dctvol_mb_cache, 200, 176) \
+    X(dctvol_geometry, 136, 136)
 
 #define ABI_OFFSETS(X) \
     X(dctvol_info, dims, 0, 0) \
@@ -275,12 +277,18 @@
     X(dctvol_raw_volume, dims, 32, 24) \
     X(dctvol_raw_volume, type, 44, 36) \
     X(dctvol_raw_volume, bits, 48, 40) \
-    X(dctvol_raw_volume, spacing, 52, 44)
+    X(dctvol_raw_volume, spacing, 52, 44) \
+    X(dctvol_geometry, space, 0, 0) \
+    X(dctvol_geometry, origin, 8, 8) \
+    X(dctvol_geometry, direction, 32, 32) \
+    X(dctvol_geometry, slope, 104, 104) \
+    X(dctvol_geometry, intercept, 112, 112) \
+    X(dctvol_geometry, unit, 120, 120)
 
 /* X(name, value): integer constants and error codes, exact. */
 #define ABI_INTS(X) \
     X(DCTVOL_FORMAT_MAJOR, 1) \
-    X(DCTVOL_FORMAT_MINOR, 0) \
+    X(DCTVOL_FORMAT_MINOR, 1) \
     X(DCTVOL_BLOCK, 8) \
     X(DCTVOL_BLOCK_VOXELS, 512) \
     X(DCTVOL_MB, 32) \
@@ -343,7 +351,12 @@
     X(DCTVOL_E_NOSPACE, -24) \
     X(DCTVOL_E_LIMIT, -25) \
     X(DCTVOL_E_TF, -26) \
-    X(DCTVOL_E_LAST, -26)
+    X(DCTVOL_E_GEOMETRY, -27) \
+    X(DCTVOL_E_LAST, -27) \
+    X(DCTVOL_SPACE_NONE, 0) \
+    X(DCTVOL_SPACE_LPS, 1) \
+    X(DCTVOL_SPACE_RAS, 2) \
+    X(DCTVOL_GEOMETRY_BYTES, 160)
 
 /* X(name, value): floating-point limits, compared exactly as double. */
 #define ABI_REALS(X) \
@@ -787,7 +800,7 @@ static void test_format_constants(void **state)
     assert_true(w.size > DCTVOL__HEADER_SIZE);
     assert_memory_equal(w.data, magic, 8);
     assert_int_equal(get16(w.data + 8), DCTVOL_FORMAT_MAJOR);
-    assert_int_equal(get16(w.data + 10), DCTVOL_FORMAT_MINOR);
+    assert_int_equal(get16(w.data + 10), 0); /* no geometry block: format 1.0, as before 1.1 */
     assert_int_equal(w.data[28], DCTVOL_U8);
     assert_int_equal(w.data[30], DCTVOL_BLOCK);
     assert_int_equal(w.data[31], DCTVOL_MB);
@@ -799,7 +812,24 @@ static void test_format_constants(void **state)
     assert_true(info.index_offset == get32(w.data + 12));
     assert_true(info.dc_offset == info.index_offset + (uint64_t)DCTVOL__INDEX_ENTRY * info.mb_total);
     assert_int_equal(info.format_major, DCTVOL_FORMAT_MAJOR);
-    assert_int_equal(info.format_minor, DCTVOL_FORMAT_MINOR);
+    assert_int_equal(info.format_minor, 0);
+    {
+        /* with a geometry block: the format's current minor */
+        dctvol_geometry g;
+        dctvol_geometry_default(&g);
+        w.size = 0;
+        free(w.data);
+        w.capacity = (size_t)dctvol_compress_bound(&ep) + DCTVOL_GEOMETRY_BYTES;
+        w.data = (uint8_t *)malloc(w.capacity);
+        assert_non_null(w.data);
+        assert_int_equal(dctvol_encode_ex(&ep, &g, &io, NULL), 0);
+        assert_int_equal(get16(w.data + 10), DCTVOL_FORMAT_MINOR);
+        dctvol_source_memory(&src, &mem, w.data, w.size);
+        assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+        assert_int_equal(dctvol_decoder_info(&dec, &info), 0);
+        assert_int_equal(info.format_minor, DCTVOL_FORMAT_MINOR);
+        assert_true(info.file_size + DCTVOL_GEOMETRY_BYTES == w.size);
+    }
     free(w.data);
 }
 

@@ -251,7 +251,36 @@ run "NRRD raw big-endian = raw input" sh -c "'$P-compress' '$W/b.nrrd' '$W/b.dcv
 { printf 'NRRD0005\r\ntype: uchar\r\ndimension: 3\r\nspace: left-posterior-superior\r\n'
   printf 'sizes: 33 17 9\r\nspace directions: (0.5,0,0) (0,-0.5,0) (0,0,2)\r\n'
   printf 'kinds: domain domain domain\r\nkey:=value\r\nencoding: raw\r\n\r\n'; cat "$W/p8.raw"; } >"$W/u8.nrrd"
-run "NRRD uchar, CRLF, space directions" sh -c "'$P-compress' '$W/u8.nrrd' '$W/u8.dcv' --quiet && cmp '$W/u8.dcv' '$W/p8ref.dcv'"
+# the NRRD's frame goes into a geometry block (format 1.1): the coded data is the raw input's, and
+# dctvol-info shows the space and the mirrored y axis (the sign of a space direction is kept)
+run "NRRD uchar, CRLF, space directions" sh -c "'$P-compress' '$W/u8.nrrd' '$W/u8.dcv' --quiet &&
+    '$P-decompress' '$W/u8.dcv' '$W/u8a.raw' >/dev/null && '$P-decompress' '$W/p8ref.dcv' '$W/u8b.raw' >/dev/null &&
+    cmp '$W/u8a.raw' '$W/u8b.raw' && [ \$(wc -c <'$W/u8.dcv') -eq \$((\$(wc -c <'$W/p8ref.dcv') + 160)) ]"
+"$P-info" "$W/u8.dcv" >"$W/u8.info" 2>&1 || true
+if grep -q "format 1.1" "$W/u8.info" && grep -q "geometry   space LPS, origin (0, 0, 0)" "$W/u8.info" &&
+    grep -q "y axis (0, -1, 0)" "$W/u8.info" && grep -q "spacing    0.5, 0.5, 2" "$W/u8.info"; then
+    ok "NRRD space directions: spacing 0.5,0.5,2, LPS, the y axis mirrored (dctvol-info)"
+else
+    bad "NRRD space directions: $(cat "$W/u8.info")"
+fi
+# the options: a frame, a rescale to HU and its unit; a bad frame and a bad unit are refused
+run "compress --space --origin --direction --rescale --unit" "$P-compress" "$W/p8.raw" "$W/geo.dcv" --dims 33x17x9 --type u8 \
+    --space RAS --origin -10.5,20,1e-3 --direction 0,1,0,-1,0,0,0,0,1 --rescale 2,-1024 --unit HU --quiet
+"$P-info" "$W/geo.dcv" >"$W/g.info" 2>&1 || true
+if grep -q "geometry   space RAS, origin (-10.5, 20, 0.001)" "$W/g.info" && grep -q "x axis (0, 1, 0)" "$W/g.info" &&
+    grep -q "y axis (-1, 0, 0)" "$W/g.info" && grep -q "values     stored v means 2 v + -1024 HU" "$W/g.info"; then
+    ok "dctvol-info shows the geometry given to dctvol-compress"
+else
+    bad "geometry options: $(cat "$W/g.info")"
+fi
+must_fail "compress --direction degenerate" compress "--direction" "$W/e.dcv" "$P-compress" "$W/p8.raw" "$W/e.dcv" \
+    --dims 33x17x9 --type u8 --direction 1,0,0,1,0,0,0,0,1
+must_fail "compress --direction not unit" compress "length 2" "$W/e.dcv" "$P-compress" "$W/p8.raw" "$W/e.dcv" \
+    --dims 33x17x9 --type u8 --direction 2,0,0,0,1,0,0,0,1
+must_fail "compress --unit too long" compress "--unit" "$W/e.dcv" "$P-compress" "$W/p8.raw" "$W/e.dcv" \
+    --dims 33x17x9 --type u8 --unit 0123456789abcdef
+must_fail "compress --rescale slope 0" compress "--rescale" "$W/e.dcv" "$P-compress" "$W/p8.raw" "$W/e.dcv" \
+    --dims 33x17x9 --type u8 --rescale 0,1
 "$P-phantom-raw" "$W/pi.raw" --dims 33x17x9 --type i16 --bits 12
 "$P-compress" "$W/pi.raw" "$W/piref.dcv" --dims 33x17x9 --type i16 --bits 12 --quiet
 { printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 33 17 9\nendian: little\nencoding: gz\n\n'

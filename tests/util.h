@@ -43,6 +43,10 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
 
 /* Decode a whole file into a malloc'd int32 volume, each voxel from its
  * owning macro-block. Returns 0 or an error. */
+/* t's volume with a geometry block (g NULL: none), by dctvol_encode_ex
+ * (threads 0) or dctvol_encode_mt_ex, into a malloc'd buffer. */
+int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
+                  size_t *out_size);
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
 
 /* A memory source that logs reads and can fail. */

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dctvol_thread.h"
 #include "util.h"
 
 uint64_t t_rand(uint64_t *s)
@@ -188,6 +189,44 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
     r = dctvol_encode(p, &io, st);
+    if (r) {
+        free(w.data);
+        return r;
+    }
+    *out = w.data;
+    *out_size = w.size;
+    return 0;
+}
+
+int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
+                  size_t *out_size)
+{
+    dctvol_enc_params p;
+    dctvol_encoder_io io;
+    dctvol_mem_writer w;
+    uint64_t bound;
+    int r;
+    memset(&p, 0, sizeof p);
+    memcpy(p.dims, t->dims, sizeof p.dims);
+    p.type = t->type;
+    p.bits = t->bits;
+    p.qbits = t->qbits;
+    p.scale = s;
+    memset(&io, 0, sizeof io);
+    bound = dctvol_compress_bound(&p);
+    if (!bound)
+        bound = 1024;
+    bound += DCTVOL_GEOMETRY_BYTES;
+    w.capacity = (size_t)(bound < (64u << 20) ? bound : (64u << 20));
+    w.data = (uint8_t *)malloc(w.capacity);
+    w.size = 0;
+    io.in_ctx = (void *)(uintptr_t)t;
+    io.read_slices = tvol_slices;
+    io.out_ctx = &w;
+    io.write = dctvol_mem_write;
+    io.alloc.alloc = t_alloc;
+    io.alloc.free = t_free;
+    r = threads ? dctvol_encode_mt_ex(&p, g, &io, threads, NULL) : dctvol_encode_ex(&p, g, &io, NULL);
     if (r) {
         free(w.data);
         return r;
