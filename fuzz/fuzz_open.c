@@ -100,6 +100,16 @@ static void one_file(const uint8_t *data, size_t size)
         FUZZ_CHECK(dctvol_decoder_info(&dec, NULL) == DCTVOL_E_ARG);
         walk_index(&dec, &h);
         FUZZ_CHECK(dctvol_decoder_bytes_read(&dec) > 0);
+        {
+            /* the geometry block (format 1.1): a checked one, or a known error */
+            dctvol_geometry g;
+            const int eg = dctvol_decoder_geometry(&dec, &g);
+            FUZZ_CHECK(eg == 0 || eg == DCTVOL_E_EOF || eg == DCTVOL_E_GEOMETRY);
+            FUZZ_CHECK(h.format_minor != 0 || eg == 0);
+            if (eg == 0)
+                FUZZ_CHECK(dctvol_geometry_check(&g) == 0);
+            FUZZ_CHECK(dctvol_decoder_info(&dec, &h) == 0); /* still usable */
+        }
     } else {
         dctvol_info tmp;
         dctvol_mb_info mi;

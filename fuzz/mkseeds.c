@@ -168,8 +168,9 @@ static void fill(const seed *s, void *vox)
     (void)n;
 }
 
-/* Encode s into *out (malloc'd); returns its size. */
-static size_t encode(const seed *s, uint8_t **out)
+/* Encode s into *out (malloc'd), with a geometry block when g is given
+ * (format 1.1); returns its size. */
+static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
 {
     dctvol_enc_params p;
     dctvol_encoder_io io;
@@ -191,8 +192,8 @@ static size_t encode(const seed *s, uint8_t **out)
     p.spacing[1] = 1.25f;
     p.spacing[2] = 2.0f;
     ws = dctvol_encoder_workspace_size(&p);
-    bound = dctvol_compress_bound(&p);
-    if (vox == NULL || ws == 0 || bound == 0) {
+    bound = dctvol_compress_bound(&p) + DCTVOL_GEOMETRY_BYTES;
+    if (vox == NULL || ws == 0 || bound == DCTVOL_GEOMETRY_BYTES) {
         fprintf(stderr, "mkseeds: %s: bad parameters\n", s->name);
         exit(1);
     }
@@ -217,7 +218,7 @@ static size_t encode(const seed *s, uint8_t **out)
     io.write = dctvol_mem_write;
     io.workspace = work;
     io.workspace_size = ws;
-    err = dctvol_encode(&p, &io, NULL);
+    err = dctvol_encode_ex(&p, g, &io, NULL);
     if (err != 0) {
         fprintf(stderr, "mkseeds: %s: %s\n", s->name, dctvol_strerror(err));
         exit(1);
@@ -340,7 +341,7 @@ static void dcv_seeds(void)
         const seed *s = &seeds[k];
         uint8_t *file, prefix[TF_BYTES];
         char name[128];
-        size_t size = encode(s, &file), v;
+        size_t size = encode(s, NULL, &file), v;
         if (size > DCV_MAX_SEED) {
             fprintf(stderr, "mkseeds: %s: %lu bytes, not used as a seed\n", s->name, (unsigned long)size);
             free(file);
@@ -365,6 +366,22 @@ static void dcv_seeds(void)
             }
         }
         free(file);
+        if (k % 4 == 1) {
+            /* format 1.1: the same volume with a geometry block */
+            dctvol_geometry g;
+            dctvol_geometry_default(&g);
+            g.space = DCTVOL_SPACE_LPS;
+            g.origin[0] = -120.5;
+            g.origin[2] = 33.25;
+            g.direction[1][1] = -1;
+            g.intercept = -1024;
+            memcpy(g.unit, "HU", 3);
+            size = encode(s, &g, &file);
+            snprintf(name, sizeof name, "%s-geom.dcv", s->name);
+            if (size <= DCV_MAX_SEED)
+                put("fuzz_open", name, NULL, 0, file, size);
+            free(file);
+        }
     }
     /* short things: nothing, a truncated header */
     put("fuzz_open", "empty", NULL, 0, NULL, 0);
