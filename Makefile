@@ -36,7 +36,7 @@ TEST_UTIL := $(wildcard tests/util_*.c)
 # tools live in examples/tool_*.c.
 TOOL_SRC  := $(sort $(wildcard examples/dctvol-*.c))
 TOOL_BIN  := $(TOOL_SRC:examples/%.c=$(BUILD)/%)
-TOOL_UTIL := $(wildcard examples/tool_*.c)
+TOOL_UTIL := $(wildcard examples/tool_*.c) $(wildcard examples/readers/*.c)
 PNG_LIBS  := $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng) -lz
 # The parallel module (lib/thread*.c, include/dctvol_thread.h) runs on POSIX
 # threads (-lpthread, not -pthread: that defines _REENTRANT, which changes
@@ -66,7 +66,7 @@ $(BUILD)/tests/%: tests/%.c $(TEST_UTIL) $(LIB_A) $(wildcard tests/*.h)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALLCFLAGS) -Itests $< $(TEST_UTIL) $(LIB_A) $(LDFLAGS) -lcmocka -lz -lm $(THREAD_LIBS) -o $@
 
-$(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples/*.h)
+$(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples/*.h examples/readers/*.h)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm $(THREAD_LIBS) -o $@
@@ -203,11 +203,11 @@ FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_CFLAGS   = $(WARN) -g -O1 -Iinclude -Ilib -Iexamples -Ifuzz $(CFLAGS)
 AFL_ENV      := AFL_QUIET=1 AFL_USE_ASAN=1 AFL_USE_UBSAN=1
 # Per harness: sources linked besides the library, files compiled into the
-# harness (fuzz_nrrd.c #includes examples/tool_nrrd.c), libraries,
+# harness (fuzz_nrrd.c #includes examples/readers/*.c), libraries,
 # dictionary and libFuzzer -max_len.
 FUZZ_SRC_nrrd  := examples/tool_util.c
 FUZZ_SRC_tf    := examples/tool_tf.c
-FUZZ_DEP_nrrd  := examples/tool_nrrd.c
+FUZZ_DEP_nrrd  := $(wildcard examples/readers/*.c examples/readers/*.h)
 FUZZ_LIBS_nrrd := -lz
 FUZZ_DICT_nrrd := fuzz/nrrd.dict
 FUZZ_DICT_tf   := fuzz/tf.dict
@@ -329,7 +329,7 @@ COV_BUILD     ?= build-cov
 
 ANALYZE_SRC   := $(LIB_SRC) $(TOOL_SRC) $(sort $(TOOL_UTIL))
 ANALYZE_DIR   := $(BUILD)/analyze
-ANALYZE_HDRS  := $(HDRS) $(wildcard examples/*.h)
+ANALYZE_HDRS  := $(HDRS) $(wildcard examples/*.h examples/readers/*.h)
 CPPCHECK_FLAGS := --enable=warning,style,performance,portability --std=c99 --platform=unix64 \
                   --error-exitcode=1 --inline-suppr --library=posix --library=tests/cppcheck.cfg \
                   --suppressions-list=tests/cppcheck-suppressions.txt -Iinclude -Ilib -Iexamples -q -j2

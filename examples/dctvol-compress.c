@@ -332,10 +332,10 @@ int main(int argc, char **argv)
 
     if (tool_input_probe(&j.in, in_path) != 0)
         return TOOL_EXIT_FAIL;
-    if (j.in.is_nrrd) {
+    if (j.in.format != TOOL_FMT_RAW) {
         if ((dims[0] && memcmp(dims, j.in.dims, sizeof dims) != 0) ||
             (type && type != j.in.type)) {
-            tool_error(in_path, "--dims/--type disagree with the NRRD header (%lux%lux%lu %s)",
+            tool_error(in_path, "--dims/--type disagree with the file's header (%lux%lux%lu %s)",
                        (unsigned long)j.in.dims[0], (unsigned long)j.in.dims[1],
                        (unsigned long)j.in.dims[2], tool_type_name(j.in.type));
             tool_input_close(&j.in);
@@ -344,7 +344,7 @@ int main(int argc, char **argv)
     } else {
         if (dims[0] == 0 || type == 0) {
             tool_input_close(&j.in);
-            tool_usage_error(in_path, "a raw input needs --dims and --type");
+            tool_usage_error(in_path, "is none of the formats read (%s): a raw input needs --dims and --type", tool_input_formats);
         }
         memcpy(j.in.dims, dims, sizeof dims);
         j.in.type = type;

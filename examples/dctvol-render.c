@@ -420,16 +420,16 @@ static int open_volume(const options *o, volume *vol)
     if (tool_input_probe(&vol->in, path) != 0)
         return -1;
     vol->in_open = 1;
-    if (vol->in.is_nrrd) {
+    if (vol->in.format != TOOL_FMT_RAW) {
         if ((o->dims[0] && memcmp(o->dims, vol->in.dims, sizeof o->dims) != 0) ||
             (o->type && o->type != vol->in.type)) {
-            tool_error(path, "--dims/--type disagree with the NRRD header (%lux%lux%lu %s)",
+            tool_error(path, "--dims/--type disagree with the file's header (%lux%lux%lu %s)",
                        (unsigned long)vol->in.dims[0], (unsigned long)vol->in.dims[1],
                        (unsigned long)vol->in.dims[2], tool_type_name(vol->in.type));
             return -1;
         }
         if (vol->in.gzip || (vol->in.big_endian && tool_type_bytes(vol->in.type) == 2)) {
-            tool_error(path, "only raw little-endian NRRD data can be rendered in place (this "
+            tool_error(path, "only raw little-endian data can be rendered in place (this "
                              "is %s); convert it or compress it with dctvol-compress",
                        vol->in.gzip ? "gzip-encoded" : "big-endian");
             return -1;
@@ -437,7 +437,7 @@ static int open_volume(const options *o, volume *vol)
     } else {
         if (o->dims[0] == 0 || o->type == 0) {
             close_volume(vol);
-            tool_usage_error(path, "is not a .dcv file: a raw input needs --dims and --type");
+            tool_usage_error(path, "is not a .dcv file nor one of %s: a raw input needs --dims and --type", tool_input_formats);
         }
         memcpy(vol->in.dims, o->dims, sizeof o->dims);
         vol->in.type = o->type;

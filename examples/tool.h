@@ -178,47 +178,9 @@ int tool_progress_cb(void *ctx, double fraction);
 /* Erase the bar (if drawn). */
 void tool_progress_end(tool_progress *p);
 
-/* ---- volume input: raw or NRRD, tool_nrrd.c ---------------------------------- */
+/* ---- volume input: raw, NRRD, NIfTI, MetaImage (readers/) ------------------ */
 
-typedef struct tool_input {
-    const char *path;     /* as given */
-    int is_nrrd;
-    uint32_t dims[3];     /* from the NRRD header, or set by the caller for raw */
-    unsigned type;        /* idem; 0 = unknown */
-    float spacing[3];     /* from the header; 0 = not given */
-    int has_geom;         /* NRRD space, space directions or space origin given */
-    dctvol_geometry geom; /* from them (directions normalized; the rest the default) */
-    /* data */
-    char *data_path;      /* file holding the voxels (malloc'd) */
-    uint64_t data_offset; /* where the voxels (or the gzip stream) start */
-    uint64_t skip;        /* bytes to skip after decompression (gzip) */
-    int gzip;
-    int big_endian;       /* the data's byte order */
-    FILE *f;
-    dctvol_raw_file raw;
-    struct gzFile_s *gz;
-    uint32_t next_z;      /* gzip: next slice the stream will deliver */
-    char msg[160];        /* detail of the last error of tool_input_read_slices */
-} tool_input;
-
-/*
- * Look at path: a NRRD file (name ending in .nrrd/.nhdr or starting with
- * "NRRD000") has its header parsed into dims, type, spacing and the data
- * location; anything else is headerless raw data at offset 0 (dims and type
- * must then be set by the caller before tool_input_start). Prints the error
- * and returns -1 on failure.
- */
-int tool_input_probe(tool_input *in, const char *path);
-/*
- * Open the data with in->dims and in->type; checks that raw data is long
- * enough for the volume (headerless raw: exactly as long). Prints the error
- * and returns -1 on failure.
- */
-int tool_input_start(tool_input *in);
-/* dctvol_slices_fn over a started tool_input (any z order; the gzip stream
- * restarts when z goes back). On failure in->msg says why. */
-int tool_input_read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
-void tool_input_close(tool_input *in);
+#include "readers/readers.h"
 
 /* ---- PNG output, tool_render_png.c --------------------------------------------------- */
 

@@ -1,5 +1,6 @@
 /*
- * fuzz_nrrd.c - the NRRD reader of dctvol-compress (examples/tool_nrrd.c):
+ * fuzz_nrrd.c - the volume readers of dctvol-compress (examples/readers/:
+ * NRRD, and NIfTI and MetaImage for inputs with their magic):
  * tool_input_probe (header parser), then for a header it accepts and a
  * small enough volume tool_input_start and tool_input_read_slices (raw and
  * gzip data, attached or detached, line and byte skips, both byte orders).
@@ -8,7 +9,7 @@
  * opens the detached data file a header names, so the input is written to
  * a file in a private temporary directory (made and removed in each
  * execution) and the reader's fopen/open are
- * redirected (by macros, tool_nrrd.c being compiled into this file) to
+ * redirected (by macros, the readers being compiled into this file) to
  * wrappers that open that one file and nothing else: a header naming
  * /dev/zero or ../secret gets "cannot open", as for a missing file. Its
  * messages go to a buffer instead of stderr (tool_error is redirected the
@@ -33,7 +34,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
-/* tool.h is read with tool_error renamed: the messages of tool_nrrd.c come
+/* tool.h is read with tool_error renamed: the messages of the readers come
  * here, not to stderr. */
 #define tool_error fuzz_nrrd_error
 #include "tool.h"
@@ -85,7 +86,10 @@ static int fuzz_open_fd(const char *path, int flags)
 
 #define fopen fuzz_fopen
 #define open fuzz_open_fd
-#include "tool_nrrd.c"
+#include "readers/input.c"
+#include "readers/metaimage.c"
+#include "readers/nifti.c"
+#include "readers/nrrd.c"
 #undef open
 #undef fopen
 
@@ -110,7 +114,21 @@ static void setup(void)
         perror("fuzz_nrrd: mkdtemp");
         abort();
     }
-    snprintf(file_path, sizeof file_path, "%s/in.nrrd", dir_path);
+}
+
+/* The input's name: by its magic, so that each reader gets the inputs of
+ * its format (NRRD for everything else, as before the other readers). */
+static void name_input(const uint8_t *data, size_t size)
+{
+    const char *ext = ".nrrd";
+    if ((size >= 348 && (memcmp(data + 344, "n+1", 4) == 0 || memcmp(data + 344, "ni1", 4) == 0)) ||
+        (size >= 8 && memcmp(data + 4, "n+2", 4) == 0))
+        ext = ".nii";
+    else if (size >= 2 && data[0] == 0x1f && data[1] == 0x8b)
+        ext = ".nii.gz";
+    else if ((size >= 5 && memcmp(data, "NDims", 5) == 0) || (size >= 10 && memcmp(data, "ObjectType", 10) == 0))
+        ext = ".mha";
+    snprintf(file_path, sizeof file_path, "%s/in%s", dir_path, ext);
 }
 
 static void write_input(const uint8_t *data, size_t size)
@@ -159,6 +177,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size > NRRD_MAX_INPUT)
         return 0;
     setup();
+    name_input(data, size);
     write_input(data, size);
     last_msg[0] = '\0';
     rc = tool_input_probe(&in, file_path);
@@ -169,7 +188,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         cleanup();
         return 0;
     }
-    FUZZ_CHECK(in.is_nrrd);
+    FUZZ_CHECK(in.format != TOOL_FMT_RAW);
+    FUZZ_CHECK(!in.has_geom || dctvol_geometry_check(&in.geom) == 0);
     FUZZ_CHECK(in.type >= DCTVOL_U8 && in.type <= DCTVOL_I16);
     FUZZ_CHECK(in.dims[0] >= 1 && in.dims[1] >= 1 && in.dims[2] >= 1);
     FUZZ_CHECK(in.dims[0] <= DCTVOL_MAX_DIM && in.dims[1] <= DCTVOL_MAX_DIM && in.dims[2] <= DCTVOL_MAX_DIM);

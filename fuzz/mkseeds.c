@@ -467,6 +467,53 @@ static void nrrd_seeds(void)
              0);
     nrrd_one("magic-only.nrrd", "NRRD0004\n", NULL, 0);
     put("fuzz_nrrd", "empty", NULL, 0, NULL, 0);
+    /* the other readers (fuzz_nrrd names an input by its magic) */
+    nrrd_one("u16-lps.mha",
+             "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+             "TransformMatrix = 1 0 0 0 -1 0 0 0 1\nOffset = -10 20 30.5\nElementSpacing = 0.5 0.5 1.25\n"
+             "DimSize = 6 5 4\nElementType = MET_USHORT\nElementDataFile = LOCAL\n",
+             vox, sizeof vox);
+    {
+        /* NIfTI-1, 6x5x4 uint16, sform, rescale; NIfTI-2 the same with a qform; gzip of the first */
+        static uint8_t h1[352 + sizeof vox], h2[544 + sizeof vox], z1[2048];
+        const float pix[8] = {1, 0.8f, 0.9f, 2.5f, 0, 0, 0, 0};
+        const float srow[12] = {-0.8f, 0, 0, 100, 0, 0.9f, 0, -50, 0, 0, 2.5f, 20};
+        const int16_t dim1[8] = {3, 6, 5, 4, 1, 1, 1, 1};
+        const int64_t dim2[8] = {3, 6, 5, 4, 1, 1, 1, 1};
+        const double pix2[8] = {-1, 0.8, 0.9, 2.5, 0, 0, 0, 0}, q2[6] = {0, 0, 0.70710678, 1, 2, 3};
+        const int32_t i348 = 348, i540 = 540, qcode = 1;
+        const int16_t dt = 512, bp = 16, one = 1;
+        const float vo = 352, slope = 1, inter = -1024;
+        const int64_t vo2 = 544;
+        memset(h1, 0, sizeof h1);
+        memcpy(h1, &i348, 4); /* the seeds are made on little-endian hosts */
+        memcpy(h1 + 40, dim1, sizeof dim1);
+        memcpy(h1 + 70, &dt, 2);
+        memcpy(h1 + 72, &bp, 2);
+        memcpy(h1 + 76, pix, sizeof pix);
+        memcpy(h1 + 108, &vo, 4);
+        memcpy(h1 + 112, &slope, 4);
+        memcpy(h1 + 116, &inter, 4);
+        memcpy(h1 + 254, &one, 2);
+        memcpy(h1 + 280, srow, sizeof srow);
+        memcpy(h1 + 344, "n+1", 4);
+        memcpy(h1 + 352, vox, sizeof vox);
+        put("fuzz_nrrd", "u16-sform.nii", NULL, 0, h1, sizeof h1);
+        n = gzip(h1, sizeof h1, z1, sizeof z1);
+        put("fuzz_nrrd", "u16-sform.nii.gz", NULL, 0, z1, n);
+        memset(h2, 0, sizeof h2);
+        memcpy(h2, &i540, 4);
+        memcpy(h2 + 4, "n+2\0\r\n\032\n", 8);
+        memcpy(h2 + 12, &dt, 2);
+        memcpy(h2 + 14, &bp, 2);
+        memcpy(h2 + 16, dim2, sizeof dim2);
+        memcpy(h2 + 104, pix2, sizeof pix2);
+        memcpy(h2 + 168, &vo2, 8);
+        memcpy(h2 + 344, &qcode, 4);
+        memcpy(h2 + 352, q2, sizeof q2);
+        memcpy(h2 + 544, vox, sizeof vox);
+        put("fuzz_nrrd", "u16-qform.nii2", NULL, 0, h2, sizeof h2);
+    }
 }
 
 /* ---- transfer-function seeds ------------------------------------------------------------ */

@@ -281,6 +281,97 @@ must_fail "compress --unit too long" compress "--unit" "$W/e.dcv" "$P-compress" 
     --dims 33x17x9 --type u8 --unit 0123456789abcdef
 must_fail "compress --rescale slope 0" compress "--rescale" "$W/e.dcv" "$P-compress" "$W/p8.raw" "$W/e.dcv" \
     --dims 33x17x9 --type u8 --rescale 0,1
+# ---- NIfTI and MetaImage (examples/readers/): headers written here with perl's pack, the voxels
+# of p16.raw (70x50x40 u16); each file's voxels must be the raw input's, its frame what dctvol-info shows
+"$P-compress" "$W/p16.raw" "$W/r16.dcv" --dims $D --type u16 --bits 12 --quiet
+"$P-decompress" "$W/r16.dcv" "$W/r16.out" >/dev/null
+# nifti1 ENDIAN(< or >) MAGIC VOX_OFFSET QFORM SFORM QUATERN(b,c,d) QOFFSET(x,y,z) PIXDIM0: a NIfTI-1 header
+nifti1() {
+    perl -e 'my ($e, $m, $vo, $qf, $sf, @r) = @ARGV;
+        my $f = "l$e a10 a18 l$e s$e c c s$e" . "8 f$e" . "3 s$e s$e s$e s$e f$e" . "8 f$e f$e f$e s$e c c f$e f$e f$e f$e l$e l$e a80 a24 s$e s$e f$e" . "6 f$e" . "4 f$e" . "4 f$e" . "4 a16 a4";
+        print pack($f, 348, "", "", 0, 0, 0, 0, 3, 70, 50, 40, 1, 1, 1, 1, 0, 0, 0, 0, 512, 16, 0,
+            $r[6], 0.8, 0.9, 2.5, 0, 0, 0, 0, $vo, 1, -1024, 0, 0, 2, 0, 0, 0, 0, 0, 0, "", "", $qf, $sf,
+            @r[0 .. 5], -0.8, 0, 0, 100, 0, 0.9, 0, -50, 0, 0, 2.5, 20, "", $m);
+        print "\0\0\0\0" if $vo == 352;' -- "$@"
+}
+{ nifti1 '<' "n+1" 352 0 1 0 0 0 0 0 0 1; cat "$W/p16.raw"; } >"$W/n1.nii"
+gzip -c "$W/n1.nii" >"$W/n1.nii.gz"
+dd if="$W/p16.raw" of="$W/p16be.raw" conv=swab status=none
+{ nifti1 '>' "n+1" 352 0 1 0 0 0 0 0 0 1; cat "$W/p16be.raw"; } >"$W/n1be.nii"
+nifti1 '<' "ni1" 0 0 1 0 0 0 0 0 0 1 >"$W/pair.hdr"
+cp "$W/p16.raw" "$W/pair.img"
+# qform only: 90 degrees about z (d = sin 45), qfac -1 (z mirrored), offset (1,2,3)
+{ nifti1 '<' "n+1" 352 1 0 0 0 0.70710678 1 2 3 -1; cat "$W/p16.raw"; } >"$W/q1.nii"
+# NIfTI-2, sform as above
+{ perl -e 'my $f = "l< a8 s< s< q<8 d<3 d<8 q< d< d< d< d< d< d< q< q< a80 a24 l< l< d<6 d<4 d<4 d<4 l< l< l< a16 c a15";
+    print pack($f, 540, "n+2\0\r\n\032\n", 512, 16, 3, 70, 50, 40, 1, 1, 1, 1, 0, 0, 0, 1, 0.8, 0.9, 2.5, 0, 0, 0, 0,
+        544, 1, -1024, 0, 0, 0, 0, 0, 0, "", "", 0, 1, 0, 0, 0, 0, 0, 0, -0.8, 0, 0, 100, 0, 0.9, 0, -50, 0, 0, 2.5, 20,
+        0, 2, 0, "", 0, ""), "\0\0\0\0";'; cat "$W/p16.raw"; } >"$W/n2.nii"
+{ printf 'ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n'
+  printf 'TransformMatrix = 1 0 0 0 -1 0 0 0 1\nOffset = -10 20 30.5\nElementSpacing = 0.5 0.5 1.25\n'
+  printf 'DimSize = 70 50 40\nElementType = MET_USHORT\nElementDataFile = LOCAL\n'; cat "$W/p16.raw"; } >"$W/m.mha"
+{ printf 'ObjectType = Image\nNDims = 3\nDimSize = 70 50 40\nElementType = MET_USHORT\nElementSpacing = 1 1 2\n'
+  printf 'ElementDataFile = p16.raw\n'; } >"$W/m.mhd"
+# near FILE KEY VALUES...: the numbers after KEY on FILE's line are VALUES within 1e-5
+near() {
+    local f=$1 key=$2
+    shift 2
+    awk -v key="$key" -v want="$*" 'index($0, key) {
+        s = substr($0, index($0, key) + length(key)); gsub(/[(),]/, " ", s); n = split(s, got, " "); m = split(want, w, " ")
+        for (i = 1; i <= m; i++) if (!(got[i] - w[i] < 1e-5 && w[i] - got[i] < 1e-5)) exit 1
+        found = 1 } END { exit !found }' "$f"
+}
+for case in "n1.nii:NIfTI-1" "n1.nii.gz:NIfTI-1 gzip" "n1be.nii:NIfTI-1 big-endian" "pair.hdr:NIfTI-1 .hdr/.img" \
+    "q1.nii:NIfTI-1 qform" "n2.nii:NIfTI-2" "m.mha:MetaImage .mha" "m.mhd:MetaImage .mhd"; do
+    f=${case%%:*} name=${case#*:}
+    rm -f "$W/x.dcv" "$W/x.out"
+    if "$P-compress" "$W/$f" "$W/x.dcv" --bits 12 --quiet 2>"$W/err" && "$P-decompress" "$W/x.dcv" "$W/x.out" >/dev/null &&
+        cmp -s "$W/x.out" "$W/r16.out" && "$P-info" "$W/x.dcv" >"$W/x.info"; then
+        ok "$name: the voxels of the raw input"
+    else
+        bad "$name: $(cat "$W/err")"
+        continue
+    fi
+    case $f in
+    n1.nii | n1.nii.gz | n1be.nii | pair.hdr | n2.nii)
+        if near "$W/x.info" "spacing" 0.8 0.9 2.5 && near "$W/x.info" "space RAS, origin" 100 -50 20 &&
+            near "$W/x.info" "x axis" -1 0 0 && near "$W/x.info" "z axis" 0 0 1 &&
+            grep -q "stored v means 1 v + -1024$" "$W/x.info"; then
+            ok "$name: sform frame (RAS, x mirrored, origin 100,-50,20), spacing, rescale"
+        else
+            bad "$name frame: $(cat "$W/x.info")"
+        fi ;;
+    q1.nii)
+        if near "$W/x.info" "space RAS, origin" 1 2 3 && near "$W/x.info" "x axis" 0 1 0 &&
+            near "$W/x.info" "y axis" -1 0 0 && near "$W/x.info" "z axis" 0 0 -1 && near "$W/x.info" "spacing" 0.8 0.9 2.5; then
+            ok "$name: the quaternion's rotation (x -> +y, y -> -x) and qfac -1 (z -> -z)"
+        else
+            bad "$name frame: $(cat "$W/x.info")"
+        fi ;;
+    m.mha)
+        if near "$W/x.info" "space LPS, origin" -10 20 30.5 && near "$W/x.info" "y axis" 0 -1 0 &&
+            near "$W/x.info" "spacing" 0.5 0.5 1.25; then
+            ok "$name: LPS frame, TransformMatrix, Offset, ElementSpacing"
+        else
+            bad "$name frame: $(cat "$W/x.info")"
+        fi ;;
+    m.mhd)
+        if near "$W/x.info" "spacing" 1 1 2 && grep -q "format 1.0" "$W/x.info"; then
+            ok "$name: no frame given, no geometry block (format 1.0), spacing 1,1,2"
+        else
+            bad "$name: $(cat "$W/x.info")"
+        fi ;;
+    esac
+done
+# refused, with a message that says why; an input that is no format names the formats read
+{ nifti1 '<' "n+1" 352 0 1 0 0 0 0 0 0 1 | perl -pe 'BEGIN { $/ = \348 } substr($_, 70, 2) = pack("s<", 16) if $. == 1'; cat "$W/p16.raw"; } >"$W/f32.nii"
+must_fail "NIfTI float32 refused" compress "datatype 16" "$W/e.dcv" "$P-compress" "$W/f32.nii" "$W/e.dcv"
+head -c 300 "$W/n1.nii" >"$W/cut.nii"
+must_fail "NIfTI cut short" compress "cut short" "$W/e.dcv" "$P-compress" "$W/cut.nii" "$W/e.dcv"
+sed 's/CompressedData = False/CompressedData = True/' "$W/m.mha" >"$W/z.mha"
+must_fail "MetaImage compressed refused" compress "compressed MetaImage" "$W/e.dcv" "$P-compress" "$W/z.mha" "$W/e.dcv"
+must_fail "unknown format names the formats read" compress "NIfTI-1 and NIfTI-2 .*MetaImage" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv"
 "$P-phantom-raw" "$W/pi.raw" --dims 33x17x9 --type i16 --bits 12
 "$P-compress" "$W/pi.raw" "$W/piref.dcv" --dims 33x17x9 --type i16 --bits 12 --quiet
 { printf 'NRRD0004\ntype: short\ndimension: 3\nsizes: 33 17 9\nendian: little\nencoding: gz\n\n'

@@ -290,7 +290,7 @@ for L in 120 $((gsize / 3)) $((gsize - 64)); do
 done
 # Cut in the gzip trailer (CRC-32 and length of the data, 8 bytes) and the last
 # deflate byte: every voxel is there, but the stream is incomplete and its
-# CRC unchecked: examples/tool_nrrd.c asks zlib for the end of the stream
+# CRC unchecked: examples/readers/input.c asks zlib for the end of the stream
 # after the last slice, so this is caught.
 for L in $((gsize - 9)) $((gsize - 8)) $((gsize - 1)); do
     head -c "$L" "$W/pgz.nrrd" >"$W/cut.nrrd"
