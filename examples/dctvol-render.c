@@ -125,9 +125,11 @@ static void usage(void)
     printf(
         "Transfer function files: one \"keyword arguments\" a line, # starts a comment:\n"
         "  mode composite|mip         compositing (default) or maximum intensity\n"
-        "  units value|fraction       positions below are voxel values (default) or\n"
-        "                             fractions of the type's value range [vmin, vmax];\n"
-        "                             before the first position\n"
+        "  units value|fraction|HU|physical\n"
+        "                             positions below are voxel values (default),\n"
+        "                             fractions of the type's value range [vmin, vmax],\n"
+        "                             or the volume's physical values (its rescale; HU:\n"
+        "                             its unit must be HU); before the first position\n"
         "  alpha VALUE A              opacity point, A in 0..1 per unit path length\n"
         "  color VALUE R G B          colour point, each 0..1 (default: white)\n"
         "  gradient on [FULL] | off   opacity times min(1, |grad| / FULL) (FULL per world\n"
@@ -150,10 +152,14 @@ static void usage(void)
         "water near 1000 = 0.244, bone 0.3..0.62) and the 8-bit CT head (soft tissue\n"
         "0.31..0.34, bone 0.6..1) of ../shared/data: skin between air and fat\n"
         "(0.08..0.2), bone from 0.33 (1351 at 12 bits, 84 at 8 bits). mri-brain is for\n"
-        "8-bit T1 MRI. --print-preset shows each as a --tf file:\n",
+        "8-bit T1 MRI. On a volume whose values are declared HU (a geometry block with\n"
+        "unit HU: dctvol-compress --rescale m,b --unit HU) ct-bone, ct-skin and\n"
+        "ct-bone-skin are the -hu presets, in Hounsfield units (skin -700..-350 HU,\n"
+        "bone from 300 HU), whatever the storage. --print-preset shows each as a --tf\n"
+        "file:\n",
         DCTVOL_MAX_LIGHTS, DCTVOL_TF_MAX, DCTVOL_TF_MAX);
     for (k = 0; tool_tf_preset_at(k, &name, &desc, NULL) == 0; k++)
-        printf("  %-13s %s\n", name, desc);
+        printf("  %-15s %s\n", name, desc);
 }
 
 typedef struct options {
@@ -522,23 +528,50 @@ static char *read_text(const char *path, size_t *len)
     return buf;
 }
 
-static int load_tf(const options *o, const dctvol_info *info, dctvol_transfer *tf)
+/* The volume's rescale and unit: its geometry block, or the input's header;
+ * NULL when it has none. */
+static const dctvol_geometry *volume_geometry(const char *path, volume *vol, dctvol_geometry *g)
 {
-    char msg[300];
-    const char *text;
+    if (vol->is_dcv) {
+        int err = dctvol_decoder_geometry(&dec, g);
+        if (err) {
+            tool_error(path, "%s", dctvol_strerror(err));
+            return NULL;
+        }
+        return vol->info.format_minor ? g : NULL;
+    }
+    if (vol->in_open && vol->in.has_geom) {
+        *g = vol->in.geom;
+        return g;
+    }
+    return NULL;
+}
+
+static int load_tf(const options *o, volume *vol, dctvol_transfer *tf)
+{
+    char msg[300], hu_name[64];
+    const char *text, *name = o->preset;
     char *buf = NULL;
     size_t len;
     int rc;
+    dctvol_geometry gb;
+    const dctvol_geometry *g = volume_geometry(o->in_path, vol, &gb);
 
     if (o->tf_path != NULL) {
         if ((buf = read_text(o->tf_path, &len)) == NULL)
             return -1;
         text = buf;
     } else {
-        text = tool_tf_preset(o->preset);
+        /* the CT presets in HU for a volume whose values are HU */
+        if (g != NULL && strcmp(g->unit, "HU") == 0 && g->slope > 0 &&
+            (strcmp(name, "ct-bone") == 0 || strcmp(name, "ct-skin") == 0 || strcmp(name, "ct-bone-skin") == 0)) {
+            snprintf(hu_name, sizeof hu_name, "%s-hu", name);
+            name = hu_name;
+        }
+        text = tool_tf_preset(name);
         len = strlen(text);
     }
-    rc = tool_tf_parse_range(text, len, info->vmin, info->vmax, tf, msg, sizeof msg);
+    rc = tool_tf_parse_geom(text, len, vol->info.vmin, vol->info.vmax, g, tf, msg, sizeof msg);
     if (rc != 0)
         tool_error(o->tf_path ? o->tf_path : o->preset, "%s", msg);
     free(buf);
@@ -937,7 +970,7 @@ int main(int argc, char **argv)
         tool_usage_error(NULL, "needs an input and an output file");
     parse_options(argc, argv, &o);
 
-    if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol.info, &tf) != 0)
+    if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol, &tf) != 0)
         goto done;
 
     /* Check the view before allocating anything (frame_init starts again). */

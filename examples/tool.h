@@ -231,9 +231,12 @@ struct dctvol_transfer;
  * of the line is a comment, CR LF accepted:
  *
  *     mode composite|mip          (default composite)
- *     units value|fraction        value positions below are voxel values
- *                                 (default) or fractions of [vmin, vmax];
- *                                 must come before the first of them
+ *     units value|fraction|HU|physical
+ *                                 value positions below are voxel values
+ *                                 (default), fractions of [vmin, vmax], or
+ *                                 the volume's physical values (slope v +
+ *                                 intercept of its geometry block; HU: its
+ *                                 unit must be HU); before the first of them
  *     alpha VALUE A               opacity A (0..1, per unit path length)
  *     color VALUE R G B           colour, each 0..1 ("colour" too)
  *     gradient on [FULL] | off    eq. 1 weighting, FULL = |grad| of full
@@ -257,6 +260,11 @@ struct dctvol_transfer;
  */
 int tool_tf_parse_range(const char *text, size_t len, double vmin, double vmax,
                         struct dctvol_transfer *tf, char *err, size_t errlen);
+/* tool_tf_parse_range for a volume whose values have a rescale and unit (g,
+ * or NULL): "units HU" (the volume's unit must be HU) and "units physical"
+ * take positions as slope v + intercept and turn them into stored values. */
+int tool_tf_parse_geom(const char *text, size_t len, double vmin, double vmax, const dctvol_geometry *g,
+                       struct dctvol_transfer *tf, char *err, size_t errlen);
 /* tool_tf_parse_range over [0, 1]: fractions stay as written. */
 int tool_tf_parse(const char *text, size_t len, struct dctvol_transfer *tf, char *err,
                   size_t errlen);

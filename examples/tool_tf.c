@@ -42,6 +42,8 @@ typedef struct parser {
     dctvol_transfer tf;
     double vmin, vmax;
     int fraction;
+    int phys;                      /* positions in the volume's physical unit (units HU, physical) */
+    const dctvol_geometry *geom;   /* the volume's rescale and unit, or NULL */
     unsigned long line;
     unsigned long once[K_SINGLE];  /* line where each was given, 0 = not yet */
     unsigned long first_value;     /* line of the first value position, 0 = none */
@@ -152,6 +154,13 @@ static int position(parser *ps, const field *f, const char *what, float *out)
         if (number(ps, f, what, -FRAC_LIMIT, FRAC_LIMIT, &x) != 0)
             return -1;
         v = ps->vmin + x * (ps->vmax - ps->vmin);
+    } else if (ps->phys) {
+        /* a physical value p is the stored value (p - intercept) / slope */
+        if (number(ps, f, what, -VALUE_LIMIT, VALUE_LIMIT, &x) != 0)
+            return -1;
+        v = (x - ps->geom->intercept) / ps->geom->slope;
+        if (!(fabs(v) <= VALUE_LIMIT))
+            return fail(ps, "%s: %g is outside the stored values' range after the rescale", what, x);
     } else {
         if (number(ps, f, what, -VALUE_LIMIT, VALUE_LIMIT, &v) != 0)
             return -1;
@@ -269,6 +278,10 @@ static int gradient_line(parser *ps, const field *a, size_t n)
             if (number(ps, &a[1], "gradient FULL", 0, FRAC_LIMIT, &g) != 0)
                 return -1;
             g *= ps->vmax - ps->vmin;
+        } else if (ps->phys) {
+            if (number(ps, &a[1], "gradient FULL", 0, GRAD_LIMIT, &g) != 0)
+                return -1;
+            g /= ps->geom->slope;
         } else if (number(ps, &a[1], "gradient FULL", 0, GRAD_LIMIT, &g) != 0) {
             return -1;
         }
@@ -302,16 +315,31 @@ static int line_fields(parser *ps, const field *f, size_t n)
         return 0;
     }
     if (is(f, "units")) {
-        if (once(ps, K_UNITS, "units") != 0 || nargs(ps, "units", na, 1, 1, "value or fraction") != 0)
+        if (once(ps, K_UNITS, "units") != 0 ||
+            nargs(ps, "units", na, 1, 1, "value, fraction, HU or physical") != 0)
             return -1;
         if (ps->first_value != 0)
             return fail(ps, "units must come before the first value (line %lu)", ps->first_value);
-        if (is(a, "value"))
+        if (is(a, "value")) {
             ps->fraction = 0;
-        else if (is(a, "fraction"))
+        } else if (is(a, "fraction")) {
             ps->fraction = 1;
-        else
-            return fail(ps, "units: expected value or fraction, not \"%s\"", quote(a, q));
+        } else if (is(a, "HU") || is(a, "physical")) {
+            if (ps->geom == NULL)
+                return fail(ps, "units %s needs a volume with a rescale (a geometry block: dctvol-compress "
+                                "--rescale m,b --unit HU, or a NIfTI input)",
+                            quote(a, q));
+            if (is(a, "HU") && strcmp(ps->geom->unit, "HU") != 0)
+                return fail(ps, "units HU: the volume's values are in \"%s\", not HU (dctvol-compress --unit HU)",
+                            ps->geom->unit);
+            if (!(ps->geom->slope > 0))
+                return fail(ps, "units %s: the volume's rescale slope %g is not positive", quote(a, q),
+                            ps->geom->slope);
+            ps->fraction = 0;
+            ps->phys = 1;
+        } else {
+            return fail(ps, "units: expected value, fraction, HU or physical, not \"%s\"", quote(a, q));
+        }
         return 0;
     }
     if (is(f, "alpha"))
@@ -405,9 +433,17 @@ static int one_line(parser *ps, const char *p, size_t n)
 int tool_tf_parse_range(const char *text, size_t len, double vmin, double vmax,
                         dctvol_transfer *tf, char *err, size_t errlen)
 {
+    return tool_tf_parse_geom(text, len, vmin, vmax, NULL, tf, err, errlen);
+}
+
+int tool_tf_parse_geom(const char *text, size_t len, double vmin, double vmax, const dctvol_geometry *g,
+                       dctvol_transfer *tf, char *err, size_t errlen)
+{
     static parser ps_zero;
     parser ps = ps_zero;
     size_t pos = 0;
+
+    ps.geom = g;
 
     ps.err = err;
     ps.errlen = errlen;
@@ -596,6 +632,57 @@ static const preset presets[] = {
      "diffuse 0.7\n"
      "specular 0.3\n"
      "shininess 24\n"},
+    /* The CT presets in Hounsfield units, for volumes whose geometry block
+     * says HU (dctvol-render takes them for ct-bone, ct-skin and
+     * ct-bone-skin there). Tissue values after Buzug, Computed Tomography
+     * (Springer 2008), p. 475: air -1000, fat -100..-50, water 0, soft
+     * tissue 20..65, bone 700..3000 (cancellous bone about +300). The
+     * points are the fraction presets' on the 12-bit pelvis (water near
+     * 1000 = 0 HU), rounded: skin between air and fat, bone from 300. */
+    {"ct-bone-hu", "CT in HU: opaque bone surfaces",
+     "# ct-bone-hu: bone surfaces of CT, in Hounsfield units\n"
+     "units HU\n"
+     "alpha 300 0\n"
+     "alpha 800 0.9\n"
+     "color 300 0.80 0.62 0.45\n"
+     "color 1250 1.00 0.96 0.88\n"
+     "gradient on 164\n"
+     "shading on\n"
+     "ambient 0.25\n"
+     "diffuse 0.75\n"
+     "specular 0.25\n"
+     "shininess 20\n"},
+    {"ct-skin-hu", "CT in HU: opaque skin surface",
+     "# ct-skin-hu: the air/skin boundary of CT (between air and fat), in HU\n"
+     "units HU\n"
+     "alpha -700 0\n"
+     "alpha -350 0.9\n"
+     "color -700 0.90 0.66 0.52\n"
+     "color 200 0.95 0.80 0.68\n"
+     "gradient on 164\n"
+     "shading on\n"
+     "ambient 0.25\n"
+     "diffuse 0.75\n"
+     "specular 0.15\n"
+     "shininess 12\n"},
+    {"ct-bone-skin-hu", "CT in HU: translucent skin over opaque bone",
+     "# ct-bone-skin-hu: translucent skin and soft tissue over opaque bone, in HU\n"
+     "units HU\n"
+     "alpha -700 0\n"
+     "alpha -200 0.04\n"
+     "alpha 200 0.04\n"
+     "alpha 300 0\n"
+     "alpha 800 0.9\n"
+     "color -700 0.95 0.60 0.45\n"
+     "color -200 1.00 0.72 0.58\n"
+     "color 300 0.85 0.72 0.55\n"
+     "color 1250 1.00 0.97 0.90\n"
+     "gradient on 410\n"
+     "shading on\n"
+     "ambient 0.25\n"
+     "diffuse 0.75\n"
+     "specular 0.25\n"
+     "shininess 20\n"},
 };
 
 int tool_tf_preset_at(unsigned k, const char **name, const char **desc, const char **text)

@@ -253,6 +253,29 @@ must_fail "--threads 300" render "--threads" "$W/e.png" "$P-render" "$W/p.dcv" "
 must_fail "--frames 0" render "--frames" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --frames 0
 must_fail "--orbit without --frames" render "--orbit" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --orbit 10
 must_fail "--cache 12Q" render "--cache" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --cache 12Q
+# ---- values in Hounsfield units (a geometry block with a rescale and unit HU) ----------------
+# The phantom's 12-bit values v as CT numbers v - 1000: "units HU" positions become stored values
+# p + 1000 exactly, so an HU transfer function is the same picture as its stored-value twin; on
+# that file --preset ct-bone takes ct-bone-hu, and "units HU" is refused where no HU is declared.
+"$P-compress" "$W/p.raw" "$W/hu.dcv" $RAW --scale 0.5 --rescale 1,-1000 --unit HU --quiet
+printf 'units HU\nalpha 300 0\nalpha 800 0.9\ncolor 300 0.8 0.6 0.4\ncolor 1250 1 1 0.9\ngradient on 164\n' >"$W/hu.tf"
+printf 'units value\nalpha 1300 0\nalpha 1800 0.9\ncolor 1300 0.8 0.6 0.4\ncolor 2250 1 1 0.9\ngradient on 164\n' >"$W/huv.tf"
+run "render --tf in HU" "$P-render" "$W/hu.dcv" "$W/hu1.png" --tf "$W/hu.tf" --size $S --view 30,20
+run "render --tf in stored values" "$P-render" "$W/hu.dcv" "$W/hu2.png" --tf "$W/huv.tf" --size $S --view 30,20
+same "units HU = the stored values p - intercept" "$W/hu1.png" "$W/hu2.png"
+"$P-render" --print-preset ct-bone-hu >"$W/cbhu.tf"
+run "render --preset ct-bone on HU data" "$P-render" "$W/hu.dcv" "$W/hu3.png" --preset ct-bone --size $S --view 30,20
+run "render --tf ct-bone-hu" "$P-render" "$W/hu.dcv" "$W/hu4.png" --tf "$W/cbhu.tf" --size $S --view 30,20
+same "--preset ct-bone on a volume in HU is ct-bone-hu" "$W/hu3.png" "$W/hu4.png"
+# a ramp along x (every 12-bit value band present): the HU preset and the fraction preset differ
+perl -e 'for $z (0..39) { for $y (0..47) { print pack("S<*", map { int(4095 * $_ / 63) } 0..63) } }' >"$W/ramp.raw"
+"$P-compress" "$W/ramp.raw" "$W/ramp.dcv" $RAW --quiet
+"$P-compress" "$W/ramp.raw" "$W/ramphu.dcv" $RAW --rescale 1,-1000 --unit HU --quiet
+run "render --preset ct-bone, ramp in HU" "$P-render" "$W/ramphu.dcv" "$W/hu5.png" --preset ct-bone --size $S --view 30,20
+run "render --preset ct-bone, ramp without HU" "$P-render" "$W/ramp.dcv" "$W/hu6.png" --preset ct-bone --size $S --view 30,20
+if cmp -s "$W/hu5.png" "$W/hu6.png"; then bad "ct-bone-hu should differ from the fraction preset"; else ok "the fraction preset where no HU is declared"; fi
+must_fail "units HU without a rescale" render "units HU needs" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/hu.tf"
+
 # ---- exact skipping, options ---------------------------------------------------------------
 for pr in phantom ct-bone-skin ct-bone; do
     "$P-render" "$W/p.dcv" "$W/skip.png" --preset $pr --size $S --view 30,20 --stats >"$W/s1" 2>"$W/err" || true
