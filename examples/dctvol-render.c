@@ -972,6 +972,21 @@ int main(int argc, char **argv)
 
     if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol, &tf) != 0)
         goto done;
+    {
+        /* a one-voxel axis is a slab of no thickness in the sample model
+         * (docs/RENDER.md section 2): rays cross it between samples, and the
+         * picture would be black but for views along that axis */
+        unsigned a;
+        for (a = 0; a < 3; a++)
+            if (vol.info.dims[a] == 1) {
+                tool_error(o.in_path,
+                           "the volume is one voxel thick along %c (%lux%lux%lu): rendering needs 2 or more voxels "
+                           "on every axis; show it with dctvol-slice",
+                           "xyz"[a], (unsigned long)vol.info.dims[0], (unsigned long)vol.info.dims[1],
+                           (unsigned long)vol.info.dims[2]);
+                goto done;
+            }
+    }
 
     /* Check the view before allocating anything (frame_init starts again). */
     if (dctvol_render_init(&rend, &vol.info, &o.cam, &tf, &o.ro) != 0) {

@@ -274,6 +274,13 @@ perl -e 'for $z (0..39) { for $y (0..47) { print pack("S<*", map { int(4095 * $_
 run "render --preset ct-bone, ramp in HU" "$P-render" "$W/ramphu.dcv" "$W/hu5.png" --preset ct-bone --size $S --view 30,20
 run "render --preset ct-bone, ramp without HU" "$P-render" "$W/ramp.dcv" "$W/hu6.png" --preset ct-bone --size $S --view 30,20
 if cmp -s "$W/hu5.png" "$W/hu6.png"; then bad "ct-bone-hu should differ from the fraction preset"; else ok "the fraction preset where no HU is declared"; fi
+# volumes one voxel thick: an explicit refusal, never a black picture
+"$P-phantom-raw" "$W/thin.raw" --dims 64x48x1
+"$P-compress" "$W/thin.raw" "$W/thin.dcv" --dims 64x48x1 --type u16 --bits 12 --quiet
+must_fail "one voxel thick along z" render "one voxel thick along z \\(64x48x1\\).*dctvol-slice" "$W/e.png" \
+    "$P-render" "$W/thin.dcv" "$W/e.png" --preset ct-bone
+must_fail "one voxel thick, raw input" render "one voxel thick along z" "$W/e.png" \
+    "$P-render" "$W/thin.raw" "$W/e.png" --dims 64x48x1 --type u16 --bits 12
 must_fail "units HU without a rescale" render "units HU needs" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --tf "$W/hu.tf"
 
 # ---- exact skipping, options ---------------------------------------------------------------
