@@ -66,7 +66,11 @@ static void usage(void)
         "View:\n"
         "  --view az,el[,roll] degrees (default 0,0,0: looking along +y, image up = +z;\n"
         "                      azimuth turns about z, elevation tilts towards +z, roll\n"
-        "                      turns the image)\n"
+        "                      turns the image); with a patient space in the file\n"
+        "                      (LPS or RAS) about the patient's axes: 0,0 faces the\n"
+        "                      patient, superior up, the patient's left on the right\n"
+        "  --view anterior|posterior|left|right|superior|inferior\n"
+        "                      named views in patient space (docs/GEOMETRY.md)\n"
         "  --size WxH          image size, 1..%d each (default %dx%d)\n"
         "  --zoom z            magnification, 0.001..1000 (1: the volume's bounding\n"
         "                      sphere spans the smaller image side)\n"
@@ -164,6 +168,7 @@ static void usage(void)
 
 typedef struct options {
     const char *in_path, *out_path;
+    const char *view_name;  /* --view anterior etc., or NULL */
     uint32_t dims[3];
     unsigned type;
     long bits;
@@ -248,12 +253,30 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
                                  v);
         } else if (tool_opt(argc, argv, &i, "--view", &v)) {
-            if (tool_parse_list(v, 2, 3, -1e6, 1e6, d, &n) != 0)
-                tool_usage_error("--view", "expected az,el or az,el,roll in degrees, not \"%s\"",
-                                 v);
-            o->cam.azimuth = (float)d[0];
-            o->cam.elevation = (float)d[1];
-            o->cam.roll = n == 3 ? (float)d[2] : 0.0f;
+            /* patient views as azimuth and elevation from the anterior view (docs/GEOMETRY.md) */
+            static const struct {
+                const char *name;
+                float az, el;
+            } named[] = {{"anterior", 0, 0},  {"posterior", 180, 0},  {"left", 90, 0},
+                         {"right", -90, 0},   {"superior", 180, -90}, {"inferior", 0, 90}};
+            size_t kv;
+            o->view_name = NULL;
+            for (kv = 0; kv < sizeof named / sizeof named[0]; kv++)
+                if (strcmp(v, named[kv].name) == 0) {
+                    o->view_name = named[kv].name;
+                    o->cam.azimuth = named[kv].az;
+                    o->cam.elevation = named[kv].el;
+                    o->cam.roll = 0;
+                }
+            if (o->view_name == NULL) {
+                if (tool_parse_list(v, 2, 3, -1e6, 1e6, d, &n) != 0)
+                    tool_usage_error("--view", "expected az,el or az,el,roll in degrees, or anterior, posterior, "
+                                               "left, right, superior, inferior, not \"%s\"",
+                                     v);
+                o->cam.azimuth = (float)d[0];
+                o->cam.elevation = (float)d[1];
+                o->cam.roll = n == 3 ? (float)d[2] : 0.0f;
+            }
         } else if (tool_opt(argc, argv, &i, "--size", &v)) {
             if (parse_wh(v, DCTVOL_MAX_IMAGE, &o->cam.width, &o->cam.height) != 0)
                 tool_usage_error("--size", "expected WxH, each 1..%d, not \"%s\"",
@@ -526,6 +549,51 @@ static char *read_text(const char *path, size_t *len)
     }
     *len = n;
     return buf;
+}
+
+/*
+ * A view in patient space (docs/GEOMETRY.md): azimuth, elevation and roll
+ * as the library takes them, but about the patient's axes in LPS (+x left,
+ * +y posterior, +z superior: at 0,0 the viewer faces the patient, superior
+ * up, the patient's left on the image's right), turned into the storage
+ * axes through the file's directions. 0, or -1 when the axes are not
+ * orthogonal enough for a camera.
+ */
+static int patient_camera(dctvol_camera *cam, const dctvol_geometry *g)
+{
+    const double d2r = 3.14159265358979323846 / 180.0;
+    const double az = cam->azimuth * d2r, el = cam->elevation * d2r, rl = cam->roll * d2r;
+    const double sa = sin(az), ca = cos(az), se = sin(el), ce = cos(el), sr = sin(rl), cr = cos(rl);
+    double rows[3][3], w[3][3];
+    int a, b, c;
+    rows[2][0] = -sa * ce; /* view direction */
+    rows[2][1] = ca * ce;
+    rows[2][2] = se;
+    for (c = 0; c < 3; c++) {
+        const double r0[3] = {ca, sa, 0}, u0[3] = {sa * se, -ca * se, ce};
+        rows[0][c] = cr * r0[c] + sr * u0[c];
+        rows[1][c] = cr * u0[c] - sr * r0[c];
+    }
+    for (a = 0; a < 3; a++) {
+        double p[3];
+        /* in the file's space: RAS negates LPS's x and y */
+        p[0] = g->space == DCTVOL_SPACE_RAS ? -rows[a][0] : rows[a][0];
+        p[1] = g->space == DCTVOL_SPACE_RAS ? -rows[a][1] : rows[a][1];
+        p[2] = rows[a][2];
+        for (b = 0; b < 3; b++) /* component along storage axis b */
+            w[a][b] = g->direction[b][0] * p[0] + g->direction[b][1] * p[1] + g->direction[b][2] * p[2];
+    }
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) {
+            const double dot = w[a][0] * w[b][0] + w[a][1] * w[b][1] + w[a][2] * w[b][2];
+            if (fabs(dot - (a == b)) > 1e-4)
+                return -1;
+        }
+    cam->use_matrix = 1;
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++)
+            cam->matrix[3 * a + b] = (float)w[a][b];
+    return 0;
 }
 
 /* The volume's rescale and unit: its geometry block, or the input's header;
@@ -957,6 +1025,8 @@ int main(int argc, char **argv)
     unsigned channels;
     tool_out out;
     long k;
+    dctvol_geometry patient; /* the file's frame, for views in patient space */
+    int have_patient = 0;
     int rc = TOOL_EXIT_FAIL;
 
     tool_set_name(argv[0]);
@@ -972,6 +1042,24 @@ int main(int argc, char **argv)
 
     if (open_volume(&o, &vol) != 0 || load_tf(&o, &vol, &tf) != 0)
         goto done;
+    {
+        /* views about the patient's axes when the file says where they are */
+        dctvol_geometry gb;
+        const dctvol_geometry *g = volume_geometry(o.in_path, &vol, &gb);
+        if (g != NULL && g->space != DCTVOL_SPACE_NONE) {
+            patient = gb;
+            have_patient = 1;
+            if (patient_camera(&o.cam, &patient) != 0) {
+                tool_error(o.in_path, "the file's axes are not orthogonal: no camera in patient space");
+                goto done;
+            }
+        } else if (o.view_name != NULL) {
+            tool_error(o.in_path, "--view %s needs a file that says where the patient is (a geometry block with "
+                                  "space LPS or RAS: dctvol-compress --space, or a NRRD, NIfTI or MetaImage input)",
+                       o.view_name);
+            goto done;
+        }
+    }
     {
         /* a one-voxel axis is a slab of no thickness in the sample model
          * (docs/RENDER.md section 2): rays cross it between samples, and the
@@ -1032,6 +1120,8 @@ int main(int argc, char **argv)
                 goto done;
             }
             cam.azimuth = (float)az;
+            if (have_patient)
+                (void)patient_camera(&cam, &patient); /* orthogonal: checked for the first */
         }
         if (tool_out_open(&out, path) != 0) {
             free(name);

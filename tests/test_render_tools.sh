@@ -274,6 +274,45 @@ perl -e 'for $z (0..39) { for $y (0..47) { print pack("S<*", map { int(4095 * $_
 run "render --preset ct-bone, ramp in HU" "$P-render" "$W/ramphu.dcv" "$W/hu5.png" --preset ct-bone --size $S --view 30,20
 run "render --preset ct-bone, ramp without HU" "$P-render" "$W/ramp.dcv" "$W/hu6.png" --preset ct-bone --size $S --view 30,20
 if cmp -s "$W/hu5.png" "$W/hu6.png"; then bad "ct-bone-hu should differ from the fraction preset"; else ok "the fraction preset where no HU is declared"; fi
+# ---- views in patient space (docs/GEOMETRY.md) ---------------------------------------------------
+# The same anatomy (the phantom with a bright block off to one side) stored three ways, as NRRD
+# headers over raw data: A as it is (LPS, identity), B
+# mirrored along x (direction -x, origin at the far end), C with x and y exchanged; and A declared
+# in RAS. Every named view must give the same picture (to the rounding of the sample positions),
+# and B without its frame must not (the frame is what turns the camera).
+perl -e 'local $/; my @v = unpack("S<*", <STDIN>); my ($X, $Y, $Z) = (64, 48, 40);
+    for my $z (4 .. 11) { for my $y (6 .. 13) { for my $x (6 .. 15) { $v[($z * $Y + $y) * $X + $x] = 4000 } } }
+    open(my $a, ">", $ARGV[2]); print $a pack("S<*", @v); close($a);
+    open(my $b, ">", $ARGV[0]); open(my $c, ">", $ARGV[1]);
+    for my $z (0 .. $Z - 1) { for my $y (0 .. $Y - 1) {
+        print $b pack("S<*", map { $v[($z * $Y + $y) * $X + ($X - 1 - $_)] } 0 .. $X - 1) } }
+    for my $z (0 .. $Z - 1) { for my $x (0 .. $X - 1) {
+        print $c pack("S<*", map { $v[($z * $Y + $_) * $X + $x] } 0 .. $Y - 1) } }' "$W/pb.raw" "$W/pc.raw" "$W/pa.raw" <"$W/p.raw"
+nhdr() { # FILE SIZES SPACE DIRECTIONS ORIGIN
+    printf 'NRRD0004\ntype: uint16\ndimension: 3\nsizes: %s\nendian: little\nencoding: raw\nspace: %s\n' "$2" "$3"
+    printf 'space directions: %s\nspace origin: %s\ndata file: %s\n' "$4" "$5" "$1"
+}
+nhdr pa.raw "64 48 40" left-posterior-superior "(1,0,0) (0,1,0) (0,0,1)" "(0,0,0)" >"$W/pa.nhdr"
+nhdr pb.raw "64 48 40" left-posterior-superior "(-1,0,0) (0,1,0) (0,0,1)" "(63,0,0)" >"$W/pb.nhdr"
+nhdr pc.raw "48 64 40" left-posterior-superior "(0,1,0) (1,0,0) (0,0,1)" "(0,0,0)" >"$W/pc.nhdr"
+nhdr pa.raw "64 48 40" right-anterior-superior "(-1,0,0) (0,-1,0) (0,0,1)" "(0,0,0)" >"$W/pr.nhdr"
+for view in anterior left superior inferior 30,20; do
+    for f in pa pb pc pr; do
+        "$P-render" "$W/$f.nhdr" "$W/v-$f.png" --preset ct-bone --size $S --view $view --bits 12 2>"$W/err" ||
+            bad "render $f --view $view: $(cat "$W/err")"
+    done
+    same "--view $view: RAS frame = the same LPS frame" "$W/v-pa.png" "$W/v-pr.png"
+    close "--view $view: storage mirrored along x, same picture" "$W/v-pb.png" "$W/v-pa.png" 45
+    close "--view $view: storage x and y exchanged, same picture" "$W/v-pc.png" "$W/v-pa.png" 45
+done
+"$P-render" "$W/pb.raw" "$W/v-pbraw.png" --preset ct-bone --size $S --view 30,20 $RAW
+if "$P-compare" "$W/v-pbraw.png" "$W/v-pa.png" >"$W/cmp" 2>&1 && ge "$(key "$W/cmp" psnr_db)" 45; then
+    bad "the mirrored storage without its frame should not give the same picture"
+else
+    ok "without its frame the mirrored storage is a mirrored picture (the frame turns the camera)"
+fi
+must_fail "--view anterior without a patient space" render "needs a file that says where the patient is" "$W/e.png" \
+    "$P-render" "$W/p.dcv" "$W/e.png" --view anterior
 # volumes one voxel thick: an explicit refusal, never a black picture
 "$P-phantom-raw" "$W/thin.raw" --dims 64x48x1
 "$P-compress" "$W/thin.raw" "$W/thin.dcv" --dims 64x48x1 --type u16 --bits 12 --quiet
