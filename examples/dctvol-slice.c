@@ -4,7 +4,17 @@
  * index N on the chosen axis belongs to one grid coordinate g (eq. 13,
  * dctvol_global_to_local), and every pixel is taken from the macro-block of
  * that grid layer that owns it.
+ *
+ * Orientation (docs/GEOMETRY.md): --axis x|y|z shows the slice as the
+ * renderer's camera looking along +axis sees it (z: x right, y down; y: x
+ * right, z up; x: -y right, z up); --axis axial|coronal|sagittal, for a
+ * file with a patient space whose storage axes follow the patient's, as
+ * radiology shows them (axial from the feet, coronal from the front: the
+ * patient's left on the right; sagittal from the left: anterior on the
+ * left; superior up). Pixels are made square by the spacing (linear
+ * interpolation along the coarser axis) unless --native-pixels.
  */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,11 +24,19 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-slice IN.dcv OUT.png --axis x|y|z --index N [--window W --level L]\n"
+    printf("usage: dctvol-slice IN.dcv OUT.png --axis x|y|z|axial|coronal|sagittal --index N\n"
+           "                    [--window W --level L] [--native-pixels]\n"
            "\n"
-           "Writes slice N across the given axis as an 8-bit greyscale PNG, one pixel per\n"
-           "voxel (voxel spacing is not applied). Axis z gives an X x Y image, axis y an\n"
-           "X x Z image and axis x a Y x Z image; image row 0 is y = 0 (axis z) or z = 0.\n"
+           "Writes slice N across the given axis as an 8-bit greyscale PNG. Axes x, y, z\n"
+           "are storage axes, shown as the renderer looking along +axis sees them: z gives\n"
+           "x right and y down, y gives x right and z up, x gives -y right and z up.\n"
+           "axial, coronal and sagittal need a file with a patient space (LPS or RAS)\n"
+           "whose storage axes follow the patient's; N is then the index along the storage\n"
+           "axis across the plane. They are shown as radiology shows them: axial from the\n"
+           "feet (anterior up) and coronal from the front (superior up), the patient's\n"
+           "left on the right; sagittal from the left (anterior on the left, superior up).\n"
+           "Pixels are square: the coarser axis is interpolated to the finer spacing\n"
+           "(--native-pixels: one pixel per voxel).\n"
            "Values L - W/2 .. L + W/2 map to black .. white; the default window is the\n"
            "file's declared value range [vmin, vmax]. Only the macro-blocks the slice\n"
            "crosses are decoded.\n"
@@ -41,7 +59,8 @@ int main(int argc, char **argv)
     const char *in_path, *out_path, *v;
     long axis = -1, index = -1;
     double window = 0, level = 0, lo, scale;
-    int have_w = 0, have_l = 0, i, err;
+    int have_w = 0, have_l = 0, i, err, plane = 0, native = 0;
+    int col_axis, row_axis, col_flip, row_flip;
     tool_dcv_input in;
     dctvol_info h;
     dctvol_mb_info m;
@@ -61,9 +80,20 @@ int main(int argc, char **argv)
     out_path = argv[2];
     for (i = 3; i < argc; i++) {
         if (tool_opt(argc, argv, &i, "--axis", &v)) {
-            if (strlen(v) != 1 || strchr("xyz", v[0]) == NULL)
-                tool_usage_error("--axis", "expected x, y or z, not \"%s\"", v);
-            axis = v[0] - 'x';
+            if (strcmp(v, "axial") == 0)
+                plane = 1;
+            else if (strcmp(v, "coronal") == 0)
+                plane = 2;
+            else if (strcmp(v, "sagittal") == 0)
+                plane = 3;
+            else if (strlen(v) != 1 || strchr("xyz", v[0]) == NULL)
+                tool_usage_error("--axis", "expected x, y, z, axial, coronal or sagittal, not \"%s\"", v);
+            else
+                axis = v[0] - 'x';
+            if (plane)
+                axis = 3; /* chosen from the file's directions */
+        } else if (strcmp(argv[i], "--native-pixels") == 0) {
+            native = 1;
         } else if (tool_opt(argc, argv, &i, "--index", &v)) {
             if (tool_parse_long(v, 0, (long)DCTVOL_MAX_DIM - 1, &index) != 0)
                 tool_usage_error("--index", "expected a voxel index, not \"%s\"", v);
@@ -89,6 +119,58 @@ int main(int argc, char **argv)
         tool_error_code(in_path, err);
         tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
+    }
+    if (plane) {
+        /* the plane's normal and the image's right and down, in LPS */
+        static const double normal[4][3] = {{0, 0, 0}, {0, 0, 1}, {0, 1, 0}, {1, 0, 0}};
+        static const double right[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+        static const double down[4][3] = {{0, 0, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, -1}};
+        dctvol_geometry geo;
+        int b;
+        if ((err = dctvol_decoder_geometry(&dec, &geo)) != 0) {
+            tool_error_code(in_path, err);
+            tool_dcv_close(&in);
+            return TOOL_EXIT_FAIL;
+        }
+        if (h.format_minor == 0 || geo.space == DCTVOL_SPACE_NONE) {
+            tool_error(in_path, "--axis axial, coronal and sagittal need a file with a patient space (LPS or RAS; "
+                                "dctvol-compress --space, or a NRRD, NIfTI or MetaImage input); use x, y or z");
+            tool_dcv_close(&in);
+            return TOOL_EXIT_FAIL;
+        }
+        col_axis = row_axis = -1;
+        col_flip = row_flip = 0;
+        for (b = 0; b < 3; b++) {
+            double d[3], dn, dr, dd;
+            d[0] = geo.space == DCTVOL_SPACE_RAS ? -geo.direction[b][0] : geo.direction[b][0];
+            d[1] = geo.space == DCTVOL_SPACE_RAS ? -geo.direction[b][1] : geo.direction[b][1];
+            d[2] = geo.direction[b][2];
+            dn = d[0] * normal[plane][0] + d[1] * normal[plane][1] + d[2] * normal[plane][2];
+            dr = d[0] * right[plane][0] + d[1] * right[plane][1] + d[2] * right[plane][2];
+            dd = d[0] * down[plane][0] + d[1] * down[plane][1] + d[2] * down[plane][2];
+            if (fabs(dn) > 0.99)
+                axis = b;
+            else if (fabs(dr) > 0.99) {
+                col_axis = b;
+                col_flip = dr < 0;
+            } else if (fabs(dd) > 0.99) {
+                row_axis = b;
+                row_flip = dd < 0;
+            }
+        }
+        if (axis > 2 || col_axis < 0 || row_axis < 0) {
+            tool_error(in_path, "the storage axes are oblique to the patient's (within 8 degrees needed): "
+                                "slices along storage axes only (--axis x, y or z)");
+            tool_dcv_close(&in);
+            return TOOL_EXIT_FAIL;
+        }
+    } else {
+        /* the renderer's camera looking along +axis: z -> x right, y down; y -> x right, z up;
+         * x -> -y right, z up */
+        col_axis = axis == 0 ? 1 : 0;
+        row_axis = axis == 2 ? 1 : 2;
+        col_flip = axis == 0;
+        row_flip = axis != 2;
     }
     if ((uint32_t)index >= h.dims[axis]) {
         tool_error(in_path, "--index %ld is outside 0..%lu of axis %c", index,
@@ -151,6 +233,46 @@ int main(int argc, char **argv)
                     }
             }
 
+    {
+        /* the picture: the storage slice (u = ua across, v = va down) turned and
+         * flipped to the orientation, then made square by the spacing */
+        const double sc = h.spacing[col_axis], sr = h.spacing[row_axis], smin = sc < sr ? sc : sr;
+        const uint32_t nc = h.dims[col_axis], nr = h.dims[row_axis];
+        const uint32_t oc = native || nc < 2 ? nc : (uint32_t)floor((nc - 1) * sc / smin + 0.5) + 1;
+        const uint32_t orr = native || nr < 2 ? nr : (uint32_t)floor((nr - 1) * sr / smin + 0.5) + 1;
+        uint8_t *pic;
+        uint32_t x, y;
+        if ((uint64_t)oc * orr > ((uint64_t)1 << 31) || (pic = (uint8_t *)malloc((size_t)oc * orr)) == NULL) {
+            tool_error(in_path, "out of memory for a %lux%lu image", (unsigned long)oc, (unsigned long)orr);
+            goto fail;
+        }
+        for (y = 0; y < orr; y++)
+            for (x = 0; x < oc; x++) {
+                /* the position along each in-plane axis, in voxels of that axis */
+                const double fc = oc > 1 ? (double)x * (nc - 1) / (oc - 1) : 0;
+                const double fr = orr > 1 ? (double)y * (nr - 1) / (orr - 1) : 0;
+                const uint32_t c0 = (uint32_t)fc, r0 = (uint32_t)fr;
+                const uint32_t c1 = c0 + 1 < nc ? c0 + 1 : c0, r1 = r0 + 1 < nr ? r0 + 1 : r0;
+                const double tc = fc - c0, tr = fr - r0;
+                double acc = 0;
+                unsigned q;
+                for (q = 0; q < 4; q++) {
+                    uint32_t cc = q & 1 ? c1 : c0, rr = q & 2 ? r1 : r0, st[3];
+                    const double wgt = (q & 1 ? tc : 1 - tc) * (q & 2 ? tr : 1 - tr);
+                    if (wgt == 0)
+                        continue;
+                    st[col_axis] = col_flip ? nc - 1 - cc : cc;
+                    st[row_axis] = row_flip ? nr - 1 - rr : rr;
+                    st[axis] = 0;
+                    acc += wgt * img[(size_t)st[va] * wimg + st[ua]];
+                }
+                pic[(size_t)y * oc + x] = (uint8_t)(acc + 0.5 > 255 ? 255 : acc + 0.5);
+            }
+        free(img);
+        img = pic;
+        wimg = oc;
+        himg = orr;
+    }
     if (tool_out_open(&out, out_path) != 0)
         goto fail;
     if (tool_png_write_gray8(out.f, img, wimg, himg, msg, sizeof msg) != 0) {

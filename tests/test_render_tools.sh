@@ -313,6 +313,39 @@ else
 fi
 must_fail "--view anterior without a patient space" render "needs a file that says where the patient is" "$W/e.png" \
     "$P-render" "$W/p.dcv" "$W/e.png" --view anterior
+# slices of the same anatomy in the three storages: axial, coronal and sagittal agree (near
+# lossless coding: the storages' blocks differ); the sagittal index of the mirrored storage is 63 - i
+for f in pa pb pc; do "$P-compress" "$W/$f.nhdr" "$W/$f.dcv" --bits 12 --scale 0.015625 --quiet; done
+for spec in "axial:8:8:8" "coronal:10:10:10" "sagittal:20:43:20"; do
+    IFS=: read -r plane ia ib ic <<<"$spec"
+    "$P-slice" "$W/pa.dcv" "$W/sl-a.png" --axis $plane --index $ia &&
+        "$P-slice" "$W/pb.dcv" "$W/sl-b.png" --axis $plane --index $ib &&
+        "$P-slice" "$W/pc.dcv" "$W/sl-c.png" --axis $plane --index $ic || bad "slice --axis $plane"
+    close "slice --axis $plane: mirrored storage, same picture" "$W/sl-b.png" "$W/sl-a.png" 45
+    close "slice --axis $plane: x and y exchanged, same picture" "$W/sl-c.png" "$W/sl-a.png" 45
+done
+# storage A is LPS with identity axes: its axial slice (from the feet: +x = left on the right,
+# +y = posterior down) is the storage z slice in raster order, its coronal slice (from the front:
+# left on the right, superior up) the y slice seen along +y (x right, z up)
+"$P-slice" "$W/pa.dcv" "$W/sl-ax.png" --axis axial --index 8
+"$P-slice" "$W/pa.dcv" "$W/sl-z.png" --axis z --index 8
+"$P-slice" "$W/pa.dcv" "$W/sl-co.png" --axis coronal --index 10
+"$P-slice" "$W/pa.dcv" "$W/sl-y.png" --axis y --index 10
+same "slice: axial of an identity LPS storage = its z slice" "$W/sl-ax.png" "$W/sl-z.png"
+same "slice: coronal of an identity LPS storage = its y slice (z up)" "$W/sl-co.png" "$W/sl-y.png"
+# square pixels: spacing 1,1,2 makes a y slice (Z - 1) * 2 + 1 = 79 rows high; --native-pixels 40
+"$P-compress" "$W/p.raw" "$W/sp.dcv" $RAW --spacing 1,1,2 --quiet
+"$P-slice" "$W/sp.dcv" "$W/sl-sq.png" --axis y --index 20
+"$P-slice" "$W/sp.dcv" "$W/sl-na.png" --axis y --index 20 --native-pixels
+if [ "$(od -An -tu1 -j20 -N4 "$W/sl-sq.png" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4 }')" = 79 ] &&
+    [ "$(od -An -tu1 -j20 -N4 "$W/sl-na.png" | awk '{ print $1 * 16777216 + $2 * 65536 + $3 * 256 + $4 }')" = 40 ]; then
+    ok "slices: square pixels by the spacing (79 rows), --native-pixels one per voxel (40)"
+else
+    bad "slices: heights $(od -An -tu1 -j16 -N8 "$W/sl-sq.png") / $(od -An -tu1 -j16 -N8 "$W/sl-na.png")"
+fi
+must_fail "slice --axis axial without a patient space" slice "need a file with a patient space" "$W/e.png" \
+    "$P-slice" "$W/p.dcv" "$W/e.png" --axis axial --index 3
+
 # volumes one voxel thick: an explicit refusal, never a black picture
 "$P-phantom-raw" "$W/thin.raw" --dims 64x48x1
 "$P-compress" "$W/thin.raw" "$W/thin.dcv" --dims 64x48x1 --type u16 --bits 12 --quiet
