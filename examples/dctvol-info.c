@@ -33,8 +33,8 @@ static void print_header(const char *path, const dctvol_info *h)
 {
     unsigned c;
     /* 1.1 and later: the geometry block follows the coded data */
-    printf("file       %s: %llu bytes, format %u.%u\n", path,
-           (unsigned long long)(h->file_size + (h->format_minor ? DCTVOL_GEOMETRY_BYTES : 0)), h->format_major,
+    const uint64_t total = h->file_size + (h->format_minor ? (uint64_t)DCTVOL_GEOMETRY_BYTES : 0);
+    printf("file       %s: %llu bytes, format %u.%u\n", path, (unsigned long long)total, h->format_major,
            h->format_minor);
     printf("volume     %lu x %lu x %lu voxels, %s, %u bits used, values [%ld, %ld]\n",
            (unsigned long)h->dims[0], (unsigned long)h->dims[1], (unsigned long)h->dims[2],
