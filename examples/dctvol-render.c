@@ -75,6 +75,9 @@ static void usage(void)
         "  --zoom z            magnification, 0.001..1000 (1: the volume's bounding\n"
         "                      sphere spans the smaller image side)\n"
         "  --pan x,y           shift of the volume centre in pixels (x right, y down)\n"
+        "  --fit volume|content  frame the whole volume (default), or the macro-blocks\n"
+        "                      the transfer function does not leave out (.dcv only:\n"
+        "                      their index ranges); --zoom and --pan apply on top\n"
         "  --step s            sample spacing along rays, in units of the smallest voxel\n"
         "                      spacing, 0.01..100 (default 0.5)\n"
         "Classification:\n"
@@ -169,6 +172,7 @@ static void usage(void)
 typedef struct options {
     const char *in_path, *out_path;
     const char *view_name;  /* --view anterior etc., or NULL */
+    int fit_content;        /* --fit content: zoom and pan to what the transfer function shows */
     uint32_t dims[3];
     unsigned type;
     long bits;
@@ -285,6 +289,13 @@ static void parse_options(int argc, char **argv, options *o)
             if (tool_parse_double(v, 0.001, 1000, &d[0]) != 0)
                 tool_usage_error("--zoom", "expected a number in 0.001..1000, not \"%s\"", v);
             o->cam.zoom = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--fit", &v)) {
+            if (strcmp(v, "content") == 0)
+                o->fit_content = 1;
+            else if (strcmp(v, "volume") == 0)
+                o->fit_content = 0;
+            else
+                tool_usage_error("--fit", "expected volume or content, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--pan", &v)) {
             if (tool_parse_list(v, 2, 2, -1e6, 1e6, d, &n) != 0)
                 tool_usage_error("--pan", "expected x,y in pixels, not \"%s\"", v);
@@ -594,6 +605,106 @@ static int patient_camera(dctvol_camera *cam, const dctvol_geometry *g)
         for (b = 0; b < 3; b++)
             cam->matrix[3 * a + b] = (float)w[a][b];
     return 0;
+}
+
+/* 1 if the opacity map of tf is not 0 everywhere on [lo, hi] (composite;
+ * MIP shows everything). */
+static int tf_shows(const dctvol_transfer *tf, double lo, double hi)
+{
+    unsigned k;
+    double a_lo = 0, a_hi = 0;
+    if (tf->mode == DCTVOL_MODE_MIP || tf->nalpha == 0)
+        return 1;
+    for (k = 0; k < tf->nalpha; k++)
+        if (tf->alpha[k].value > lo && tf->alpha[k].value < hi && tf->alpha[k].alpha > 0)
+            return 1;
+    /* the map at lo and hi: constant beyond the points, linear in between */
+    for (k = 0; k < 2; k++) {
+        const double x = k ? hi : lo;
+        unsigned j;
+        double a = x <= tf->alpha[0].value ? tf->alpha[0].alpha : tf->alpha[tf->nalpha - 1].alpha;
+        for (j = 0; j + 1 < tf->nalpha; j++)
+            if (x >= tf->alpha[j].value && x <= tf->alpha[j + 1].value) {
+                const double w = tf->alpha[j + 1].value - tf->alpha[j].value;
+                a = w > 0 ? tf->alpha[j].alpha + (x - tf->alpha[j].value) / w *
+                                                     (tf->alpha[j + 1].alpha - tf->alpha[j].alpha)
+                          : tf->alpha[j + 1].alpha;
+                break;
+            }
+        if (k)
+            a_hi = a;
+        else
+            a_lo = a;
+    }
+    return a_lo > 0 || a_hi > 0;
+}
+
+/* The box (voxel indices) of the macro-blocks whose index range tf shows;
+ * 0 if there is none (or an entry cannot be read: then the volume). */
+static int content_box(const dctvol_info *info, const dctvol_transfer *tf, double lo[3], double hi[3])
+{
+    uint32_t mb;
+    int any = 0, a;
+    for (mb = 0; mb < info->mb_total; mb++) {
+        dctvol_mb_info mi;
+        if (dctvol_mb_info_get(&dec, mb, &mi) != 0)
+            return 0;
+        if (!tf_shows(tf, mi.vmin, mi.vmax))
+            continue;
+        for (a = 0; a < 3; a++) {
+            if (!any || mi.own_lo[a] < lo[a])
+                lo[a] = mi.own_lo[a];
+            if (!any || mi.own_hi[a] > hi[a])
+                hi[a] = mi.own_hi[a];
+        }
+        any = 1;
+    }
+    return any;
+}
+
+/* Zoom and pan so that the bounding sphere of the box spans the smaller
+ * image side and its centre is the image's (the library frames the
+ * volume's: scale = zoom min(W, H) / diagonal, pixel = centre + pan + scale
+ * (p - c).R across and - scale (p - c).U down); base_zoom and base_pan, the
+ * user's, apply on top. */
+static void fit_camera(dctvol_camera *cam, const dctvol_info *info, const double lo[3], const double hi[3],
+                       float base_zoom, const float base_pan[2])
+{
+    double r[3], u[3], dv = 0, db = 0, off[3], scale, orr = 0, ou = 0;
+    int a;
+    if (cam->use_matrix) {
+        for (a = 0; a < 3; a++) {
+            r[a] = cam->matrix[a];
+            u[a] = cam->matrix[3 + a];
+        }
+    } else {
+        const double d2r = 3.14159265358979323846 / 180.0;
+        const double az = cam->azimuth * d2r, el = cam->elevation * d2r, rl = cam->roll * d2r;
+        const double sa = sin(az), ca = cos(az), se = sin(el), ce = cos(el), sr = sin(rl), cr = cos(rl);
+        const double r0[3] = {ca, sa, 0}, u0[3] = {sa * se, -ca * se, ce};
+        for (a = 0; a < 3; a++) {
+            r[a] = cr * r0[a] + sr * u0[a];
+            u[a] = cr * u0[a] - sr * r0[a];
+        }
+    }
+    for (a = 0; a < 3; a++) {
+        const double s = info->spacing[a], ev = (info->dims[a] - 1) * s, eb = (hi[a] - lo[a]) * s;
+        dv += ev * ev;
+        db += eb * eb;
+        off[a] = ((lo[a] + hi[a]) / 2 - (info->dims[a] - 1) / 2.0) * s;
+    }
+    dv = sqrt(dv);
+    db = sqrt(db);
+    if (!(dv > 0) || !(db > 0))
+        return; /* a point: nothing to fit */
+    cam->zoom = (float)(base_zoom * dv / db);
+    scale = cam->zoom * (double)(cam->width < cam->height ? cam->width : cam->height) / dv;
+    for (a = 0; a < 3; a++) {
+        orr += off[a] * r[a];
+        ou += off[a] * u[a];
+    }
+    cam->pan[0] = (float)(base_pan[0] - scale * orr);
+    cam->pan[1] = (float)(base_pan[1] + scale * ou);
 }
 
 /* The volume's rescale and unit: its geometry block, or the input's header;
@@ -1026,7 +1137,9 @@ int main(int argc, char **argv)
     tool_out out;
     long k;
     dctvol_geometry patient; /* the file's frame, for views in patient space */
-    int have_patient = 0;
+    int have_patient = 0, have_fit = 0;
+    double fit_lo[3] = {0, 0, 0}, fit_hi[3] = {0, 0, 0}; /* --fit content: the box, voxels */
+    float base_zoom, base_pan[2];
     int rc = TOOL_EXIT_FAIL;
 
     tool_set_name(argv[0]);
@@ -1060,6 +1173,11 @@ int main(int argc, char **argv)
             goto done;
         }
     }
+    base_zoom = o.cam.zoom;
+    base_pan[0] = o.cam.pan[0];
+    base_pan[1] = o.cam.pan[1];
+    if (o.fit_content && vol.is_dcv && (have_fit = content_box(&vol.info, &tf, fit_lo, fit_hi)) != 0)
+        fit_camera(&o.cam, &vol.info, fit_lo, fit_hi, base_zoom, base_pan);
     {
         /* a one-voxel axis is a slab of no thickness in the sample model
          * (docs/RENDER.md section 2): rays cross it between samples, and the
@@ -1122,6 +1240,8 @@ int main(int argc, char **argv)
             cam.azimuth = (float)az;
             if (have_patient)
                 (void)patient_camera(&cam, &patient); /* orthogonal: checked for the first */
+            if (have_fit)
+                fit_camera(&cam, &vol.info, fit_lo, fit_hi, base_zoom, base_pan);
         }
         if (tool_out_open(&out, path) != 0) {
             free(name);

@@ -346,6 +346,26 @@ fi
 must_fail "slice --axis axial without a patient space" slice "need a file with a patient space" "$W/e.png" \
     "$P-slice" "$W/p.dcv" "$W/e.png" --axis axial --index 3
 
+# --fit content: frame the macro-blocks the transfer function shows (their index ranges). MIP shows
+# every macro-block: the picture is --fit volume's; a block in one corner fills more of the picture
+run "render --fit content, mip" "$P-render" "$W/p.dcv" "$W/fit1.png" --preset mip --size $S --view 30,20 --fit content
+run "render --fit volume, mip" "$P-render" "$W/p.dcv" "$W/fit2.png" --preset mip --size $S --view 30,20 --fit volume
+same "--fit content = --fit volume when every macro-block shows" "$W/fit1.png" "$W/fit2.png"
+perl -e 'for $z (0..39) { for $y (0..47) { print pack("S<*", map { ($_ < 24 && $y < 20 && $z < 16) ? 3000 : 0 } 0..63) } }' >"$W/corner.raw"
+"$P-compress" "$W/corner.raw" "$W/corner.dcv" $RAW --quiet
+"$P-render" "$W/corner.dcv" "$W/fit3.png" --preset ct-bone --size $S --view 30,20 --stats >"$W/fitv" 2>&1
+"$P-render" "$W/corner.dcv" "$W/fit4.png" --preset ct-bone --size $S --view 30,20 --fit content --stats >"$W/fitc" 2>&1
+if awk -v v="$(key "$W/fitv" samples)" -v c="$(key "$W/fitc" samples)" 'BEGIN { exit !(v > 0 && c > 2 * v) }'; then
+    ok "--fit content: the corner block fills more of the picture ($(key "$W/fitc" samples) samples, $(key "$W/fitv" samples) framing the volume)"
+else
+    bad "--fit content: samples $(key "$W/fitc" samples) vs $(key "$W/fitv" samples)"
+fi
+run "render --fit content --frames 2" "$P-render" "$W/corner.dcv" "$W/fitt.png" --preset ct-bone --size $S --view 30,20 \
+    --fit content --frames 2 --orbit 50
+run "render --fit content at azimuth 80" "$P-render" "$W/corner.dcv" "$W/fit5.png" --preset ct-bone --size $S --view 80,20 --fit content
+same "--fit content: turntable frame 1 = one render at its azimuth" "$W/fitt-0001.png" "$W/fit5.png"
+must_fail "--fit bad" render "--fit" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --fit all
+
 # volumes one voxel thick: an explicit refusal, never a black picture
 "$P-phantom-raw" "$W/thin.raw" --dims 64x48x1
 "$P-compress" "$W/thin.raw" "$W/thin.dcv" --dims 64x48x1 --type u16 --bits 12 --quiet
