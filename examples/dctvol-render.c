@@ -570,21 +570,29 @@ static char *read_text(const char *path, size_t *len)
  * axes through the file's directions. 0, or -1 when the axes are not
  * orthogonal enough for a camera.
  */
-static int patient_camera(dctvol_camera *cam, const dctvol_geometry *g)
+/* Image right, image up and view direction of azimuth, elevation and roll,
+ * as lib/render_view.c makes them (in double). */
+static void view_rows(const dctvol_camera *cam, double rows[3][3])
 {
     const double d2r = 3.14159265358979323846 / 180.0;
     const double az = cam->azimuth * d2r, el = cam->elevation * d2r, rl = cam->roll * d2r;
     const double sa = sin(az), ca = cos(az), se = sin(el), ce = cos(el), sr = sin(rl), cr = cos(rl);
-    double rows[3][3], w[3][3];
-    int a, b, c;
-    rows[2][0] = -sa * ce; /* view direction */
+    const double r0[3] = {ca, sa, 0}, u0[3] = {sa * se, -ca * se, ce};
+    int c;
+    rows[2][0] = -sa * ce;
     rows[2][1] = ca * ce;
     rows[2][2] = se;
     for (c = 0; c < 3; c++) {
-        const double r0[3] = {ca, sa, 0}, u0[3] = {sa * se, -ca * se, ce};
         rows[0][c] = cr * r0[c] + sr * u0[c];
         rows[1][c] = cr * u0[c] - sr * r0[c];
     }
+}
+
+static int patient_camera(dctvol_camera *cam, const dctvol_geometry *g)
+{
+    double rows[3][3], w[3][3];
+    int a, b;
+    view_rows(cam, rows);
     for (a = 0; a < 3; a++) {
         double p[3];
         /* in the file's space: RAS negates LPS's x and y */
@@ -670,22 +678,16 @@ static int content_box(const dctvol_info *info, const dctvol_transfer *tf, doubl
 static void fit_camera(dctvol_camera *cam, const dctvol_info *info, const double lo[3], const double hi[3],
                        float base_zoom, const float base_pan[2])
 {
-    double r[3], u[3], dv = 0, db = 0, off[3], scale, orr = 0, ou = 0;
+    double rows[3][3], dv = 0, db = 0, off[3], scale, orr = 0, ou = 0;
+    const double *r = rows[0], *u = rows[1];
     int a;
     if (cam->use_matrix) {
         for (a = 0; a < 3; a++) {
-            r[a] = cam->matrix[a];
-            u[a] = cam->matrix[3 + a];
+            rows[0][a] = cam->matrix[a];
+            rows[1][a] = cam->matrix[3 + a];
         }
     } else {
-        const double d2r = 3.14159265358979323846 / 180.0;
-        const double az = cam->azimuth * d2r, el = cam->elevation * d2r, rl = cam->roll * d2r;
-        const double sa = sin(az), ca = cos(az), se = sin(el), ce = cos(el), sr = sin(rl), cr = cos(rl);
-        const double r0[3] = {ca, sa, 0}, u0[3] = {sa * se, -ca * se, ce};
-        for (a = 0; a < 3; a++) {
-            r[a] = cr * r0[a] + sr * u0[a];
-            u[a] = cr * u0[a] - sr * r0[a];
-        }
+        view_rows(cam, rows);
     }
     for (a = 0; a < 3; a++) {
         const double s = info->spacing[a], ev = (info->dims[a] - 1) * s, eb = (hi[a] - lo[a]) * s;

@@ -99,6 +99,8 @@ int tool_parse_spacing(const char *s, float sp[3]);
 int tool_parse_long(const char *s, long lo, long hi, long *out);
 /* Finite number in [lo, hi]. */
 int tool_parse_double(const char *s, double lo, double hi, double *out);
+/* Unsigned decimal digits at *s (at least one) up to max; advances *s. 0 or -1. */
+int tool_parse_digits(const char **s, unsigned long max, unsigned long *out);
 /* "a,b,...": nmin..nmax numbers in lo..hi into out, their count in *n; -1 if not. */
 int tool_parse_list(const char *s, unsigned nmin, unsigned nmax, double lo, double hi, double *out, unsigned *n);
 /* "u8", "u16", "i16" -> DCTVOL_U8, DCTVOL_U16, DCTVOL_I16. */

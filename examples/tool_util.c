@@ -209,7 +209,7 @@ int tool_opt(int argc, char **argv, int *i, const char *name, const char **value
 }
 
 /* Unsigned decimal digits at *s (at least one) up to max; advances *s. */
-static int parse_digits(const char **s, unsigned long max, unsigned long *out)
+int tool_parse_digits(const char **s, unsigned long max, unsigned long *out)
 {
     const char *p = *s;
     unsigned long v = 0;
@@ -232,7 +232,7 @@ int tool_parse_dims(const char *s, uint32_t dims[3])
     int k;
     for (k = 0; k < 3; k++) {
         unsigned long v;
-        if (parse_digits(&s, DCTVOL_MAX_DIM, &v) != 0 || v == 0)
+        if (tool_parse_digits(&s, DCTVOL_MAX_DIM, &v) != 0 || v == 0)
             return -1;
         dims[k] = (uint32_t)v;
         if (k < 2) {
@@ -290,7 +290,7 @@ int tool_parse_long(const char *s, long lo, long hi, long *out)
         neg = 1;
         s++;
     }
-    if (parse_digits(&s, (unsigned long)LONG_MAX, &v) != 0 || *s != '\0')
+    if (tool_parse_digits(&s, (unsigned long)LONG_MAX, &v) != 0 || *s != '\0')
         return -1;
     r = neg ? -(long)v : (long)v;
     if (r < lo || r > hi)

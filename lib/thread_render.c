@@ -379,6 +379,16 @@ static void fail(render_job *j, slot *s, int err, uint32_t mb)
     dctvol__mutex_unlock(&j->mu);
 }
 
+/* blocked() for slot sl's tile (tx, ty), taking j->mu. */
+static int tile_busy(render_job *j, const slot *sl, int32_t tx, int32_t ty)
+{
+    int busy;
+    dctvol__mutex_lock(&j->mu);
+    busy = blocked(j, sl->k, tx, ty);
+    dctvol__mutex_unlock(&j->mu);
+    return busy;
+}
+
 /*
  * Composite: 1 if every pixel of rc whose ray meets the macro-block has
  * terminated. Screen tiles that an earlier macro-block is still busy with
@@ -395,11 +405,7 @@ static int terminated(render_job *j, slot *sl, const dctvol__rect *rc, int may_w
     for (ty = sl->ty0; ty <= sl->ty1; ty++)
         for (tx = sl->tx0; tx <= sl->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
-            int busy;
-            dctvol__mutex_lock(&j->mu);
-            busy = blocked(j, sl->k, tx, ty);
-            dctvol__mutex_unlock(&j->mu);
-            if (busy)
+            if (tile_busy(j, sl, tx, ty))
                 nbusy++;
             else if (!dctvol__all_terminated(&sl->r, j->tile, &s))
                 return 0;
@@ -441,11 +447,7 @@ static void live_pixels(render_job *j, slot *sl, const dctvol__rect *rc, dctvol_
     for (ty = sl->ty0; ty <= sl->ty1; ty++)
         for (tx = sl->tx0; tx <= sl->tx1; tx++) {
             dctvol__rect s = tile_rect(j, tx, ty, rc);
-            int busy;
-            dctvol__mutex_lock(&j->mu);
-            busy = blocked(j, sl->k, tx, ty);
-            dctvol__mutex_unlock(&j->mu);
-            if (busy)
+            if (tile_busy(j, sl, tx, ty))
                 dctvol__live_mark(lv, &s);
             else
                 dctvol__live_scan(lv, &sl->r, j->tile, &s);

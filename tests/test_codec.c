@@ -325,6 +325,17 @@ static void test_constant_every_value(void **state)
                           n, w);
         assert_int_equal(n, 0);
     }
+    /* where each depth first changes (docs/ACCURACY.md quotes these lines) */
+    assert_int_equal(constant_blocks_off(DCTVOL_U16, 16, 1.3525, 1, &w), 0);
+    n = constant_blocks_off(DCTVOL_U16, 16, 1.355, 1, &w);
+    print_message("16-bit constant blocks at s = 1.355: %u of 65536 values changed\n", n);
+    assert_true(n > 0);
+    n = constant_blocks_off(DCTVOL_U16, 12, 1.3625, 1, &w);
+    print_message("12-bit constant blocks at s = 1.3625: %u of 4096 values changed\n", n);
+    assert_true(n > 0);
+    n = constant_blocks_off(DCTVOL_U8, 8, 1.3825, 1, &w);
+    print_message("8-bit constant blocks at s = 1.3825: %u of 256 values changed\n", n);
+    assert_true(n > 0);
     n = constant_blocks_off(DCTVOL_U16, 12, 1.40, 1, &w);
     print_message("12-bit constant blocks at s = 1.40: %u of 4096 values changed (e.g. %d)\n", n, w);
     assert_true(n > 0);

@@ -52,25 +52,6 @@ const char *reader_skip_blanks(const char *s)
     return s;
 }
 
-/* Strict unsigned decimal at *s; advances past it. */
-int reader_read_uint(const char **s, uint64_t max, uint64_t *out)
-{
-    const char *p = *s;
-    uint64_t v = 0;
-    if (*p < '0' || *p > '9')
-        return -1;
-    for (; *p >= '0' && *p <= '9'; p++) {
-        unsigned d = (unsigned)(*p - '0');
-        if (v > (max - d) / 10)
-            return -1;
-        v = v * 10 + d;
-    }
-    *s = p;
-    *out = v;
-    return 0;
-}
-
-
 /* Read one header line into buf without its newline; -1 at end of file,
  * -2 for a line too long. */
 int reader_read_line(FILE *f, char *buf, size_t size, uint64_t *consumed)

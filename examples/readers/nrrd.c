@@ -59,9 +59,9 @@ static int parse_sizes(const char *v, uint32_t dims[3])
 {
     int k;
     for (k = 0; k < 3; k++) {
-        uint64_t n;
+        unsigned long n;
         v = reader_skip_blanks(v);
-        if (reader_read_uint(&v, DCTVOL_MAX_DIM, &n) != 0 || n == 0)
+        if (tool_parse_digits(&v, DCTVOL_MAX_DIM, &n) != 0 || n == 0)
             return -1;
         dims[k] = (uint32_t)n;
     }

@@ -72,7 +72,6 @@ int reader_metaimage(tool_input *in, FILE *f);
 
 int reader_ends_with(const char *s, const char *suffix); /* case-insensitive */
 const char *reader_skip_blanks(const char *s);
-int reader_read_uint(const char **s, uint64_t max, uint64_t *out);
 /* One header line without its newline (and CR); -1 at end of file, -2 too long. */
 int reader_read_line(FILE *f, char *buf, size_t size, uint64_t *consumed);
 /* name relative to the directory of header_path (malloc'd), or NULL. */
