@@ -72,12 +72,14 @@ static void usage(void)
         "  --view anterior|posterior|left|right|superior|inferior\n"
         "                      named views in patient space (docs/GEOMETRY.md)\n"
         "  --size WxH          image size, 1..%d each (default %dx%d)\n"
-        "  --zoom z            magnification, 0.001..1000 (1: the volume's bounding\n"
-        "                      sphere spans the smaller image side)\n"
-        "  --pan x,y           shift of the volume centre in pixels (x right, y down)\n"
-        "  --fit volume|content  frame the whole volume (default), or the macro-blocks\n"
-        "                      the transfer function does not leave out (.dcv only:\n"
-        "                      their index ranges); --zoom and --pan apply on top\n"
+        "  --zoom z            magnification, 0.001..1000, of what --fit frames (with\n"
+        "                      --fit volume, 1: the volume's bounding sphere spans the\n"
+        "                      smaller image side)\n"
+        "  --pan x,y           shift in pixels (x right, y down) of what --fit frames\n"
+        "  --fit content|volume  frame the macro-blocks the transfer function does not\n"
+        "                      leave out (default; .dcv only: their index ranges; a raw\n"
+        "                      input is framed by the volume), or the whole volume;\n"
+        "                      --zoom and --pan apply on top\n"
         "  --step s            sample spacing along rays, in units of the smallest voxel\n"
         "                      spacing, 0.01..100 (default 0.5)\n"
         "Classification:\n"
@@ -117,7 +119,8 @@ static void usage(void)
         "  --background R,G,B  0..255 each (default 0,0,0)\n"
         "  --alpha             write RGBA (coverage as alpha, colour not premultiplied)\n"
         "                      instead of RGB over the background\n"
-        "  --stats             print \"key: value\" lines: time_ms, mb_total, mb_read,\n"
+        "  --stats             print \"key: value\" lines: zoom and pan (after --fit),\n"
+        "                      time_ms, mb_total, mb_read,\n"
         "                      mb_rendered, mb_cached (of them, from the cache),\n"
         "                      mb_skipped, mb_culled (macro-block counts add up over\n"
         "                      the tiles and workers), blocks_idct, blocks_dc,\n"
@@ -225,6 +228,7 @@ static void parse_options(int argc, char **argv, options *o)
     o->out_path = argv[2];
     o->cam.width = o->cam.height = DEFAULT_SIZE;
     o->cam.zoom = 1;
+    o->fit_content = 1;
     o->frames = 1;
     o->cache = -1;
     for (i = 3; i < argc; i++) {
@@ -670,16 +674,13 @@ static int content_box(const dctvol_info *info, const dctvol_transfer *tf, doubl
     return any;
 }
 
-/* Zoom and pan so that the bounding sphere of the box spans the smaller
- * image side and its centre is the image's (the library frames the
- * volume's: scale = zoom min(W, H) / diagonal, pixel = centre + pan + scale
- * (p - c).R across and - scale (p - c).U down); base_zoom and base_pan, the
- * user's, apply on top. */
-static void fit_camera(dctvol_camera *cam, const dctvol_info *info, const double lo[3], const double hi[3],
-                       float base_zoom, const float base_pan[2])
+/* Share of the image the fitted box spans on its limiting side (a margin of
+ * 5% on each side). */
+#define FIT_FILL 0.9
+
+/* The camera's right and up rows, in the storage axes. */
+static void camera_rows(const dctvol_camera *cam, double rows[3][3])
 {
-    double rows[3][3], dv = 0, db = 0, off[3], scale, orr = 0, ou = 0;
-    const double *r = rows[0], *u = rows[1];
     int a;
     if (cam->use_matrix) {
         for (a = 0; a < 3; a++) {
@@ -689,24 +690,77 @@ static void fit_camera(dctvol_camera *cam, const dctvol_info *info, const double
     } else {
         view_rows(cam, rows);
     }
+}
+
+/* The pixels per millimetre at which the box (voxel indices), projected
+ * along the camera's view, spans FIT_FILL of the image on its limiting side;
+ * c[0], c[1]: the projected box's centre across (R) and up (U), millimetres
+ * from the volume's centre. 0 for a box that projects to a point. */
+static double fit_scale(const dctvol_camera *cam, const dctvol_info *info, const double lo[3], const double hi[3],
+                        double c[2])
+{
+    double rows[3][3], mn[2] = {0, 0}, mx[2] = {0, 0}, sr, su;
+    int corner, a, d;
+    camera_rows(cam, rows);
+    for (corner = 0; corner < 8; corner++) {
+        double q[2] = {0, 0};
+        for (a = 0; a < 3; a++) {
+            const double s = info->spacing[a];
+            const double x = ((corner >> a & 1 ? hi[a] : lo[a]) - (info->dims[a] - 1) / 2.0) * s;
+            q[0] += x * rows[0][a];
+            q[1] += x * rows[1][a];
+        }
+        for (d = 0; d < 2; d++) {
+            if (corner == 0 || q[d] < mn[d])
+                mn[d] = q[d];
+            if (corner == 0 || q[d] > mx[d])
+                mx[d] = q[d];
+        }
+    }
+    for (d = 0; d < 2; d++)
+        c[d] = (mn[d] + mx[d]) / 2;
+    sr = mx[0] - mn[0] > 1e-9 ? FIT_FILL * cam->width / (mx[0] - mn[0]) : HUGE_VAL;
+    su = mx[1] - mn[1] > 1e-9 ? FIT_FILL * cam->height / (mx[1] - mn[1]) : HUGE_VAL;
+    sr = sr < su ? sr : su;
+    return sr == HUGE_VAL ? 0 : sr;
+}
+
+/* Zoom and pan so that the box (voxel indices), as the camera sees it, spans
+ * FIT_FILL of the image on its limiting side and sits in the middle (the
+ * library frames the volume's bounding sphere: scale = zoom min(W, H) /
+ * diagonal, pixel = centre + pan + scale (p - c).R across and - scale
+ * (p - c).U down); at most max_scale pixels per millimetre when that is > 0
+ * (a turntable keeps the scale of its widest frame); base_zoom and base_pan,
+ * the user's, apply on top. */
+static void fit_camera(dctvol_camera *cam, const dctvol_info *info, const double lo[3], const double hi[3],
+                       double max_scale, float base_zoom, const float base_pan[2])
+{
+    double dv = 0, c[2], scale;
+    int a;
     for (a = 0; a < 3; a++) {
-        const double s = info->spacing[a], ev = (info->dims[a] - 1) * s, eb = (hi[a] - lo[a]) * s;
+        const double ev = (info->dims[a] - 1) * info->spacing[a];
         dv += ev * ev;
-        db += eb * eb;
-        off[a] = ((lo[a] + hi[a]) / 2 - (info->dims[a] - 1) / 2.0) * s;
     }
     dv = sqrt(dv);
-    db = sqrt(db);
-    if (!(dv > 0) || !(db > 0))
+    scale = fit_scale(cam, info, lo, hi, c);
+    if (max_scale > 0 && scale > max_scale)
+        scale = max_scale;
+    if (!(dv > 0) || !(scale > 0))
         return; /* a point: nothing to fit */
-    cam->zoom = (float)(base_zoom * dv / db);
-    scale = cam->zoom * (double)(cam->width < cam->height ? cam->width : cam->height) / dv;
-    for (a = 0; a < 3; a++) {
-        orr += off[a] * r[a];
-        ou += off[a] * u[a];
-    }
-    cam->pan[0] = (float)(base_pan[0] - scale * orr);
-    cam->pan[1] = (float)(base_pan[1] + scale * ou);
+    scale *= base_zoom;
+    cam->zoom = (float)(scale * dv / (double)(cam->width < cam->height ? cam->width : cam->height));
+    cam->pan[0] = (float)(base_pan[0] - scale * c[0]);
+    cam->pan[1] = (float)(base_pan[1] + scale * c[1]);
+}
+
+/* The camera of turntable frame k: the first frame's turned by k orbits
+ * about the vertical (the patient's superior axis with a patient space). */
+static void frame_camera(dctvol_camera *cam, const options *o, long k, int have_patient, const dctvol_geometry *pv)
+{
+    *cam = o->cam;
+    cam->azimuth = (float)fmod((double)o->cam.azimuth + (double)k * o->orbit, 360.0);
+    if (have_patient)
+        (void)patient_camera(cam, pv); /* orthogonal: checked for the first */
 }
 
 /* The volume's rescale and unit: its geometry block, or the input's header;
@@ -1027,6 +1081,8 @@ static void print_stats(const options *o, const volume *vol, const frame *fr, lo
     }
     printf("input: %s\n", vol->is_dcv ? "dcv" : "raw");
     printf("image: %lux%lu\n", (unsigned long)o->cam.width, (unsigned long)o->cam.height);
+    printf("zoom: %.9g\n", (double)fr->cam.zoom);
+    printf("pan: %.9g,%.9g\n", (double)fr->cam.pan[0], (double)fr->cam.pan[1]);
     printf("tile: %lux%lu\n", (unsigned long)fr->tile_w, (unsigned long)fr->tile_h);
     printf("tiles: %lu\n", (unsigned long)fr->tiles);
     printf("path: %s\n", o->ro.path == DCTVOL_PATH_FIXED ? "fixed" : "float");
@@ -1141,6 +1197,7 @@ int main(int argc, char **argv)
     dctvol_geometry patient; /* the file's frame, for views in patient space */
     int have_patient = 0, have_fit = 0;
     double fit_lo[3] = {0, 0, 0}, fit_hi[3] = {0, 0, 0}; /* --fit content: the box, voxels */
+    double fit_max = 0;                                     /* and the scale of its widest frame */
     float base_zoom, base_pan[2];
     int rc = TOOL_EXIT_FAIL;
 
@@ -1178,8 +1235,20 @@ int main(int argc, char **argv)
     base_zoom = o.cam.zoom;
     base_pan[0] = o.cam.pan[0];
     base_pan[1] = o.cam.pan[1];
-    if (o.fit_content && vol.is_dcv && (have_fit = content_box(&vol.info, &tf, fit_lo, fit_hi)) != 0)
-        fit_camera(&o.cam, &vol.info, fit_lo, fit_hi, base_zoom, base_pan);
+    if (o.fit_content && vol.is_dcv && (have_fit = content_box(&vol.info, &tf, fit_lo, fit_hi)) != 0) {
+        /* a turntable keeps one scale, its widest frame's, so that it does not pump */
+        long f;
+        for (f = 0; f < o.frames; f++) {
+            dctvol_camera c = o.cam;
+            double centre[2], sc;
+            if (o.frames > 1)
+                frame_camera(&c, &o, f, have_patient, &patient);
+            sc = fit_scale(&c, &vol.info, fit_lo, fit_hi, centre);
+            if (sc > 0 && (fit_max == 0 || sc < fit_max))
+                fit_max = sc;
+        }
+        fit_camera(&o.cam, &vol.info, fit_lo, fit_hi, fit_max, base_zoom, base_pan);
+    }
     {
         /* a one-voxel axis is a slab of no thickness in the sample model
          * (docs/RENDER.md section 2): rays cross it between samples, and the
@@ -1234,16 +1303,13 @@ int main(int argc, char **argv)
         const char *path = o.frames > 1 ? name : o.out_path;
         int w;
         if (o.frames > 1) {
-            double az = fmod((double)o.cam.azimuth + (double)k * o.orbit, 360.0);
             if (name == NULL) {
                 tool_error(o.out_path, "out of memory");
                 goto done;
             }
-            cam.azimuth = (float)az;
-            if (have_patient)
-                (void)patient_camera(&cam, &patient); /* orthogonal: checked for the first */
+            frame_camera(&cam, &o, k, have_patient, &patient);
             if (have_fit)
-                fit_camera(&cam, &vol.info, fit_lo, fit_hi, base_zoom, base_pan);
+                fit_camera(&cam, &vol.info, fit_lo, fit_hi, fit_max, base_zoom, base_pan);
         }
         if (tool_out_open(&out, path) != 0) {
             free(name);

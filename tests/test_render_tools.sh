@@ -127,9 +127,14 @@ for pr in $presets; do
     done
 done
 # The phantom at s = 0.5 is close to its original; the fixed path close to the float one.
-close "phantom: .dcv vs original" "$W/phantom-float.png" "$W/phantom-float-raw.png" 25
-close "mip: .dcv vs original" "$W/mip-float.png" "$W/mip-float-raw.png" 30
-close "ct-bone-skin: .dcv vs original" "$W/ct-bone-skin-float.png" "$W/ct-bone-skin-float-raw.png" 25
+# (--fit volume: a raw input has no index and is framed by the volume, so the .dcv is too)
+for pr in phantom mip ct-bone-skin; do
+    "$P-render" "$W/p.dcv" "$W/$pr-float-vol.png" --preset $pr --float --size $S --view 30,20 --fit volume \
+        >"$W/out" 2>"$W/err" || true
+done
+close "phantom: .dcv vs original" "$W/phantom-float-vol.png" "$W/phantom-float-raw.png" 25
+close "mip: .dcv vs original" "$W/mip-float-vol.png" "$W/mip-float-raw.png" 30
+close "ct-bone-skin: .dcv vs original" "$W/ct-bone-skin-float-vol.png" "$W/ct-bone-skin-float-raw.png" 25
 for pr in phantom mip ct-bone-skin; do
     close "$pr: --fixed vs --float" "$W/$pr-fixed.png" "$W/$pr-float.png" 30
 done
@@ -202,11 +207,12 @@ for spec in "dcv phantom float" "dcv ct-bone-skin fixed" "dcv mip float" "dcv mi
     done
     if [ "$(key "$W/thn.txt" threads)" = 5 ]; then ok "--stats: threads 5"; else bad "--stats: threads $(key "$W/thn.txt" threads)"; fi
 done
-# a turntable: frame k is the single render at azimuth 30 + k * 40; named
-# out-0000.png ... ; the cache changes nothing but the work
+# a turntable: frame k is the single render at azimuth 30 + k * 40 (framing the volume: --fit
+# content keeps one scale for a turntable, tested below); named out-0000.png ... ; the cache
+# changes nothing but the work
 rm -f "$W"/orb-*.png "$W"/orbc-*.png
 run "--frames 4 --orbit 40" "$P-render" "$W/p.dcv" "$W/orb.png" --preset ct-bone-skin --size 120x100 --view 30,20 \
-    --frames 4 --orbit 40 --stats --threads 2
+    --frames 4 --orbit 40 --stats --threads 2 --fit volume
 if [ "$(ls "$W"/orb-*.png | wc -l)" = 4 ] && [ -e "$W/orb-0003.png" ] && [ ! -e "$W/orb.png" ]; then
     ok "--frames 4: orb-0000.png .. orb-0003.png"
 else
@@ -228,7 +234,8 @@ else
     bad "--frames: mb_cached $first_cached then $last_cached of $last_rendered"
 fi
 for k in 0 1 2 3; do
-    "$P-render" "$W/p.dcv" "$W/orbs.png" --preset ct-bone-skin --size 120x100 --view $((30 + 40 * k)),20 --threads 1
+    "$P-render" "$W/p.dcv" "$W/orbs.png" --preset ct-bone-skin --size 120x100 --view $((30 + 40 * k)),20 --threads 1 \
+        --fit volume
     run "frame $k = one render at azimuth $((30 + 40 * k))" cmp "$W/orbs.png" "$W/orb-000$k.png"
 done
 "$P-render" "$W/p.dcv" "$W/orbc.png" --preset ct-bone-skin --size 120x100 --view 30,20 --frames 4 --orbit 40 \
@@ -346,24 +353,57 @@ fi
 must_fail "slice --axis axial without a patient space" slice "need a file with a patient space" "$W/e.png" \
     "$P-slice" "$W/p.dcv" "$W/e.png" --axis axial --index 3
 
-# --fit content: frame the macro-blocks the transfer function shows (their index ranges). MIP shows
-# every macro-block: the picture is --fit volume's; a block in one corner fills more of the picture
-run "render --fit content, mip" "$P-render" "$W/p.dcv" "$W/fit1.png" --preset mip --size $S --view 30,20 --fit content
-run "render --fit volume, mip" "$P-render" "$W/p.dcv" "$W/fit2.png" --preset mip --size $S --view 30,20 --fit volume
-same "--fit content = --fit volume when every macro-block shows" "$W/fit1.png" "$W/fit2.png"
+# --fit content: the box of the macro-blocks the transfer function shows (their index ranges),
+# projected along the view, spans 0.9 of the image on its limiting side, centred. MIP shows every
+# macro-block, so the box is the volume [0, 63] x [0, 47] x [0, 39] (spacing 1); at azimuth 0,
+# elevation 0 the image's right is +x and its up +z (docs/RENDER.md), at 90,0 right is +y: the
+# zoom (zoom 1: the volume's diagonal spans the smaller side) is worked out here.
+for spec in "0,0 63 39" "90,0 47 39"; do
+    read -r v ex ey <<<"$spec"
+    "$P-render" "$W/p.dcv" "$W/fitz.png" --preset mip --size $S --view $v --stats >"$W/out" 2>"$W/err" || true
+    want=$(awk -v ex="$ex" -v ey="$ey" -v s="$S" 'BEGIN {
+        split(s, wh, "x"); sc = 0.9 * wh[1] / ex; if (0.9 * wh[2] / ey < sc) sc = 0.9 * wh[2] / ey
+        m = wh[1] < wh[2] ? wh[1] : wh[2]; printf "%.6f", sc * sqrt(63 * 63 + 47 * 47 + 39 * 39) / m }')
+    got=$(key "$W/out" zoom)
+    if awk -v a="$got" -v b="$want" 'BEGIN { d = a - b; exit !(d < 1e-5 * b && d > -1e-5 * b) }' &&
+        [ "$(key "$W/out" pan)" = "0,0" ]; then
+        ok "--fit content, mip, view $v: zoom $got (worked out: $want), pan 0,0"
+    else
+        bad "--fit content, mip, view $v: zoom $got, pan $(key "$W/out" pan); worked out $want"
+    fi
+done
 perl -e 'for $z (0..39) { for $y (0..47) { print pack("S<*", map { ($_ < 24 && $y < 20 && $z < 16) ? 3000 : 0 } 0..63) } }' >"$W/corner.raw"
 "$P-compress" "$W/corner.raw" "$W/corner.dcv" $RAW --quiet
-"$P-render" "$W/corner.dcv" "$W/fit3.png" --preset ct-bone --size $S --view 30,20 --stats >"$W/fitv" 2>&1
+"$P-render" "$W/corner.dcv" "$W/fit3.png" --preset ct-bone --size $S --view 30,20 --fit volume --stats >"$W/fitv" 2>&1
 "$P-render" "$W/corner.dcv" "$W/fit4.png" --preset ct-bone --size $S --view 30,20 --fit content --stats >"$W/fitc" 2>&1
+"$P-render" "$W/corner.dcv" "$W/fit6.png" --preset ct-bone --size $S --view 30,20 >"$W/out" 2>&1
+same "--fit content is the default" "$W/fit4.png" "$W/fit6.png"
 if awk -v v="$(key "$W/fitv" samples)" -v c="$(key "$W/fitc" samples)" 'BEGIN { exit !(v > 0 && c > 2 * v) }'; then
     ok "--fit content: the corner block fills more of the picture ($(key "$W/fitc" samples) samples, $(key "$W/fitv" samples) framing the volume)"
 else
     bad "--fit content: samples $(key "$W/fitc" samples) vs $(key "$W/fitv" samples)"
 fi
-run "render --fit content --frames 2" "$P-render" "$W/corner.dcv" "$W/fitt.png" --preset ct-bone --size $S --view 30,20 \
-    --fit content --frames 2 --orbit 50
-run "render --fit content at azimuth 80" "$P-render" "$W/corner.dcv" "$W/fit5.png" --preset ct-bone --size $S --view 80,20 --fit content
-same "--fit content: turntable frame 1 = one render at its azimuth" "$W/fitt-0001.png" "$W/fit5.png"
+# the corner block off the centre: panned so that it is in the middle (the pan is not 0)
+if [ "$(key "$W/fitc" pan)" != "0,0" ] && [ "$(key "$W/fitv" pan)" = "0,0" ]; then
+    ok "--fit content: pans to the block ($(key "$W/fitc" pan))"
+else
+    bad "--fit content: pan $(key "$W/fitc" pan), --fit volume's $(key "$W/fitv" pan)"
+fi
+# a turntable keeps one scale (its widest frame's): every frame's zoom is the smaller of the two
+# single renders', and the frame that has it is that single render bit for bit
+rm -f "$W"/fitt-*.png
+"$P-render" "$W/corner.dcv" "$W/fitt.png" --preset ct-bone --size $S --view 30,20 --frames 2 --orbit 50 \
+    --stats >"$W/fitt" 2>&1 || true
+"$P-render" "$W/corner.dcv" "$W/fit5.png" --preset ct-bone --size $S --view 80,20 --stats >"$W/fit5" 2>&1 || true
+z0=$(key "$W/fitc" zoom) z1=$(key "$W/fit5" zoom)
+zt=$(grep '^zoom: ' "$W/fitt" | sed 's/.*: //' | sort -u)
+if [ "$(echo "$zt" | wc -l)" = 1 ] && [ "$zt" = "$(printf '%s\n%s\n' "$z0" "$z1" | sort -g | head -n 1)" ]; then
+    if awk -v a="$z0" -v b="$z1" 'BEGIN { exit !(a < b) }'; then f=0 single=$W/fit4.png; else f=1 single=$W/fit5.png; fi
+    same "--fit content: a turntable keeps the smaller zoom ($zt of $z0, $z1); frame $f = its single render" \
+        "$W/fitt-000$f.png" "$single"
+else
+    bad "--fit content turntable: zooms $(echo $zt) vs single renders $z0, $z1"
+fi
 must_fail "--fit bad" render "--fit" "$W/e.png" "$P-render" "$W/p.dcv" "$W/e.png" --fit all
 
 # volumes one voxel thick: an explicit refusal, never a black picture
@@ -430,7 +470,7 @@ for spec in "u8 8" "i16 12"; do
     read -r ty bi <<<"$spec"
     "$P-phantom-raw" "$W/q.raw" --dims 40x40x33 --type $ty --bits $bi
     "$P-compress" "$W/q.raw" "$W/q.dcv" --dims 40x40x33 --type $ty --bits $bi --scale 0.25 --quiet
-    run "$ty/$bi .dcv" "$P-render" "$W/q.dcv" "$W/q1.png" --preset phantom --size 64x64 --view 20,30
+    run "$ty/$bi .dcv" "$P-render" "$W/q.dcv" "$W/q1.png" --preset phantom --size 64x64 --view 20,30 --fit volume
     run "$ty/$bi raw" "$P-render" "$W/q.raw" "$W/q2.png" --dims 40x40x33 --type $ty --bits $bi --preset phantom --size 64x64 --view 20,30
     close "$ty/$bi: .dcv vs original" "$W/q1.png" "$W/q2.png" 20
 done

@@ -78,6 +78,13 @@ if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--threads'; then
     DT="--threads 1"
     [ "$(nproc)" -gt 1 ] && MT=dctvol-mt
 fi
+# The peers and the references frame the whole volume: so does dctvol (its default, --fit
+# content, frames what the transfer function shows)
+FIT=""
+if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--fit volume'; then
+    FIT="--fit volume"
+    DT="${DT:+$DT }$FIT"
+fi
 if "$BIN/dctvol-render" --help 2>&1 | grep -q -- '--frames'; then
     DCTVOL_FRAMES=1
     say "dctvol: build/dctvol-render has --frames: the turntable is one process (its default --cache)${DT:+, $DT}"
@@ -144,7 +151,7 @@ run_peer() {
             --size "$SIZE" >"$log" 2>"$log.err" ;;
     dctvol | dctvol-mt)
         local dt=$DT
-        [ "$peer" = dctvol-mt ] && dt=""
+        [ "$peer" = dctvol-mt ] && dt=$FIT
         if [ "$DCTVOL_FRAMES" = 1 ] && [ "$nf" -gt 1 ]; then # OUT.png -> OUT-0000.png, ...
             # shellcheck disable=SC2086
             "$PB/runstat" "$st" "$BIN/dctvol-render" "$W/vol/$name.dcv" "$W/out/$tag.png" $dt --tf "$W/tf/$tf.tf" \
