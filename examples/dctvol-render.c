@@ -151,7 +151,8 @@ static void usage(void)
         "  shininess X                0..1000 (default 16)\n"
         "  light X Y Z                direction towards a light in view space (x right,\n"
         "                             y up, z to the viewer), up to %d (default 0 0 1)\n"
-        "  mip-window LO HI           values shown black..white (default: value range)\n"
+        "  mip-window LO HI           values shown black..white (default: automatic on a\n"
+        "                             .dcv, see the mip preset; raw input: value range)\n"
         "Points are linear in between and constant beyond; values must increase, at\n"
         "most %d alpha and %d color points; composite mode needs an alpha point.\n"
         "\n"
@@ -672,6 +673,64 @@ static int content_box(const dctvol_info *info, const dctvol_transfer *tf, doubl
         any = 1;
     }
     return any;
+}
+
+/* The automatic MIP window (a MIP transfer function without mip-window):
+ * black at the MIP_LO-th percentile of the 8^3 blocks' means (the DC
+ * section: one value per 512 voxels, nearest rank), white at the largest
+ * macro-block maximum of the index (the brightest a ray can find). A file
+ * of more than MIP_PREVIEW_MAX blocks takes the smallest macro-block minimum
+ * for black instead. Reads the DC section only; 0, or -1 when it cannot be
+ * read (the caller keeps the value range). */
+#define MIP_LO 0.5
+#define MIP_PREVIEW_MAX ((size_t)1 << 24)
+static int mip_auto_window(const dctvol_info *info, double *lo, double *hi)
+{
+    uint64_t n = 1;
+    uint32_t mb;
+    int a, any = 0;
+    for (mb = 0; mb < info->mb_total; mb++) {
+        dctvol_mb_info mi;
+        if (dctvol_mb_info_get(&dec, mb, &mi) != 0)
+            return -1;
+        if (!any || mi.vmax > *hi)
+            *hi = mi.vmax;
+        if (!any || mi.vmin < *lo)
+            *lo = mi.vmin;
+        any = 1;
+    }
+    if (!any)
+        return -1;
+    for (a = 0; a < 3; a++)
+        n *= (info->dims[a] + 7) / 8;
+    if (n <= MIP_PREVIEW_MAX) {
+        int32_t *means = (int32_t *)malloc((size_t)n * sizeof *means);
+        const size_t bins = (size_t)((int64_t)info->vmax - info->vmin + 1);
+        uint32_t *hist = (uint32_t *)calloc(bins, sizeof *hist);
+        size_t k, seen = 0;
+        const double rank = ceil(MIP_LO / 100 * (double)n);
+        int ok = means != NULL && hist != NULL && dctvol_decode_dc_preview(&dec, means, (size_t)n) == 0;
+        if (ok) {
+            for (k = 0; k < n; k++) {
+                const int32_t v = means[k] < info->vmin ? info->vmin : means[k] > info->vmax ? info->vmax : means[k];
+                hist[v - info->vmin]++;
+            }
+            for (k = 0; k < bins; k++) {
+                seen += hist[k];
+                if ((double)seen >= rank) {
+                    *lo = (double)info->vmin + (double)k;
+                    break;
+                }
+            }
+        }
+        free(means);
+        free(hist);
+        if (!ok)
+            return -1;
+    }
+    if (!(*hi > *lo))
+        *hi = *lo + 1;
+    return 0;
 }
 
 /* Share of the image the fitted box spans on its limiting side (a margin of
@@ -1235,6 +1294,13 @@ int main(int argc, char **argv)
     base_zoom = o.cam.zoom;
     base_pan[0] = o.cam.pan[0];
     base_pan[1] = o.cam.pan[1];
+    if (vol.is_dcv && tf.mode == DCTVOL_MODE_MIP && tf.mip_window[0] == 0 && tf.mip_window[1] == 0) {
+        double lo = 0, hi = 0;
+        if (mip_auto_window(&vol.info, &lo, &hi) == 0) {
+            tf.mip_window[0] = (float)lo;
+            tf.mip_window[1] = (float)hi;
+        }
+    }
     if (o.fit_content && vol.is_dcv && (have_fit = content_box(&vol.info, &tf, fit_lo, fit_hi)) != 0) {
         /* a turntable keeps one scale, its widest frame's, so that it does not pump */
         long f;

@@ -25,7 +25,7 @@
 static void usage(void)
 {
     printf("usage: dctvol-slice IN.dcv OUT.png --axis x|y|z|axial|coronal|sagittal --index N\n"
-           "                    [--window W --level L] [--native-pixels]\n"
+           "                    [--window W --level L | --declared-window] [--native-pixels]\n"
            "\n"
            "Writes slice N across the given axis as an 8-bit greyscale PNG. Axes x, y, z\n"
            "are storage axes, shown as the renderer looking along +axis sees them: z gives\n"
@@ -37,10 +37,46 @@ static void usage(void)
            "left on the right; sagittal from the left (anterior on the left, superior up).\n"
            "Pixels are square: the coarser axis is interpolated to the finer spacing\n"
            "(--native-pixels: one pixel per voxel).\n"
-           "Values L - W/2 .. L + W/2 map to black .. white; the default window is the\n"
-           "file's declared value range [vmin, vmax]. Only the macro-blocks the slice\n"
-           "crosses are decoded.\n"
+           "Values L - W/2 .. L + W/2 map to black .. white. The default window runs from\n"
+           "the slice's 0.5th to its 99.5th percentile (nearest rank over its voxels);\n"
+           "--window or --level alone replaces that one; --declared-window takes the\n"
+           "file's declared value range [vmin, vmax] instead. Only the macro-blocks the\n"
+           "slice crosses are decoded.\n"
            "IN may be an http:// or https:// URL (docs/REMOTE.md).\n");
+}
+
+/* The nearest-rank percentiles P_LO and P_HI of the n values (each within
+ * [vmin, vmax], the type's range: the decoder clamps): the smallest v with at
+ * least ceil(p n / 100) values <= v. 0, or -1 without memory. */
+#define P_LO 0.5
+#define P_HI 99.5
+static int slice_percentiles(const int32_t *val, size_t n, int32_t vmin, int32_t vmax, double *plo, double *phi)
+{
+    const size_t bins = (size_t)((int64_t)vmax - vmin + 1);
+    const double want[2] = {P_LO, P_HI};
+    uint32_t *hist = (uint32_t *)calloc(bins, sizeof *hist);
+    double *out[2];
+    size_t k, seen = 0;
+    int q = 0;
+    out[0] = plo;
+    out[1] = phi;
+    if (hist == NULL)
+        return -1;
+    for (k = 0; k < n; k++) {
+        const int32_t v = val[k] < vmin ? vmin : val[k] > vmax ? vmax : val[k];
+        hist[v - vmin]++;
+    }
+    for (k = 0; k < bins && q < 2; k++) {
+        seen += hist[k];
+        while (q < 2 && (double)seen >= ceil(want[q] / 100 * (double)n)) {
+            *out[q] = (double)vmin + (double)k;
+            q++;
+        }
+    }
+    while (q < 2)
+        *out[q++] = vmax;
+    free(hist);
+    return 0;
 }
 
 static int32_t voxel(const void *buf, unsigned type, size_t k)
@@ -59,13 +95,14 @@ int main(int argc, char **argv)
     const char *in_path, *out_path, *v;
     long axis = -1, index = -1;
     double window = 0, level = 0, lo, scale;
-    int have_w = 0, have_l = 0, i, err, plane = 0, native = 0;
+    int have_w = 0, have_l = 0, i, err, plane = 0, native = 0, declared = 0;
     int col_axis, row_axis, col_flip, row_flip;
     tool_dcv_input in;
     dctvol_info h;
     dctvol_mb_info m;
     uint32_t g, r, mb, ua, va, wimg, himg, u, w, p[3];
     uint8_t *img = NULL;
+    int32_t *val = NULL; /* the slice's values, storage order (ua across, va down) */
     char msg[200];
     tool_out out;
 
@@ -94,6 +131,8 @@ int main(int argc, char **argv)
                 axis = 3; /* chosen from the file's directions */
         } else if (strcmp(argv[i], "--native-pixels") == 0) {
             native = 1;
+        } else if (strcmp(argv[i], "--declared-window") == 0) {
+            declared = 1;
         } else if (tool_opt(argc, argv, &i, "--index", &v)) {
             if (tool_parse_long(v, 0, (long)DCTVOL_MAX_DIM - 1, &index) != 0)
                 tool_usage_error("--index", "expected a voxel index, not \"%s\"", v);
@@ -111,6 +150,8 @@ int main(int argc, char **argv)
     }
     if (axis < 0 || index < 0)
         tool_usage_error(NULL, "--axis and --index are required");
+    if (declared && (have_w || have_l))
+        tool_usage_error("--declared-window", "takes the place of --window and --level");
 
     if (tool_dcv_open(&in, in_path) != 0)
         return TOOL_EXIT_FAIL;
@@ -183,19 +224,15 @@ int main(int argc, char **argv)
     va = axis == 2 ? 1 : 2;
     wimg = h.dims[ua];
     himg = h.dims[va];
-    if ((uint64_t)wimg * himg > SIZE_MAX || (img = (uint8_t *)malloc((size_t)wimg * himg)) == NULL) {
+    if ((uint64_t)wimg * himg > SIZE_MAX / sizeof(int32_t) ||
+        (img = (uint8_t *)malloc((size_t)wimg * himg)) == NULL ||
+        (val = (int32_t *)malloc((size_t)wimg * himg * sizeof(int32_t))) == NULL) {
+        free(img);
         tool_error(in_path, "out of memory for a %lux%lu image", (unsigned long)wimg,
                    (unsigned long)himg);
         tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
-    if (!have_w)
-        window = (double)h.vmax - h.vmin;
-    if (!have_l)
-        level = ((double)h.vmax + h.vmin) / 2;
-    lo = level - window / 2;
-    scale = 255.0 / window;
-
     dctvol_global_to_local(h.dims[axis], (uint32_t)index, &g, &r);
     (void)r;
     for (p[2] = 0; p[2] < h.mb_count[2]; p[2]++)
@@ -221,17 +258,38 @@ int main(int argc, char **argv)
                 for (w = m.own_lo[va]; w <= m.own_hi[va]; w++)
                     for (u = m.own_lo[ua]; u <= m.own_hi[ua]; u++) {
                         uint32_t l[3];
-                        double t;
                         l[axis] = (uint32_t)index - m.origin[axis];
                         l[ua] = u - m.origin[ua];
                         l[va] = w - m.origin[va];
-                        t = (voxel(mbuf, h.type, ((size_t)l[2] * DCTVOL_MB + l[1]) * DCTVOL_MB +
-                                                     l[0]) -
-                             lo) * scale + 0.5;
-                        img[(size_t)w * wimg + u] =
-                            (uint8_t)(t <= 0 ? 0 : t >= 255 ? 255 : (int)t);
+                        val[(size_t)w * wimg + u] =
+                            voxel(mbuf, h.type, ((size_t)l[2] * DCTVOL_MB + l[1]) * DCTVOL_MB + l[0]);
                     }
             }
+    if (!declared && (!have_w || !have_l)) {
+        double plo, phi;
+        if (slice_percentiles(val, (size_t)wimg * himg, h.vmin, h.vmax, &plo, &phi) != 0) {
+            tool_error(in_path, "out of memory for the slice's histogram");
+            goto fail;
+        }
+        if (!have_w)
+            window = phi > plo ? phi - plo : 1;
+        if (!have_l)
+            level = (plo + phi) / 2;
+    } else if (declared) {
+        window = (double)h.vmax - h.vmin;
+        level = ((double)h.vmax + h.vmin) / 2;
+    }
+    lo = level - window / 2;
+    scale = 255.0 / window;
+    {
+        size_t k, n = (size_t)wimg * himg;
+        for (k = 0; k < n; k++) {
+            const double t = (val[k] - lo) * scale + 0.5;
+            img[k] = (uint8_t)(t <= 0 ? 0 : t >= 255 ? 255 : (int)t);
+        }
+    }
+    free(val);
+    val = NULL;
 
     {
         /* the picture: the storage slice (u = ua across, v = va down) turned and
@@ -285,6 +343,7 @@ int main(int argc, char **argv)
     return tool_out_commit(&out) == 0 ? 0 : TOOL_EXIT_FAIL;
 
 fail:
+    free(val);
     free(img);
     tool_dcv_close(&in);
     return TOOL_EXIT_FAIL;

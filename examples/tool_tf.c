@@ -584,8 +584,11 @@ static const preset presets[] = {
      "diffuse 0.65\n"
      "specular 0.2\n"
      "shininess 16\n"},
-    {"mip", "maximum intensity projection, the value range black to white",
-     "# mip: maximum intensity projection, the whole value range black..white\n"
+    {"mip", "maximum intensity projection, an automatic window (.dcv) or the value range",
+     "# mip: maximum intensity projection. Without a mip-window line, on a .dcv\n"
+     "# black is the 0.5th percentile of the 8^3 blocks' means (the DC section)\n"
+     "# and white the largest macro-block maximum (the index); on raw input the\n"
+     "# whole value range.\n"
      "mode mip\n"},
     {"ct-phantom", "the CT-like phantom: translucent skull, vessels and the bone rod",
      "# ct-phantom: the CT-like phantom of dctvol-phantom-raw --kind ct (HU + 1024\n"

@@ -207,6 +207,30 @@ for spec in "dcv phantom float" "dcv ct-bone-skin fixed" "dcv mip float" "dcv mi
     done
     if [ "$(key "$W/thn.txt" threads)" = 5 ]; then ok "--stats: threads 5"; else bad "--stats: threads $(key "$W/thn.txt" threads)"; fi
 done
+# The automatic MIP window (a MIP transfer function without mip-window): black at the 0.5th
+# percentile (nearest rank) of the 8^3 blocks' means, white at the largest macro-block maximum.
+# On one macro-block (32^3: its blocks on the global 8-grid) of constant 8^3 blocks (exact at
+# s = 1: docs/ACCURACY.md) both are known here: awk works out the 64 block values; rank
+# ceil(0.005 x 64) = 1 is the smallest.
+perl -e 'for $z (0..31) { for $y (0..31) { print pack("S<*", map {
+    500 + 7 * (((int($_ / 8)) * 13 + int($y / 8) * 7 + int($z / 8) * 3 + 5) % 200) } 0..31) } }' >"$W/blk.raw"
+"$P-compress" "$W/blk.raw" "$W/blk.dcv" --dims 32x32x32 --type u16 --bits 12 --quiet
+read -r mlo mhi <<<"$(awk 'BEGIN { for (x = 0; x < 4; x++) for (y = 0; y < 4; y++) for (z = 0; z < 4; z++)
+    v[n++] = 500 + 7 * ((x * 13 + y * 7 + z * 3 + 5) % 200)
+    for (i = 0; i < n; i++) for (j = i + 1; j < n; j++) if (v[j] < v[i]) { t = v[i]; v[i] = v[j]; v[j] = t }
+    print v[0], v[n - 1] }')"
+printf 'units value\nmode mip\nmip-window %s %s\n' "$mlo" "$mhi" >"$W/mipw.tf"
+printf 'units value\nmode mip\nmip-window 0 4095\n' >"$W/mipd.tf"
+"$P-render" "$W/blk.dcv" "$W/mipa.png" --preset mip --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+"$P-render" "$W/blk.dcv" "$W/mipw.png" --tf "$W/mipw.tf" --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+"$P-render" "$W/blk.dcv" "$W/mipd.png" --tf "$W/mipd.tf" --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+same "--preset mip: automatic window = mip-window $mlo $mhi (worked out)" "$W/mipa.png" "$W/mipw.png"
+if [ "$("$P-compare" "$W/mipa.png" "$W/mipd.png" | tail -n 1)" != "psnr_db: inf" ]; then
+    ok "--preset mip: the automatic window is not the value range's"
+else
+    bad "--preset mip: automatic window = value range"
+fi
+
 # a turntable: frame k is the single render at azimuth 30 + k * 40 (framing the volume: --fit
 # content keeps one scale for a turntable, tested below); named out-0000.png ... ; the cache
 # changes nothing but the work

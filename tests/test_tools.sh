@@ -433,6 +433,28 @@ for ax in "x 0" "y 25" "z 39" "z 20"; do
     fi
 done
 run "slice with window/level" "$P-slice" "$W/p16.dcv" "$W/s.png" --axis z --index 20 --window 1000 --level 900
+# The default window: the slice's 0.5th..99.5th percentiles (nearest rank), worked out here by
+# sorting the decompressed slice's 3,500 values; the picture must be the one the explicit window
+# gives, and not the declared range's (0..4095: the CT-like phantom uses about half of it).
+"$P-phantom-raw" "$W/ct.raw" --dims $D --kind ct
+"$P-compress" "$W/ct.raw" "$W/ct.dcv" --dims $D --type u16 --bits 12 --scale 0.5 --quiet
+"$P-decompress" "$W/ct.dcv" "$W/ct.out"
+od -An -tu2 -v -j $((20 * 70 * 50 * 2)) -N $((70 * 50 * 2)) "$W/ct.out" | tr -s ' ' '\n' | grep . | sort -n >"$W/sv"
+plo=$(sed -n "$(awk 'BEGIN { v = 0.005 * 3500; n = int(v); if (n < v) n++; print n }')p" "$W/sv")
+phi=$(sed -n "$(awk 'BEGIN { v = 0.995 * 3500; n = int(v); if (n < v) n++; print n }')p" "$W/sv")
+"$P-slice" "$W/ct.dcv" "$W/sa.png" --axis z --index 20 2>"$W/err" || true
+"$P-slice" "$W/ct.dcv" "$W/sw.png" --axis z --index 20 --window $((phi - plo)) \
+    --level "$(awk -v a="$plo" -v b="$phi" 'BEGIN { print (a + b) / 2 }')" 2>"$W/err" || true
+"$P-slice" "$W/ct.dcv" "$W/sd.png" --axis z --index 20 --declared-window 2>"$W/err" || true
+"$P-slice" "$W/ct.dcv" "$W/sd2.png" --axis z --index 20 --window 4095 --level 2047.5 2>"$W/err" || true
+if [ "$(wc -l <"$W/sv")" = 3500 ] && [ -s "$W/sa.png" ] && cmp -s "$W/sa.png" "$W/sw.png" && ! cmp -s "$W/sa.png" "$W/sd.png"; then
+    ok "slice: default window = the slice's percentiles $plo..$phi"
+else
+    bad "slice: auto window (percentiles $plo..$phi)"
+fi
+if cmp -s "$W/sd.png" "$W/sd2.png"; then ok "slice --declared-window = --window 4095 --level 2047.5"; else bad "slice --declared-window"; fi
+must_fail "slice --declared-window with --window" slice "declared-window" "$W/e.png" \
+    "$P-slice" "$W/p16.dcv" "$W/e.png" --axis z --index 20 --declared-window --window 10
 
 # ---- info ------------------------------------------------------------------------
 run "info" "$P-info" "$W/p16.dcv"
