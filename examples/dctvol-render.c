@@ -162,12 +162,15 @@ static void usage(void)
         "with air at the bottom; they were set on the 12-bit pelvis (Hounsfield-like,\n"
         "water near 1000 = 0.244, bone 0.3..0.62) and the 8-bit CT head (soft tissue\n"
         "0.31..0.34, bone 0.6..1) of ../shared/data: skin between air and fat\n"
-        "(0.08..0.2), bone from 0.33 (1351 at 12 bits, 84 at 8 bits). mri-brain is for\n"
-        "8-bit T1 MRI. On a volume whose values are declared HU (a geometry block with\n"
-        "unit HU: dctvol-compress --rescale m,b --unit HU) ct-bone, ct-skin and\n"
-        "ct-bone-skin are the -hu presets, in Hounsfield units (skin -700..-350 HU,\n"
-        "bone from 300 HU), whatever the storage. --print-preset shows each as a --tf\n"
-        "file:\n",
+        "(0.08..0.2), bone from 0.33 (1351 at 12 bits, 84 at 8 bits). On a volume\n"
+        "whose values are declared HU (a geometry block with unit HU: dctvol-compress\n"
+        "--rescale m,b --unit HU) ct-bone, ct-skin and ct-bone-skin are the -hu\n"
+        "presets, in Hounsfield units (skin -700..-350 HU, bone from 300 HU), whatever\n"
+        "the storage. MRI presets: on a .dcv, mri-brain and mri-head are placed by the\n"
+        "histogram of the 8^3 blocks' means (the DC section): b its 0.5th percentile,\n"
+        "t Otsu's threshold, r the 95th percentile above t (docs/GEOMETRY.md section\n"
+        "4); the fractions below are what that gives on 8-bit Colin 27 (b, t, r = 0,\n"
+        "44, 114), and what raw inputs get. --print-preset shows each as a --tf file:\n",
         DCTVOL_MAX_LIGHTS, DCTVOL_TF_MAX, DCTVOL_TF_MAX);
     for (k = 0; tool_tf_preset_at(k, &name, &desc, NULL) == 0; k++)
         printf("  %-15s %s\n", name, desc);
@@ -675,20 +678,95 @@ static int content_box(const dctvol_info *info, const dctvol_transfer *tf, doubl
     return any;
 }
 
+/* The histogram of the 8^3 blocks' means (dctvol_decode_dc_preview: the DC
+ * section only), one bin per value of the type, vmin first: *bins bins of
+ * *n blocks in all. NULL when the file has more than BLOCK_HIST_MAX blocks,
+ * without memory, or when the DC section cannot be read. */
+#define BLOCK_HIST_MAX ((size_t)1 << 24)
+static uint32_t *block_hist(const dctvol_info *info, size_t *bins, size_t *n)
+{
+    uint64_t count = 1;
+    int32_t *means;
+    uint32_t *hist;
+    size_t k;
+    int a;
+    for (a = 0; a < 3; a++)
+        count *= (info->dims[a] + 7) / 8;
+    if (count > BLOCK_HIST_MAX)
+        return NULL;
+    *n = (size_t)count;
+    *bins = (size_t)((int64_t)info->vmax - info->vmin + 1);
+    means = (int32_t *)malloc(*n * sizeof *means);
+    hist = (uint32_t *)calloc(*bins, sizeof *hist);
+    if (means == NULL || hist == NULL || dctvol_decode_dc_preview(&dec, means, *n) != 0) {
+        free(means);
+        free(hist);
+        return NULL;
+    }
+    for (k = 0; k < *n; k++) {
+        const int32_t v = means[k] < info->vmin ? info->vmin : means[k] > info->vmax ? info->vmax : means[k];
+        hist[v - info->vmin]++;
+    }
+    free(means);
+    return hist;
+}
+
+/* The bin of the nearest-rank p-th percentile of the bins from 'from' on
+ * (the smallest bin with at least ceil(p m / 100) of their m blocks at or
+ * below it); 'from' when they hold none. */
+static size_t hist_percentile(const uint32_t *hist, size_t bins, size_t from, double p)
+{
+    size_t k, m = 0, seen = 0;
+    double rank;
+    for (k = from; k < bins; k++)
+        m += hist[k];
+    rank = ceil(p / 100 * (double)m);
+    for (k = from; k < bins; k++) {
+        seen += hist[k];
+        if (seen > 0 && (double)seen >= rank)
+            return k;
+    }
+    return from;
+}
+
+/* Otsu's threshold: the bin t that maximizes the between-class variance of
+ * {<= t} and {> t} (the first of equal ones). */
+static size_t hist_otsu(const uint32_t *hist, size_t bins)
+{
+    double total = 0, sum = 0, w0 = 0, s0 = 0, best = -1;
+    size_t k, t = 0;
+    for (k = 0; k < bins; k++) {
+        total += hist[k];
+        sum += (double)k * hist[k];
+    }
+    for (k = 0; k < bins; k++) {
+        double w1, d;
+        w0 += hist[k];
+        s0 += (double)k * hist[k];
+        w1 = total - w0;
+        if (w0 == 0 || w1 == 0)
+            continue;
+        d = s0 / w0 - (sum - s0) / w1;
+        if (w0 * w1 * d * d > best) {
+            best = w0 * w1 * d * d;
+            t = k;
+        }
+    }
+    return t;
+}
+
 /* The automatic MIP window (a MIP transfer function without mip-window):
- * black at the MIP_LO-th percentile of the 8^3 blocks' means (the DC
- * section: one value per 512 voxels, nearest rank), white at the largest
- * macro-block maximum of the index (the brightest a ray can find). A file
- * of more than MIP_PREVIEW_MAX blocks takes the smallest macro-block minimum
- * for black instead. Reads the DC section only; 0, or -1 when it cannot be
- * read (the caller keeps the value range). */
+ * black at the MIP_LO-th percentile of the 8^3 blocks' means (nearest rank),
+ * white at the largest macro-block maximum of the index (the brightest a ray
+ * can find). Without the blocks' histogram (block_hist), black at the
+ * smallest macro-block minimum. 0, or -1 when the index cannot be read (the
+ * caller keeps the value range). */
 #define MIP_LO 0.5
-#define MIP_PREVIEW_MAX ((size_t)1 << 24)
 static int mip_auto_window(const dctvol_info *info, double *lo, double *hi)
 {
-    uint64_t n = 1;
-    uint32_t mb;
-    int a, any = 0;
+    uint32_t mb, *hist;
+    size_t bins, n;
+    int any = 0;
     for (mb = 0; mb < info->mb_total; mb++) {
         dctvol_mb_info mi;
         if (dctvol_mb_info_get(&dec, mb, &mi) != 0)
@@ -701,36 +779,32 @@ static int mip_auto_window(const dctvol_info *info, double *lo, double *hi)
     }
     if (!any)
         return -1;
-    for (a = 0; a < 3; a++)
-        n *= (info->dims[a] + 7) / 8;
-    if (n <= MIP_PREVIEW_MAX) {
-        int32_t *means = (int32_t *)malloc((size_t)n * sizeof *means);
-        const size_t bins = (size_t)((int64_t)info->vmax - info->vmin + 1);
-        uint32_t *hist = (uint32_t *)calloc(bins, sizeof *hist);
-        size_t k, seen = 0;
-        const double rank = ceil(MIP_LO / 100 * (double)n);
-        int ok = means != NULL && hist != NULL && dctvol_decode_dc_preview(&dec, means, (size_t)n) == 0;
-        if (ok) {
-            for (k = 0; k < n; k++) {
-                const int32_t v = means[k] < info->vmin ? info->vmin : means[k] > info->vmax ? info->vmax : means[k];
-                hist[v - info->vmin]++;
-            }
-            for (k = 0; k < bins; k++) {
-                seen += hist[k];
-                if ((double)seen >= rank) {
-                    *lo = (double)info->vmin + (double)k;
-                    break;
-                }
-            }
-        }
-        free(means);
+    if ((hist = block_hist(info, &bins, &n)) != NULL) {
+        *lo = (double)info->vmin + (double)hist_percentile(hist, bins, 0, MIP_LO);
         free(hist);
-        if (!ok)
-            return -1;
     }
     if (!(*hi > *lo))
         *hi = *lo + 1;
     return 0;
+}
+
+/* The MRI presets from the blocks' histogram (docs/RENDER.md): b, the
+ * background (0.5th percentile of the block means), t, Otsu's threshold
+ * between the background and the head, and r, the 95th percentile of the
+ * blocks above t (white matter on a T1). 0, or -1 without a histogram or
+ * when b < t < r fails. */
+static int mri_levels(const dctvol_info *info, double *b, double *t, double *r)
+{
+    size_t bins, n, kt;
+    uint32_t *hist = block_hist(info, &bins, &n);
+    if (hist == NULL)
+        return -1;
+    kt = hist_otsu(hist, bins);
+    *b = (double)info->vmin + (double)hist_percentile(hist, bins, 0, 0.5);
+    *t = (double)info->vmin + (double)kt;
+    *r = kt + 1 < bins ? (double)info->vmin + (double)hist_percentile(hist, bins, kt + 1, 95) : *t;
+    free(hist);
+    return *b < *t && *t < *r ? 0 : -1;
 }
 
 /* Share of the image the fitted box spans on its limiting side (a margin of
@@ -843,8 +917,9 @@ static const dctvol_geometry *volume_geometry(const char *path, volume *vol, dct
 
 static int load_tf(const options *o, volume *vol, dctvol_transfer *tf)
 {
-    char msg[300], hu_name[64];
+    char msg[300], hu_name[64], gen[512];
     const char *text, *name = o->preset;
+    double b, t, r;
     char *buf = NULL;
     size_t len;
     int rc;
@@ -864,6 +939,26 @@ static int load_tf(const options *o, volume *vol, dctvol_transfer *tf)
         }
         text = tool_tf_preset(name);
         len = strlen(text);
+        if (vol->is_dcv && (strcmp(name, "mri-brain") == 0 || strcmp(name, "mri-head") == 0) &&
+            mri_levels(&vol->info, &b, &t, &r) == 0) {
+            /* the fraction presets' shapes, placed by the file's histogram: on Colin 27
+             * (b, t, r = 0, 44, 114 of 255) they are the fraction presets */
+            const double w = r - b;
+            if (name[4] == 'b')
+                snprintf(gen, sizeof gen,
+                         "units value\nalpha %.9g 0\nalpha %.9g 0.18\nalpha %.9g 0.18\nalpha %.9g 0\n"
+                         "color %.9g 0.95 0.80 0.70\ncolor %.9g 1.00 0.95 0.90\ngradient off\nshading on\n"
+                         "ambient 0.35\ndiffuse 0.65\nspecular 0.2\nshininess 16\n",
+                         b + 0.895 * w, b + 0.984 * w, b + 1.051 * w, b + 1.096 * w, b + 0.895 * w, b + 1.051 * w);
+            else
+                snprintf(gen, sizeof gen,
+                         "units value\nalpha %.9g 0\nalpha %.9g 0.9\ncolor %.9g 0.85 0.62 0.50\n"
+                         "color %.9g 0.98 0.84 0.72\ngradient on %.9g\nshading on\nambient 0.25\n"
+                         "diffuse 0.75\nspecular 0.15\nshininess 12\n",
+                         b + 0.5 * (t - b), t, b + 0.5 * (t - b), r, 0.116 * (t - b));
+            text = gen;
+            len = strlen(gen);
+        }
     }
     rc = tool_tf_parse_geom(text, len, vol->info.vmin, vol->info.vmax, g, tf, msg, sizeof msg);
     if (rc != 0)

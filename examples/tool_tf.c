@@ -570,7 +570,9 @@ static const preset presets[] = {
      "# matter about 70..95, white matter 100..120, scalp up to 160). The\n"
      "# scalp shares the white matter's values but is thin, so a narrow band\n"
      "# of low opacity without gradient weighting shows the thick white\n"
-     "# matter through an almost clear scalp.\n"
+     "# matter through an almost clear scalp. On a .dcv, dctvol-render places\n"
+     "# the band by the file's histogram instead (--help: MRI presets); these\n"
+     "# fractions are what that gives on Colin 27.\n"
      "units fraction\n"
      "alpha 0.40 0\n"
      "alpha 0.44 0.18\n"
@@ -584,6 +586,21 @@ static const preset presets[] = {
      "diffuse 0.65\n"
      "specular 0.2\n"
      "shininess 16\n"},
+    {"mri-head", "T1 MRI: the head's surface (skin), opaque",
+     "# mri-head: T1-weighted MRI, the boundary between the background and the\n"
+     "# head. On a .dcv, dctvol-render places it by the file's histogram\n"
+     "# (--help: MRI presets); these fractions are what that gives on Colin 27.\n"
+     "units fraction\n"
+     "alpha 0.086 0\n"
+     "alpha 0.173 0.9\n"
+     "color 0.086 0.85 0.62 0.50\n"
+     "color 0.447 0.98 0.84 0.72\n"
+     "gradient on 0.02\n"
+     "shading on\n"
+     "ambient 0.25\n"
+     "diffuse 0.75\n"
+     "specular 0.15\n"
+     "shininess 12\n"},
     {"mip", "maximum intensity projection, an automatic window (.dcv) or the value range",
      "# mip: maximum intensity projection. Without a mip-window line, on a .dcv\n"
      "# black is the 0.5th percentile of the 8^3 blocks' means (the DC section)\n"

@@ -109,7 +109,7 @@ done
 if "$P-render" --help | grep -q "fraction"; then ok "render --help documents the preset units"; else bad "render --help: preset units"; fi
 
 # ---- every preset, compressed and original, both paths --------------------------------
-presets="ct-bone ct-skin ct-bone-skin mri-brain mip phantom ct-phantom"
+presets="ct-bone ct-skin ct-bone-skin mri-brain mri-head mip phantom ct-phantom"
 for pr in $presets; do
     for path in float fixed; do
         if "$P-render" "$W/p.dcv" "$W/$pr-$path.png" --preset $pr --$path --size $S --view 30,20 \
@@ -229,6 +229,46 @@ if [ "$("$P-compare" "$W/mipa.png" "$W/mipd.png" | tail -n 1)" != "psnr_db: inf"
     ok "--preset mip: the automatic window is not the value range's"
 else
     bad "--preset mip: automatic window = value range"
+fi
+
+# The MRI presets on a .dcv: placed by the blocks' histogram. b = 0.5th percentile of the block
+# means, t = Otsu's threshold, r = 95th percentile of the blocks above t, worked out here by awk
+# on one macro-block of constant 8^3 blocks (their means exact); the transfer functions written
+# from them by the formulas of docs/RENDER.md must give the presets' pictures bit for bit.
+perl -e 'for $z (0..31) { for $y (0..31) { print pack("S<*", map { my $h = (int($_ / 8) * 13 + int($y / 8) * 7 + int($z / 8) * 3);
+    $h % 4 == 0 ? 10 + $h % 3 : 300 + 37 * ($h % 11) } 0..31) } }' >"$W/mr.raw"
+"$P-compress" "$W/mr.raw" "$W/mr.dcv" --dims 32x32x32 --type u16 --bits 12 --quiet
+read -r mb mt mr <<<"$(awk 'BEGIN { for (x = 0; x < 4; x++) for (y = 0; y < 4; y++) for (z = 0; z < 4; z++) {
+        h = x * 13 + y * 7 + z * 3; v = h % 4 == 0 ? 10 + h % 3 : 300 + 37 * (h % 11); c[v]++; n++ }
+    for (k = 0; k < 4096; k++) { tot += c[k]; sum += k * c[k] }
+    best = -1; w0 = 0; s0 = 0
+    for (k = 0; k < 4096; k++) { w0 += c[k]; s0 += k * c[k]; w1 = tot - w0; if (w0 == 0 || w1 == 0) continue
+        d = s0 / w0 - (sum - s0) / w1; if (w0 * w1 * d * d > best) { best = w0 * w1 * d * d; t = k } }
+    seen = 0; for (k = 0; k < 4096; k++) { seen += c[k]; if (seen >= 1) { b = k; break } } # rank ceil(0.005 x 64) = 1
+    m = 0; for (k = t + 1; k < 4096; k++) m += c[k]; rank = int(0.95 * m); if (rank < 0.95 * m) rank++
+    seen = 0; for (k = t + 1; k < 4096; k++) { seen += c[k]; if (seen >= rank) { r = k; break } }
+    print b, t, r }')"
+awk -v b="$mb" -v t="$mt" -v r="$mr" 'BEGIN { w = r - b
+    printf "units value\nalpha %.9g 0\nalpha %.9g 0.18\nalpha %.9g 0.18\nalpha %.9g 0\n", b + 0.895 * w, b + 0.984 * w, b + 1.051 * w, b + 1.096 * w
+    printf "color %.9g 0.95 0.80 0.70\ncolor %.9g 1.00 0.95 0.90\ngradient off\nshading on\n", b + 0.895 * w, b + 1.051 * w
+    printf "ambient 0.35\ndiffuse 0.65\nspecular 0.2\nshininess 16\n" }' >"$W/mrb.tf"
+awk -v b="$mb" -v t="$mt" -v r="$mr" 'BEGIN {
+    printf "units value\nalpha %.9g 0\nalpha %.9g 0.9\ncolor %.9g 0.85 0.62 0.50\n", b + 0.5 * (t - b), t, b + 0.5 * (t - b)
+    printf "color %.9g 0.98 0.84 0.72\ngradient on %.9g\nshading on\nambient 0.25\n", r, 0.116 * (t - b)
+    printf "diffuse 0.75\nspecular 0.15\nshininess 12\n" }' >"$W/mrh.tf"
+for spec in "mri-brain mrb" "mri-head mrh"; do
+    read -r pr f <<<"$spec"
+    "$P-render" "$W/mr.dcv" "$W/$f-p.png" --preset $pr --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+    "$P-render" "$W/mr.dcv" "$W/$f-t.png" --tf "$W/$f.tf" --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+    same "--preset $pr on a .dcv = its shape at b, t, r = $mb, $mt, $mr (worked out)" "$W/$f-p.png" "$W/$f-t.png"
+done
+# and not the fraction preset (values 10..670 of 4095 would fall outside its band)
+"$P-render" --print-preset mri-head >"$W/mrf.tf"
+"$P-render" "$W/mr.dcv" "$W/mrh-f.png" --tf "$W/mrf.tf" --size $S --view 30,20 >"$W/out" 2>"$W/err" || true
+if [ "$("$P-compare" "$W/mrh-p.png" "$W/mrh-f.png" | tail -n 1)" != "psnr_db: inf" ]; then
+    ok "--preset mri-head on a .dcv is not the fraction preset"
+else
+    bad "--preset mri-head = the fraction preset"
 fi
 
 # a turntable: frame k is the single render at azimuth 30 + k * 40 (framing the volume: --fit
@@ -538,10 +578,17 @@ run "--stats of the original" "$P-render" "$W/p.raw" "$W/st.png" $RAW --preset m
 if [ "$(key "$W/out" decoder_bytes)" = 0 ] && [ "$(key "$W/out" input)" = raw ]; then ok "--stats: no decoder for the original"; else bad "--stats: raw decoder_bytes"; fi
 
 # ---- --tf files -------------------------------------------------------------------------------
+# (the MRI presets on a .dcv follow the file's histogram, tested above: their copies on the raw)
 for pr in $presets; do
     "$P-render" --print-preset $pr >"$W/$pr.tf"
-    "$P-render" "$W/p.dcv" "$W/tf.png" --tf "$W/$pr.tf" --size $S --view 30,20 2>"$W/err" || true
-    same "--tf copy of --preset $pr" "$W/tf.png" "$W/$pr-float.png"
+    case $pr in
+    mri-*)
+        "$P-render" "$W/p.raw" "$W/tf.png" $RAW --tf "$W/$pr.tf" --size $S --view 30,20 2>"$W/err" || true
+        same "--tf copy of --preset $pr (raw input)" "$W/tf.png" "$W/$pr-float-raw.png" ;;
+    *)
+        "$P-render" "$W/p.dcv" "$W/tf.png" --tf "$W/$pr.tf" --size $S --view 30,20 2>"$W/err" || true
+        same "--tf copy of --preset $pr" "$W/tf.png" "$W/$pr-float.png" ;;
+    esac
 done
 cat >"$W/good.tf" <<'EOF'
 # a transfer function in voxel values (12-bit phantom: skull 4095, brain 819)
