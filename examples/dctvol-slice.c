@@ -226,7 +226,7 @@ int main(int argc, char **argv)
     himg = h.dims[va];
     if ((uint64_t)wimg * himg > SIZE_MAX / sizeof(int32_t) ||
         (img = (uint8_t *)malloc((size_t)wimg * himg)) == NULL ||
-        (val = (int32_t *)malloc((size_t)wimg * himg * sizeof(int32_t))) == NULL) {
+        (val = (int32_t *)calloc((size_t)wimg * himg, sizeof(int32_t))) == NULL) {
         free(img);
         tool_error(in_path, "out of memory for a %lux%lu image", (unsigned long)wimg,
                    (unsigned long)himg);

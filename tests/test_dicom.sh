@@ -122,7 +122,7 @@ run "compress the raw with the DICOM frame" "$P-compress" "$W/ph.raw" "$W/r.dcv"
     --direction 1,0,0,0,1,0,0,0,-1 --rescale 1,-1024 --unit HU
 # the control: the same voxels declared with the frame turned 180 degrees about z (x and y
 # mirrored: every one of the views below sees one of the two)
-run "compress the raw, frame mirrored" "$P-compress" "$W/ph.raw" "$W/m.dcv" --dims ${X}x${Y}x${Z} \
+run "compress the raw, frame turned" "$P-compress" "$W/ph.raw" "$W/m.dcv" --dims ${X}x${Y}x${Z} \
     --type i16 --bits 13 --scale 0.1 --spacing 0.9,0.8,2.5 --space LPS --origin -20,-16,-100 \
     --direction -1,0,0,0,-1,0,0,0,-1 --rescale 1,-1024 --unit HU
 "$P-info" "$W/d.dcv" >"$W/info" 2>"$W/err" || true
