@@ -4,8 +4,11 @@
  *
  * The temporary file is created with mkstemp() beside the destination (so
  * the final rename() stays within one file system and is atomic) and gets
- * the permissions a plain fopen() would have given. If the tool fails, exits
- * without committing, or is killed by SIGINT, SIGTERM or SIGHUP, the
+ * the permissions of the file it replaces, or those a plain fopen() would
+ * have given when there is none (a private 0600 scan stays private). If the
+ * tool fails, exits without committing, or is killed by a signal whose
+ * default is to end the process (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGALRM,
+ * SIGPIPE, SIGXCPU, SIGXFSZ, SIGVTALRM, SIGPROF, SIGUSR1, SIGUSR2), the
  * temporary file is removed: a failed run never leaves a partial output.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -74,7 +77,8 @@ void tool_out_guard_map(const char *what)
 
 static void install_handlers(void)
 {
-    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    static const int sigs[] = {SIGINT,  SIGTERM, SIGHUP,    SIGQUIT, SIGALRM, SIGPIPE,
+                               SIGXCPU, SIGXFSZ, SIGVTALRM, SIGPROF, SIGUSR1, SIGUSR2};
     struct sigaction sa;
     size_t k;
 
@@ -151,9 +155,13 @@ int tool_out_open(tool_out *o, const char *path)
     memcpy(pending_name, o->tmp, need);
     pending = 1;
 
-    mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, (mode_t)(0666 & ~mask));
+    if (stat(path, &st) == 0) { /* replacing a file: keep its permissions */
+        (void)fchmod(fd, st.st_mode & 0777); /* not set-user/group-ID bits */
+    } else {
+        mask = umask(0);
+        umask(mask);
+        (void)fchmod(fd, (mode_t)(0666 & ~mask));
+    }
 
     o->f = fdopen(fd, "wb");
     if (o->f == NULL) {

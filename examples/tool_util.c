@@ -27,19 +27,48 @@ const char *tool_name(void)
     return prog;
 }
 
+/* A printable copy of s in out (size > 0): a message quotes file names and
+ * header fields that a file chose, so control bytes (C0, DEL, and C1 as
+ * UTF-8 or alone), bytes of no valid UTF-8 sequence, and the line breaks
+ * become '?': one line, no terminal escapes. Valid UTF-8 text is kept. */
+static void printable(const char *s, char *out, size_t size)
+{
+    const unsigned char *p = (const unsigned char *)s;
+    size_t o = 0;
+    while (*p && o + 1 < size) {
+        unsigned len = *p < 0x80 ? 1 : (*p & 0xe0) == 0xc0 ? 2 : (*p & 0xf0) == 0xe0 ? 3 : (*p & 0xf8) == 0xf0 ? 4 : 0;
+        unsigned k;
+        int ok = len > 0 && !(len == 2 && *p < 0xc2);
+        for (k = 1; ok && k < len; k++)
+            ok = (p[k] & 0xc0) == 0x80;
+        if (ok && len == 1 && (*p < 0x20 || *p == 0x7f))
+            ok = 0;
+        if (ok && len == 2 && p[0] == 0xc2 && p[1] < 0xa0) /* U+0080..U+009F: C1 controls */
+            ok = 0;
+        if (!ok || o + len >= size) {
+            out[o++] = '?';
+            p++; /* a bad lead byte, or one byte of a cut sequence */
+            continue;
+        }
+        for (k = 0; k < len; k++)
+            out[o++] = (char)p[k];
+        p += len;
+    }
+    out[o] = '\0';
+}
+
 static void vmessage(const char *what, const char *fmt, va_list ap)
 {
-    char text[512];
-    char *nl;
+    char text[512], clean_text[512], clean_what[512];
 
     vsnprintf(text, sizeof text, fmt, ap);
-    /* Keep the message on one line whatever it quotes. */
-    while ((nl = strpbrk(text, "\r\n")) != NULL)
-        *nl = ' ';
-    if (what != NULL && *what != '\0')
-        fprintf(stderr, "%s: %s: %s\n", prog, what, text);
-    else
-        fprintf(stderr, "%s: %s\n", prog, text);
+    printable(text, clean_text, sizeof clean_text);
+    if (what != NULL && *what != '\0') {
+        printable(what, clean_what, sizeof clean_what);
+        fprintf(stderr, "%s: %s: %s\n", prog, clean_what, clean_text);
+    } else {
+        fprintf(stderr, "%s: %s\n", prog, clean_text);
+    }
 }
 
 void tool_error(const char *what, const char *fmt, ...)

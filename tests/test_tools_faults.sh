@@ -104,6 +104,20 @@ done
 want_mode=$(printf '%o' $((0666 & ~$(umask))))
 got_mode=$(stat -c %a "$W/out/o")
 if [ "$got_mode" = "$want_mode" ]; then ok "output mode $got_mode (0666 & ~umask)"; else bad "output mode $got_mode, want $want_mode"; fi
+# Replacing a file keeps its mode (a private 0600 scan stays private; set-ID bits are dropped).
+for m in 600 640 4755; do
+    rm -f "$W/out/"*
+    printf 'old\n' >"$W/out/o"
+    chmod "$m" "$W/out/o"
+    job decompress "$W/out/o" >"$W/stdout" 2>"$W/err" || true
+    want=$(printf '%o' $((0$m & 0777)))
+    got=$(stat -c %a "$W/out/o")
+    if [ "$got" = "$want" ] && [ "$(wc -c <"$W/out/o")" -gt 4096 ]; then
+        ok "replacing a $m file: the new one is $got"
+    else
+        bad "replacing a $m file: mode $got (want $want), $(wc -c <"$W/out/o") bytes"
+    fi
+done
 
 # ---- the check ---------------------------------------------------------------------------
 
@@ -204,9 +218,14 @@ fi
 # so SIGTERM and SIGHUP. A signal ignored when the script started (nohup,
 # some CI runners) stays ignored in the tool, which then rightly does not
 # react to it: env --default-signal (coreutils 8.31) restores the default.
+# Every signal whose default ends the process (ulimit -c 0: no core files from QUIT, XCPU).
+sigs="TERM HUP QUIT ALRM PIPE XCPU XFSZ VTALRM PROF USR1 USR2"
 reset_sig=()
-if env --default-signal=TERM,HUP true 2>/dev/null; then reset_sig=(env --default-signal=TERM,HUP); fi
-for sig in TERM HUP; do
+if env --default-signal="$(echo $sigs | tr ' ' ,)" true 2>/dev/null; then
+    reset_sig=(env --default-signal="$(echo $sigs | tr ' ' ,)")
+fi
+ulimit -c 0 2>/dev/null || true
+for sig in $sigs; do
     printf 'keep me\n' >"$W/out/sig.png"
     ls -A "$W/out" | LC_ALL=C sort >"$W/before"
     "${reset_sig[@]}" "$P-render" "$W/p.dcv" "$W/out/sig.png" --size 3000x3000 --step 0.1 --tile 3000x16 --preset phantom \
