@@ -80,6 +80,7 @@ test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every
 	echo "== tests/test_tools_faults.sh"; BIN=$(BUILD) bash tests/test_tools_faults.sh || fail=1; \
 	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
 	echo "== tests/test_dicom.sh"; BIN=$(BUILD) bash tests/test_dicom.sh || fail=1; \
+	echo "== tests/test_hostile.sh"; BIN=$(BUILD) bash tests/test_hostile.sh || fail=1; \
 	echo "== tests/readme_examples.sh"; BIN=$(BUILD) CC=$(CC) WARN="$(WARN)" SAN="$(SAN)" bash tests/readme_examples.sh || fail=1; \
 	echo "== fuzz/regress replay"; $(MAKE) --no-print-directory fuzz-replay || fail=1; \
 	echo "== test-nosimd"; $(MAKE) --no-print-directory test-nosimd || fail=1; \

@@ -17,11 +17,15 @@ static void usage(void)
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
            "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
            "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
-           "                       [--rescale slope,intercept] [--unit NAME]\n"
+           "                       [--rescale slope,intercept] [--unit NAME] [--any-data-file]\n"
            "\n"
            "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
-           "required, and the file must be exactly that long) or a NRRD file (.nrrd/.nhdr\n"
-           "or starting with NRRD000; raw or gzip encoding, attached or detached data).\n"
+           "required, and the file must be exactly that long), a NRRD file (.nrrd/.nhdr\n"
+           "or starting with NRRD000; raw or gzip encoding, attached or detached data),\n"
+           "NIfTI-1 or NIfTI-2 (.nii, .nii.gz, .hdr/.img) or MetaImage (.mha, .mhd).\n"
+           "A data file a header names (NRRD data file, MetaImage ElementDataFile) is read\n"
+           "only inside the header's folder (no absolute name, no .., no symbolic link\n"
+           "out of it) and only if it is a regular file (docs/LIMITS.md).\n"
            "\n"
            "  --bits N          bits used by the data, 1..8 or 1..16 (default: the type);\n"
            "                    e.g. 12 for CT stored in u16\n"
@@ -34,6 +38,8 @@ static void usage(void)
            "  --threads N       code on N threads, 1..%d (default: the online CPUs,\n"
            "                    %u here); the same file for every N\n"
            "  --quiet           print nothing but errors\n"
+           "  --any-data-file   let the header name a data file anywhere (still a regular\n"
+           "                    file): for headers you wrote yourself\n"
            "\n"
            "Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"
@@ -223,6 +229,7 @@ int main(int argc, char **argv)
     long bits = 0, qbits = 0, threads = (long)dctvol_cpu_count();
     double scale = 1.0, target = 0;
     int have_scale = 0, have_target = 0, quiet = 0, i, k;
+    unsigned in_flags = 0;
     /* geometry options: given[] for space, origin, direction, rescale, unit */
     int given[5] = {0, 0, 0, 0, 0};
     dctvol_geometry gopt;
@@ -275,6 +282,8 @@ int main(int argc, char **argv)
                 tool_usage_error("--threads", "expected 1..%d, not \"%s\"", TOOL_MAX_THREADS, v);
         } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
             quiet = 1;
+        } else if (strcmp(argv[i], "--any-data-file") == 0) {
+            in_flags |= TOOL_INPUT_ANY_DATA_FILE;
         } else if (tool_opt(argc, argv, &i, "--space", &v)) {
             if (strcmp(v, "none") == 0)
                 gopt.space = DCTVOL_SPACE_NONE;
@@ -330,7 +339,7 @@ int main(int argc, char **argv)
     if (have_scale && have_target)
         tool_usage_error("--target-snr", "cannot be combined with --scale");
 
-    if (tool_input_probe(&j.in, in_path) != 0)
+    if (tool_input_probe(&j.in, in_path, in_flags) != 0)
         return TOOL_EXIT_FAIL;
     if (j.in.format != TOOL_FMT_RAW) {
         if ((dims[0] && memcmp(dims, j.in.dims, sizeof dims) != 0) ||

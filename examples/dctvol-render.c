@@ -53,7 +53,9 @@ static void usage(void)
         "\n"
         "Renders IN, a .dcv file (straight from the compressed data, one macro-block at\n"
         "a time) or an uncompressed volume, the \"original\": headerless little-endian\n"
-        "raw data with --dims and --type, or a NRRD file with raw little-endian data.\n"
+        "raw data with --dims and --type, or a NRRD, NIfTI or MetaImage file (the\n"
+        "readers of dctvol-compress: a data file a header names only inside the\n"
+        "header's folder and only a regular file).\n"
         "Parallel projection; writes an 8-bit RGB PNG (the picture over --background).\n"
         "A .dcv may also be an http:// or https:// URL (docs/REMOTE.md); --stats then adds\n"
         "http_requests, http_bytes (fetched) and the other http_* counters.\n"
@@ -63,6 +65,7 @@ static void usage(void)
         "  --bits N            bits used, 1..8 or 1..16 (default: the type; 12 for CT\n"
         "                      in u16)\n"
         "  --spacing x,y,z     voxel spacing (default: the file's, else 1,1,1)\n"
+        "  --any-data-file     let a header name a data file anywhere (a regular file)\n"
         "View:\n"
         "  --view az,el[,roll] degrees (default 0,0,0: looking along +y, image up = +z;\n"
         "                      azimuth turns about z, elevation tilts towards +z, roll\n"
@@ -180,6 +183,7 @@ typedef struct options {
     const char *in_path, *out_path;
     const char *view_name;  /* --view anterior etc., or NULL */
     int fit_content;        /* --fit content: zoom and pan to what the transfer function shows */
+    unsigned in_flags;      /* tool_input_probe: --any-data-file */
     uint32_t dims[3];
     unsigned type;
     long bits;
@@ -362,6 +366,8 @@ static void parse_options(int argc, char **argv, options *o)
             have_path = 1;
         } else if (strcmp(argv[i], "--no-skip") == 0) {
             o->ro.no_skip = 1;
+        } else if (strcmp(argv[i], "--any-data-file") == 0) {
+            o->in_flags |= TOOL_INPUT_ANY_DATA_FILE;
         } else if (strcmp(argv[i], "--alpha") == 0) {
             o->alpha_out = 1;
         } else if (strcmp(argv[i], "--spill") == 0 || strcmp(argv[i], "--no-spill") == 0) {
@@ -465,7 +471,7 @@ static int open_volume(const options *o, volume *vol)
     fclose(vol->f);
     vol->f = NULL;
 
-    if (tool_input_probe(&vol->in, path) != 0)
+    if (tool_input_probe(&vol->in, path, o->in_flags) != 0)
         return -1;
     vol->in_open = 1;
     if (vol->in.format != TOOL_FMT_RAW) {

@@ -11,7 +11,7 @@
  * several passes of increasing z, so the stream is rewound (gzrewind) when a
  * request goes back, and skipped forward when it jumps ahead.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* POSIX 2008 with realpath */
 
 #include <errno.h>
 #include <fcntl.h>
@@ -83,6 +83,105 @@ char *reader_join_dir(const char *header_path, const char *name)
     return p;
 }
 
+/* 1 if name has a component "..". */
+static int has_dotdot(const char *name)
+{
+    const char *c = name;
+    while (*c) {
+        const char *e = strchr(c, '/');
+        size_t n = e ? (size_t)(e - c) : strlen(c);
+        if (n == 2 && c[0] == '.' && c[1] == '.')
+            return 1;
+        if (e == NULL)
+            break;
+        c = e + 1;
+    }
+    return 0;
+}
+
+/* The directory part of path ("." when it has none), malloc'd. */
+static char *dir_of(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (slash == NULL)
+        return reader_dup_str(".");
+    if (slash == path)
+        return reader_dup_str("/");
+    {
+        size_t n = (size_t)(slash - path);
+        char *d = (char *)malloc(n + 1);
+        if (d != NULL) {
+            memcpy(d, path, n);
+            d[n] = '\0';
+        }
+        return d;
+    }
+}
+
+int reader_data_file(tool_input *in, const char *field, const char *name)
+{
+    const char *hp = in->path;
+    free(in->data_path);
+    in->data_path = NULL;
+    if (name[0] == '\0') {
+        tool_error(hp, "%s is empty", field);
+        return -1;
+    }
+    if (!in->any_data_file && (name[0] == '/' || has_dotdot(name))) {
+        tool_error(hp, "%s \"%s\" is outside the header's folder (%s): not read without --any-data-file", field,
+                   name, name[0] == '/' ? "an absolute name" : "it climbs with ..");
+        return -1;
+    }
+    in->data_path = reader_join_dir(hp, name);
+    if (in->data_path == NULL) {
+        tool_error(hp, "out of memory");
+        return -1;
+    }
+    in->data_named = 1;
+    return 0;
+}
+
+int reader_open_data(tool_input *in)
+{
+    const char *dp = in->data_path;
+    struct stat st;
+    /* O_NONBLOCK: a FIFO must not block the open; it is refused below */
+    int fd = open(dp, O_RDONLY | O_NONBLOCK | O_NOCTTY), fl;
+    if (fd < 0) {
+        tool_error(dp, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        tool_error(dp, "is not a regular file (a device, FIFO, socket or directory): not read as voxels");
+        close(fd);
+        return -1;
+    }
+    if ((fl = fcntl(fd, F_GETFL)) == -1 || fcntl(fd, F_SETFL, fl & ~O_NONBLOCK) == -1) {
+        tool_error(dp, "cannot read: %s", strerror(errno));
+        close(fd);
+        return -1;
+    }
+    if (in->data_named && !in->any_data_file) {
+        /* named by the header: it must resolve (symbolic links followed) into the header's folder */
+        char *dir = dir_of(in->path), *rdir = NULL, *rdata = NULL;
+        int inside = 0;
+        if (dir != NULL && (rdir = realpath(dir, NULL)) != NULL && (rdata = realpath(dp, NULL)) != NULL) {
+            size_t n = strlen(rdir);
+            inside = strncmp(rdata, rdir, n) == 0 && (rdata[n] == '/' || (n == 1 && rdir[0] == '/'));
+        }
+        free(dir);
+        free(rdir);
+        free(rdata);
+        if (!inside) {
+            tool_error(dp, "the data file the header names leads outside the header's folder (a symbolic link): not "
+                           "read without --any-data-file");
+            close(fd);
+            return -1;
+        }
+    }
+    return fd;
+}
+
 char *reader_dup_str(const char *s)
 {
     size_t n = strlen(s) + 1;
@@ -121,12 +220,13 @@ static enum tool_format guess(const char *path, FILE *f)
     return TOOL_FMT_RAW;
 }
 
-int tool_input_probe(tool_input *in, const char *path)
+int tool_input_probe(tool_input *in, const char *path, unsigned flags)
 {
     FILE *f;
     int rc = 0;
 
     memset(in, 0, sizeof *in);
+    in->any_data_file = (flags & TOOL_INPUT_ANY_DATA_FILE) != 0;
     dctvol_geometry_default(&in->geom);
     in->path = path;
     f = fopen(path, "rb");
@@ -161,6 +261,91 @@ int tool_input_probe(tool_input *in, const char *path)
     return rc;
 }
 
+/* A gzip skip (NRRD byte skip, NIfTI vox_offset of a .nii.gz) of at most the
+ * volume's bytes plus this: the decompression work stays a function of the
+ * volume's size. */
+#define GZIP_SKIP_SLACK (1u << 20)
+
+/*
+ * The gzip data from in->data_offset of fd, checked in one pass before the
+ * encoder reads it: gzip members (RFC 1952; several in a row are one stream,
+ * as gzip -d takes them) whose output is exactly in->skip + need bytes, and
+ * nothing after them. Data that is not gzip (zlib's gzread would pass it on
+ * as it is), a stream that ends early or goes on, and bytes after the last
+ * member are refused. Decompresses at most skip + need + 1 bytes.
+ */
+static int gzip_check(tool_input *in, int fd, uint64_t need)
+{
+    static unsigned char ibuf[1 << 16], obuf[1 << 16];
+    const uint64_t want = in->skip + need;
+    uint64_t out = 0;
+    z_stream zs;
+    int zr = Z_OK, member = 0, rc = -1;
+    const char *why = NULL;
+
+    if (lseek(fd, (off_t)in->data_offset, SEEK_SET) < 0) {
+        tool_error(in->data_path, "cannot seek to the data: %s", strerror(errno));
+        return -1;
+    }
+    memset(&zs, 0, sizeof zs);
+    if (inflateInit2(&zs, 16 + MAX_WBITS) != Z_OK) {
+        tool_error(in->data_path, "cannot start gzip decoding");
+        return -1;
+    }
+    for (;;) {
+        if (zs.avail_in == 0) {
+            ssize_t n = read(fd, ibuf, sizeof ibuf);
+            if (n < 0) {
+                why = "read error";
+                break;
+            }
+            if (n == 0) { /* end of the file */
+                if (zr == Z_STREAM_END && member > 0)
+                    rc = 0;
+                else
+                    why = out == 0 && zs.total_in == 0 ? "no gzip data" : "the gzip data ends before the volume does";
+                break;
+            }
+            zs.next_in = ibuf;
+            zs.avail_in = (uInt)n;
+        }
+        if (member == 0 || zr == Z_STREAM_END) { /* the first member, another one, or junk */
+            if (zs.next_in[0] != 0x1f || (zs.avail_in > 1 && zs.next_in[1] != 0x8b)) {
+                why = member == 0 ? "the data is not gzip (encoding gzip)" : "bytes after the gzip data";
+                break;
+            }
+            if (member > 0)
+                inflateReset(&zs);
+            member++;
+            zr = Z_OK;
+        }
+        do {
+            zs.next_out = obuf;
+            zs.avail_out = sizeof obuf;
+            zr = inflate(&zs, Z_NO_FLUSH);
+            if (zr != Z_OK && zr != Z_STREAM_END && zr != Z_BUF_ERROR) {
+                why = zs.msg != NULL ? zs.msg : "corrupt gzip data";
+                break;
+            }
+            out += sizeof obuf - zs.avail_out;
+            if (out > want) {
+                why = "the gzip data is longer than the volume";
+                break;
+            }
+        } while (zr != Z_STREAM_END && zs.avail_in > 0);
+        if (why != NULL)
+            break;
+    }
+    inflateEnd(&zs);
+    if (rc == 0 && out != want) {
+        why = "the gzip data ends before the volume does";
+        rc = -1;
+    }
+    if (rc != 0)
+        tool_error(in->data_path, "%s", why ? why : "corrupt gzip data");
+    return rc;
+}
+
 int tool_input_start(tool_input *in)
 {
     const char *dp = in->data_path;
@@ -172,9 +357,17 @@ int tool_input_start(tool_input *in)
         return -1;
     }
     if (in->gzip) {
-        int fd = open(dp, O_RDONLY);
-        if (fd < 0) {
-            tool_error(dp, "cannot open: %s", strerror(errno));
+        int fd = reader_open_data(in);
+        if (fd < 0)
+            return -1;
+        if (in->skip > need + GZIP_SKIP_SLACK) {
+            tool_error(in->path, "skips %llu bytes of the gzip data, more than the volume's %llu + %u",
+                       (unsigned long long)in->skip, (unsigned long long)need, GZIP_SKIP_SLACK);
+            close(fd);
+            return -1;
+        }
+        if (gzip_check(in, fd, need) != 0) {
+            close(fd);
             return -1;
         }
         if (lseek(fd, (off_t)in->data_offset, SEEK_SET) < 0) {
@@ -194,13 +387,18 @@ int tool_input_start(tool_input *in)
         return 0;
     }
 
-    in->f = fopen(dp, "rb");
-    if (in->f == NULL) {
-        tool_error(dp, "cannot open: %s", strerror(errno));
-        return -1;
+    {
+        int fd = reader_open_data(in);
+        if (fd < 0)
+            return -1;
+        if ((in->f = fdopen(fd, "rb")) == NULL) {
+            tool_error(dp, "cannot open: %s", strerror(errno));
+            close(fd);
+            return -1;
+        }
     }
-    if (fstat(fileno(in->f), &st) != 0 || !S_ISREG(st.st_mode)) {
-        tool_error(dp, "not a regular file");
+    if (fstat(fileno(in->f), &st) != 0) {
+        tool_error(dp, "cannot read: %s", strerror(errno));
         return -1;
     }
     if (in->data_offset == UINT64_MAX) /* NRRD byte skip -1: data at the end */

@@ -207,8 +207,8 @@ int reader_metaimage(tool_input *in, FILE *f)
             } else if (strncmp(val, "LIST", 4) == 0 || strchr(val, '%') != NULL || val[0] == '\0') {
                 tool_error(p, "MetaImage ElementDataFile \"%s\": lists and patterns are not read", val);
                 return -1;
-            } else {
-                in->data_path = reader_join_dir(p, val);
+            } else if (reader_data_file(in, "MetaImage ElementDataFile", val) != 0) {
+                return -1;
             }
             if (in->data_path == NULL) {
                 tool_error(p, "out of memory");

@@ -280,12 +280,8 @@ int reader_nrrd(tool_input *in, FILE *f)
                 tool_error(p, "NRRD data file lists are not supported");
                 return -1;
             }
-            free(in->data_path);
-            in->data_path = reader_join_dir(in->path, val);
-            if (in->data_path == NULL) {
-                tool_error(p, "out of memory");
+            if (reader_data_file(in, "NRRD data file", val) != 0)
                 return -1;
-            }
         } else if (strcmp(line, "line skip") == 0 || strcmp(line, "lineskip") == 0) {
             if (tool_parse_long(val, 0, 1L << 30, &line_skip) != 0) {
                 tool_error(p, "bad NRRD line skip \"%s\"", val);
@@ -328,11 +324,15 @@ int reader_nrrd(tool_input *in, FILE *f)
     }
     /* line skip counts lines of the data file before the data. */
     if (line_skip > 0) {
-        FILE *d = attached ? f : fopen(in->data_path, "rb");
+        int fd = attached ? -1 : reader_open_data(in); /* a regular file: getc ends */
+        FILE *d = attached ? f : fd >= 0 ? fdopen(fd, "rb") : NULL;
         long k = 0;
         int c;
         if (d == NULL) {
-            tool_error(in->data_path, "cannot open: %s", strerror(errno));
+            if (fd >= 0) {
+                tool_error(in->data_path, "cannot open: %s", strerror(errno));
+                close(fd);
+            }
             return -1;
         }
         while (k < line_skip && (c = getc(d)) != EOF) {

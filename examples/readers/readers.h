@@ -30,6 +30,8 @@ typedef struct tool_input {
     dctvol_geometry geom; /* from it (directions normalized; the rest the default) */
     /* data */
     char *data_path;      /* file holding the voxels (malloc'd) */
+    int data_named;       /* data_path is a name the header gave (reader_data_file) */
+    int any_data_file;    /* TOOL_INPUT_ANY_DATA_FILE */
     uint64_t data_offset; /* where the voxels (or the gzip stream) start */
     uint64_t skip;        /* bytes to skip after decompression (gzip) */
     int gzip;
@@ -48,7 +50,8 @@ typedef struct tool_input {
  * type must then be set by the caller before tool_input_start). Prints the
  * error and returns -1 on failure.
  */
-int tool_input_probe(tool_input *in, const char *path);
+#define TOOL_INPUT_ANY_DATA_FILE 1u /* flags: a header may name any data file (--any-data-file) */
+int tool_input_probe(tool_input *in, const char *path, unsigned flags);
 /*
  * Open the data with in->dims and in->type; checks that the data is long
  * enough for the volume (headerless raw: exactly as long). Prints the error
@@ -76,6 +79,21 @@ const char *reader_skip_blanks(const char *s);
 int reader_read_line(FILE *f, char *buf, size_t size, uint64_t *consumed);
 /* name relative to the directory of header_path (malloc'd), or NULL. */
 char *reader_join_dir(const char *header_path, const char *name);
+/*
+ * The data file a header names, the policy for paths from input files
+ * (docs/LIMITS.md): relative to the header's folder, no absolute name and no
+ * ".." component, and (checked when opened) resolving inside that folder,
+ * unless in->any_data_file. Sets in->data_path; prints the error (naming
+ * the header field) and returns -1 on failure.
+ */
+int reader_data_file(tool_input *in, const char *field, const char *name);
+/*
+ * Open in->data_path for reading: a regular file only (a device, FIFO or
+ * socket is refused without blocking or reading), and for a name from the
+ * header inside the header's folder. The file descriptor, or -1 (error
+ * printed).
+ */
+int reader_open_data(tool_input *in);
 char *reader_dup_str(const char *s);
 
 #endif /* DCTVOL_READERS_H */

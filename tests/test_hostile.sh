@@ -1,0 +1,181 @@
+#!/usr/bin/env bash
+# tests/test_hostile.sh - hostile input round 2 (issue 13): the readers around the format.
+#
+# Run from the repository root after `make tools`:   bash tests/test_hostile.sh
+# BIN=dir selects another directory of tool binaries (default build).
+#
+# Headers that name files outside their folder (absolute, "..", a symbolic link), devices and
+# FIFOs as data files, endless skips, gzip that is not gzip or has bytes after it, terminal
+# escapes in header fields. Every case must end (each command runs under `timeout 20`) with a
+# non-zero exit, exactly one line on stderr naming the tool and matching what went wrong, no
+# byte of the named file in any output, and no output or temporary file left behind. The policy
+# these cases test is written in docs/LIMITS.md ("Paths that input files name").
+set -eu
+
+BIN=${BIN:-build}
+P="$BIN/dctvol"
+for t in compress decompress render phantom-raw; do
+    if [ ! -x "$P-$t" ]; then
+        echo "test_hostile.sh: $P-$t missing (run make tools first)" >&2
+        exit 2
+    fi
+done
+W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-hostile.XXXXXX")
+trap 'rm -rf "$W"' EXIT
+pass=0
+fail=0
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() {
+    fail=$((fail + 1))
+    echo "FAIL $1"
+    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
+}
+
+# refused NAME TOOL PATTERN OUTPUT CMD...: within 20 s, a non-zero exit (not a timeout or a
+# signal), one line on stderr "dctvol-TOOL: ..." matching PATTERN (grep -E), OUTPUT absent and
+# no temporary file beside it.
+refused() {
+    local name=$1 tool=$2 pattern=$3 output=$4 rc=0
+    shift 4
+    rm -f "$output"
+    timeout 20 "$@" >"$W/out" 2>"$W/err" </dev/null || rc=$?
+    if [ "$rc" -eq 0 ]; then bad "$name: exit status 0"; return; fi
+    if [ "$rc" -eq 124 ]; then bad "$name: still running after 20 s"; return; fi
+    if [ "$rc" -gt 128 ]; then bad "$name: killed by signal $((rc - 128))"; return; fi
+    if [ "$(wc -l <"$W/err")" -ne 1 ]; then bad "$name: stderr is not one line"; return; fi
+    if ! grep -q "^dctvol-$tool: " "$W/err"; then bad "$name: message format"; return; fi
+    if ! grep -Eq -- "$pattern" "$W/err"; then bad "$name: message lacks /$pattern/"; return; fi
+    if [ -e "$output" ]; then bad "$name: $output left behind"; return; fi
+    for tmp in "$(dirname "$output")/.$(basename "$output")".*; do
+        if [ -e "$tmp" ]; then bad "$name: temporary file $tmp left behind"; return; fi
+    done
+    ok "$name"
+}
+
+nrrd() { # sizes encoding [more lines...]: a NRRD header for uint8 data
+    printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: %s\nendian: little\nencoding: %s\n' "$1" "$2"
+    shift 2
+    for l in "$@"; do printf '%s\n' "$l"; done
+}
+
+mkdir -p "$W/h" "$W/other"
+# a secret outside the header's folder (65 bytes; byte skip -1 takes the last 64) that must never
+# reach an output
+printf 'SECRET-0123456789abcdefSECRET-0123456789abcdefSECRET-0123456789ab' >"$W/other/secret"
+head -c 512 /dev/urandom >"$W/h/ok.raw"
+
+# ---- paths named by headers -------------------------------------------------------------
+nrrd "8 8 1" raw "data file: $W/other/secret" "byte skip: -1" >"$W/h/abs.nhdr"
+refused "NRRD data file: an absolute name" compress "data file .*outside the header's folder .*absolute" \
+    "$W/o.dcv" "$P-compress" "$W/h/abs.nhdr" "$W/o.dcv" --scale 0.015625
+refused "the same through dctvol-render" render "outside the header's folder" \
+    "$W/o.png" "$P-render" "$W/h/abs.nhdr" "$W/o.png" --size 16x16
+nrrd "8 8 1" raw "data file: ../other/secret" "byte skip: -1" >"$W/h/up.nhdr"
+refused "NRRD data file: ../" compress "outside the header's folder .*\.\." "$W/o.dcv" \
+    "$P-compress" "$W/h/up.nhdr" "$W/o.dcv" --scale 0.015625
+nrrd "8 8 1" raw "data file: sub/../../other/secret" "byte skip: -1" >"$W/h/up2.nhdr"
+refused "NRRD data file: a .. in the middle" compress "outside the header's folder" "$W/o.dcv" \
+    "$P-compress" "$W/h/up2.nhdr" "$W/o.dcv" --scale 0.015625
+ln -s "$W/other/secret" "$W/h/link"
+nrrd "8 8 1" raw "data file: link" "byte skip: -1" >"$W/h/link.nhdr"
+refused "NRRD data file: a symbolic link out of the folder" compress "outside the header's folder .*symbolic link" \
+    "$W/o.dcv" "$P-compress" "$W/h/link.nhdr" "$W/o.dcv" --scale 0.015625
+ln -s "$W/other" "$W/h/dirlink"
+nrrd "8 8 1" raw "data file: dirlink/secret" "byte skip: -1" >"$W/h/dirlink.nhdr"
+refused "NRRD data file: through a linked folder" compress "outside the header's folder" \
+    "$W/o.dcv" "$P-compress" "$W/h/dirlink.nhdr" "$W/o.dcv" --scale 0.015625
+printf 'ObjectType = Image\nNDims = 3\nDimSize = 8 8 1\nElementType = MET_UCHAR\nElementDataFile = %s\n' \
+    "$W/other/secret" >"$W/h/abs.mhd"
+refused "MetaImage ElementDataFile: an absolute name" compress "ElementDataFile .*outside the header's folder" \
+    "$W/o.dcv" "$P-compress" "$W/h/abs.mhd" "$W/o.dcv" --scale 0.015625
+# inside the folder, and anywhere with --any-data-file (the user's own header): read
+nrrd "8 8 8" raw "data file: ok.raw" >"$W/h/in.nhdr"
+if "$P-compress" "$W/h/in.nhdr" "$W/in.dcv" --quiet 2>"$W/err"; then ok "NRRD data file inside the folder is read"; else bad "data file inside"; fi
+if "$P-compress" "$W/h/abs.nhdr" "$W/any.dcv" --scale 0.015625 --any-data-file --quiet 2>"$W/err" &&
+    "$P-decompress" "$W/any.dcv" "$W/any.raw" 2>>"$W/err" && tail -c 64 "$W/other/secret" | cmp -s "$W/any.raw" -; then
+    ok "--any-data-file: the absolute name is read (the user's choice)"
+else
+    bad "--any-data-file"
+fi
+for f in "$W"/*.dcv "$W"/*.png; do
+    [ -e "$f" ] || continue
+    case $f in */any.dcv) continue ;; esac
+    if grep -q SECRET "$f"; then bad "a refused run wrote the secret into $f"; fi
+done
+
+# ---- devices, FIFOs, endless skips --------------------------------------------------------
+nrrd "8 8 1" raw "data file: /dev/zero" "line skip: 1" >"$W/h/zero.nhdr"
+refused "data file /dev/zero + line skip (--any-data-file)" compress "/dev/zero: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/zero.nhdr" "$W/o.dcv" --any-data-file
+nrrd "8 8 1" gzip "data file: /dev/zero" "byte skip: 9223372036854775807" >"$W/h/zgz.nhdr"
+refused "gzip data file /dev/zero + a huge byte skip (--any-data-file)" compress "not a regular file|skips" \
+    "$W/o.dcv" "$P-compress" "$W/h/zgz.nhdr" "$W/o.dcv" --any-data-file
+ln -s /dev/zero "$W/h/zero"
+nrrd "8 8 1" raw "data file: zero" "line skip: 1" >"$W/h/zero2.nhdr"
+refused "data file: a link to /dev/zero in the folder" compress "is not a regular file|outside" \
+    "$W/o.dcv" "$P-compress" "$W/h/zero2.nhdr" "$W/o.dcv"
+mkfifo "$W/h/fifo"
+nrrd "8 8 1" raw "data file: fifo" >"$W/h/fifo.nhdr"
+refused "data file: a FIFO (no writer: must not block)" compress "fifo: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/fifo.nhdr" "$W/o.dcv"
+nrrd "8 8 1" raw "data file: fifo" "line skip: 2" >"$W/h/fifo2.nhdr"
+refused "data file: a FIFO with line skip" compress "fifo: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/fifo2.nhdr" "$W/o.dcv"
+nrrd "8 8 1" gzip "data file: fifo" >"$W/h/fifo3.nhdr"
+refused "data file: a FIFO, gzip" compress "fifo: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/fifo3.nhdr" "$W/o.dcv"
+mkdir "$W/h/adir"
+nrrd "8 8 1" raw "data file: adir" >"$W/h/dir.nhdr"
+refused "data file: a directory" compress "adir: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/dir.nhdr" "$W/o.dcv"
+# a NIfTI pair whose .img is a FIFO: the header is fine, the image must not block
+perl -e 'my $h = pack("l<", 348) . ("\0" x 36) . pack("s<8", 3, 8, 8, 1, 1, 1, 1, 1) . ("\0" x 14) .
+    pack("s<s<s<s<", 2, 8, 0, 0) . pack("f<8", 1, 1, 1, 1, 0, 0, 0, 0) . pack("f<", 0) . pack("f<f<", 1, 0);
+    $h .= "\0" x (344 - length($h)); $h .= "ni1\0"; print $h' >"$W/h/pair.hdr"
+mkfifo "$W/h/pair.img"
+refused "NIfTI pair: the .img a FIFO" compress "pair.img: is not a regular file" \
+    "$W/o.dcv" "$P-compress" "$W/h/pair.hdr" "$W/o.dcv"
+
+# ---- gzip ---------------------------------------------------------------------------------------
+head -c 64 /dev/urandom >"$W/h/v.raw"
+{ nrrd "8 8 1" gzip; echo; cat "$W/h/v.raw"; } >"$W/h/notgz.nrrd"
+refused "encoding gzip, data not gzip" compress "not gzip" "$W/o.dcv" \
+    "$P-compress" "$W/h/notgz.nrrd" "$W/o.dcv"
+{ nrrd "8 8 1" gzip; echo; gzip -c "$W/h/v.raw"; printf 'trailing junk'; } >"$W/h/junk.nrrd"
+refused "bytes after the gzip member" compress "after the gzip data" "$W/o.dcv" \
+    "$P-compress" "$W/h/junk.nrrd" "$W/o.dcv"
+{ nrrd "8 8 1" gzip; echo; gzip -c "$W/h/v.raw"; gzip -c "$W/h/v.raw"; } >"$W/h/long.nrrd"
+refused "gzip data longer than the volume" compress "longer than the volume" "$W/o.dcv" \
+    "$P-compress" "$W/h/long.nrrd" "$W/o.dcv"
+{ nrrd "8 8 1" gzip; echo; head -c 32 "$W/h/v.raw" | gzip -c; tail -c 32 "$W/h/v.raw" | gzip -c; } >"$W/h/two.nrrd"
+{ nrrd "8 8 1" gzip; echo; gzip -c "$W/h/v.raw"; } >"$W/h/one.nrrd"
+if "$P-compress" "$W/h/two.nrrd" "$W/two.dcv" --quiet 2>"$W/err" && "$P-compress" "$W/h/one.nrrd" "$W/one.dcv" --quiet &&
+    cmp -s "$W/two.dcv" "$W/one.dcv"; then
+    ok "two gzip members in a row = one (as gzip -d reads them)"
+else
+    bad "two gzip members"
+fi
+{ nrrd "8 8 1" gzip; echo; gzip -c "$W/h/v.raw" | head -c 30; } >"$W/h/cut.nrrd"
+refused "gzip data cut short" compress "ends before the volume" "$W/o.dcv" \
+    "$P-compress" "$W/h/cut.nrrd" "$W/o.dcv"
+# a gzip bomb with a byte skip: refused before decompressing it
+head -c 20000000 /dev/zero | gzip -c >"$W/h/bomb.gz"
+nrrd "8 8 1" gzip "data file: bomb.gz" "byte skip: 19999000" >"$W/h/bomb.nhdr"
+refused "gzip byte skip far beyond the volume" compress "skips 19999000 bytes" "$W/o.dcv" \
+    "$P-compress" "$W/h/bomb.nhdr" "$W/o.dcv"
+
+# ---- terminal escapes in header fields ------------------------------------------------------------
+printf 'NRRD0004\ntype: \033]0;owned\007\033[2J\302\233x\ndimension: 3\n' >"$W/h/esc.nrrd"
+refused "escapes in NRRD type" compress "NRRD type" "$W/o.dcv" "$P-compress" "$W/h/esc.nrrd" "$W/o.dcv"
+if LC_ALL=C grep -q "$(printf '\033')" "$W/err" || LC_ALL=C grep -q "$(printf '\007')" "$W/err" ||
+    LC_ALL=C grep -q "$(printf '\302\233')" "$W/err"; then
+    bad "the message carries the escapes"
+else
+    ok "the message has no ESC, BEL or C1 byte: $(cat "$W/err")"
+fi
+nrrd "8 8 1" raw "data file: $(printf 'x\033[31mred')" >"$W/h/escname.nhdr"
+refused "escapes in the data file name" compress "cannot open" "$W/o.dcv" "$P-compress" "$W/h/escname.nhdr" "$W/o.dcv"
+if LC_ALL=C grep -q "$(printf '\033')" "$W/err"; then bad "the message carries ESC"; else ok "no ESC in the data file name's message"; fi
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
