@@ -460,6 +460,23 @@ static void nrrd_seeds(void)
              "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndatafile: in.nrrd\n"
              "lineskip: 3\nbyteskip: 0\n",
              NULL, 0);
+    /* the sandbox's entries (fuzz_nrrd.c): data that is read, and what must be refused */
+    nrrd_one("detached-box-raw.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 16 16 16\nencoding: raw\ndata file: d.raw\n", NULL, 0);
+    nrrd_one("detached-box-gz.nrrd",
+             "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 16 16 8\nencoding: gzip\ndata file: d.gz\n", NULL, 0);
+    nrrd_one("detached-box-sub.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\ndata file: sub/e.raw\nline skip: 1\n",
+             NULL, 0);
+    nrrd_one("detached-fifo.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 1\nencoding: raw\ndata file: fifo\nline skip: 1\n", NULL, 0);
+    nrrd_one("detached-link-out.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 1\nencoding: raw\ndata file: out\nbyte skip: -1\n", NULL,
+             0);
+    nrrd_one("detached-zero.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 1\nencoding: gzip\ndata file: zero\n", NULL, 0);
+    nrrd_one("detached-up.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 1\nencoding: raw\ndata file: ../secret\n", NULL, 0);
     nrrd_one("detached-missing.nrrd",
              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\ndata file: missing.raw\n",
              NULL, 0);
