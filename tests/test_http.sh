@@ -212,8 +212,9 @@ done
 # (dctvol-info's "header+tables 0 (N bytes)"), nothing else. With workers the
 # pool opens the file once more (its workers share that one open), so at most
 # one more header and tables.
+# (--fit volume: the default --fit content reads every index entry first, to frame the content)
 HT=$("$P-info" "$W/p.dcv" --summary | sed -n 's/.*header+tables 0 (\([0-9]*\) bytes).*/\1/p')
-for v in "--view 30,20" "--view 200,-40 --zoom 3" "--view 90,0 --no-skip"; do
+for v in "--view 30,20 --fit volume" "--view 200,-40 --zoom 3 --fit volume" "--view 90,0 --no-skip --fit volume"; do
     DCTVOL_HTTP_READAHEAD=0 "$P-render" "$U/p.dcv" "$W/b.png" --preset ct-bone-skin --size 96x80 $v \
         --threads 1 --stats >"$W/st1" 2>"$W/err" || true
     br=$(key "$W/st1" bytes_read)
@@ -236,7 +237,7 @@ for v in "--view 30,20" "--view 200,-40 --zoom 3" "--view 90,0 --no-skip"; do
     fi
 done
 DCTVOL_HTTP_READAHEAD=0 "$P-render" "$U/p.dcv" "$W/b.png" --preset ct-bone-skin --size 96x80 \
-    --view 200,-40 --zoom 5 --pan 30,20 --stats >"$W/st1" 2>"$W/err" || true
+    --view 200,-40 --zoom 5 --pan 30,20 --fit volume --stats >"$W/st1" 2>"$W/err" || true
 hb=$(key "$W/st1" http_bytes)
 if [ -n "$hb" ] && [ "$hb" -lt $((SIZE * 3 / 4)) ] && [ "$(key "$W/st1" mb_culled)" -gt 0 ]; then
     ok "zoomed view: fetched $hb of $SIZE bytes ($(key "$W/st1" mb_culled) macro-blocks culled)"
