@@ -19,7 +19,8 @@ static void usage(void)
            "macro-block index and, unless --summary, one line per macro-block: number,\n"
            "grid position, size, coded bytes (DC + AC), CRCs and value range [vmin,vmax].\n"
            "Nothing is decoded (index entries only) unless --check is given, which decodes\n"
-           "every macro-block and fails on the first error. IN may be an http:// or\n"
+           "every macro-block and fails on the first error, or on the first whose decoded\n"
+           "values do not span the [vmin, vmax] of its index entry. IN may be an http:// or\n"
            "https:// URL (docs/REMOTE.md).\n");
 }
 
@@ -161,12 +162,37 @@ int main(int argc, char **argv)
 
     if (check) {
         for (mb = 0; mb < h.mb_total; mb++) {
-            if ((err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
+            dctvol_mb_info e;
+            int32_t dlo = INT32_MAX, dhi = INT32_MIN;
+            uint32_t x, y, z;
+            if ((err = dctvol_mb_info_get(&dec, mb, &e)) != 0 ||
+                (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
                 tool_error_decoder(path, &dec, err, mb);
                 goto fail;
             }
+            /* the range of every voxel decoded (the 8^3 blocks whole, past
+             * the volume's edge too), which the encoder recorded from the
+             * same reconstruction */
+            for (z = 0; z < e.size[2]; z++)
+                for (y = 0; y < e.size[1]; y++)
+                    for (x = 0; x < e.size[0]; x++) {
+                        const size_t k = ((size_t)z * DCTVOL_MB + y) * DCTVOL_MB + x;
+                        const int32_t v = h.type == DCTVOL_U8    ? ((const uint8_t *)mbuf)[k]
+                                          : h.type == DCTVOL_U16 ? ((const uint16_t *)mbuf)[k]
+                                                                 : ((const int16_t *)mbuf)[k];
+                        if (v < dlo)
+                            dlo = v;
+                        if (v > dhi)
+                            dhi = v;
+                    }
+            if (dlo != e.vmin || dhi != e.vmax) {
+                tool_error(path, "macro-block %lu: its index entry says values [%ld, %ld], it decodes to [%ld, %ld]",
+                           (unsigned long)mb, (long)e.vmin, (long)e.vmax, (long)dlo, (long)dhi);
+                goto fail;
+            }
         }
-        printf("check      all %lu macro-blocks decode\n", (unsigned long)h.mb_total);
+        printf("check      all %lu macro-blocks decode, to the value ranges their index entries state\n",
+               (unsigned long)h.mb_total);
     }
     free(sizes);
     tool_dcv_close(&in);

@@ -177,5 +177,28 @@ nrrd "8 8 1" raw "data file: $(printf 'x\033[31mred')" >"$W/h/escname.nhdr"
 refused "escapes in the data file name" compress "cannot open" "$W/o.dcv" "$P-compress" "$W/h/escname.nhdr" "$W/o.dcv"
 if LC_ALL=C grep -q "$(printf '\033')" "$W/err"; then bad "the message carries ESC"; else ok "no ESC in the data file name's message"; fi
 
+# ---- an index entry that lies about its range (CRC recomputed) ------------------------------------
+"$P-phantom-raw" "$W/ph.raw" --dims 40x40x40
+"$P-compress" "$W/ph.raw" "$W/ph.dcv" --dims 40x40x40 --type u16 --bits 12 --quiet
+if "$P-info" "$W/ph.dcv" --check --summary >"$W/out" 2>"$W/err" && grep -q "to the value ranges their index entries state" "$W/out"; then
+    ok "info --check: an honest file passes"
+else
+    bad "info --check on an honest file"
+fi
+H=$("$P-info" "$W/ph.dcv" --summary | sed -n 's/.*header+tables 0 (\([0-9]*\) bytes).*/\1/p')
+# (inwards: a narrower range than the truth, inside the value range, so only decoding can tell)
+for lie in "vmax -1" "vmin 1"; do
+    read -r field delta <<<"$lie"
+    cp "$W/ph.dcv" "$W/lie.dcv"
+    perl -MCompress::Zlib -e '
+        my ($f, $h, $field, $d) = @ARGV; open(my $fh, "+<:raw", $f) or die; seek($fh, $h + 48, 0); read($fh, my $e, 48);
+        my ($vmin, $vmax) = unpack("l<l<", substr($e, 32, 8));
+        if ($field eq "vmax") { $vmax += $d } else { $vmin += $d }
+        substr($e, 32, 8) = pack("l<l<", $vmin, $vmax); substr($e, 44, 4) = pack("V", crc32(substr($e, 0, 44)));
+        seek($fh, $h + 48, 0); print $fh $e; close $fh' "$W/lie.dcv" "$H" "$field" "$delta"
+    refused "info --check: entry 1 lies ($field $delta, CRC recomputed)" info "macro-block 1: its index entry says values" \
+        "$W/o.txt" "$P-info" "$W/lie.dcv" --check
+done
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
