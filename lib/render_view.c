@@ -112,7 +112,22 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     if (diam.m == 0)
         diam = one;
     scale = DIV(MUL(zoom, XI(W < H ? W : H)), diam);
+    /* dt = step * max(smin, diam / (X + Y + Z)): the second term binds only
+     * for extreme spacing ratios (one axis far thinner than the volume is
+     * long), where steps of smin would make a ray's samples a function of the
+     * spacing; with it a ray has at most (X + Y + Z) / step + 4 samples
+     * (docs/RENDER.md section 1, "Work"). The opacity correction follows the
+     * step actually taken, dt / smin, at most 16384. */
     dt = MUL(step, smin);
+    {
+        const X dcap = MUL(step, DIV(diam, XI((int64_t)info->dims[0] + info->dims[1] + info->dims[2])));
+        if (CMP(dcap, dt) > 0) {
+            dt = dcap;
+            step = DIV(dt, smin);
+            if (CMP(step, XI(16384)) > 0)
+                step = XI(16384);
+        }
+    }
     if (dctvol__xf_sign(scale) <= 0 || dctvol__xf_sign(dt) <= 0)
         return DCTVOL_E_ARG;
     kmaxx = DIV(diam, LDX(dt, 1));
