@@ -266,7 +266,7 @@ int main(int argc, char **argv)
                 tool_usage_error("--qbits", "expected 1..16, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
             if (tool_parse_spacing(v, spacing) != 0)
-                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                tool_usage_error("--spacing", "expected three numbers x,y,z within 1e-12..1e12 and 1e4 of each other, not \"%s\"",
                                  v);
         } else if (tool_opt(argc, argv, &i, "--scale", &v)) {
             if (tool_parse_double(v, DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, &scale) != 0)

@@ -74,7 +74,7 @@ int main(int argc, char **argv)
                                  DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, v);
         } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
             if (tool_parse_spacing(v, spacing) != 0)
-                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                tool_usage_error("--spacing", "expected three numbers x,y,z within 1e-12..1e12 and 1e4 of each other, not \"%s\"",
                                  v);
         } else if (tool_opt(argc, argv, &i, "--threads", &v)) {
             if (tool_parse_long(v, 1, TOOL_MAX_THREADS, &threads) != 0)

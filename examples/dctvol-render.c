@@ -266,7 +266,7 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--bits", "expected 1..16, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
             if (tool_parse_spacing(v, o->spacing) != 0)
-                tool_usage_error("--spacing", "expected three positive numbers x,y,z, not \"%s\"",
+                tool_usage_error("--spacing", "expected three numbers x,y,z within 1e-12..1e12 and 1e4 of each other, not \"%s\"",
                                  v);
         } else if (tool_opt(argc, argv, &i, "--view", &v)) {
             /* patient views as azimuth and elevation from the anterior view (docs/GEOMETRY.md) */

@@ -93,7 +93,25 @@ void tool_phantom_kind_check(const tool_phantom_kind *k);
 
 /* "XxYxZ", each 1..DCTVOL_MAX_DIM, no sign, no space, nothing after. */
 int tool_parse_dims(const char *s, uint32_t dims[3]);
-/* "x,y,z": three finite positive numbers. */
+/* The one rule for a voxel spacing, wherever it enters (--spacing, NRRD
+ * spacings and space directions, NIfTI pixdim and affine, MetaImage
+ * ElementSpacing): finite and within TOOL_SPACING_MIN .. TOOL_SPACING_MAX,
+ * the renderer's range (DCTVOL_RENDER_SPACING_MIN/MAX), so that what
+ * dctvol-compress accepts dctvol-render renders. 1 if v is one. */
+#define TOOL_SPACING_MIN 1e-12
+#define TOOL_SPACING_MAX 1e12
+int tool_spacing_ok(double v);
+/* ... and the three of a volume within a ratio of TOOL_SPACING_RATIO of each
+ * other (0 = not given counts as 1): beyond, some views need sample steps
+ * across more than 2^14 voxels of the thin axis, which the renderer refuses
+ * (docs/RENDER.md section 1). 1 if they are. */
+#define TOOL_SPACING_RATIO 1e4
+int tool_spacings_ok(const float sp[3]);
+/* A number in decimal notation at s (sign, digits, point, exponent; no hex
+ * float, inf or nan), as strtod reads it; *end after it. 0, or -1 if there
+ * is none or it overflows. */
+int tool_parse_decimal(const char *s, const char **end, double *out);
+/* "x,y,z": three numbers that tool_spacing_ok and tool_spacings_ok take. */
 int tool_parse_spacing(const char *s, float sp[3]);
 /* Decimal integer in [lo, hi]. */
 int tool_parse_long(const char *s, long lo, long hi, long *out);

@@ -274,12 +274,20 @@ int tool_parse_dims(const char *s, uint32_t dims[3])
 }
 
 /* strtod on the whole of [s, end-of-number) without leading blanks. */
-static int parse_number(const char *s, const char **end, double *out)
+int tool_parse_decimal(const char *s, const char **end, double *out)
 {
+    const char *c = s;
     char *e;
     double v;
 
-    if (*s == '\0' || *s == ' ' || *s == '\t' || *s == '\n')
+    /* decimal notation only: strtod would also read 0x1p3 (8), inf and nan */
+    if (*c == '+' || *c == '-')
+        c++;
+    if (!((*c >= '0' && *c <= '9') || (*c == '.' && c[1] >= '0' && c[1] <= '9')))
+        return -1;
+    while ((*c >= '0' && *c <= '9') || *c == '.')
+        c++;
+    if (*c == 'x' || *c == 'X')
         return -1;
     errno = 0;
     v = strtod(s, &e);
@@ -290,15 +298,43 @@ static int parse_number(const char *s, const char **end, double *out)
     return 0;
 }
 
+static int parse_number(const char *s, const char **end, double *out)
+{
+    return tool_parse_decimal(s, end, out);
+}
+
+/* (the bounds with a relative slack of 1e-6: a spacing passes through float,
+ * whose rounding of 1e-12 or 1e-4 must not refuse the value written) */
+int tool_spacing_ok(double v)
+{
+    return v >= TOOL_SPACING_MIN * (1 - 1e-6) && v <= TOOL_SPACING_MAX * (1 + 1e-6);
+}
+
+int tool_spacings_ok(const float sp[3])
+{
+    double lo = 0, hi = 0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        const double v = sp[k] > 0 ? sp[k] : 1.0;
+        if (!tool_spacing_ok(v))
+            return 0;
+        if (k == 0 || v < lo)
+            lo = v;
+        if (k == 0 || v > hi)
+            hi = v;
+    }
+    return hi <= lo * TOOL_SPACING_RATIO * (1 + 1e-6);
+}
+
 int tool_parse_spacing(const char *s, float sp[3])
 {
     int k;
     for (k = 0; k < 3; k++) {
         double v;
-        if (parse_number(s, &s, &v) != 0 || !(v > 0) || v > 3.0e38)
+        if (parse_number(s, &s, &v) != 0 || !tool_spacing_ok(v))
             return -1;
         sp[k] = (float)v;
-        if (!(sp[k] > 0))
+        if (k == 2 && !tool_spacings_ok(sp))
             return -1;
         if (k < 2) {
             if (*s != ',')

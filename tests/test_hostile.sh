@@ -130,7 +130,7 @@ refused "data file: a directory" compress "adir: is not a regular file" \
     "$W/o.dcv" "$P-compress" "$W/h/dir.nhdr" "$W/o.dcv"
 # a NIfTI pair whose .img is a FIFO: the header is fine, the image must not block
 perl -e 'my $h = pack("l<", 348) . ("\0" x 36) . pack("s<8", 3, 8, 8, 1, 1, 1, 1, 1) . ("\0" x 14) .
-    pack("s<s<s<s<", 2, 8, 0, 0) . pack("f<8", 1, 1, 1, 1, 0, 0, 0, 0) . pack("f<", 0) . pack("f<f<", 1, 0);
+    pack("s<s<s<", 2, 8, 0) . pack("f<8", 1, 1, 1, 1, 0, 0, 0, 0) . pack("f<", 0) . pack("f<f<", 1, 0);
     $h .= "\0" x (344 - length($h)); $h .= "ni1\0"; print $h' >"$W/h/pair.hdr"
 mkfifo "$W/h/pair.img"
 refused "NIfTI pair: the .img a FIFO" compress "pair.img: is not a regular file" \
@@ -203,9 +203,16 @@ done
 # ---- render work bounded by the image and the voxel counts, not the spacing -----------------------
 # (issue 13: spacing 4e-8,1,1 on 33x20x7 took 83 s and 13.3 G samples at 48x48.) At most
 # (X + Y + Z) / step + 5 samples a pixel (docs/RENDER.md section 1, "Work"): here 48 x 48 x 125.
+# The tools no longer write such spacings, a crafted file still has them: the header's spacing
+# (offset 36, docs/FORMAT.md section 2) and CRC (252) are rewritten here.
 head -c $((33 * 20 * 7 * 2)) /dev/urandom >"$W/thin.raw"
+"$P-compress" "$W/thin.raw" "$W/thin1.dcv" --dims 33x20x7 --type u16 --quiet
 for sp in 4e-8,1,1 1,4e-8,1 1,1,1e-7 1e-7,1e-7,1 2e-8,1,1; do
-    "$P-compress" "$W/thin.raw" "$W/thin.dcv" --dims 33x20x7 --type u16 --spacing $sp --quiet
+    cp "$W/thin1.dcv" "$W/thin.dcv"
+    perl -MCompress::Zlib -e '
+        my ($f, @s) = @ARGV; open(my $fh, "+<:raw", $f) or die; read($fh, my $h, 256);
+        substr($h, 36, 12) = pack("f<f<f<", @s); substr($h, 252, 4) = pack("V", crc32(substr($h, 0, 252)));
+        seek($fh, 0, 0); print $fh $h; close $fh' "$W/thin.dcv" $(echo $sp | tr , ' ')
     for fit in volume content; do
         rc=0
         timeout 20 "$P-render" "$W/thin.dcv" "$W/thin.png" --preset mip --size 48x48 --view 0,0 --pan 0.5,0 \
@@ -220,6 +227,42 @@ for sp in 4e-8,1,1 1,4e-8,1 1,1,1e-7 1e-7,1e-7,1 2e-8,1,1; do
             bad "spacing $sp, --fit $fit: exit $rc, ${n:-?} samples"
         fi
     done
+done
+
+# ---- spacings: one rule (1e-12 .. 1e12, decimal notation) where the value enters -------------------
+head -c 512 /dev/urandom >"$W/h/sp.raw"
+for v in 1e-40 1e29 1e-50 0x1p3 inf 1e-13; do
+    nrrd "8 8 8" raw "spacings: 1 $v 1" "data file: sp.raw" >"$W/h/sp.nhdr"
+    refused "NRRD spacings 1 $v 1" compress "bad NRRD spacings" "$W/o.dcv" "$P-compress" "$W/h/sp.nhdr" "$W/o.dcv"
+done
+nrrd "8 8 8" raw "space: RAS" "space directions: (1,0,0) (0,0,0) (0,0,1)" "data file: sp.raw" >"$W/h/sd.nhdr"
+refused "NRRD space directions with a zero vector" compress "bad NRRD space directions" "$W/o.dcv" \
+    "$P-compress" "$W/h/sd.nhdr" "$W/o.dcv"
+nrrd "8 8 8" raw "space: RAS" "space directions: (0x1p3,0,0) (0,1,0) (0,0,1)" "data file: sp.raw" >"$W/h/sdx.nhdr"
+refused "NRRD space directions in hex" compress "bad NRRD space directions" "$W/o.dcv" \
+    "$P-compress" "$W/h/sdx.nhdr" "$W/o.dcv"
+printf 'ObjectType = Image\nNDims = 3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementSpacing = 1 1e-13 1\nElementDataFile = sp.raw\n' \
+    >"$W/h/sp.mhd"
+refused "MetaImage ElementSpacing 1e-13" compress "bad MetaImage ElementSpacing" "$W/o.dcv" \
+    "$P-compress" "$W/h/sp.mhd" "$W/o.dcv"
+for v in 0x1p3,1,1 1e13,1,1 1,1,1e-13; do
+    refused "--spacing $v" compress "--spacing" "$W/o.dcv" \
+        "$P-compress" "$W/h/sp.raw" "$W/o.dcv" --dims 8x8x8 --type u8 --spacing $v
+done
+nrrd "8 8 8" raw "spacings: 1 1 1.0001e4" "data file: sp.raw" >"$W/h/spr.nhdr"
+refused "NRRD spacings 1 1 1.0001e4: more than 1e4 apart" compress "more than 10000 apart" "$W/o.dcv" \
+    "$P-compress" "$W/h/spr.nhdr" "$W/o.dcv"
+# the edges are taken, and what compress takes render takes, from every side
+for v in "1e-12 1e-12 1e-12" "1e12 1e12 1e12" "1 1 1e4" "1e-4 1 1" "3e-9 3e-5 3e-5"; do
+    nrrd "8 8 8" raw "spacings: $v" "data file: sp.raw" >"$W/h/spe.nhdr"
+    r=ok
+    "$P-compress" "$W/h/spe.nhdr" "$W/spe.dcv" --quiet 2>"$W/err" || r="compress failed"
+    for view in 0,0 30,20 90,0 0,90 45,45 45,-45 135,30; do
+        [ "$r" = ok ] || break
+        timeout 20 "$P-render" "$W/spe.dcv" "$W/spe.png" --size 32x32 --view $view >/dev/null 2>>"$W/err" ||
+            r="render --view $view failed"
+    done
+    if [ "$r" = ok ]; then ok "spacings $v: compressed and rendered at 7 views"; else bad "spacings $v: $r"; fi
 done
 
 echo "$pass passed, $fail failed"

@@ -254,6 +254,11 @@ int tool_input_probe(tool_input *in, const char *path, unsigned flags)
         break;
     }
     fclose(f);
+    if (rc == 0 && in->format != TOOL_FMT_RAW && !tool_spacings_ok(in->spacing)) {
+        tool_error(path, "the header's voxel spacings %g, %g, %g are more than %g apart (the largest over the smallest)",
+                   (double)in->spacing[0], (double)in->spacing[1], (double)in->spacing[2], TOOL_SPACING_RATIO);
+        rc = -1;
+    }
     if (rc == 0 && in->has_geom && dctvol_geometry_check(&in->geom) != 0) {
         tool_error(path, "the header's frame or rescale is not valid (degenerate axes, or values out of range)");
         rc = -1;

@@ -44,10 +44,9 @@ static int numbers(const char *v, unsigned n, double lim, double *out)
 {
     unsigned k;
     for (k = 0; k < n; k++) {
-        char *e;
+        const char *e;
         v = reader_skip_blanks(v);
-        out[k] = strtod(v, &e);
-        if (e == v || !(fabs(out[k]) <= lim))
+        if (tool_parse_decimal(v, &e, &out[k]) != 0 || !(fabs(out[k]) <= lim))
             return -1;
         v = e;
     }
@@ -139,16 +138,13 @@ int reader_metaimage(tool_input *in, FILE *f)
                 return -1;
             }
         } else if (key_is(key, "ElementSpacing") || key_is(key, "ElementSize")) {
-            if (numbers(val, 3, 1e30, d) != 0 || !(d[0] > 0 && d[1] > 0 && d[2] > 0)) {
-                tool_error(p, "bad MetaImage %s \"%s\" (three positive numbers)", key, val);
+            if (numbers(val, 3, 1e30, d) != 0 || !tool_spacing_ok(d[0]) || !tool_spacing_ok(d[1]) ||
+                !tool_spacing_ok(d[2])) {
+                tool_error(p, "bad MetaImage %s \"%s\" (three decimal spacings within 1e-12..1e12)", key, val);
                 return -1;
             }
             for (k = 0; k < 3; k++)
                 in->spacing[k] = (float)d[k];
-            if (!(in->spacing[0] > 0 && in->spacing[1] > 0 && in->spacing[2] > 0)) {
-                tool_error(p, "bad MetaImage %s \"%s\" (three positive numbers)", key, val);
-                return -1;
-            }
         } else if (key_is(key, "Offset") || key_is(key, "Origin") || key_is(key, "Position")) {
             if (numbers(val, 3, 1e12, d) != 0) {
                 tool_error(p, "bad MetaImage %s \"%s\"", key, val);

@@ -168,10 +168,6 @@ static int read_start(const tool_input *in, FILE *f, int gz, unsigned char *b, s
     return 0;
 }
 
-static int finite_pos(double x)
-{
-    return x == x && x > 0 && x < 1e30;
-}
 
 int reader_nifti(tool_input *in, FILE *f)
 {
@@ -263,8 +259,8 @@ int reader_nifti(tool_input *in, FILE *f)
     }
     for (k = 0; k < 3; k++) {
         double s = fabs(fl.pixdim[k + 1]) * unit_mm;
-        if (!finite_pos(s) || !((float)s > 0)) {
-            tool_error(p, "NIfTI pixdim[%d] = %g: a voxel spacing must be positive", k + 1, fl.pixdim[k + 1]);
+        if (!tool_spacing_ok(s)) {
+            tool_error(p, "NIfTI pixdim[%d] = %g: not a voxel spacing (1e-12..1e12 mm)", k + 1, fl.pixdim[k + 1]);
             return -1;
         }
         in->spacing[k] = (float)s;
@@ -298,8 +294,9 @@ int reader_nifti(tool_input *in, FILE *f)
     if (fl.sform > 0 || fl.qform > 0) {
         for (k = 0; k < 3; k++) {
             len[k] = sqrt(col[k][0] * col[k][0] + col[k][1] * col[k][1] + col[k][2] * col[k][2]);
-            if (!finite_pos(len[k]) || !((float)len[k] > 0)) {
-                tool_error(p, "NIfTI %s: axis %d has no length", fl.sform > 0 ? "sform" : "qform", k);
+            if (!tool_spacing_ok(len[k])) {
+                tool_error(p, "NIfTI %s: axis %d has length %g, not a voxel spacing (1e-12..1e12 mm)",
+                           fl.sform > 0 ? "sform" : "qform", k, len[k]);
                 return -1;
             }
             for (c = 0; c < 3; c++)

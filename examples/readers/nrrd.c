@@ -68,12 +68,13 @@ static int parse_sizes(const char *v, uint32_t dims[3])
     return *reader_skip_blanks(v) == '\0' ? 0 : -1;
 }
 
-/* "spacings: a b c" (nan for an unknown one). */
+/* "spacings: a b c" (nan for an unknown one; the sign is dropped): each
+ * a spacing tool_spacing_ok takes. */
 static int parse_spacings(const char *v, float sp[3])
 {
     int k;
     for (k = 0; k < 3; k++) {
-        char *e;
+        const char *e;
         double d;
         v = reader_skip_blanks(v);
         if (strncmp(v, "nan", 3) == 0 || strncmp(v, "NaN", 3) == 0) {
@@ -81,8 +82,7 @@ static int parse_spacings(const char *v, float sp[3])
             v += 3;
             continue;
         }
-        d = strtod(v, &e);
-        if (e == v || !(fabs(d) < 1e30)) /* the encoder's limit; also no inf as float */
+        if (tool_parse_decimal(v, &e, &d) != 0 || !tool_spacing_ok(fabs(d)))
             return -1;
         sp[k] = (float)fabs(d);
         v = e;
@@ -98,9 +98,9 @@ static const char *parse_vector(const char *v, double out[3])
     if (*v++ != '(')
         return NULL;
     for (c = 0; c < 3; c++) {
-        char *e;
-        double d = strtod(v, &e);
-        if (e == v || !(fabs(d) < 1e30))
+        const char *e;
+        double d;
+        if (tool_parse_decimal(v, &e, &d) != 0 || !(fabs(d) < 1e30))
             return NULL;
         out[c] = d;
         v = reader_skip_blanks(e);
@@ -123,7 +123,7 @@ static int parse_directions(const char *v, float sp[3], double dir[3][3])
         if ((v = parse_vector(v, d)) == NULL)
             return -1;
         len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if (!(len > 0 && len < 1e30) || !((float)len > 0))
+        if (!tool_spacing_ok(len)) /* also a zero vector */
             return -1;
         sp[k] = (float)len;
         for (c = 0; c < 3; c++)
@@ -244,12 +244,14 @@ int reader_nrrd(tool_input *in, FILE *f)
             have_enc = 1;
         } else if (strcmp(line, "spacings") == 0) {
             if (parse_spacings(val, in->spacing) != 0) {
-                tool_error(p, "bad NRRD spacings \"%s\"", val);
+                tool_error(p, "bad NRRD spacings \"%s\" (each a decimal number or nan; a spacing within 1e-12..1e12)",
+                           val);
                 return -1;
             }
         } else if (strcmp(line, "space directions") == 0) {
             if (parse_directions(val, in->spacing, in->geom.direction) != 0) {
-                tool_error(p, "bad NRRD space directions \"%s\"", val);
+                tool_error(p, "bad NRRD space directions \"%s\" (three decimal vectors, each of length within 1e-12..1e12)",
+                           val);
                 return -1;
             }
             in->has_geom = 1;
