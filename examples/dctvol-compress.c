@@ -1,15 +1,27 @@
 /*
- * dctvol-compress - compress a raw or NRRD volume into a .dcv file with
- * dctvol_encode, at a given quantization scale s (eq. 8) or at the largest s
- * that still reaches a target SNR (eq. 19).
+ * dctvol-compress - compress a raw, NRRD, NIfTI or MetaImage volume into a
+ * .dcv file with dctvol_encode, at a given quantization scale s (eq. 8) or
+ * at the largest s that still reaches a target SNR (eq. 19).
  */
+#define _POSIX_C_SOURCE 200809L /* sysconf */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "dctvol_thread.h"
 #include "tool.h"
+
+#define DEFAULT_MAX_VOXELS ((uint64_t)1 << 36)
+
+/* Half the physical memory (at least 256 MiB; 4 GiB when it cannot be told). */
+static uint64_t default_max_memory(void)
+{
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    uint64_t half = pages > 0 && page > 0 ? (uint64_t)pages * (uint64_t)page / 2 : (uint64_t)4 << 30;
+    return half < ((uint64_t)256 << 20) ? (uint64_t)256 << 20 : half;
+}
 
 static void usage(void)
 {
@@ -18,6 +30,7 @@ static void usage(void)
            "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
            "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
            "                       [--rescale slope,intercept] [--unit NAME] [--any-data-file]\n"
+           "                       [--max-voxels N] [--max-memory BYTES]\n"
            "\n"
            "IN is a headerless little-endian raw volume (x fastest; --dims and --type\n"
            "required, and the file must be exactly that long), a NRRD file (.nrrd/.nhdr\n"
@@ -40,6 +53,10 @@ static void usage(void)
            "  --quiet           print nothing but errors\n"
            "  --any-data-file   let the header name a data file anywhere (still a regular\n"
            "                    file): for headers you wrote yourself\n"
+           "  --max-voxels N    refuse a volume of more voxels (default 2^36, 6.9e10)\n"
+           "  --max-memory B    refuse to take more than B bytes of workspace (a slab of\n"
+           "                    32 slices per thread; K, M, G suffixes; default half the\n"
+           "                    physical memory, %llu MiB here)\n"
            "\n"
            "Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"
@@ -50,7 +67,8 @@ static void usage(void)
            "                    numbers (each vector of length 1 within 0.001: normalized)\n"
            "  --rescale m,b     a stored value v means m v + b (e.g. 1,-1024 for HU)\n"
            "  --unit NAME       unit of m v + b, at most 15 printable characters (\"HU\")\n",
-           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count());
+           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count(),
+           (unsigned long long)(default_max_memory() >> 20));
 }
 
 typedef struct job {
@@ -230,6 +248,7 @@ int main(int argc, char **argv)
     double scale = 1.0, target = 0;
     int have_scale = 0, have_target = 0, quiet = 0, i, k;
     unsigned in_flags = 0;
+    uint64_t max_voxels = DEFAULT_MAX_VOXELS, max_memory = default_max_memory();
     /* geometry options: given[] for space, origin, direction, rescale, unit */
     int given[5] = {0, 0, 0, 0, 0};
     dctvol_geometry gopt;
@@ -284,6 +303,12 @@ int main(int argc, char **argv)
             quiet = 1;
         } else if (strcmp(argv[i], "--any-data-file") == 0) {
             in_flags |= TOOL_INPUT_ANY_DATA_FILE;
+        } else if (tool_opt(argc, argv, &i, "--max-voxels", &v)) {
+            if (tool_parse_bytes(v, &max_voxels) != 0 || max_voxels == 0)
+                tool_usage_error("--max-voxels", "expected a positive count (K, M, G suffixes), not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--max-memory", &v)) {
+            if (tool_parse_bytes(v, &max_memory) != 0 || max_memory == 0)
+                tool_usage_error("--max-memory", "expected a byte count (K, M, G suffixes), not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--space", &v)) {
             if (strcmp(v, "none") == 0)
                 gopt.space = DCTVOL_SPACE_NONE;
@@ -365,6 +390,32 @@ int main(int argc, char **argv)
     if (qbits && qbits + 4 < (bits ? bits : (long)tool_type_bits(j.in.type))) {
         tool_input_close(&j.in);
         tool_usage_error("--qbits", "%ld is more than 4 below the bits used", qbits);
+    }
+    /* The budget, from the header's claims alone, before any data is read
+     * (tool_input_start checks that the data is there: the file's size, or
+     * one pass over gzip data) or any workspace taken. */
+    {
+        const uint64_t nvox = (uint64_t)j.in.dims[0] * j.in.dims[1] * j.in.dims[2];
+        dctvol_enc_params q = j.p;
+        size_t need;
+        if (nvox > max_voxels) {
+            tool_error(in_path, "%lux%lux%lu is %llu voxels, more than --max-voxels %llu", (unsigned long)j.in.dims[0],
+                       (unsigned long)j.in.dims[1], (unsigned long)j.in.dims[2], (unsigned long long)nvox,
+                       (unsigned long long)max_voxels);
+            tool_input_close(&j.in);
+            return TOOL_EXIT_FAIL;
+        }
+        memcpy(q.dims, j.in.dims, sizeof q.dims);
+        q.type = j.in.type;
+        q.bits = (unsigned)bits;
+        need = j.threads > 1 ? dctvol_encoder_workspace_size_mt(&q, j.threads) : dctvol_encoder_workspace_size(&q);
+        if (need > max_memory) {
+            tool_error(in_path, "%lux%lux%lu needs %llu MiB of workspace on %u thread(s), more than --max-memory %llu MiB",
+                       (unsigned long)j.in.dims[0], (unsigned long)j.in.dims[1], (unsigned long)j.in.dims[2],
+                       (unsigned long long)(need >> 20), j.threads, (unsigned long long)(max_memory >> 20));
+            tool_input_close(&j.in);
+            return TOOL_EXIT_FAIL;
+        }
     }
     if (tool_input_start(&j.in) != 0) {
         tool_input_close(&j.in);

@@ -43,11 +43,12 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--threads N]\n"
+    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--threads N] [--max-voxels N]\n"
            "\n"
            "Decodes every macro-block of IN.dcv and writes the volume as a headerless raw\n"
            "file: X*Y*Z voxels of the file's type, x fastest, little-endian (use\n"
-           "dctvol-info to see the dimensions and type).\n"
+           "dctvol-info to see the dimensions and type). --max-voxels N refuses a file of\n"
+           "more voxels (default 2^36).\n"
            "\n"
            "IN \"-\" reads the .dcv from standard input, once and front to back (a pipe,\n"
            "FIFO or socket given by name is read the same way): the index and DC section\n"
@@ -214,7 +215,7 @@ int main(int argc, char **argv)
         (argv[2][0] == '-' && argv[2][1] != '\0'))
         tool_usage_error(NULL, "needs an input and an output file (or -)");
     for (i = 3; i < argc; i++)
-        if (!tool_threads_opt(argc, argv, &i, &threads))
+        if (!tool_threads_opt(argc, argv, &i, &threads) && !tool_limits_opt(argc, argv, &i))
             tool_usage_error(argv[i], "unknown option");
     in_path = argv[1];
     out_path = argv[2];
@@ -248,7 +249,7 @@ int main(int argc, char **argv)
         tool_error_code(in_name, fd < 0 ? DCTVOL_E_IO : err);
         goto done;
     }
-    if ((err = dctvol_decoder_open(&dec, &src, NULL)) != 0 ||
+    if ((err = dctvol_decoder_open(&dec, &src, &tool_dcv_limits)) != 0 ||
         (err = dctvol_decoder_info(&dec, &info)) != 0) {
         if (streaming && ts.msg[0])
             goto fail_stream;

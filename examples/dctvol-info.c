@@ -12,7 +12,7 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-info IN.dcv [--summary] [--check]\n"
+    printf("usage: dctvol-info IN.dcv [--summary] [--check] [--max-voxels N]\n"
            "\n"
            "Prints the header (dimensions, type, bits, spacing, scale, quantization steps,\n"
            "level shift, format version, section offsets and sizes), a summary of the\n"
@@ -21,7 +21,8 @@ static void usage(void)
            "Nothing is decoded (index entries only) unless --check is given, which decodes\n"
            "every macro-block and fails on the first error, or on the first whose decoded\n"
            "values do not span the [vmin, vmax] of its index entry. IN may be an http:// or\n"
-           "https:// URL (docs/REMOTE.md).\n");
+           "https:// URL (docs/REMOTE.md). --max-voxels N refuses a file of more voxels\n"
+           "(default 2^36, as every tool).\n");
 }
 
 static int cmp_u32(const void *a, const void *b)
@@ -81,13 +82,15 @@ int main(int argc, char **argv)
             summary = 1;
         else if (strcmp(argv[i], "--check") == 0)
             check = 1;
+        else if (tool_limits_opt(argc, argv, &i))
+            continue;
         else
             tool_usage_error(argv[i], "unknown option");
     }
 
     if (tool_dcv_open(&in, path) != 0)
         return TOOL_EXIT_FAIL;
-    if ((err = dctvol_decoder_open(&dec, &in.src, NULL)) != 0 ||
+    if ((err = dctvol_decoder_open(&dec, &in.src, &tool_dcv_limits)) != 0 ||
         (err = dctvol_decoder_info(&dec, &h)) != 0) {
         tool_error_code(path, err);
         tool_dcv_close(&in);

@@ -108,6 +108,7 @@ static void usage(void)
         "  --spill, --no-spill with several tiles across, keep each finished band of\n"
         "                      tiles in a temporary file (--spill) or in memory\n"
         "                      (--no-spill); default: a file if the band is over 1 MiB\n"
+        "  --max-voxels N      refuse a volume of more voxels (default 2^36)\n"
         "  --threads N         workers, 1..256 (default: the online processors); the\n"
         "                      picture is the same for every N\n"
         "Frames:\n"
@@ -241,7 +242,7 @@ static void parse_options(int argc, char **argv, options *o)
     o->cache = -1;
     for (i = 3; i < argc; i++) {
         uint64_t bytes;
-        if (tool_threads_opt(argc, argv, &i, &o->threads)) {
+        if (tool_threads_opt(argc, argv, &i, &o->threads) || tool_limits_opt(argc, argv, &i)) {
             continue;
         } else if (tool_opt(argc, argv, &i, "--frames", &v)) {
             if (tool_parse_long(v, 1, MAX_FRAMES, &o->frames) != 0)
@@ -459,7 +460,7 @@ static int open_volume(const options *o, volume *vol)
             close_volume(vol);
             tool_usage_error(path, "is a .dcv file: --dims, --type and --bits are for raw input");
         }
-        if ((err = dctvol_decoder_open(&dec, &vol->src, NULL)) != 0 ||
+        if ((err = dctvol_decoder_open(&dec, &vol->src, &tool_dcv_limits)) != 0 ||
             (err = dctvol_decoder_info(&dec, &vol->info)) != 0) {
             tool_error_code(path, err);
             return -1;

@@ -42,7 +42,8 @@ static void usage(void)
            "--window or --level alone replaces that one; --declared-window takes the\n"
            "file's declared value range [vmin, vmax] instead. Only the macro-blocks the\n"
            "slice crosses are decoded.\n"
-           "IN may be an http:// or https:// URL (docs/REMOTE.md).\n");
+           "IN may be an http:// or https:// URL (docs/REMOTE.md). --max-voxels N refuses\n"
+           "a file of more voxels (default 2^36).\n");
 }
 
 /* The nearest-rank percentiles P_LO and P_HI of the n values (each within
@@ -116,7 +117,9 @@ int main(int argc, char **argv)
     in_path = argv[1];
     out_path = argv[2];
     for (i = 3; i < argc; i++) {
-        if (tool_opt(argc, argv, &i, "--axis", &v)) {
+        if (tool_limits_opt(argc, argv, &i)) {
+            continue;
+        } else if (tool_opt(argc, argv, &i, "--axis", &v)) {
             if (strcmp(v, "axial") == 0)
                 plane = 1;
             else if (strcmp(v, "coronal") == 0)
@@ -155,7 +158,7 @@ int main(int argc, char **argv)
 
     if (tool_dcv_open(&in, in_path) != 0)
         return TOOL_EXIT_FAIL;
-    if ((err = dctvol_decoder_open(&dec, &in.src, NULL)) != 0 ||
+    if ((err = dctvol_decoder_open(&dec, &in.src, &tool_dcv_limits)) != 0 ||
         (err = dctvol_decoder_info(&dec, &h)) != 0) {
         tool_error_code(in_path, err);
         tool_dcv_close(&in);

@@ -111,6 +111,13 @@ int tool_spacings_ok(const float sp[3]);
  * float, inf or nan), as strtod reads it; *end after it. 0, or -1 if there
  * is none or it overflows. */
 int tool_parse_decimal(const char *s, const char **end, double *out);
+/* The limits every tool opens a .dcv with (dctvol_decoder_open): at most
+ * TOOL_MAX_VOXELS_DEFAULT voxels unless --max-voxels N (tool_limits_opt)
+ * says otherwise; the file's size is not limited (huge files are the point). */
+#define TOOL_MAX_VOXELS_DEFAULT ((uint64_t)1 << 36)
+extern dctvol_limits tool_dcv_limits;
+/* --max-voxels N at argv[*i] into tool_dcv_limits; 1 if it was that option. */
+int tool_limits_opt(int argc, char **argv, int *i);
 /* "x,y,z": three numbers that tool_spacing_ok and tool_spacings_ok take. */
 int tool_parse_spacing(const char *s, float sp[3]);
 /* Decimal integer in [lo, hi]. */

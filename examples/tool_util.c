@@ -175,7 +175,11 @@ static const char *error_text(int err)
 
 void tool_error_code(const char *what, int err)
 {
-    tool_error(what, "%s", error_text(err));
+    if (err == DCTVOL_E_LIMIT) /* the tools set one limit (tool_dcv_limits) */
+        tool_error(what, "%s: more voxels than --max-voxels %llu", error_text(err),
+                   (unsigned long long)tool_dcv_limits.max_voxels);
+    else
+        tool_error(what, "%s", error_text(err));
 }
 
 void tool_error_decoder(const char *what, const dctvol_decoder *dec, int err, uint32_t mb)
@@ -305,6 +309,20 @@ static int parse_number(const char *s, const char **end, double *out)
 
 /* (the bounds with a relative slack of 1e-6: a spacing passes through float,
  * whose rounding of 1e-12 or 1e-4 must not refuse the value written) */
+dctvol_limits tool_dcv_limits = {TOOL_MAX_VOXELS_DEFAULT, 0};
+
+int tool_limits_opt(int argc, char **argv, int *i)
+{
+    const char *v;
+    uint64_t n;
+    if (!tool_opt(argc, argv, i, "--max-voxels", &v))
+        return 0;
+    if (tool_parse_bytes(v, &n) != 0 || n == 0)
+        tool_usage_error("--max-voxels", "expected a positive count (K, M, G suffixes), not \"%s\"", v);
+    tool_dcv_limits.max_voxels = n;
+    return 1;
+}
+
 int tool_spacing_ok(double v)
 {
     return v >= TOOL_SPACING_MIN * (1 - 1e-6) && v <= TOOL_SPACING_MAX * (1 + 1e-6);

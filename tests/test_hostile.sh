@@ -265,5 +265,42 @@ for v in "1e-12 1e-12 1e-12" "1e12 1e12 1e12" "1 1 1e4" "1e-4 1 1" "3e-9 3e-5 3e
     if [ "$r" = ok ]; then ok "spacings $v: compressed and rendered at 7 views"; else bad "spacings $v: $r"; fi
 done
 
+# ---- size caps: a header's claims cost nothing until the data is there ------------------------------
+# (issue 13: a 4 MB gzip NRRD claiming 8192x8192x64 took 4.2 GB and 7 minutes.)
+head -c 4000000 /dev/zero | gzip -c >"$W/h/claim.gz"
+nrrd "8192 8192 64" gzip "data file: claim.gz" | sed 's/type: uint8/type: uint16/' >"$W/h/claim.nhdr"
+refused "a claim of 8192x8192x64 u16 over 4 MB of data" compress "ends before the volume does" "$W/o.dcv" \
+    "$P-compress" "$W/h/claim.nhdr" "$W/o.dcv" --threads 1
+if command -v /usr/bin/time >/dev/null 2>&1; then
+    /usr/bin/time -f '%M' -o "$W/rss" "$P-compress" "$W/h/claim.nhdr" "$W/o.dcv" --threads 1 2>/dev/null || true
+    if [ "$(tail -n 1 "$W/rss")" -lt 100000 ]; then ok "... in $(tail -n 1 "$W/rss") KiB peak"; else bad "claim: peak $(tail -n 1 "$W/rss") KiB"; fi
+fi
+refused "--max-memory 1G: refused before reading" compress "needs [0-9]+ MiB of workspace .* more than --max-memory 1024 MiB" \
+    "$W/o.dcv" "$P-compress" "$W/h/claim.nhdr" "$W/o.dcv" --threads 1 --max-memory 1G
+refused "--max-voxels 1M" compress "4294967296 voxels, more than --max-voxels 1048576" \
+    "$W/o.dcv" "$P-compress" "$W/h/claim.nhdr" "$W/o.dcv" --max-voxels 1M
+if "$P-compress" "$W/h/in.nhdr" "$W/mv.dcv" --max-voxels 512 --max-memory 64M --quiet 2>"$W/err"; then
+    ok "--max-voxels 512 --max-memory 64M: an 8x8x8 volume fits"
+else
+    bad "caps refuse a volume within them"
+fi
+
+# every tool that opens a .dcv takes the same --max-voxels (default 2^36)
+"$P-phantom-raw" "$W/mvx.raw" --dims 16x16x16
+"$P-compress" "$W/mvx.raw" "$W/mvx.dcv" --dims 16x16x16 --type u16 --bits 12 --quiet
+refused "info --max-voxels 4095" info "more voxels than --max-voxels 4095" "$W/o.txt" "$P-info" "$W/mvx.dcv" --max-voxels 4095
+refused "slice --max-voxels 4095" slice "more voxels than --max-voxels 4095" "$W/o.png" \
+    "$P-slice" "$W/mvx.dcv" "$W/o.png" --axis z --index 1 --max-voxels 4095
+refused "render --max-voxels 4095" render "more voxels than --max-voxels 4095" "$W/o.png" \
+    "$P-render" "$W/mvx.dcv" "$W/o.png" --size 16x16 --max-voxels 4095
+refused "decompress --max-voxels 4095" decompress "more voxels than --max-voxels 4095" "$W/o.raw" \
+    "$P-decompress" "$W/mvx.dcv" "$W/o.raw" --max-voxels 4095
+if "$P-info" "$W/mvx.dcv" --max-voxels 4096 --summary >/dev/null 2>"$W/err" &&
+    "$P-decompress" "$W/mvx.dcv" "$W/mvx.out" --max-voxels 4096 2>>"$W/err"; then
+    ok "--max-voxels 4096: a 16^3 file opens"
+else
+    bad "--max-voxels 4096"
+fi
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
