@@ -168,6 +168,7 @@ static int curl_load(const char *url)
 #define SEG_SIZE DCTVOL_IO_BUF     /* the longest read kept: the decoder's chunk */
 #define SLOTS_MAX (PAGES_MAX + SEG_SLOTS)
 #define TIMEOUT_DEFAULT 10         /* seconds */
+#define DEADLINE_DEFAULT 60        /* seconds a request may take in all */
 #define PROBE_BYTES 256            /* first request: the fixed part of the header */
 #define FIELD_MAX 256              /* longest ETag / Last-Modified / status line kept */
 
@@ -212,6 +213,9 @@ struct tool_http {
     int refused;
     double last_data;            /* when the last byte of the answer came, s */
     int stalled;                 /* on_progress stopped it: no data for timeout s */
+    double started;              /* when the request began, s */
+    long deadline;               /* DCTVOL_HTTP_DEADLINE: seconds a request may take in all */
+    int overdue;                 /* on_progress stopped it: past the deadline */
     char errbuf[CURL_ERROR_SIZE];
     tool_http_stats st;
 };
@@ -309,6 +313,12 @@ static int on_progress(void *ctx, curl_off_t dltotal, curl_off_t dlnow, curl_off
     (void)ulnow;
     if (now_s() - h->last_data >= (double)h->timeout) {
         h->stalled = 1;
+        return 1;
+    }
+    /* a server that trickles (a byte, a header line, a "100 Continue" now
+     * and then) is never stalled: the deadline ends it */
+    if (now_s() - h->started >= (double)h->deadline) {
+        h->overdue = 1;
         return 1;
     }
     return 0;
@@ -445,7 +455,8 @@ static int http_get(struct tool_http *h, uint64_t off, void *dst, size_t len)
     h->got = 0;
     h->refused = REFUSE_NONE;
     h->stalled = 0;
-    h->last_data = now_s();
+    h->overdue = 0;
+    h->last_data = h->started = now_s();
     h->errbuf[0] = '\0';
     curl_easy_setopt(h->curl, CURLOPT_RANGE, range);
     h->st.requests++;
@@ -485,6 +496,11 @@ static int http_get(struct tool_http *h, uint64_t off, void *dst, size_t len)
     }
     if (h->refused == REFUSE_MORE)
         return fail(h, DCTVOL_E_IO, "asked for bytes %s, the server sent more", range);
+    if (h->overdue)
+        return fail(h, DCTVOL_E_IO,
+                    "the answer to bytes %s took more than %ld s: the server is too slow or never "
+                    "finishes (DCTVOL_HTTP_DEADLINE sets the limit)",
+                    range, h->deadline);
     if (h->stalled || rc == CURLE_OPERATION_TIMEDOUT)
         return fail(h, DCTVOL_E_IO,
                     "no data for %ld s: the server is stopped or hung (DCTVOL_HTTP_TIMEOUT "
@@ -642,10 +658,11 @@ static void http_free(struct tool_http *h)
 static int open_url(tool_dcv_input *in, const char *url)
 {
     struct tool_http *h;
-    long timeout, page, cache;
+    long timeout, deadline, page, cache;
     char line[FIELD_MAX + 16];
 
     if (env_long("DCTVOL_HTTP_TIMEOUT", 1, 3600, TIMEOUT_DEFAULT, &timeout) != 0 ||
+        env_long("DCTVOL_HTTP_DEADLINE", 1, 86400, DEADLINE_DEFAULT, &deadline) != 0 ||
         env_long("DCTVOL_HTTP_READAHEAD", 0, PAGE_MAX, PAGE_DEFAULT, &page) != 0 ||
         env_long("DCTVOL_HTTP_CACHE", 1, CACHE_MAX, CACHE_DEFAULT, &cache) != 0)
         return -1;
@@ -672,6 +689,7 @@ static int open_url(tool_dcv_input *in, const char *url)
     in->http = h;
     h->url = url;
     h->timeout = timeout;
+    h->deadline = deadline;
     if ((h->curl = curl_easy_init()) == NULL) {
         tool_error(url, "cannot initialise libcurl");
         return -1;

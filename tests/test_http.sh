@@ -310,5 +310,31 @@ must_fail "file shortened on the server mid-render" render 'file changed on the 
     $((TMO + 10)) slow_render
 wait $bg
 
+# ---- a hostile server (tests/hostile_http.py, 127.0.0.1 only, ends itself after 120 s) ----------
+# Each case must end within DCTVOL_HTTP_DEADLINE (here 4 s) plus a margin, with one line.
+if command -v python3 >/dev/null 2>&1; then
+    python3 tests/hostile_http.py "$W/p.dcv" 120 >"$W/hport" 2>"$W/herr" &
+    HPID=$!
+    for _ in $(seq 1 50); do [ -s "$W/hport" ] && break; sleep 0.1; done
+    H="http://127.0.0.1:$(head -n 1 "$W/hport")"
+    hinfo() { DCTVOL_HTTP_TIMEOUT=2 DCTVOL_HTTP_DEADLINE=4 "$P-info" "$@"; }
+    hrender() { DCTVOL_HTTP_TIMEOUT=2 DCTVOL_HTTP_DEADLINE=4 "$P-render" "$@"; }
+    if hinfo "$H/ok" --summary >/dev/null 2>"$W/err"; then ok "hostile server: /ok serves the file"; else bad "hostile server: /ok"; fi
+    must_fail "hostile: body one byte every 0.5 s" info 'took more than 4 s.*DCTVOL_HTTP_DEADLINE' - 9 hinfo "$H/slow-body"
+    must_fail "hostile: a header line every 0.5 s" info 'took more than 4 s' - 9 hinfo "$H/slow-headers"
+    must_fail "hostile: endless 100 Continue" info 'took more than 4 s' - 9 hinfo "$H/continue"
+    must_fail "hostile: render, body one byte every 0.5 s" render 'took more than 4 s' "$W/e.png" 9 \
+        hrender "$H/slow-body" "$W/e.png" $R
+    must_fail "hostile: Content-Range for other bytes" info 'asked for bytes .* the answer has bytes' - 5 hinfo "$H/lie-range"
+    must_fail "hostile: more body than asked" info 'the server sent more|ends after|failed' - 5 hinfo "$H/more"
+    must_fail "hostile: a redirect (not followed)" info '302' - 5 hinfo "$H/redirect"
+    must_fail "bad DCTVOL_HTTP_DEADLINE" info 'DCTVOL_HTTP_DEADLINE: expected 1..86400' - 5 \
+        env DCTVOL_HTTP_DEADLINE=0 "$P-info" "$H/ok"
+    kill "$HPID" 2>/dev/null || true
+    wait "$HPID" 2>/dev/null || true
+else
+    bad "hostile server: python3 not found"
+fi
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
