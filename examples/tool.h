@@ -102,9 +102,9 @@ int tool_parse_dims(const char *s, uint32_t dims[3]);
 #define TOOL_SPACING_MAX 1e12
 int tool_spacing_ok(double v);
 /* ... and the three of a volume within a ratio of TOOL_SPACING_RATIO of each
- * other (0 = not given counts as 1): beyond, some views need sample steps
- * across more than 2^14 voxels of the thin axis, which the renderer refuses
- * (docs/RENDER.md section 1). 1 if they are. */
+ * other (0 = not given counts as 1): far beyond (1e8 measured; 1e6 still
+ * renders from every side) the renderer's fixed-point camera refuses oblique
+ * views (docs/RENDER.md section 1). 1 if they are. */
 #define TOOL_SPACING_RATIO 1e4
 int tool_spacings_ok(const float sp[3]);
 /* A number in decimal notation at s (sign, digits, point, exponent; no hex

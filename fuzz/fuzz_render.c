@@ -264,10 +264,12 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
     FUZZ_CHECK(st.mb_total == h->mb_total);
     FUZZ_CHECK((uint64_t)st.mb_rendered + st.mb_skipped + st.mb_culled == (uint64_t)ntiles * h->mb_total);
     /* the work budget (docs/RENDER.md section 1, "Work"): at most
-     * (X + Y + Z) / step + 5 samples a pixel, whatever the spacing */
+     * 16 (max dims - 1) / step + 5 samples a pixel, whatever the spacing */
     {
         const double step = s->cam.step > 0 ? (double)s->cam.step : 0.5;
-        const double per_ray = ((double)h->dims[0] + h->dims[1] + h->dims[2]) / step + 5;
+        const uint32_t dmax = h->dims[0] > h->dims[1] ? (h->dims[0] > h->dims[2] ? h->dims[0] : h->dims[2])
+                                                      : (h->dims[1] > h->dims[2] ? h->dims[1] : h->dims[2]);
+        const double per_ray = 16.0 * (dmax - 1) / step + 5;
         FUZZ_CHECK((double)st.samples <= (double)W * H * per_ray);
     }
 }

@@ -112,20 +112,28 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     if (diam.m == 0)
         diam = one;
     scale = DIV(MUL(zoom, XI(W < H ? W : H)), diam);
-    /* dt = step * max(smin, diam / (X + Y + Z)): the second term binds only
-     * for extreme spacing ratios (one axis far thinner than the volume is
-     * long), where steps of smin would make a ray's samples a function of the
-     * spacing; with it a ray has at most (X + Y + Z) / step + 4 samples
-     * (docs/RENDER.md section 1, "Work"). The opacity correction follows the
-     * step actually taken, dt / smin, at most 16384. */
+    /* dt = step * max(smin, 1 / (16 max_a |D_a| / s_a)): steps of the
+     * smallest spacing, unless they are more than 16 times finer than a step
+     * that advances `step` voxels along the axis the ray crosses fastest.
+     * That never happens for spacings within a factor 16 of each other (any
+     * view), and it bounds a ray at 16 (max_a dims_a - 1) / step + 1
+     * samples whatever the spacing (docs/RENDER.md section 1, "Work"). The
+     * opacity correction follows the step taken, dt / smin, at most 16384. */
     dt = MUL(step, smin);
     {
-        const X dcap = MUL(step, DIV(diam, XI((int64_t)info->dims[0] + info->dims[1] + info->dims[2])));
-        if (CMP(dcap, dt) > 0) {
-            dt = dcap;
-            step = DIV(dt, smin);
-            if (CMP(step, XI(16384)) > 0)
-                step = XI(16384);
+        X mfast = XI(0);
+        for (a = 0; a < 3; a++) {
+            const X f = DIV(ABS(D[a]), s[a]);
+            mfast = CMP(f, mfast) > 0 ? f : mfast;
+        }
+        if (dctvol__xf_sign(mfast) > 0) {
+            const X dfloor = DIV(step, MUL(XI(16), mfast));
+            if (CMP(dfloor, dt) > 0) {
+                dt = dfloor;
+                step = DIV(dt, smin);
+                if (CMP(step, XI(16384)) > 0)
+                    step = XI(16384);
+            }
         }
     }
     if (dctvol__xf_sign(scale) <= 0 || dctvol__xf_sign(dt) <= 0)

@@ -202,7 +202,8 @@ done
 
 # ---- render work bounded by the image and the voxel counts, not the spacing -----------------------
 # (issue 13: spacing 4e-8,1,1 on 33x20x7 took 83 s and 13.3 G samples at 48x48.) At most
-# (X + Y + Z) / step + 5 samples a pixel (docs/RENDER.md section 1, "Work"): here 48 x 48 x 125.
+# 16 (max dims - 1) / step + 5 samples a pixel (docs/RENDER.md section 1, "Work"): here
+# 48 x 48 x 1029.
 # The tools no longer write such spacings, a crafted file still has them: the header's spacing
 # (offset 36, docs/FORMAT.md section 2) and CRC (252) are rewritten here.
 head -c $((33 * 20 * 7 * 2)) /dev/urandom >"$W/thin.raw"
@@ -218,8 +219,8 @@ for sp in 4e-8,1,1 1,4e-8,1 1,1,1e-7 1e-7,1e-7,1 2e-8,1,1; do
         timeout 20 "$P-render" "$W/thin.dcv" "$W/thin.png" --preset mip --size 48x48 --view 0,0 --pan 0.5,0 \
             --fit $fit --stats >"$W/out" 2>"$W/err" || rc=$?
         n=$(sed -n 's/^samples: //p' "$W/out")
-        if [ "$rc" = 0 ] && [ -n "$n" ] && [ "$n" -le $((48 * 48 * 125)) ]; then
-            ok "spacing $sp, --fit $fit: $n samples <= 48 x 48 x 125"
+        if [ "$rc" = 0 ] && [ -n "$n" ] && [ "$n" -le $((48 * 48 * 1029)) ]; then
+            ok "spacing $sp, --fit $fit: $n samples <= 48 x 48 x 1029"
         elif [ "$rc" = 1 ] && [ "$(wc -l <"$W/err")" = 1 ] && grep -q "rejects the view" "$W/err"; then
             # a view along the thin axis: one step would cross more than 2^14 voxels of it
             ok "spacing $sp, --fit $fit: refused at once ($(cut -c1-60 "$W/err")...)"

@@ -305,6 +305,13 @@ static void view_double(const dctvol_info *info, const dctvol_camera *cam, doubl
     smin = fmin(s[0], fmin(s[1], s[2]));
     scale = zoom * fmin(cam->width, cam->height) / diam;
     dt = step * smin;
+    { /* docs/RENDER.md section 1: at least 1/16 of a step of `step` voxels along the fastest axis */
+        double mfast = 0;
+        for (a = 0; a < 3; a++)
+            mfast = fmax(mfast, fabs(D[a]) / s[a]);
+        if (mfast > 0)
+            dt = fmax(dt, step / (16 * mfast));
+    }
     x0 = fmin(fmax(floor(pcx + 0.5), 0), cam->width - 1);
     y0 = fmin(fmax(floor(pcy + 0.5), 0), cam->height - 1);
     u0 = (x0 - pcx) / scale;
