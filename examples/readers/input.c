@@ -322,7 +322,6 @@ static int gzip_check(tool_input *in, int fd, uint64_t need)
             if (member > 0)
                 inflateReset(&zs);
             member++;
-            zr = Z_OK;
         }
         do {
             zs.next_out = obuf;
