@@ -82,6 +82,14 @@ void dctvol__idct(const int32_t coef[512], int16_t out[512], unsigned bits);
 void dctvol__idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits);
 
 /*
+ * Reduced-size IDCT (idct_reduced.c): the block at n^3 (n = 4, 2 or 1)
+ * from its coefficients with i, j, k < n, out[(z n + y) n + x], saturated
+ * as dctvol__idct; the same precondition on coef. A constant block gives
+ * the same constant as dctvol__idct at every n.
+ */
+void dctvol__idct_reduced(const int32_t coef[512], int16_t *out, unsigned n, unsigned bits);
+
+/*
  * Analytic bound, in 1/256 voxel, on |dctvol__idct(coef) - exact IDCT| for
  * any legal coef, before saturation, rounding included. Used for the
  * rigorous bounds of dctvol_block_stats. 132/256 = 0.5156: 0.5 for the
