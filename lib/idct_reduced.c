@@ -50,28 +50,26 @@ static int64_t rnd(int64_t v, unsigned s)
     return fsr(v + ((int64_t)1 << (s - 1)), s);
 }
 
-/* round(2^27 B[i][x]) for n = 4, 2, 1, as W[x][i]:
+/* round(2^27 B[i][x]) for n = 4, 2, 1, as W[x n + i]:
  *   47453133 = 2^27 x 0.353553390593 (1/sqrt 8, the DC weight)
  *   62000506 = 2^27 x 0.461939766256 (cos(pi/8) / 2)
  *   25681450 = 2^27 x 0.191341716183 (cos(3 pi/8) / 2) */
 #define RD 47453133
 #define R1 62000506
 #define R3 25681450
-static const int64_t W4[4][4] = {
-    {RD, R1, RD, R3},
-    {RD, R3, -RD, -R1},
-    {RD, -R3, -RD, R1},
-    {RD, -R1, RD, -R3},
+static const int64_t W4[16] = {
+    RD, R1,  RD,  R3,  /* x = 0 */
+    RD, R3,  -RD, -R1, /* x = 1 */
+    RD, -R3, -RD, R1,  /* x = 2 */
+    RD, -R1, RD,  -R3, /* x = 3 */
 };
-static const int64_t W2[2][2] = {
-    {RD, RD},
-    {RD, -RD},
-};
-static const int64_t W1[1][1] = {{RD}};
+static const int64_t W2[4] = {RD, RD, RD, -RD};
+static const int64_t W1[1] = {RD};
 
-void dctvol__idct_reduced(const int32_t coef[512], int16_t *out, unsigned n, unsigned bits)
+void dctvol__idct_reduced(const int32_t coef[512], int16_t *out, unsigned size, unsigned bits)
 {
-    const int64_t *W = n == 4 ? W4[0] : n == 2 ? W2[0] : W1[0];
+    const unsigned n = size == 4 ? 4 : size == 2 ? 2 : 1; /* any other size: 1 */
+    const int64_t *W = n == 4 ? W4 : n == 2 ? W2 : W1;
     const int64_t hi = ((int64_t)1 << (bits - 1)) - 1, lo = -hi - 1;
     int64_t t1[64], t2[64];
     unsigned x, y, z, i;
