@@ -38,22 +38,9 @@ for t in dcm2niix dump2dcm; do
         exit 0
     fi
 done
-W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-dicom.XXXXXX")
-trap 'rm -rf "$W"' EXIT
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() {
-    fail=$((fail + 1))
-    echo "FAIL $1"
-    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
-}
-run() {
-    local name=$1
-    shift
-    if "$@" >"$W/out" 2>"$W/err"; then ok "$name"; else bad "$name (exit $?)"; fi
-}
-ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 >= b + 0) }'; }
+# shellcheck source=tests/common.sh
+. "$(dirname "$0")/common.sh"
+test_begin dicom
 psnr() { "$P-compare" "$1" "$2" 2>"$W/err" | awk '/^psnr_db:/ { print $2 }'; }
 
 # ---- the series --------------------------------------------------------------------------
@@ -196,5 +183,4 @@ else
     bad "README.md: no dicom block after <!-- readme-sh: dicom -->"
 fi
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+test_end

@@ -20,16 +20,9 @@ for t in compress decompress render phantom-raw; do
         exit 2
     fi
 done
-W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-hostile.XXXXXX")
-trap 'rm -rf "$W"' EXIT
-pass=0
-fail=0
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() {
-    fail=$((fail + 1))
-    echo "FAIL $1"
-    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
-}
+# shellcheck source=tests/common.sh
+. "$(dirname "$0")/common.sh"
+test_begin hostile
 
 # refused NAME TOOL PATTERN OUTPUT CMD...: within 20 s, a non-zero exit (not a timeout or a
 # signal), one line on stderr "dctvol-TOOL: ..." matching PATTERN (grep -E), OUTPUT absent and
@@ -303,5 +296,4 @@ else
     bad "--max-voxels 4096"
 fi
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+test_end
