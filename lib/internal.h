@@ -90,6 +90,14 @@ void dctvol__idct_fast(const int32_t coef[512], int16_t out[512], unsigned bits)
 void dctvol__idct_reduced(const int32_t coef[512], int16_t *out, unsigned n, unsigned bits);
 
 /*
+ * The general form: the block's first n harmonics per axis (n <= 8) at the
+ * positions t = m[a][p] + 1/2 (m in 0..7, cnt[a] <= 8 of them on axis a),
+ * out[(z cnt[1] + y) cnt[0] + x], saturated; the same precondition on coef.
+ */
+void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8], const unsigned cnt[3], int16_t *out,
+                     unsigned bits);
+
+/*
  * Analytic bound, in 1/256 voxel, on |dctvol__idct(coef) - exact IDCT| for
  * any legal coef, before saturation, rounding included. Used for the
  * rigorous bounds of dctvol_block_stats. 132/256 = 0.5156: 0.5 for the

@@ -4,11 +4,14 @@
  *
  * The reference: out(x,y,z) = sum_{i,j,k<n} B[i][x] B[j][y] B[k][z] c(i,j,k)
  * with B = sqrt(n/8) A_n, A_n the orthonormal n-point DCT-II, from cos() in
- * double, rounded half away from zero and saturated. The blocks: IEEE 1180
+ * double, rounded half up (the library's rule) and saturated. The blocks: IEEE 1180
  * style, random voxels uniform in [-L, H] for the ranges below, forward
  * transformed in double (dctvol_fdct_double) and rounded to integers, so
  * that they meet the precondition; plus sparse random blocks (a few large
  * low-frequency coefficients) and the extremes of each depth.
+ *
+ * dctvol__idct_at, the general form, at random half-integer positions and
+ * n = 1..8 harmonics against the same sums in double.
  *
  * Printed: per depth and size, peak |error|, the share of outputs off by 1,
  * and mean error. Asserted: peak <= 1 everywhere, off-by-one share below
@@ -71,10 +74,13 @@ static void ref_reduced(const int32_t coef[512], double *out, unsigned n)
             }
 }
 
+/* Rounded half up, floor(v + 1/2), the library's rule (lib/idct.c: floor((v
+ * + 2^(s-1)) / 2^s)): exact ties (half-integer positions make many) must
+ * not count as errors. */
 static int64_t round_sat(double v, unsigned bits)
 {
     const double hi = ldexp(1.0, (int)bits - 1) - 1, lo = -hi - 1;
-    double r = v < 0 ? -floor(-v + 0.5) : floor(v + 0.5);
+    double r = floor(v + 0.5);
     return (int64_t)(r < lo ? lo : r > hi ? hi : r);
 }
 
@@ -210,10 +216,72 @@ static void test_extremes(void **state)
         }
 }
 
+/* dctvol__idct_at: any harmonics n = 1..8 at any half-integer positions,
+ * against the first n harmonics of the 8-point basis in double. */
+static void test_at_positions(void **state)
+{
+    static const unsigned depths[] = {8, 12, 16};
+    const double pi = 3.14159265358979323846;
+    unsigned d, t;
+    (void)state;
+    rng_state = 1224;
+    for (d = 0; d < 3; d++) {
+        const unsigned bits = depths[d];
+        int64_t peak = 0;
+        uint64_t off = 0, total = 0;
+        double worst = 0;
+        for (t = 0; t < 600; t++) {
+            int32_t c[512];
+            int16_t out[512];
+            uint8_t m[3][8];
+            unsigned cnt[3], a, q, x, y, z, i, j, k;
+            const unsigned n = 1 + (unsigned)(rng() % 8);
+            make_block(c, bits, (int32_t)1 << (bits - 1), ((int32_t)1 << (bits - 1)) - 1, (int)(t & 1));
+            for (a = 0; a < 3; a++) {
+                cnt[a] = 1 + (unsigned)(rng() % 8);
+                for (q = 0; q < cnt[a]; q++)
+                    m[a][q] = (uint8_t)(rng() % 8);
+            }
+            dctvol__idct_at(c, n, (const uint8_t(*)[8])m, cnt, out, bits);
+            for (z = 0; z < cnt[2]; z++)
+                for (y = 0; y < cnt[1]; y++)
+                    for (x = 0; x < cnt[0]; x++) {
+                        const unsigned pos[3] = {m[0][x], m[1][y], m[2][z]};
+                        double b[3][8], sum = 0;
+                        int64_t e;
+                        for (a = 0; a < 3; a++)
+                            for (i = 0; i < n; i++)
+                                b[a][i] = (i == 0 ? sqrt(1.0 / 8) : 0.5) * cos((2.0 * (pos[a] + 0.5) + 1) * i * pi / 16);
+                        for (k = 0; k < n; k++)
+                            for (j = 0; j < n; j++)
+                                for (i = 0; i < n; i++)
+                                    sum += b[0][i] * b[1][j] * b[2][k] * c[(k * 8 + j) * 8 + i];
+                        e = out[(z * cnt[1] + y) * cnt[0] + x] - round_sat(sum, bits);
+                        e = e < 0 ? -e : e;
+                        peak = e > peak ? e : peak;
+                        off += e != 0;
+                        total++;
+                        /* unsaturated: the output within 1/2 + 2^-7 of the exact value */
+                        if (round_sat(sum, bits) == (int64_t)floor(sum + 0.5)) {
+                            const double r = fabs(out[(z * cnt[1] + y) * cnt[0] + x] - sum);
+                            worst = r > worst ? r : worst;
+                        }
+                    }
+        }
+        printf("idct_at vs double, %u bits: %llu outputs (n = 1..8, random half-integer positions), peak %lld, "
+               "off by one %.2e (near-ties), largest |out - exact| %.4f\n",
+               bits, (unsigned long long)total, (long long)peak, (double)off / (double)total, worst);
+        assert_true(peak <= 1);
+        assert_true((double)off / (double)total < 1e-3);
+        assert_true(worst <= 0.5 + 1.0 / 128);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_against_double),
+        cmocka_unit_test(test_at_positions),
         cmocka_unit_test(test_constant_and_dc),
         cmocka_unit_test(test_extremes),
     };
