@@ -8,7 +8,7 @@ Listens on 127.0.0.1 only, at a free port it prints on its first line, and serve
   /slow-headers   the status line, then one header line every 0.5 s, never ending
   /continue       "HTTP/1.1 100 Continue" every 0.2 s, never a final answer
   /lie-range      206 with the right length but a Content-Range for other bytes
-  /more           206 whose body is longer than its Content-Length promised
+  /more           206 without Content-Length whose body (ended by closing) is longer than asked
   /redirect       302 to /lie-range on this server
   /ok             a correct 206 (to check that the server itself works)
 
@@ -81,7 +81,10 @@ def main():
                     conn.sendall(head206(first + shift, last + shift))
                     conn.sendall(data[first + shift:last + shift + 1])
                 elif mode == "more":
-                    conn.sendall(head206())
+                    # no Content-Length: the body ends when the connection closes, and it
+                    # carries 64 bytes more than the range asked for
+                    conn.sendall(("HTTP/1.1 206 Partial Content\r\nContent-Range: bytes %d-%d/%d\r\n"
+                                  "Connection: close\r\n\r\n" % (first, last, len(data))).encode())
                     conn.sendall(body + b"\0" * 64)
                     return
                 elif mode == "redirect":

@@ -326,7 +326,7 @@ if command -v python3 >/dev/null 2>&1; then
     must_fail "hostile: render, body one byte every 0.5 s" render 'took more than 4 s' "$W/e.png" 9 \
         hrender "$H/slow-body" "$W/e.png" $R
     must_fail "hostile: Content-Range for other bytes" info 'asked for bytes .* the answer has bytes' - 5 hinfo "$H/lie-range"
-    must_fail "hostile: more body than asked" info 'the server sent more|ends after|failed' - 5 hinfo "$H/more"
+    must_fail "hostile: more body than asked" info 'the server sent more' - 5 hinfo "$H/more"
     must_fail "hostile: a redirect (not followed)" info '302' - 5 hinfo "$H/redirect"
     must_fail "bad DCTVOL_HTTP_DEADLINE" info 'DCTVOL_HTTP_DEADLINE: expected 1..86400' - 5 \
         env DCTVOL_HTTP_DEADLINE=0 "$P-info" "$H/ok"
