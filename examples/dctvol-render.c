@@ -695,7 +695,6 @@ static uint32_t *block_hist(const dctvol_info *info, size_t *bins, size_t *n)
     uint64_t count = 1;
     int32_t *means;
     uint32_t *hist;
-    size_t k;
     int a;
     for (a = 0; a < 3; a++)
         count *= (info->dims[a] + 7) / 8;
@@ -703,37 +702,13 @@ static uint32_t *block_hist(const dctvol_info *info, size_t *bins, size_t *n)
         return NULL;
     *n = (size_t)count;
     *bins = (size_t)((int64_t)info->vmax - info->vmin + 1);
-    means = (int32_t *)malloc(*n * sizeof *means);
-    hist = (uint32_t *)calloc(*bins, sizeof *hist);
-    if (means == NULL || hist == NULL || dctvol_decode_dc_preview(&dec, means, *n) != 0) {
+    if ((means = (int32_t *)malloc(*n * sizeof *means)) == NULL || dctvol_decode_dc_preview(&dec, means, *n) != 0) {
         free(means);
-        free(hist);
         return NULL;
     }
-    for (k = 0; k < *n; k++) {
-        const int32_t v = means[k] < info->vmin ? info->vmin : means[k] > info->vmax ? info->vmax : means[k];
-        hist[v - info->vmin]++;
-    }
+    hist = tool_value_hist(means, *n, info->vmin, info->vmax);
     free(means);
     return hist;
-}
-
-/* The bin of the nearest-rank p-th percentile of the bins from 'from' on
- * (the smallest bin with at least ceil(p m / 100) of their m blocks at or
- * below it); 'from' when they hold none. */
-static size_t hist_percentile(const uint32_t *hist, size_t bins, size_t from, double p)
-{
-    size_t k, m = 0, seen = 0;
-    double rank;
-    for (k = from; k < bins; k++)
-        m += hist[k];
-    rank = ceil(p / 100 * (double)m);
-    for (k = from; k < bins; k++) {
-        seen += hist[k];
-        if (seen > 0 && (double)seen >= rank)
-            return k;
-    }
-    return from;
 }
 
 /* Otsu's threshold: the bin t that maximizes the between-class variance of
@@ -787,7 +762,7 @@ static int mip_auto_window(const dctvol_info *info, double *lo, double *hi)
     if (!any)
         return -1;
     if ((hist = block_hist(info, &bins, &n)) != NULL) {
-        *lo = (double)info->vmin + (double)hist_percentile(hist, bins, 0, MIP_LO);
+        *lo = (double)info->vmin + (double)tool_hist_percentile(hist, bins, 0, MIP_LO);
         free(hist);
     }
     if (!(*hi > *lo))
@@ -807,9 +782,9 @@ static int mri_levels(const dctvol_info *info, double *b, double *t, double *r)
     if (hist == NULL)
         return -1;
     kt = hist_otsu(hist, bins);
-    *b = (double)info->vmin + (double)hist_percentile(hist, bins, 0, 0.5);
+    *b = (double)info->vmin + (double)tool_hist_percentile(hist, bins, 0, 0.5);
     *t = (double)info->vmin + (double)kt;
-    *r = kt + 1 < bins ? (double)info->vmin + (double)hist_percentile(hist, bins, kt + 1, 95) : *t;
+    *r = kt + 1 < bins ? (double)info->vmin + (double)tool_hist_percentile(hist, bins, kt + 1, 95) : *t;
     free(hist);
     return *b < *t && *t < *r ? 0 : -1;
 }

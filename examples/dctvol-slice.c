@@ -46,36 +46,18 @@ static void usage(void)
            "a file of more voxels (default 2^36).\n");
 }
 
-/* The nearest-rank percentiles P_LO and P_HI of the n values (each within
- * [vmin, vmax], the type's range: the decoder clamps): the smallest v with at
- * least ceil(p n / 100) values <= v. 0, or -1 without memory. */
+/* The default window: the slice's nearest-rank percentiles P_LO and P_HI
+ * (tool_hist_percentile over its values). */
 #define P_LO 0.5
 #define P_HI 99.5
 static int slice_percentiles(const int32_t *val, size_t n, int32_t vmin, int32_t vmax, double *plo, double *phi)
 {
     const size_t bins = (size_t)((int64_t)vmax - vmin + 1);
-    const double want[2] = {P_LO, P_HI};
-    uint32_t *hist = (uint32_t *)calloc(bins, sizeof *hist);
-    double *out[2];
-    size_t k, seen = 0;
-    int q = 0;
-    out[0] = plo;
-    out[1] = phi;
+    uint32_t *hist = tool_value_hist(val, n, vmin, vmax);
     if (hist == NULL)
         return -1;
-    for (k = 0; k < n; k++) {
-        const int32_t v = val[k] < vmin ? vmin : val[k] > vmax ? vmax : val[k];
-        hist[v - vmin]++;
-    }
-    for (k = 0; k < bins && q < 2; k++) {
-        seen += hist[k];
-        while (q < 2 && (double)seen >= ceil(want[q] / 100 * (double)n)) {
-            *out[q] = (double)vmin + (double)k;
-            q++;
-        }
-    }
-    while (q < 2)
-        *out[q++] = vmax;
+    *plo = (double)vmin + (double)tool_hist_percentile(hist, bins, 0, P_LO);
+    *phi = (double)vmin + (double)tool_hist_percentile(hist, bins, 0, P_HI);
     free(hist);
     return 0;
 }

@@ -102,15 +102,22 @@ int tool_parse_dims(const char *s, uint32_t dims[3]);
 #define TOOL_SPACING_MAX 1e12
 int tool_spacing_ok(double v);
 /* ... and the three of a volume within a ratio of TOOL_SPACING_RATIO of each
- * other (0 = not given counts as 1): far beyond (1e8 measured; 1e6 still
- * renders from every side) the renderer's fixed-point camera refuses oblique
- * views (docs/RENDER.md section 1). 1 if they are. */
+ * other (0 = not given counts as 1): far beyond (1e6 still renders from
+ * every side, tests/test_hostile.sh) the renderer's fixed-point camera
+ * refuses oblique views (docs/RENDER.md section 1). 1 if they are. */
 #define TOOL_SPACING_RATIO 1e4
 int tool_spacings_ok(const float sp[3]);
 /* A number in decimal notation at s (sign, digits, point, exponent; no hex
  * float, inf or nan), as strtod reads it; *end after it. 0, or -1 if there
  * is none or it overflows. */
 int tool_parse_decimal(const char *s, const char **end, double *out);
+/* The histogram of n values clamped to [vmin, vmax], one bin per value,
+ * vmin first (calloc'd; NULL without memory). */
+uint32_t *tool_value_hist(const int32_t *val, size_t n, int32_t vmin, int32_t vmax);
+/* The bin of the nearest-rank p-th percentile of hist[from..bins): the
+ * smallest bin with at least ceil(p m / 100) of their m counts at or below
+ * it; from when they hold none. */
+size_t tool_hist_percentile(const uint32_t *hist, size_t bins, size_t from, double p);
 /* The limits every tool opens a .dcv with (dctvol_decoder_open): at most
  * TOOL_MAX_VOXELS_DEFAULT voxels unless --max-voxels N (tool_limits_opt)
  * says otherwise; the file's size is not limited (huge files are the point). */

@@ -323,6 +323,34 @@ int tool_limits_opt(int argc, char **argv, int *i)
     return 1;
 }
 
+uint32_t *tool_value_hist(const int32_t *val, size_t n, int32_t vmin, int32_t vmax)
+{
+    uint32_t *hist = (uint32_t *)calloc((size_t)((int64_t)vmax - vmin + 1), sizeof *hist);
+    size_t k;
+    if (hist == NULL)
+        return NULL;
+    for (k = 0; k < n; k++) {
+        const int32_t v = val[k] < vmin ? vmin : val[k] > vmax ? vmax : val[k];
+        hist[v - vmin]++;
+    }
+    return hist;
+}
+
+size_t tool_hist_percentile(const uint32_t *hist, size_t bins, size_t from, double p)
+{
+    size_t k, m = 0, seen = 0;
+    double rank;
+    for (k = from; k < bins; k++)
+        m += hist[k];
+    rank = ceil(p / 100 * (double)m);
+    for (k = from; k < bins; k++) {
+        seen += hist[k];
+        if (seen > 0 && (double)seen >= rank)
+            return k;
+    }
+    return from;
+}
+
 int tool_spacing_ok(double v)
 {
     return v >= TOOL_SPACING_MIN * (1 - 1e-6) && v <= TOOL_SPACING_MAX * (1 + 1e-6);

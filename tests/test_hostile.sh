@@ -223,6 +223,18 @@ for sp in 4e-8,1,1 1,4e-8,1 1,1,1e-7 1e-7,1e-7,1 2e-8,1,1; do
     done
 done
 
+# A crafted file whose spacings are 1e6 apart (beyond the tools' 1e4) still renders from every side.
+cp "$W/thin1.dcv" "$W/r6.dcv"
+perl -MCompress::Zlib -e '
+    my ($f, @s) = @ARGV; open(my $fh, "+<:raw", $f) or die; read($fh, my $h, 256);
+    substr($h, 36, 12) = pack("f<f<f<", @s); substr($h, 252, 4) = pack("V", crc32(substr($h, 0, 252)));
+    seek($fh, 0, 0); print $fh $h; close $fh' "$W/r6.dcv" 1e-3 1 1e3
+r=ok
+for view in 0,0 30,20 90,0 0,90 45,45 45,-45 135,30; do
+    timeout 20 "$P-render" "$W/r6.dcv" "$W/r6.png" --size 32x32 --view $view >/dev/null 2>"$W/err" || r="--view $view failed"
+done
+if [ "$r" = ok ]; then ok "crafted spacings 1e-3, 1, 1e3 (ratio 1e6): rendered at 7 views"; else bad "ratio 1e6: $r"; fi
+
 # ---- spacings: one rule (1e-12 .. 1e12, decimal notation) where the value enters -------------------
 head -c 512 /dev/urandom >"$W/h/sp.raw"
 for v in 1e-40 1e29 1e-50 0x1p3 inf 1e-13; do
