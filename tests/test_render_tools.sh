@@ -20,24 +20,9 @@ for t in phantom-raw compress render compare slice; do
         exit 2
     fi
 done
-W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-render.XXXXXX")
-trap 'rm -rf "$W"' EXIT
-pass=0
-fail=0
-
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() {
-    fail=$((fail + 1))
-    echo "FAIL $1"
-    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
-}
-
-# run NAME CMD...: the command must succeed.
-run() {
-    local name=$1
-    shift
-    if "$@" >"$W/out" 2>"$W/err"; then ok "$name"; else bad "$name (exit $?)"; fi
-}
+# shellcheck source=tests/common.sh
+. "$(dirname "$0")/common.sh"
+test_begin render
 
 # must_fail NAME TOOL PATTERN OUTPUT CMD...: non-zero exit, exactly one line on
 # stderr starting "dctvol-TOOL: " and matching PATTERN (grep -E), and OUTPUT
@@ -724,5 +709,4 @@ head -c 100 "$W/v0.png" >"$W/cut.png"
 must_fail "compare: truncated PNG" compare "cut.png: PNG" - "$P-compare" "$W/v0.png" "$W/cut.png"
 must_fail "compare: one file" compare "two PNG" - "$P-compare" "$W/v0.png"
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+test_end

@@ -17,24 +17,9 @@ for t in phantom-raw compress decompress info slice compare-raw; do
         exit 2
     fi
 done
-W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-tools.XXXXXX")
-trap 'rm -rf "$W"' EXIT
-pass=0
-fail=0
-
-ok() { pass=$((pass + 1)); echo "ok   $1"; }
-bad() {
-    fail=$((fail + 1))
-    echo "FAIL $1"
-    if [ -s "$W/err" ]; then sed 's/^/     | /' "$W/err" | head -n 5; fi
-}
-
-# run NAME CMD...: the command must succeed.
-run() {
-    local name=$1
-    shift
-    if "$@" >"$W/out" 2>"$W/err"; then ok "$name"; else bad "$name (exit $?)"; fi
-}
+# shellcheck source=tests/common.sh
+. "$(dirname "$0")/common.sh"
+test_begin tools
 
 # must_fail NAME TOOL PATTERN OUTPUT CMD...: non-zero exit, exactly one line on
 # stderr starting "dctvol-TOOL: " and matching PATTERN (grep -E), and OUTPUT
@@ -69,8 +54,6 @@ field() {
     }' "$1"
 }
 
-# ge A B: A >= B as numbers (awk, so that fractions work).
-ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 >= b + 0) }'; }
 
 # flip FILE OFFSET: invert one byte in place.
 flip() {
@@ -540,5 +523,4 @@ echo keep >"$W/keep.raw"
 "$P-decompress" "$W/flip.dcv" "$W/keep.raw" 2>/dev/null || true
 if [ "$(cat "$W/keep.raw")" = keep ]; then ok "failed run keeps the old output"; else bad "failed run clobbered the old output"; fi
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+test_end
