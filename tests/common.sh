@@ -5,8 +5,8 @@
 #   run NAME CMD...    CMD must succeed (its output in $W/out, $W/err)
 #   ge A B             A >= B as numbers (awk, so fractions work)
 #   test_end           print "N passed, M failed"; the status is non-zero if any failed
-# (tests/test_dicom.sh and tests/test_hostile.sh use it; the older scripts still carry their own
-# copies of these helpers.)
+# (test_tools.sh, test_render_tools.sh, test_dicom.sh and test_hostile.sh use it; the other
+# scripts still carry their own copies of these helpers.)
 
 test_begin() {
     W=$(mktemp -d "${TMPDIR:-/tmp}/dctvol-$1.XXXXXX")
