@@ -594,6 +594,42 @@ DCTVOL_API int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_bl
  */
 DCTVOL_API int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count);
 
+/*
+ * Levels of detail (docs/ACCURACY.md "Levels"): the volume at level l = 1,
+ * 2, 3 has cells of 2^l voxels per axis, dctvol_level_dim(L, l) =
+ * ceil(L / 2^l) of them along an axis of L voxels, cell g centred at voxel
+ * position 2^l g + (2^l - 1)/2 (one grid for the whole file). A cell's
+ * value is the 8^3 block holding voxel floor(centre), in the macro-block
+ * that owns that voxel, low-passed to its first 8 / 2^l harmonics per axis
+ * and evaluated at the centre (the DCT's own pyramid: the reduced-size
+ * IDCT of the low-frequency coefficients, at the position of that block
+ * where the cell falls), rounded, and clamped to the block's rigorous
+ * range (dctvol_block_stats lo, hi) and the macro-block's [vmin, vmax]: so
+ * every level lies within the index's ranges, and skipping by them stays
+ * exact. Level 3 uses the block means only (Yeo and Liu's DC
+ * approximation, the first harmonic) and reads the DC segment alone: the
+ * means are the band-limited volume at the block centres, which the odd
+ * macro-block origins put up to 4 voxels off the cell centres, so a
+ * cell's value is their trilinear interpolation at its centre (clamped at
+ * the outermost block centres), rounded and clamped to [vmin, vmax].
+ */
+DCTVOL_API uint32_t dctvol_level_dim(uint32_t L, unsigned level);
+/* The cells [lo, hi] of an axis (eq. 14's ownership of floor(centre), capped
+ * at L - 1) that macro-block i owns at level 1..3; lo > hi if none. */
+DCTVOL_API void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, uint32_t *hi);
+/*
+ * Decode the cells g0[a] <= g < g0[a] + n[a] (n[a] = 1..32) of macro-block
+ * mb at level 1..3 into dst, cell (x, y, z) of the box at
+ * dst[((z - g0[2]) n[1] + y - g0[1]) n[0] + x - g0[0]], the file's storage
+ * type. A macro-block evaluates its own cells and, for ray segments that
+ * interpolate across its faces, cells centred up to 2^l voxels beyond its
+ * extent (from its outermost blocks, whose cosine series extends evenly);
+ * a cell further away is DCTVOL_E_ARG, as is a dst_bytes below the box. Errors otherwise
+ * as dctvol_decode_mb.
+ */
+DCTVOL_API int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, const uint32_t g0[3],
+                                      const uint32_t n[3], void *dst, size_t dst_bytes);
+
 /* IDCT used by dctvol_decode_mb. */
 #define DCTVOL_IDCT_ACCURATE 0  /* dctvol_idct_fixed: within 1 of the exact IDCT (default) */
 #define DCTVOL_IDCT_FAST 1      /* dctvol_idct_fast: about 2x faster for bits <= 12, less

@@ -456,7 +456,8 @@ static int decode_ac(dctvol_decoder *dec, dctvol__bitreader *brp, unsigned *nnz,
  * holding its dequantized coefficients. The segments' CRCs are checked; a
  * decode error in a segment whose CRC fails is reported as DCTVOL_E_CRC.
  */
-static int decode_blocks(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, block_fn fn, void *ctx)
+static int decode_blocks_dc(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, block_fn fn, void *ctx,
+                            int dc_only)
 {
     dctvol__bitreader dcbr, acbr;
     const int64_t lim2 = (int64_t)1 << (2 * dec->info.bits + 10);
@@ -474,10 +475,29 @@ static int decode_blocks(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, b
         r = DCTVOL_E_CRC;
         goto fail;
     }
+    dctvol__br_init(&dcbr, dec->dcbuf, dec->dcbuf + mi->dc_size, NULL, NULL);
+    if (dc_only) {
+        /* the DC segment alone (level 3): the AC segment is not read */
+        for (b = 0; b < mi->blocks; b++) {
+            r = decode_dc(dec, &dcbr, &pred);
+            if (!r && dctvol__br_overrun(&dcbr))
+                r = DCTVOL_E_SEGMENT;
+            if (!r)
+                r = fn(dec, ctx, b, b % (mi->size[0] / 8), b / (mi->size[0] / 8) % (mi->size[1] / 8),
+                       b / (mi->size[0] / 8) / (mi->size[1] / 8), 0, 0, 0);
+            if (r)
+                break;
+        }
+        if (!r)
+            r = segment_done(&dcbr, mi->dc_size, mi->dc_size);
+        dec->coef[0] = 0;
+        if (!r)
+            return 0;
+        goto fail;
+    }
     dec->seg_pos = mi->ac_offset;
     dec->seg_left = mi->ac_size;
     dec->seg_crc = 0;
-    dctvol__br_init(&dcbr, dec->dcbuf, dec->dcbuf + mi->dc_size, NULL, NULL);
     dctvol__br_init(&acbr, dec->io, dec->io, ac_refill, dec);
 
     for (bz = 0; bz < mi->size[2] / 8; bz++)
@@ -530,6 +550,11 @@ drain:
 fail:
     dec->error_mb = mb;
     return r;
+}
+
+static int decode_blocks(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi, block_fn fn, void *ctx)
+{
+    return decode_blocks_dc(dec, mb, mi, fn, ctx, 0);
 }
 
 /* ---- whole macro-blocks ---------------------------------------------------------------- */
@@ -653,6 +678,260 @@ int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_
 int dctvol_decode_mb(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_bytes)
 {
     return dctvol_decode_mb_ex(dec, mb, dst, dst_bytes, NULL, NULL);
+}
+
+/* For the tests: each block's dequantized coefficients, as the decoder
+ * hands them to its inverse transforms. */
+typedef struct coef_ctx {
+    void (*fn)(void *ctx, unsigned b, const int32_t coef[512]);
+    void *ctx;
+} coef_ctx;
+
+static int coef_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                      unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    const coef_ctx *cc = (const coef_ctx *)ctx;
+    (void)bx, (void)by, (void)bz, (void)nnz, (void)last, (void)ss_ac;
+    cc->fn(cc->ctx, b, dec->coef);
+    return 0;
+}
+
+int dctvol__decode_mb_coefs(dctvol_decoder *dec, uint32_t mb, void (*fn)(void *ctx, unsigned b, const int32_t coef[512]),
+                            void *ctx)
+{
+    dctvol_mb_info mi;
+    coef_ctx cc;
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (mb >= dec->info.mb_total || !fn)
+        return DCTVOL_E_ARG;
+    cc.fn = fn;
+    cc.ctx = ctx;
+    return decode_blocks(dec, mb, &mi, coef_block, &cc);
+}
+
+/* ---- levels: the volume at 1/2, 1/4, 1/8 of its resolution -------------------------------- */
+
+/*
+ * Level l has cells of f = 2^l voxels; cell g of an axis is centred at voxel
+ * position c = f g + (f - 1)/2, on one grid for the whole file. Twice that,
+ * 2c = f (2g + 1) - 1, is an odd integer: every centre is a half-integer,
+ * between two voxels. Its value is taken in the 8^3 block of the macro-block
+ * that holds voxel floor(c) (the first or last block when c is outside the
+ * macro-block), at t = c - (origin + 8 b), the position within that block:
+ * the block's first 8/f harmonics per axis evaluated there
+ * (dctvol__idct_at), i.e. the block low-passed to the level's band and
+ * sampled at the cell's centre; at level 3 that is the block mean.
+ */
+
+uint32_t dctvol_level_dim(uint32_t L, unsigned level)
+{
+    if (level > 3)
+        return 0;
+    return (uint32_t)(((uint64_t)L + (1u << level) - 1) >> level);
+}
+
+void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, uint32_t *hi)
+{
+    uint32_t olo, ohi, f, n;
+    uint64_t g0, g1;
+    dctvol_mb_owned(L, i, &olo, &ohi);
+    if (level == 0 || level > 3) {
+        *lo = level ? 1 : olo;
+        *hi = level ? 0 : ohi;
+        return;
+    }
+    f = 1u << level;
+    n = dctvol_level_dim(L, level);
+    /* cell g's voxel floor(c) = f g + f/2 - 1, capped at L - 1 */
+    g0 = olo + 1u >= f / 2 ? ((uint64_t)olo + 1u - f / 2 + f - 1) / f : 0;
+    g1 = i + 1 >= dctvol_mb_count(L) ? (uint64_t)n - 1 : ((uint64_t)ohi + 1u - f / 2) / f;
+    if (g1 > (uint64_t)n - 1)
+        g1 = (uint64_t)n - 1;
+    *lo = (uint32_t)g0;
+    *hi = (uint32_t)g1;
+    if (g0 > g1) { /* none: an empty range */
+        *lo = 1;
+        *hi = 0;
+    }
+}
+
+static int64_t shift_round(int64_t v, unsigned s);
+
+typedef struct level_ctx {
+    void *dst;
+    unsigned n;                 /* harmonics per axis: 8 / f */
+    uint32_t box[3];            /* cells per axis of dst */
+    const dctvol_mb_info *mi;   /* its index entry ([vmin, vmax]), read by the loop */
+    uint8_t p0[3][4], cnt[3][4];/* per axis and block: first cell of dst, count */
+    uint8_t m[3][4][8];         /* and their positions in the block (dctvol__idct_at) */
+    int64_t mean_q8[DCTVOL_MB_BLOCKS]; /* level 3: the block means, 1/256 */
+} level_ctx;
+
+/* Level 3: keep the block's mean (eq. 16, as dctvol_block_stats). */
+static int level3_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                        unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    level_ctx *lc = (level_ctx *)ctx;
+    (void)bx, (void)by, (void)bz, (void)nnz, (void)last, (void)ss_ac;
+    /* 256 / sqrt(512) = 11.3137084989847604 in Q24 */
+    lc->mean_q8[b] = shift_round((int64_t)dec->coef[0] * 189812532, 24) + (int64_t)dec->info.level_shift * 256;
+    return 0;
+}
+
+/* Level 3's cells: the block means are the volume's band-limited samples
+ * at the block centres (o + 8 b + 7/2); a cell centre lies an integer
+ * number d of voxels past one of them, so its value is the trilinear
+ * interpolation with weights (8 - d)/8 and d/8 per axis, exact in
+ * integers, clamped at the outermost centres (no extrapolation). */
+static void level3_cells(const dctvol_decoder *dec, const level_ctx *lc, const dctvol_mb_info *mi,
+                         const uint32_t g0[3], unsigned f)
+{
+    uint8_t b0[3][DCTVOL_MB], w[3][DCTVOL_MB];
+    const unsigned nb[3] = {mi->size[0] / 8, mi->size[1] / 8, mi->size[2] / 8};
+    unsigned a, x, y, z;
+    size_t o = 0;
+    for (a = 0; a < 3; a++)
+        for (x = 0; x < lc->box[a]; x++) {
+            /* centre - 7/2 - origin, an integer: (2c - 7)/2 - o */
+            int64_t d = ((int64_t)f * (2 * ((int64_t)g0[a] + x) + 1) - 8) / 2 - (int64_t)mi->origin[a];
+            int64_t bb = d < 0 ? 0 : d / 8;
+            if (d < 0 || bb >= (int64_t)nb[a] - 1) {
+                b0[a][x] = (uint8_t)(d < 0 ? 0 : nb[a] - 1);
+                w[a][x] = 0;
+            } else {
+                b0[a][x] = (uint8_t)bb;
+                w[a][x] = (uint8_t)(d - 8 * bb);
+            }
+        }
+    for (z = 0; z < lc->box[2]; z++)
+        for (y = 0; y < lc->box[1]; y++)
+            for (x = 0; x < lc->box[0]; x++, o++) {
+                const unsigned bx = b0[0][x], by = b0[1][y], bz = b0[2][z];
+                const unsigned sx = w[0][x] ? 1u : 0u, sy = w[1][y] ? nb[0] : 0u, sz = w[2][z] ? nb[0] * nb[1] : 0u;
+                const int64_t wx = w[0][x], wy = w[1][y], wz = w[2][z];
+                const int64_t *m = lc->mean_q8 + (bz * nb[1] + by) * nb[0] + bx;
+                int64_t v = (8 - wz) * ((8 - wy) * ((8 - wx) * m[0] + wx * m[sx]) +
+                                        wy * ((8 - wx) * m[sy] + wx * m[sy + sx])) +
+                            wz * ((8 - wy) * ((8 - wx) * m[sz] + wx * m[sz + sx]) +
+                                  wy * ((8 - wx) * m[sz + sy] + wx * m[sz + sy + sx]));
+                v = shift_round(v, 17); /* 512 x 256 */
+                v = v < mi->vmin ? mi->vmin : v > mi->vmax ? mi->vmax : v;
+                if (dec->info.type == DCTVOL_U8)
+                    ((uint8_t *)lc->dst)[o] = (uint8_t)v;
+                else if (dec->info.type == DCTVOL_U16)
+                    ((uint16_t *)lc->dst)[o] = (uint16_t)v;
+                else
+                    ((int16_t *)lc->dst)[o] = (int16_t)v;
+            }
+}
+
+static int level_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, unsigned by, unsigned bz,
+                       unsigned nnz, unsigned last, int64_t ss_ac)
+{
+    const level_ctx *lc = (const level_ctx *)ctx;
+    const int32_t shift = dec->info.level_shift;
+    const unsigned bb[3] = {bx, by, bz};
+    uint8_t m[3][8];
+    unsigned cnt[3], a, x, y, z, k = 0;
+    int32_t lo = lc->mi->vmin, hi = lc->mi->vmax;
+    int16_t out[512];
+    (void)b;
+    for (a = 0; a < 3; a++) {
+        cnt[a] = lc->cnt[a][bb[a]];
+        if (!cnt[a])
+            return 0; /* no cell of the box in this block */
+        memcpy(m[a], lc->m[a][bb[a]], 8);
+    }
+    if (lc->n > 1) {
+        /* clamp to the block's rigorous range as well: a transparent block
+         * stays provably transparent at every level */
+        dctvol_block_stats st;
+        block_stats(dec, nnz, last, ss_ac, &st);
+        lo = st.lo > lo ? st.lo : lo;
+        hi = st.hi < hi ? st.hi : hi;
+        if (lo > hi) /* cannot happen for legal data; keep the index range */
+            lo = lc->mi->vmin, hi = lc->mi->vmax;
+    }
+    dctvol__idct_at(dec->coef, lc->n, (const uint8_t(*)[8])m, cnt, out, dec->info.bits);
+    for (z = 0; z < cnt[2]; z++)
+        for (y = 0; y < cnt[1]; y++) {
+            size_t o = ((size_t)(lc->p0[2][bz] + z) * lc->box[1] + lc->p0[1][by] + y) * lc->box[0] + lc->p0[0][bx];
+            for (x = 0; x < cnt[0]; x++, k++) {
+                int32_t v = out[k] + shift;
+                v = v < lo ? lo : v > hi ? hi : v;
+                if (dec->info.type == DCTVOL_U8)
+                    ((uint8_t *)lc->dst)[o + x] = (uint8_t)v;
+                else if (dec->info.type == DCTVOL_U16)
+                    ((uint16_t *)lc->dst)[o + x] = (uint16_t)v;
+                else
+                    ((int16_t *)lc->dst)[o + x] = (int16_t)v;
+            }
+        }
+    return 0;
+}
+
+/* Assign the cells g0..g0+n-1 of one axis to the blocks of a macro-block
+ * (origin o, nb blocks); 0 if a cell is out of reach. */
+static int level_axis(level_ctx *lc, unsigned a, uint32_t o, unsigned nb, unsigned f, uint32_t g0, uint32_t n)
+{
+    uint32_t k;
+    memset(lc->cnt[a], 0, sizeof lc->cnt[a]);
+    for (k = 0; k < n; k++) {
+        /* 2c - 2o for cell g = g0 + k: f (2g + 1) - 1 - 2o */
+        int64_t c2 = (int64_t)f * (2 * ((int64_t)g0 + k) + 1) - 1 - 2 * (int64_t)o;
+        int64_t vb = c2 < 0 ? -1 : c2 / 2; /* floor(c - o), voxel within the macro-block */
+        unsigned blk;
+        if (c2 < -2 * (int64_t)f || c2 > 16 * (int64_t)nb - 2 + 2 * (int64_t)f) /* more than f voxels outside */
+            return 0;
+        blk = vb < 0 ? 0u : (unsigned)(vb / 8 >= nb ? nb - 1 : vb / 8);
+        if (lc->cnt[a][blk] == 0)
+            lc->p0[a][blk] = (uint8_t)k;
+        if (lc->cnt[a][blk] >= 8) /* cannot happen within the reach (at most 8 / f + 2) */
+            return 0;
+        /* u = 2t + 1 = 2c - 2o - 16 blk + 1 */
+        lc->m[a][blk][lc->cnt[a][blk]++] = (uint8_t)dctvol__fold_pos((int32_t)(c2 - 16 * (int64_t)blk + 1));
+    }
+    return 1;
+}
+
+int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, const uint32_t g0[3],
+                           const uint32_t n[3], void *dst, size_t dst_bytes)
+{
+    dctvol_mb_info mi;
+    level_ctx lc;
+    uint64_t cells = 1;
+    unsigned a;
+    int r = ready(dec);
+    if (r)
+        return r;
+    if (level < 1 || level > 3 || !g0 || !n || !dst)
+        return DCTVOL_E_ARG;
+    if (mb >= dec->info.mb_total)
+        return DCTVOL_E_MB;
+    for (a = 0; a < 3; a++) {
+        if (n[a] < 1 || n[a] > DCTVOL_MB)
+            return DCTVOL_E_ARG;
+        cells *= n[a];
+    }
+    if (dst_bytes / (dec->info.type == DCTVOL_U8 ? 1u : 2u) < cells)
+        return DCTVOL_E_ARG;
+    mb_geometry(&dec->info, mb, &mi);
+    for (a = 0; a < 3; a++)
+        if (!level_axis(&lc, a, mi.origin[a], mi.size[a] / 8, 1u << level, g0[a], n[a]))
+            return DCTVOL_E_ARG;
+    lc.dst = dst;
+    lc.n = 8u >> level;
+    lc.mi = &mi;
+    for (a = 0; a < 3; a++)
+        lc.box[a] = n[a];
+    if (level < 3)
+        return decode_blocks_dc(dec, mb, &mi, level_block, &lc, 0);
+    r = decode_blocks_dc(dec, mb, &mi, level3_block, &lc, 1);
+    if (!r)
+        level3_cells(dec, &lc, &mi, g0, 8);
+    return r;
 }
 
 /* ---- statistics in the transform domain ---------------------------------------------------- */

@@ -7,7 +7,9 @@
  * What: with A8_i(t) = k_i cos((2t+1) i pi / 16) (k_0 = 1/sqrt 8, k_i =
  * 1/2; voxel x of the block is at t = x), dctvol__idct_at gives
  *   out(x,y,z) = round(sum_{i,j,k<n} A8_i(tx) A8_j(ty) A8_k(tz) c(i,j,k))
- * at half-integer positions t = m + 1/2 (m = 0..7, given per axis), i.e.
+ * at half-integer positions t = m + 1/2 (m = 0..7, given per axis; m = 8
+ * stands for t = -1/2, the centre of the even extension's symmetry, and
+ * dctvol__fold_pos takes any other half-integer there), i.e.
  * the block low-passed to its first n harmonics per axis and sampled
  * between voxels, saturated to [-2^(bits-1), 2^(bits-1) - 1] as
  * dctvol__idct. dctvol__idct_reduced is the case of the cell centres, m =
@@ -60,8 +62,11 @@ static int64_t rnd(int64_t v, unsigned s)
 /*
  * round(2^28 A8_i(m + 1/2)), A8_i(t) = k_i cos((2t + 1) i pi / 16) (k_0 =
  * 1/sqrt 8, k_i = 1/2), the 8-point basis between voxels m and m + 1; row m,
- * harmonic i. Reduced size n takes m = (8/n) x + 4/n - 1 and i < n, where
- * A8_i(m + 1/2) = sqrt(n/8) A_n[i][x]. Values:
+ * harmonic i; row 8 is t = -1/2 (cos(0) / 2 for every i > 0), the face
+ * between the block and the one before it, where the cosine series is
+ * even: a position outside the block is folded into rows 0..8 by
+ * dctvol__fold_pos. Reduced size n takes m = (8/n) x + 4/n - 1 and i < n,
+ * where A8_i(m + 1/2) = sqrt(n/8) A_n[i][x]. Values:
  *   RD =  94906266 = 2^28 x 0.353553390593 (1/sqrt 8 = cos(pi/4) / 2)
  *   R1 = 124001012 = 2^28 x 0.461939766256 (cos(pi/8) / 2)
  *   R3 =  51362901 = 2^28 x 0.191341716183 (cos(3 pi/8) / 2)
@@ -71,7 +76,7 @@ static int64_t rnd(int64_t v, unsigned s)
 #define R1 124001012
 #define R3 51362901
 #define RH 134217728
-static const int64_t W8[64] = {
+static const int64_t W8[72] = {
     RD, R1,  RD,  R3,  0,   -R3, -RD, -R1, /* t = 0.5 */
     RD, RD,  0,   -RD, -RH, -RD, 0,   RD,  /* t = 1.5 */
     RD, R3,  -RD, -R1, 0,   R1,  RD,  -R3, /* t = 2.5 */
@@ -80,7 +85,23 @@ static const int64_t W8[64] = {
     RD, -RD, 0,   RD,  -RH, RD,  0,   -RD, /* t = 5.5 */
     RD, -R1, RD,  -R3, 0,   R3,  -RD, R1,  /* t = 6.5 */
     RD, -RH, RH,  -RH, RH,  -RH, RH,  -RH, /* t = 7.5 */
+    RD, RH,  RH,  RH,  RH,  RH,  RH,  RH,  /* t = -0.5 */
 };
+
+unsigned dctvol__fold_pos(int32_t u)
+{
+    /* u = 2t + 1; the basis is even in u and of period 32 */
+    u = u < 0 ? -u : u;
+    u %= 32;
+    if (u > 16)
+        u = 32 - u;
+    return u == 0 ? 8u : (unsigned)(u / 2 - 1);
+}
+
+static unsigned pos(uint8_t m)
+{
+    return m > 8 ? 8u : m;
+}
 
 static unsigned cap8(unsigned v)
 {
@@ -103,7 +124,7 @@ void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8],
     for (z = 0; z < n; z++)
         for (y = 0; y < n; y++)
             for (x = 0; x < nx; x++) {
-                const int64_t *w = W8 + 8 * (m[0][x] & 7);
+                const int64_t *w = W8 + 8 * pos(m[0][x]);
                 int64_t s = 0;
                 for (i = 0; i < n; i++)
                     s += w[i] * coef[(z * 8 + y) * 8 + i];
@@ -112,7 +133,7 @@ void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8],
     /* pass 2, along y: t2[k][y][x] at scale 2^11 */
     for (z = 0; z < n; z++)
         for (y = 0; y < ny; y++) {
-            const int64_t *w = W8 + 8 * (m[1][y] & 7);
+            const int64_t *w = W8 + 8 * pos(m[1][y]);
             for (x = 0; x < nx; x++) {
                 int64_t s = 0;
                 for (i = 0; i < n; i++)
@@ -123,7 +144,7 @@ void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8],
         }
     /* pass 3, along z: voxels, saturated */
     for (z = 0; z < nz; z++) {
-        const int64_t *w = W8 + 8 * (m[2][z] & 7);
+        const int64_t *w = W8 + 8 * pos(m[2][z]);
         for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++) {
                 int64_t s = 0, v;

@@ -98,6 +98,14 @@ void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8],
                      unsigned bits);
 
 /*
+ * The row of dctvol__idct_at for the position t with u = 2t + 1 (an even
+ * integer): m = u/2 - 1 for u = 2..16, 8 for u = 0 (t = -1/2), any other u
+ * folded there (the cosine basis is even in u with period 32), so that a
+ * block's band-limited field can be evaluated beyond its faces.
+ */
+unsigned dctvol__fold_pos(int32_t u);
+
+/*
  * Analytic bound, in 1/256 voxel, on |dctvol__idct(coef) - exact IDCT| for
  * any legal coef, before saturation, rounding included. Used for the
  * rigorous bounds of dctvol_block_stats. 132/256 = 0.5156: 0.5 for the
@@ -108,6 +116,11 @@ void dctvol__idct_at(const int32_t coef[512], unsigned n, const uint8_t m[3][8],
 #ifndef DCTVOL__IDCT_ERR_Q8
 #define DCTVOL__IDCT_ERR_Q8 132
 #endif
+
+/* decode.c, for the tests: fn(ctx, b, coef) for every block b of mb with
+ * its dequantized coefficients (level shift not applied to the DC). */
+int dctvol__decode_mb_coefs(dctvol_decoder *dec, uint32_t mb,
+                            void (*fn)(void *ctx, unsigned b, const int32_t coef[512]), void *ctx);
 
 /* ---- format (format.c) ---------------------------------------------------- */
 

@@ -10,8 +10,10 @@
  * that they meet the precondition; plus sparse random blocks (a few large
  * low-frequency coefficients) and the extremes of each depth.
  *
- * dctvol__idct_at, the general form, at random half-integer positions and
- * n = 1..8 harmonics against the same sums in double.
+ * dctvol__idct_at, the general form, at random half-integer positions
+ * (t = -1/2 .. 15/2) and n = 1..8 harmonics against the same sums in
+ * double; dctvol__fold_pos against cos() at every even u = 2t + 1 in
+ * -64..64.
  *
  * Printed: per depth and size, peak |error|, the share of outputs off by 1,
  * and mean error. Asserted: peak <= 1 everywhere, off-by-one share below
@@ -228,7 +230,7 @@ static void test_at_positions(void **state)
     for (d = 0; d < 3; d++) {
         const unsigned bits = depths[d];
         int64_t peak = 0;
-        uint64_t off = 0, total = 0;
+        uint64_t off = 0, total = 0, clear = 0;
         double worst = 0;
         for (t = 0; t < 600; t++) {
             int32_t c[512];
@@ -240,18 +242,21 @@ static void test_at_positions(void **state)
             for (a = 0; a < 3; a++) {
                 cnt[a] = 1 + (unsigned)(rng() % 8);
                 for (q = 0; q < cnt[a]; q++)
-                    m[a][q] = (uint8_t)(rng() % 8);
+                    m[a][q] = (uint8_t)(rng() % 9); /* 8: t = -1/2 */
             }
             dctvol__idct_at(c, n, (const uint8_t(*)[8])m, cnt, out, bits);
             for (z = 0; z < cnt[2]; z++)
                 for (y = 0; y < cnt[1]; y++)
                     for (x = 0; x < cnt[0]; x++) {
-                        const unsigned pos[3] = {m[0][x], m[1][y], m[2][z]};
+                        const unsigned mm[3] = {m[0][x], m[1][y], m[2][z]};
+                        double pos[3];
                         double b[3][8], sum = 0;
                         int64_t e;
-                        for (a = 0; a < 3; a++)
+                        for (a = 0; a < 3; a++) {
+                            pos[a] = mm[a] == 8 ? -1.0 : mm[a]; /* t = pos + 1/2 */
                             for (i = 0; i < n; i++)
                                 b[a][i] = (i == 0 ? sqrt(1.0 / 8) : 0.5) * cos((2.0 * (pos[a] + 0.5) + 1) * i * pi / 16);
+                        }
                         for (k = 0; k < n; k++)
                             for (j = 0; j < n; j++)
                                 for (i = 0; i < n; i++)
@@ -260,6 +265,9 @@ static void test_at_positions(void **state)
                         e = e < 0 ? -e : e;
                         peak = e > peak ? e : peak;
                         off += e != 0;
+                        /* a disagreement away from a tie (exact value
+                         * more than 2^-7 from a half) is a defect */
+                        clear += e != 0 && fabs(sum - floor(sum) - 0.5) > 1.0 / 128;
                         total++;
                         /* unsaturated: the output within 1/2 + 2^-7 of the exact value */
                         if (round_sat(sum, bits) == (int64_t)floor(sum + 0.5)) {
@@ -272,14 +280,33 @@ static void test_at_positions(void **state)
                "off by one %.2e (near-ties), largest |out - exact| %.4f\n",
                bits, (unsigned long long)total, (long long)peak, (double)off / (double)total, worst);
         assert_true(peak <= 1);
-        assert_true((double)off / (double)total < 1e-3);
+        assert_true(clear == 0);
+        assert_true((double)off / (double)total < 4e-3);
         assert_true(worst <= 0.5 + 1.0 / 128);
+    }
+}
+
+/* dctvol__fold_pos(u): the row whose basis equals the basis at u = 2t + 1,
+ * checked against cos() for every harmonic. */
+static void test_fold(void **state)
+{
+    const double pi = 3.14159265358979323846;
+    int32_t u;
+    unsigned i;
+    (void)state;
+    for (u = -64; u <= 64; u += 2) {
+        const unsigned m = dctvol__fold_pos(u);
+        const double um = m == 8 ? 0.0 : 2.0 * m + 2.0; /* the row's u */
+        assert_true(m <= 8);
+        for (i = 0; i < 8; i++)
+            assert_true(fabs(cos((double)u * i * pi / 16) - cos(um * i * pi / 16)) < 1e-12);
     }
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fold),
         cmocka_unit_test(test_against_double),
         cmocka_unit_test(test_at_positions),
         cmocka_unit_test(test_constant_and_dc),
