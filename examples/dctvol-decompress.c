@@ -13,6 +13,10 @@
  * when its last macro-block is done, so memory is one slab whatever the
  * depth of the volume.
  *
+ * --reduce N (2, 4, 8) writes the volume at level log2 N instead
+ * (dctvol_decode_mb_level): ceil(dims / N) cells, each taken from the
+ * macro-block that owns it (dctvol_level_owned), through the same writers.
+ *
  * Input. A .dcv file is read positionally. Standard input ("-"), a pipe, a
  * FIFO or a socket is read once, front to back, through tool_stream.h: the
  * index and DC section are spooled (memory, or a temporary file when large)
@@ -43,12 +47,18 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--threads N] [--max-voxels N]\n"
+    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--reduce N] [--threads N] [--max-voxels N]\n"
            "\n"
            "Decodes every macro-block of IN.dcv and writes the volume as a headerless raw\n"
            "file: X*Y*Z voxels of the file's type, x fastest, little-endian (use\n"
            "dctvol-info to see the dimensions and type). --max-voxels N refuses a file of\n"
            "more voxels (default 2^36).\n"
+           "\n"
+           "--reduce N (2, 4 or 8) writes the volume at 1/N of its resolution, a preview\n"
+           "from the DCT itself: ceil(X/N)*ceil(Y/N)*ceil(Z/N) voxels, each the 8^3 block\n"
+           "under the cell's centre low-passed to its first 8/N harmonics (N = 8: block\n"
+           "means, from the DC section alone). Its spacing is N times the file's, its\n"
+           "first voxel's centre (N-1)/2 voxels in (docs/ACCURACY.md, Levels).\n"
            "\n"
            "IN \"-\" reads the .dcv from standard input, once and front to back (a pipe,\n"
            "FIFO or socket given by name is read the same way): the index and DC section\n"
@@ -64,20 +74,44 @@ static void usage(void)
            "A stream (IN \"-\", a pipe) is read once in order, so it is decoded on one.\n");
 }
 
-/* Most voxels along an axis of L voxels (n macro-blocks) that runs of `run`
- * consecutive macro-blocks own. */
+/* The level written (--reduce): 0 full resolution, else 1..3. */
+static unsigned g_level;
+
+/* What macro-blocks i0..i1 own along an axis of L voxels at g_level:
+ * voxels or cells [lo, hi]; 0 if none (a run may own no cell at a level). */
+static int run_owned(uint32_t L, uint32_t i0, uint32_t i1, uint32_t *lo, uint32_t *hi)
+{
+    uint32_t i, a, b;
+    int any = 0;
+    for (i = i0; i <= i1; i++) {
+        if (g_level)
+            dctvol_level_owned(L, i, g_level, &a, &b);
+        else
+            dctvol_mb_owned(L, i, &a, &b);
+        if (a > b)
+            continue;
+        if (!any)
+            *lo = a;
+        *hi = b;
+        any = 1;
+    }
+    return any;
+}
+
+/* Most voxels (cells) along an axis of L voxels (n macro-blocks) that runs
+ * of `run` consecutive macro-blocks own. */
 static uint32_t max_owned(uint32_t L, uint32_t n, uint32_t run)
 {
-    uint32_t i, lo, hi, end, dummy, most = 1;
+    uint32_t i, lo, hi, end, most = 1;
     for (i = 0; i < n; i += run) {
         end = i + run < n ? i + run : n;
-        dctvol_mb_owned(L, i, &lo, &dummy);
-        dctvol_mb_owned(L, end - 1, &dummy, &hi);
-        if (hi - lo + 1 > most)
+        if (run_owned(L, i, end - 1, &lo, &hi) && hi - lo + 1 > most)
             most = hi - lo + 1;
     }
     return most;
 }
+
+#define PUT_GEOMETRY 1 /* put's own error: a positive code, not a DCTVOL_E_* */
 
 /* A box of voxels in memory, x fastest: [x0, x0+w) x [y0, y0+h) x [z0, z0+d). */
 typedef struct box {
@@ -125,7 +159,6 @@ typedef struct put_ctx {
     uint32_t bad_mb; /* geometry outside the box */
 } put_ctx;
 
-#define PUT_GEOMETRY 1 /* put's own error: a positive code, not a DCTVOL_E_* */
 
 static int put_mb(void *ctx, uint32_t mb, const dctvol_mb_info *m, const void *voxels)
 {
@@ -135,6 +168,33 @@ static int put_mb(void *ctx, uint32_t mb, const dctvol_mb_info *m, const void *v
         return PUT_GEOMETRY;
     }
     place(m, voxels, pc->b, pc->bytes);
+    return 0;
+}
+
+/* Macro-block mb at g_level into the box: its owned cells (if any). */
+static int place_level(dctvol_decoder *dec, const dctvol_info *info, uint32_t mb, void *buf, size_t size,
+                       const box *b, unsigned bytes)
+{
+    const uint32_t pos[3] = {mb % info->mb_count[0], mb / info->mb_count[0] % info->mb_count[1],
+                             mb / info->mb_count[0] / info->mb_count[1]};
+    const uint32_t blo[3] = {b->x0, b->y0, b->z0}, ext[3] = {b->w, b->h, b->d};
+    uint32_t lo[3], hi[3], n[3], y, z, a;
+    int err;
+    for (a = 0; a < 3; a++) {
+        dctvol_level_owned(info->dims[a], pos[a], g_level, &lo[a], &hi[a]);
+        if (lo[a] > hi[a])
+            return 0;
+        if (lo[a] < blo[a] || hi[a] - blo[a] >= ext[a])
+            return PUT_GEOMETRY;
+        n[a] = hi[a] - lo[a] + 1;
+    }
+    if ((err = dctvol_decode_mb_level(dec, mb, g_level, lo, n, buf, size)) != 0)
+        return err;
+    for (z = 0; z < n[2]; z++)
+        for (y = 0; y < n[1]; y++)
+            memcpy((unsigned char *)b->buf +
+                       (((size_t)(lo[2] + z - b->z0) * b->h + (lo[1] + y - b->y0)) * b->w + (lo[0] - b->x0)) * bytes,
+                   (const unsigned char *)buf + ((size_t)z * n[1] + y) * n[0] * bytes, (size_t)n[0] * bytes);
     return 0;
 }
 
@@ -202,6 +262,7 @@ int main(int argc, char **argv)
     FILE *f = NULL, *of;
     int err, streaming = 0, positional, to_stdout, rc = TOOL_EXIT_FAIL, fd = -1, i;
     uint64_t vol_bytes;
+    uint32_t odims[3]; /* of the output: dims, or the level's */
     unsigned threads = 0;
     dctvol_pool *pool = NULL;
     put_ctx pc;
@@ -215,7 +276,8 @@ int main(int argc, char **argv)
         (argv[2][0] == '-' && argv[2][1] != '\0'))
         tool_usage_error(NULL, "needs an input and an output file (or -)");
     for (i = 3; i < argc; i++)
-        if (!tool_threads_opt(argc, argv, &i, &threads) && !tool_limits_opt(argc, argv, &i))
+        if (!tool_threads_opt(argc, argv, &i, &threads) && !tool_limits_opt(argc, argv, &i) &&
+            !tool_reduce_opt(argc, argv, &i, &g_level))
             tool_usage_error(argv[i], "unknown option");
     in_path = argv[1];
     out_path = argv[2];
@@ -258,13 +320,16 @@ int main(int argc, char **argv)
     }
     if (streaming && tool_stream_layout(&ts, &info) != 0)
         goto fail_stream;
-    threads = streaming ? 1 : tool_threads(threads);
+    /* the workers decode whole macro-blocks: a level is decoded on one */
+    threads = streaming || g_level ? 1 : tool_threads(threads);
     if (threads > 1 && (err = dctvol_pool_new(&pool, &src, NULL, threads, NULL)) != 0) {
         tool_error_code(in_name, err);
         goto done;
     }
     bytes = tool_type_bytes(info.type);
-    if (tool_volume_bytes(info.dims, info.type, &vol_bytes) != 0) {
+    for (k = 0; k < 3; k++)
+        odims[k] = g_level ? dctvol_level_dim(info.dims[k], g_level) : info.dims[k];
+    if (tool_volume_bytes(odims, info.type, &vol_bytes) != 0) {
         tool_error(in_name, "volume too large");
         goto done;
     }
@@ -293,7 +358,7 @@ int main(int argc, char **argv)
             group = info.mb_count[0];
         bufsize = (size_t)max_owned(info.dims[0], info.mb_count[0], group) * height * depth * bytes;
     } else {
-        size_t slice = (size_t)info.dims[0] * info.dims[1];
+        size_t slice = (size_t)odims[0] * odims[1];
         group = info.mb_count[0];
         if (slice > SIZE_MAX / bytes / depth) {
             tool_error(in_name, "out of memory for a slab of %lu slices", (unsigned long)depth);
@@ -309,23 +374,24 @@ int main(int argc, char **argv)
     }
 
     for (pz = 0; pz < info.mb_count[2]; pz++) {
-        dctvol_mb_owned(info.dims[2], pz, &lo, &hi);
+        if (!run_owned(info.dims[2], pz, pz, &lo, &hi))
+            continue; /* owns no cell at the level */
         b.z0 = lo;
         b.d = hi - lo + 1;
         if (!positional) {
             b.x0 = b.y0 = 0;
-            b.w = info.dims[0];
-            b.h = info.dims[1];
+            b.w = odims[0];
+            b.h = odims[1];
         }
         /* File order is x fastest, then y, then z. */
         for (py = 0; py < info.mb_count[1]; py++) {
             for (px = 0; px < info.mb_count[0]; px = px_end) {
                 px_end = px + group < info.mb_count[0] ? px + group : info.mb_count[0];
                 if (positional) {
-                    uint32_t xlo, xhi, ylo, yhi, dummy;
-                    dctvol_mb_owned(info.dims[0], px, &xlo, &dummy);
-                    dctvol_mb_owned(info.dims[0], px_end - 1, &dummy, &xhi);
-                    dctvol_mb_owned(info.dims[1], py, &ylo, &yhi);
+                    uint32_t xlo, xhi, ylo, yhi;
+                    if (!run_owned(info.dims[0], px, px_end - 1, &xlo, &xhi) ||
+                        !run_owned(info.dims[1], py, py, &ylo, &yhi))
+                        continue;
                     b.x0 = xlo;
                     b.w = xhi - xlo + 1;
                     b.y0 = ylo;
@@ -351,6 +417,21 @@ int main(int argc, char **argv)
                 }
                 for (k = px; pool == NULL && k < px_end; k++) {
                     mb = (pz * info.mb_count[1] + py) * info.mb_count[0] + k;
+                    if (g_level) {
+                        err = place_level(&dec, &info, mb, mbuf, sizeof mbuf, &b, bytes);
+                        if (err == PUT_GEOMETRY) {
+                            tool_error(in_name, "macro-block %lu: owned cells outside the slab", (unsigned long)mb);
+                            goto fail;
+                        }
+                        if (err != 0) {
+                            if (streaming && ts.msg[0])
+                                tool_error(in_name, "macro-block %lu: %s", (unsigned long)mb, ts.msg);
+                            else
+                                tool_error_decoder(in_name, &dec, err, mb);
+                            goto fail;
+                        }
+                        continue;
+                    }
                     if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0 ||
                         (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
                         if (streaming && ts.msg[0])
@@ -366,14 +447,14 @@ int main(int argc, char **argv)
                     }
                     place(&m, mbuf, &b, bytes);
                 }
-                if (positional && write_box(fileno(of), &b, info.dims, info.type, bytes) != 0) {
+                if (positional && write_box(fileno(of), &b, odims, info.type, bytes) != 0) {
                     tool_error(out_path, "write failed: %s", strerror(errno));
                     goto fail;
                 }
             }
         }
         if (!positional) {
-            size_t n = (size_t)info.dims[0] * info.dims[1] * b.d;
+            size_t n = (size_t)odims[0] * odims[1] * b.d;
             tool_host_to_le(b.buf, n, info.type);
             if (fwrite(b.buf, bytes, n, of) != n) {
                 tool_error(to_stdout ? "stdout" : out_path, "write failed");

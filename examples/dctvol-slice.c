@@ -13,6 +13,11 @@
  * patient's left on the right; sagittal from the left: anterior on the
  * left; superior up). Pixels are made square by the spacing (linear
  * interpolation along the coarser axis) unless --native-pixels.
+ *
+ * --reduce N (2, 4, 8): the slice of the volume at level log2 N
+ * (dctvol_decode_mb_level) through the cell that holds voxel N of the axis:
+ * a preview N times smaller on each side, decoded from the low-frequency
+ * coefficients (N = 8: the DC section alone).
  */
 #include <math.h>
 #include <stdio.h>
@@ -26,6 +31,7 @@ static void usage(void)
 {
     printf("usage: dctvol-slice IN.dcv OUT.png --axis x|y|z|axial|coronal|sagittal --index N\n"
            "                    [--window W --level L | --declared-window] [--native-pixels]\n"
+           "                    [--reduce N]\n"
            "\n"
            "Writes slice N across the given axis as an 8-bit greyscale PNG. Axes x, y, z\n"
            "are storage axes, shown as the renderer looking along +axis sees them: z gives\n"
@@ -42,6 +48,9 @@ static void usage(void)
            "--window or --level alone replaces that one; --declared-window takes the\n"
            "file's declared value range [vmin, vmax] instead. Only the macro-blocks the\n"
            "slice crosses are decoded.\n"
+           "--reduce N (2, 4 or 8): the slice at 1/N of the resolution through the cell\n"
+           "holding voxel N of the axis, from the DCT's low frequencies (8: the DC section\n"
+           "alone); an image N times smaller on each side, for previews and thumbnails.\n"
            "IN may be an http:// or https:// URL (docs/REMOTE.md). --max-voxels N refuses\n"
            "a file of more voxels (default 2^36).\n");
 }
@@ -83,7 +92,8 @@ int main(int argc, char **argv)
     tool_dcv_input in;
     dctvol_info h;
     dctvol_mb_info m;
-    uint32_t g, r, mb, ua, va, wimg, himg, u, w, p[3];
+    uint32_t g, r, mb, ua, va, wimg, himg, u, w, p[3], sd[3];
+    unsigned lod = 0; /* --reduce: the level */
     uint8_t *img = NULL;
     int32_t *val = NULL; /* the slice's values, storage order (ua across, va down) */
     char msg[200];
@@ -99,7 +109,7 @@ int main(int argc, char **argv)
     in_path = argv[1];
     out_path = argv[2];
     for (i = 3; i < argc; i++) {
-        if (tool_limits_opt(argc, argv, &i)) {
+        if (tool_limits_opt(argc, argv, &i) || tool_reduce_opt(argc, argv, &i, &lod)) {
             continue;
         } else if (tool_opt(argc, argv, &i, "--axis", &v)) {
             if (strcmp(v, "axial") == 0)
@@ -204,11 +214,14 @@ int main(int argc, char **argv)
         tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
     }
-    /* Image axes: u across (columns), v down (rows). */
+    /* Image axes: u across (columns), v down (rows); sd the slice's volume
+     * (the level's with --reduce) */
     ua = axis == 0 ? 1 : 0;
     va = axis == 2 ? 1 : 2;
-    wimg = h.dims[ua];
-    himg = h.dims[va];
+    for (g = 0; g < 3; g++)
+        sd[g] = lod ? dctvol_level_dim(h.dims[g], lod) : h.dims[g];
+    wimg = sd[ua];
+    himg = sd[va];
     if ((uint64_t)wimg * himg > SIZE_MAX / sizeof(int32_t) ||
         (img = (uint8_t *)malloc((size_t)wimg * himg)) == NULL ||
         (val = (int32_t *)calloc((size_t)wimg * himg, sizeof(int32_t))) == NULL) {
@@ -217,6 +230,45 @@ int main(int argc, char **argv)
                    (unsigned long)himg);
         tool_dcv_close(&in);
         return TOOL_EXIT_FAIL;
+    }
+    if (lod) {
+        /* the level's cells of the plane through cell index >> lod */
+        const uint32_t cell = (uint32_t)index >> lod;
+        for (p[2] = 0; p[2] < h.mb_count[2]; p[2]++)
+            for (p[1] = 0; p[1] < h.mb_count[1]; p[1]++)
+                for (p[0] = 0; p[0] < h.mb_count[0]; p[0]++) {
+                    uint32_t clo[3], chi[3], n[3], a;
+                    int none = 0;
+                    for (a = 0; a < 3; a++) {
+                        dctvol_level_owned(h.dims[a], p[a], lod, &clo[a], &chi[a]);
+                        if (a == (uint32_t)axis && clo[a] <= cell && cell <= chi[a])
+                            clo[a] = chi[a] = cell;
+                        else if (a == (uint32_t)axis)
+                            none = 1;
+                        none |= clo[a] > chi[a];
+                        n[a] = chi[a] - clo[a] + 1;
+                    }
+                    if (none)
+                        continue;
+                    mb = dctvol_mb_index(&dec, p[0], p[1], p[2]);
+                    if (chi[ua] >= wimg || chi[va] >= himg) {
+                        tool_error(in_path, "macro-block %lu: inconsistent geometry", (unsigned long)mb);
+                        goto fail;
+                    }
+                    if ((err = dctvol_decode_mb_level(&dec, mb, lod, clo, n, mbuf, sizeof mbuf)) != 0) {
+                        tool_error_decoder(in_path, &dec, err, mb);
+                        goto fail;
+                    }
+                    for (w = clo[va]; w <= chi[va]; w++)
+                        for (u = clo[ua]; u <= chi[ua]; u++) {
+                            uint32_t l[3];
+                            l[axis] = 0;
+                            l[ua] = u - clo[ua];
+                            l[va] = w - clo[va];
+                            val[(size_t)w * wimg + u] = voxel(mbuf, h.type, ((size_t)l[2] * n[1] + l[1]) * n[0] + l[0]);
+                        }
+                }
+        goto have_values;
     }
     dctvol_global_to_local(h.dims[axis], (uint32_t)index, &g, &r);
     (void)r;
@@ -250,6 +302,7 @@ int main(int argc, char **argv)
                             voxel(mbuf, h.type, ((size_t)l[2] * DCTVOL_MB + l[1]) * DCTVOL_MB + l[0]);
                     }
             }
+have_values:
     if (!declared && (!have_w || !have_l)) {
         double plo, phi;
         if (slice_percentiles(val, (size_t)wimg * himg, h.vmin, h.vmax, &plo, &phi) != 0) {
@@ -280,7 +333,7 @@ int main(int argc, char **argv)
         /* the picture: the storage slice (u = ua across, v = va down) turned and
          * flipped to the orientation, then made square by the spacing */
         const double sc = h.spacing[col_axis], sr = h.spacing[row_axis], smin = sc < sr ? sc : sr;
-        const uint32_t nc = h.dims[col_axis], nr = h.dims[row_axis];
+        const uint32_t nc = sd[col_axis], nr = sd[row_axis];
         const uint32_t oc = native || nc < 2 ? nc : (uint32_t)floor((nc - 1) * sc / smin + 0.5) + 1;
         const uint32_t orr = native || nr < 2 ? nr : (uint32_t)floor((nr - 1) * sr / smin + 0.5) + 1;
         uint8_t *pic;

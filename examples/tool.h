@@ -145,6 +145,9 @@ int tool_parse_bytes(const char *s, uint64_t *out);
  * tool_threads(n) is n, or the online processors for 0 (not given). */
 int tool_threads_opt(int argc, char **argv, int *i, unsigned *n);
 unsigned tool_threads(unsigned n);
+/* --reduce N (1, 2, 4, 8) at argv[*i]: the level log2 N; 1 if taken (exits
+ * on a bad value). */
+int tool_reduce_opt(int argc, char **argv, int *i, unsigned *level);
 
 /* A source whose reads are serialized by a mutex, so that a source that is
  * not thread-safe (an HTTP connection, a FILE*) can feed several decoders:

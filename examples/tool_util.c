@@ -566,6 +566,18 @@ int tool_threads_opt(int argc, char **argv, int *i, unsigned *n)
     return 1;
 }
 
+int tool_reduce_opt(int argc, char **argv, int *i, unsigned *level)
+{
+    const char *v;
+    long t;
+    if (!tool_opt(argc, argv, i, "--reduce", &v))
+        return 0;
+    if (tool_parse_long(v, 1, 8, &t) != 0 || (t & (t - 1)) != 0)
+        tool_usage_error("--reduce", "expected 1, 2, 4 or 8, not \"%s\"", v);
+    *level = t == 8 ? 3u : t == 4 ? 2u : t == 2 ? 1u : 0u;
+    return 1;
+}
+
 unsigned tool_threads(unsigned n)
 {
     return n ? n : dctvol_cpu_count();

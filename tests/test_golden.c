@@ -9,6 +9,7 @@
  *    whole 32^3 extent each macro-block writes, as int32);
  *  - the transform-domain block statistics of every macro-block;
  *  - the DC-only preview (dctvol_decode_dc_preview);
+ *  - the volume at levels 1, 2 and 3 (dctvol_decode_mb_level);
  *  - fixed-point renders (DCTVOL_PATH_FIXED): several cameras (angles, a
  *    matrix, zoom and pan), composite transfer functions with and without
  *    gradient weighting, Blinn-Phong shading with one and two lights and
@@ -62,66 +63,105 @@ static const golden golden_codec[] = {
     {"u8-37x33x35/decode-fast", 0xa633eb55e4245357ull},
     {"u8-37x33x35/block-stats", 0x00f37053cc0526aaull},
     {"u8-37x33x35/dc-preview", 0xf879afd1769d09f0ull},
+    {"u8-37x33x35/level1", 0xf6fe927caf970481ull},
+    {"u8-37x33x35/level2", 0x6da873ef8307765aull},
+    {"u8-37x33x35/level3", 0x8a321170b9a67c40ull},
     {"u16b12-64x40x36/dcv", 0x292fc2231bbea9c1ull},
     {"u16b12-64x40x36/decode", 0xc4d3738eb56c0b6dull},
     {"u16b12-64x40x36/decode-fast", 0x350d5ae64245db29ull},
     {"u16b12-64x40x36/block-stats", 0x7570e0c56fd23925ull},
     {"u16b12-64x40x36/dc-preview", 0xddb56ccf5dc24057ull},
+    {"u16b12-64x40x36/level1", 0x64770d2f9e117478ull},
+    {"u16b12-64x40x36/level2", 0xf9eebc5cda198f01ull},
+    {"u16b12-64x40x36/level3", 0x91afaf561959a901ull},
     {"u16b12-64x40x36-s4/dcv", 0x329b655fffa3a4c9ull},
     {"u16b12-64x40x36-s4/decode", 0x0b737d01ba325ad1ull},
     {"u16b12-64x40x36-s4/decode-fast", 0x3c5c6d29a6799b35ull},
     {"u16b12-64x40x36-s4/block-stats", 0xd8d482a5716c1963ull},
     {"u16b12-64x40x36-s4/dc-preview", 0x8b5d09849ebf4008ull},
+    {"u16b12-64x40x36-s4/level1", 0xe7184970e93c5cedull},
+    {"u16b12-64x40x36-s4/level2", 0xd148a7aea7415c80ull},
+    {"u16b12-64x40x36-s4/level3", 0x9a3e0438d49797b7ull},
     {"u16b16-37x33x35/dcv", 0xb47ae48473032c01ull},
     {"u16b16-37x33x35/decode", 0x565bbe810db13d3eull},
     {"u16b16-37x33x35/decode-fast", 0x565bbe810db13d3eull},
     {"u16b16-37x33x35/block-stats", 0x9329f66a5c9058ddull},
     {"u16b16-37x33x35/dc-preview", 0x3509cd1ee194e4e0ull},
+    {"u16b16-37x33x35/level1", 0x83ed971e02d777e8ull},
+    {"u16b16-37x33x35/level2", 0xf685851cb4f06094ull},
+    {"u16b16-37x33x35/level3", 0xa0e76deb1f8411c4ull},
     {"u16b16-37x33x35-q12/dcv", 0x9cce307936d55e73ull},
     {"u16b16-37x33x35-q12/decode", 0x7dfad18c349df199ull},
     {"u16b16-37x33x35-q12/decode-fast", 0x7dfad18c349df199ull},
     {"u16b16-37x33x35-q12/block-stats", 0x405ad37b0aa63b87ull},
     {"u16b16-37x33x35-q12/dc-preview", 0x3ca55f8dbd6b2ef7ull},
+    {"u16b16-37x33x35-q12/level1", 0xfc5d1a15d3f80061ull},
+    {"u16b16-37x33x35-q12/level2", 0x83842408f8960efeull},
+    {"u16b16-37x33x35-q12/level3", 0xfbf751fb6408a3bfull},
     {"i16b16-37x33x35/dcv", 0x7eaf749d8fdc80b2ull},
     {"i16b16-37x33x35/decode", 0x8d6f79994a42dde0ull},
     {"i16b16-37x33x35/decode-fast", 0x8d6f79994a42dde0ull},
     {"i16b16-37x33x35/block-stats", 0x9d97229868931fb4ull},
     {"i16b16-37x33x35/dc-preview", 0x0d87898a5da73020ull},
+    {"i16b16-37x33x35/level1", 0xe8fdfa5a8cfb0293ull},
+    {"i16b16-37x33x35/level2", 0xb9227492ec98777full},
+    {"i16b16-37x33x35/level3", 0x497797e169f4f3e0ull},
     {"i16b12-30x61x9/dcv", 0x17c7778d25b2b22aull},
     {"i16b12-30x61x9/decode", 0xb6798c3823ff5e60ull},
     {"i16b12-30x61x9/decode-fast", 0x1bcef77dd3a60907ull},
     {"i16b12-30x61x9/block-stats", 0x9c0b152876992babull},
     {"i16b12-30x61x9/dc-preview", 0x1d9763cbe86eca05ull},
+    {"i16b12-30x61x9/level1", 0x7044bd7ec384e5f0ull},
+    {"i16b12-30x61x9/level2", 0xbda8fbe2ab28d0a5ull},
+    {"i16b12-30x61x9/level3", 0xd1a01c1c498ace83ull},
     {"u8-1x1x1/dcv", 0x7aa3a08e2fecb136ull},
     {"u8-1x1x1/decode", 0x38045c858674d5adull},
     {"u8-1x1x1/decode-fast", 0x38045c858674d5adull},
     {"u8-1x1x1/block-stats", 0x83837acb264ac0c3ull},
     {"u8-1x1x1/dc-preview", 0xaad60e1cff1ad6d4ull},
+    {"u8-1x1x1/level1", 0xbe30d78e58fc33b5ull},
+    {"u8-1x1x1/level2", 0xbe30d78e58fc33b5ull},
+    {"u8-1x1x1/level3", 0xbe30d78e58fc33b5ull},
     {"u16b10-3x2x1/dcv", 0xf3d3d271cd717aebull},
     {"u16b10-3x2x1/decode", 0x7af7d36f616e6d70ull},
     {"u16b10-3x2x1/decode-fast", 0xfd8e84e361a58e50ull},
     {"u16b10-3x2x1/block-stats", 0x5d381f8d09c5946eull},
     {"u16b10-3x2x1/dc-preview", 0xc2672ec145e3bdeeull},
+    {"u16b10-3x2x1/level1", 0x0012569ba421793aull},
+    {"u16b10-3x2x1/level2", 0xe7ea0ce5312fa17dull},
+    {"u16b10-3x2x1/level3", 0xa675172cc3e13123ull},
     {"i16b16-9x1x8/dcv", 0xacb4e0a32d5951f3ull},
     {"i16b16-9x1x8/decode", 0xa0c1d4bfa20a1784ull},
     {"i16b16-9x1x8/decode-fast", 0xa0c1d4bfa20a1784ull},
     {"i16b16-9x1x8/block-stats", 0x495eab8e6e3acd8eull},
     {"i16b16-9x1x8/dc-preview", 0xb832a8c1d6c5d0bdull},
+    {"i16b16-9x1x8/level1", 0xd094bea13f0bf104ull},
+    {"i16b16-9x1x8/level2", 0x9c76e42a535d7b6cull},
+    {"i16b16-9x1x8/level3", 0x7ff8c1436d98e337ull},
     {"u8b5-7x13x2/dcv", 0xb91a16899e86a59aull},
     {"u8b5-7x13x2/decode", 0x9c01f3a22aa08d69ull},
     {"u8b5-7x13x2/decode-fast", 0xdee57f0c9aaccbe1ull},
     {"u8b5-7x13x2/block-stats", 0x4bd11cafb1dd79a0ull},
     {"u8b5-7x13x2/dc-preview", 0x21c8b537192d18b5ull},
+    {"u8b5-7x13x2/level1", 0x66e1cdd4d63f7d7dull},
+    {"u8b5-7x13x2/level2", 0x7520c255ff3f1b52ull},
+    {"u8b5-7x13x2/level3", 0xe85ec43fbca901f7ull},
     {"u16b12-const-40x40x40/dcv", 0xf812f294e1ec353dull},
     {"u16b12-const-40x40x40/decode", 0x59b9344dc83152e5ull},
     {"u16b12-const-40x40x40/decode-fast", 0x59b9344dc83152e5ull},
     {"u16b12-const-40x40x40/block-stats", 0xf82c0c5fda2fe935ull},
     {"u16b12-const-40x40x40/dc-preview", 0x3cb627d48c6d9b3bull},
+    {"u16b12-const-40x40x40/level1", 0xa174f3f396615bd5ull},
+    {"u16b12-const-40x40x40/level2", 0xf44e01a4b11222a5ull},
+    {"u16b12-const-40x40x40/level3", 0x3a66a6153bdcc43bull},
     {"phantom-u16b12-48x40x36/dcv", 0x0ab0b4da87cbcbabull},
     {"phantom-u16b12-48x40x36/decode", 0xef18fd41dd33987full},
     {"phantom-u16b12-48x40x36/decode-fast", 0x3f30210870c474a7ull},
     {"phantom-u16b12-48x40x36/block-stats", 0x834f3b8d5ffa5b3aull},
     {"phantom-u16b12-48x40x36/dc-preview", 0x945d72a811b36eacull},
+    {"phantom-u16b12-48x40x36/level1", 0xbfc2739831917fd3ull},
+    {"phantom-u16b12-48x40x36/level2", 0x029abd794ff003a4ull},
+    {"phantom-u16b12-48x40x36/level3", 0x41066881ce2601dfull},
     {NULL, 0}
 };
 /* golden_codec: end */
@@ -445,6 +485,43 @@ static uint64_t hash_preview(const uint8_t *file, size_t size)
     return h;
 }
 
+/* The volume at a level (dctvol_decode_mb_level), assembled from the owned
+ * cells of every macro-block in file order, each box's cells hashed with
+ * the box. */
+static uint64_t hash_level(const uint8_t *file, size_t size, unsigned level)
+{
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    dctvol_mem_reader m;
+    dctvol_info info;
+    uint64_t h = FNV_OFFSET;
+    uint32_t mb;
+    open_dec(file, size, &m, &info);
+    for (mb = 0; mb < info.mb_total; mb++) {
+        dctvol_mb_info mi;
+        uint32_t lo[3], hi[3], n[3], a, k, total = 1;
+        int none = 0;
+        assert_int_equal(dctvol_mb_info_get(&g_dec, mb, &mi), 0);
+        for (a = 0; a < 3; a++) {
+            dctvol_level_owned(info.dims[a], mi.pos[a], level, &lo[a], &hi[a]);
+            none |= lo[a] > hi[a];
+            n[a] = hi[a] - lo[a] + 1;
+            total *= n[a];
+        }
+        if (none)
+            continue;
+        assert_int_equal(dctvol_decode_mb_level(&g_dec, mb, level, lo, n, buf, sizeof buf), 0);
+        for (a = 0; a < 3; a++) {
+            h = fnv_u32(h, lo[a]);
+            h = fnv_u32(h, n[a]);
+        }
+        for (k = 0; k < total; k++)
+            h = fnv_i32(h, info.type == DCTVOL_U8 ? ((const uint8_t *)buf)[k]
+                           : info.type == DCTVOL_U16 ? ((const uint16_t *)buf)[k]
+                                                     : ((const int16_t *)buf)[k]);
+    }
+    return h;
+}
+
 /* The library's own answers must not depend on the host either; a decoded
  * volume is also checked against its original (the bound of the coarsest
  * case is loose: this is a sanity check, the hashes are the test). */
@@ -471,6 +548,13 @@ static void test_codec(void **state)
         golden_check(golden_codec, name, hash_block_stats(file, size));
         snprintf(name, sizeof name, "%s/dc-preview", c->name);
         golden_check(golden_codec, name, hash_preview(file, size));
+        {
+            unsigned level;
+            for (level = 1; level <= 3; level++) {
+                snprintf(name, sizeof name, "%s/level%u", c->name, level);
+                golden_check(golden_codec, name, hash_level(file, size, level));
+            }
+        }
         free(file);
     }
     if (g_mismatch)

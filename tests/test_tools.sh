@@ -158,6 +158,58 @@ for spec in "u16 12 131x70x66" "u8 8 95x33x40" "i16 16 40x97x35"; do
     run "decompress --threads 2 from stdin ($ty $di)" sh -c "'$P-decompress' - '$W/thn.out' --threads 2 <'$W/th.dcv' &&
         cmp '$W/th1.out' '$W/thn.out'"
 done
+# dctvol-decompress --reduce N: ceil(dims / N) voxels; the same bytes to a
+# file, to standard output and from standard input; --reduce 1 is the full
+# volume; and each level close to the N^3 box average of the full decode,
+# computed here by awk from the full-resolution output alone (a check
+# independent of the library's level code, which tests/test_level.c checks
+# against double precision): PSNR above the plain subsampling's (the voxel
+# under each cell centre), which the low-pass must beat on this phantom.
+"$P-phantom-raw" "$W/rd.raw" --dims 45x38x33 --type u16 --bits 12
+"$P-compress" "$W/rd.raw" "$W/rd.dcv" --dims 45x38x33 --type u16 --bits 12 --quiet
+"$P-decompress" "$W/rd.dcv" "$W/rd.full" >/dev/null
+run "decompress --reduce 1 = the full volume" sh -c "'$P-decompress' '$W/rd.dcv' '$W/rd1.out' --reduce 1 && cmp '$W/rd1.out' '$W/rd.full'"
+for n in 2 4 8; do
+    "$P-decompress" "$W/rd.dcv" "$W/rd$n.out" --reduce $n >/dev/null
+    cx=$(((45 + n - 1) / n)) cy=$(((38 + n - 1) / n)) cz=$(((33 + n - 1) / n))
+    if [ "$(wc -c <"$W/rd$n.out")" -eq $((2 * cx * cy * cz)) ]; then ok "decompress --reduce $n: ${cx}x${cy}x${cz}"; else bad "decompress --reduce $n size"; fi
+    run "decompress --reduce $n to stdout" sh -c "'$P-decompress' '$W/rd.dcv' - --reduce $n | cmp - '$W/rd$n.out'"
+    run "decompress --reduce $n from stdin" sh -c "'$P-decompress' - '$W/rdn.out' --reduce $n <'$W/rd.dcv' && cmp '$W/rdn.out' '$W/rd$n.out'"
+    od -An -v -tu2 "$W/rd.full" >"$W/rd.full.txt"
+    od -An -v -tu2 "$W/rd$n.out" >"$W/rdn.txt"
+    psnr=$(awk -v X=45 -v Y=38 -v Z=33 -v n=$n -v cx=$cx -v cy=$cy -v cz=$cz '
+        NR == FNR { for (i = 1; i <= NF; i++) full[k++] = $i; next }
+        { for (i = 1; i <= NF; i++) red[m++] = $i }
+        END {
+            for (z = 0; z < cz; z++) for (y = 0; y < cy; y++) for (x = 0; x < cx; x++) {
+                s = 0; c = 0
+                for (l = 0; l < n; l++) for (j = 0; j < n; j++) for (i = 0; i < n; i++) {
+                    px = n * x + i; py = n * y + j; pz = n * z + l
+                    if (px < X && py < Y && pz < Z) { s += full[(pz * Y + py) * X + px]; c++ }
+                }
+                b = s / c
+                qx = n * x + n / 2 - 1; qy = n * y + n / 2 - 1; qz = n * z + n / 2 - 1
+                if (qx >= X) qx = X - 1; if (qy >= Y) qy = Y - 1; if (qz >= Z) qz = Z - 1
+                d = red[(z * cy + y) * cx + x] - b; e += d * d
+                d = full[(qz * Y + qy) * X + qx] - b; f += d * d
+            }
+            N = cx * cy * cz
+            printf "%.1f %.1f\n", 10 * log(4095 * 4095 / (e / N)) / log(10), 10 * log(4095 * 4095 / (f / N)) / log(10)
+        }' "$W/rd.full.txt" "$W/rdn.txt")
+    read -r pl ps <<<"$psnr"
+    if ge "$pl" "$ps" && ge "$pl" 24; then ok "decompress --reduce $n: $pl dB against the box average (subsampling $ps dB)"
+    else bad "decompress --reduce $n: $pl dB against the box average (subsampling $ps dB)"; fi
+done
+must_fail "decompress --reduce 3" decompress "--reduce" "$W/e.raw" "$P-decompress" "$W/rd.dcv" "$W/e.raw" --reduce 3
+must_fail "decompress --reduce 16" decompress "--reduce" "$W/e.raw" "$P-decompress" "$W/rd.dcv" "$W/e.raw" --reduce 16
+# dctvol-slice --reduce N: an image N times smaller, the plane of the cell
+# holding the index (native pixels: the size is exact)
+for n in 2 4 8; do
+    run "slice --reduce $n" "$P-slice" "$W/rd.dcv" "$W/rds$n.png" --axis z --index 17 --reduce $n --native-pixels
+    if [ "$(od -An -j16 -N8 -tu1 "$W/rds$n.png" | awk '{ print $3 * 256 + $4 "x" $7 * 256 + $8 }')" = "$(((45 + n - 1) / n))x$(((38 + n - 1) / n))" ]; then
+        ok "slice --reduce $n: size"; else bad "slice --reduce $n: size"; fi
+done
+must_fail "slice --reduce 0" slice "--reduce" "$W/e.png" "$P-slice" "$W/rd.dcv" "$W/e.png" --axis z --index 1 --reduce 0
 must_fail "decompress --threads 0" decompress "--threads" "$W/e.raw" "$P-decompress" "$W/th.dcv" "$W/e.raw" --threads 0
 must_fail "decompress: unknown option" decompress "--bogus" "$W/e.raw" "$P-decompress" "$W/th.dcv" "$W/e.raw" --bogus
 
