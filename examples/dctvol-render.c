@@ -100,6 +100,12 @@ static void usage(void)
         "                      units; from 2^24 on every block qualifies) with their\n"
         "                      mean (paper, Section VIII.C; not exact)\n"
         "  --no-skip           no exact skipping of transparent macro-blocks and blocks\n"
+        "  --lod auto|0|1|2|3  level of detail: decode every macro-block at 1/2^level of\n"
+        "                      the resolution from the DCT's low frequencies, samples\n"
+        "                      2^level times as far apart (default 0: full resolution;\n"
+        "                      auto: from the voxels per pixel, docs/RENDER.md section 7)\n"
+        "  --lod-bias b        with --lod auto, -8..8 added to log2(voxels per pixel):\n"
+        "                      below 0 sharper, above 0 coarser (default 0)\n"
         "  --jitter on|off|auto  ray starts jittered by a hash of the pixel (moire of\n"
         "                      coarse steps becomes fine noise) or all at t = 0;\n"
         "                      default auto: on for --step >= 0.75\n"
@@ -126,6 +132,7 @@ static void usage(void)
         "  --stats             print \"key: value\" lines: zoom and pan (after --fit),\n"
         "                      time_ms, mb_total, mb_read,\n"
         "                      mb_rendered, mb_cached (of them, from the cache),\n"
+        "                      lod (the level), mb_lod (macro-blocks at a level > 0),\n"
         "                      mb_skipped, mb_culled (macro-block counts add up over\n"
         "                      the tiles and workers), blocks_idct, blocks_dc,\n"
         "                      blocks_skipped, samples, bytes_read, threads,\n"
@@ -337,6 +344,17 @@ static void parse_options(int argc, char **argv, options *o)
                 tool_usage_error("--termination", "expected an opacity 0 < a <= 1, not \"%s\"",
                                  v);
             o->ro.termination = (float)d[0];
+        } else if (tool_opt(argc, argv, &i, "--lod", &v)) {
+            if (strcmp(v, "auto") == 0)
+                o->ro.lod = DCTVOL_LOD_AUTO;
+            else if (strlen(v) == 1 && v[0] >= '0' && v[0] <= '3')
+                o->ro.lod = (unsigned)(v[0] - '0');
+            else
+                tool_usage_error("--lod", "expected auto, 0, 1, 2 or 3, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--lod-bias", &v)) {
+            if (tool_parse_double(v, -8, 8, &d[0]) != 0)
+                tool_usage_error("--lod-bias", "expected -8..8, not \"%s\"", v);
+            o->ro.lod_bias = (float)d[0];
         } else if (tool_opt(argc, argv, &i, "--jitter", &v)) {
             if (strcmp(v, "on") == 0)
                 o->ro.jitter = DCTVOL_JITTER_ON;
@@ -1042,6 +1060,7 @@ static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
         fr->st.mb_total = st.mb_total;
         fr->st.mb_rendered += st.mb_rendered;
         fr->st.mb_cached += st.mb_cached;
+        fr->st.mb_lod += st.mb_lod;
         fr->st.mb_skipped += st.mb_skipped;
         fr->st.mb_culled += st.mb_culled;
         fr->st.blocks_idct += st.blocks_idct;
@@ -1227,6 +1246,8 @@ static void print_stats(const options *o, const volume *vol, const frame *fr, lo
     printf("mb_read: %lu\n", (unsigned long)fr->st.mb_rendered);
     printf("mb_rendered: %lu\n", (unsigned long)fr->st.mb_rendered);
     printf("mb_cached: %lu\n", (unsigned long)fr->st.mb_cached);
+    printf("lod: %u\n", dctvol_render_lod(&rend));
+    printf("mb_lod: %lu\n", (unsigned long)fr->st.mb_lod);
     printf("mb_skipped: %lu\n", (unsigned long)fr->st.mb_skipped);
     printf("mb_culled: %lu\n", (unsigned long)fr->st.mb_culled);
     printf("blocks_idct: %llu\n", (unsigned long long)fr->st.blocks_idct);

@@ -11,7 +11,13 @@
  *    rigorous range [lo, hi] (the renderer's exact skipping rests on it);
  *  - a MEAN block is one value inside [lo, hi], a NONE block is untouched,
  *    an IDCT block equals dctvol_decode_mb's, and nothing outside the
- *    macro-block's size is written.
+ *    macro-block's size is written;
+ *  - dctvol_decode_mb_level at levels 1, 2 and 3, on the owned cells and
+ *    on the whole reach (centres up to 2^(l+1) voxels beyond the macro-block):
+ *    levels 1 and 2 fail or succeed as dctvol_decode_mb, level 3 (the DC
+ *    segment alone) succeeds whenever it does; every cell lies in the
+ *    macro-block's [vmin, vmax]; nothing past the box is written; a box
+ *    one cell further out is DCTVOL_E_ARG.
  *
  * Input: 8 control bytes, then the .dcv.
  *   c[0] bit 0: IDCT of dctvol_decode_mb and the statistics (1 = fast)
@@ -34,6 +40,76 @@ static uint8_t fixed[FUZZ_MAX_INPUT];
 static uint16_t out_plain[DCTVOL_MB_VOXELS];
 static uint16_t out_ex[DCTVOL_MB_VOXELS];
 static dctvol_block_stats stats[DCTVOL_MB_BLOCKS];
+static uint16_t out_level[DCTVOL_MB_VOXELS];
+
+/* The level decodes of mb (see the top); r_plain: dctvol_decode_mb's verdict. */
+static void level_one(const dctvol_info *h, uint32_t mb, int r_plain, int injected)
+{
+    dctvol_mb_info m;
+    unsigned level, box, a;
+    if (dctvol_mb_info_get(&dec, mb, &m) != 0)
+        return;
+    for (level = 1; level <= 3; level++)
+        for (box = 0; box < 2; box++) {
+            const uint32_t f = 1u << level;
+            uint32_t g0[3], n[3], lo, hi, total = 1, k;
+            size_t bpv = fuzz_type_bytes(h->type), i;
+            int r, none = 0;
+            for (a = 0; a < 3; a++) {
+                if (box == 0) {
+                    dctvol_level_owned(h->dims[a], m.pos[a], level, &lo, &hi);
+                    none |= lo > hi;
+                } else {
+                    /* centres f g + (f-1)/2 within [origin - 2f, origin + size - 1 + 2f] */
+                    int64_t l = ((int64_t)m.origin[a] * 2 - 4 * f - (f - 1) + 2 * f - 1) / (2 * f);
+                    int64_t u = ((int64_t)m.origin[a] * 2 + 2 * ((int64_t)m.size[a] - 1 + 2 * f) - (f - 1)) / (2 * f);
+                    lo = (uint32_t)(l < 0 ? 0 : l);
+                    hi = (uint32_t)u;
+                    if (hi - lo + 1 > DCTVOL_MB)
+                        hi = lo + DCTVOL_MB - 1;
+                }
+                g0[a] = lo;
+                n[a] = hi - lo + 1;
+                total *= n[a];
+            }
+            if (none)
+                continue;
+            memset(out_level, SENTINEL, sizeof out_level);
+            r = dctvol_decode_mb_level(&dec, mb, level, g0, n, out_level, sizeof out_level);
+            fuzz_check_error(r);
+            FUZZ_CHECK(r != DCTVOL_E_ARG);
+            if (r)
+                FUZZ_CHECK(dctvol_decoder_error_mb(&dec) == mb);
+            if (!injected) {
+                if (level < 3)
+                    FUZZ_CHECK(r == r_plain);
+                else if (r_plain == 0)
+                    FUZZ_CHECK(r == 0);
+            }
+            if (r)
+                continue;
+            for (k = 0; k < total; k++) {
+                int32_t v = h->type == DCTVOL_U8    ? ((const uint8_t *)out_level)[k]
+                            : h->type == DCTVOL_U16 ? ((const uint16_t *)out_level)[k]
+                                                    : ((const int16_t *)out_level)[k];
+                FUZZ_CHECK(v >= m.vmin && v <= m.vmax);
+            }
+            for (i = (size_t)total * bpv; i < sizeof out_level; i++)
+                FUZZ_CHECK(((const uint8_t *)out_level)[i] == SENTINEL);
+            if (box == 1) {
+                /* one cell further out on the high side: out of reach */
+                uint32_t far[3];
+                far[0] = g0[0] + n[0];
+                far[1] = g0[1];
+                far[2] = g0[2];
+                if (n[0] < DCTVOL_MB) {
+                    const uint32_t one[3] = {1, 1, 1};
+                    FUZZ_CHECK(dctvol_decode_mb_level(&dec, mb, level, far, one, out_level, sizeof out_level) ==
+                               DCTVOL_E_ARG);
+                }
+            }
+        }
+}
 
 typedef struct decide_ctx {
     uint64_t bits;
@@ -158,6 +234,7 @@ static void decode_one(const dctvol_info *h, uint32_t mb, const uint8_t *ctl, in
         /* same bytes, same verdict */
         FUZZ_CHECK(r_plain == r_stats && r_stats == r_ex);
     }
+    level_one(h, mb, r_plain, injected);
     if (r_ex != 0 || dctvol_mb_info_get(&dec, mb, &m) != 0)
         return;
     FUZZ_CHECK(dc.n == m.blocks);

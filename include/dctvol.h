@@ -85,10 +85,10 @@ extern "C" {
 
 /* ---- versions ---------------------------------------------------------- */
 
-#define DCTVOL_VERSION_MAJOR 1
-#define DCTVOL_VERSION_MINOR 1
+#define DCTVOL_VERSION_MAJOR 2
+#define DCTVOL_VERSION_MINOR 0
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "1.1.0"
+#define DCTVOL_VERSION_STRING "2.0.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
@@ -622,8 +622,8 @@ DCTVOL_API void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint3
  * mb at level 1..3 into dst, cell (x, y, z) of the box at
  * dst[((z - g0[2]) n[1] + y - g0[1]) n[0] + x - g0[0]], the file's storage
  * type. A macro-block evaluates its own cells and, for ray segments that
- * interpolate across its faces, cells centred up to 2^l voxels beyond its
- * extent (from its outermost blocks, whose cosine series extends evenly);
+ * interpolate and take differences across its faces, cells centred up to
+ * 2^(l+1) voxels beyond its extent (from its outermost blocks, whose cosine series extends evenly);
  * a cell further away is DCTVOL_E_ARG, as is a dst_bytes below the box. Errors otherwise
  * as dctvol_decode_mb.
  */

@@ -90,6 +90,11 @@ extern "C" {
 #define DCTVOL_TERMINATION_DEFAULT 0.98f
 
 #define DCTVOL_JITTER_DEFAULT 0   /* on for step >= 0.75, off below (docs/ACCURACY.md, jitter) */
+/* Level of detail (dctvol_render_opts.lod; docs/RENDER.md section 7): 0 is
+ * full resolution, 1..3 decode every macro-block at 1/2, 1/4, 1/8 of it
+ * (dctvol_decode_mb_level) and take samples 2^level times as far apart. */
+#define DCTVOL_LOD_LEVELS 4
+#define DCTVOL_LOD_AUTO 4         /* the level from the footprint: voxels per pixel */
 #define DCTVOL_JITTER_ON 1        /* samples at t = (k + j) dt, j in [0, 1) a hash of the pixel */
 #define DCTVOL_JITTER_OFF 2       /* samples at t = k dt */
 
@@ -158,6 +163,9 @@ typedef struct dctvol_render_opts {
     float dc_sd;              /* ... and standard deviation (eq. 18) <= dc_sd: use the mean */
     int no_skip;              /* 1: no exact skipping (for tests and measurements) */
     unsigned jitter;          /* ray starts: DCTVOL_JITTER_DEFAULT (0), _ON or _OFF */
+    unsigned lod;             /* level of detail: 0 (full resolution) .. 3, or DCTVOL_LOD_AUTO */
+    float lod_bias;           /* DCTVOL_LOD_AUTO: added to log2(voxels per pixel), |bias| <= 8;
+                               * < 0 sharper, > 0 coarser (docs/RENDER.md section 7) */
 } dctvol_render_opts;
 
 /* A tile of the image and its accumulation buffer (the caller's memory). */
@@ -180,7 +188,7 @@ typedef struct dctvol_render_stats {
     uint64_t samples;         /* ray samples composited */
     uint64_t bytes_read;      /* from the source */
     uint32_t mb_cached;       /* of mb_rendered: taken from a dctvol_mb_cache, not decoded */
-    uint32_t reserved;
+    uint32_t mb_lod;          /* of mb_rendered: decoded at a level > 0 */
 } dctvol_render_stats;
 
 /*
@@ -272,9 +280,19 @@ typedef struct dctvol_renderer {
     int64_t mip_iscale;                     /* 65535 / ((w1 - w0) 2^16), Q40 */
     uint32_t rsq[48];                       /* 1 / sqrt((i + 16.5) / 64), Q30 */
     uint32_t dc_sd_q8;                      /* DC approximation: sd bound in 1/256 */
+    unsigned lod;                           /* the frame's level (the step follows it) */
+    int32_t lod_q16;                        /* log2(voxels per pixel), Q16 (dctvol__view_init) */
+    int32_t i_grad_l[DCTVOL_LOD_LEVELS][3]; /* i_grad of each level (neighbours 2^l voxels apart) */
+#if !DCTVOL_NO_FLOAT
+    float f_grad_l[DCTVOL_LOD_LEVELS][3];
+#endif
     /* one macro-block */
     dctvol_mb_info mb;
     uint32_t mb_no;
+    unsigned lvl;                           /* its level: the voxel arrays hold its cells */
+    int64_t lv_org[3];                      /* level > 0: position of array index 0, Q32 voxels */
+    int32_t lv_g0[3], lv_n[3];              /* level > 0: first cell of the arrays (-1: a copy of
+                                             * cell 0), cells per axis */
     int32_t c0[3], c1[3];                   /* owned cells, local */
     int32_t v0[3], v1[3];                   /* voxels those cells use, local */
     int64_t lo_q[3], hi_q[3];               /* sample region, global Q32, inclusive */
@@ -334,6 +352,17 @@ DCTVOL_API int dctvol_tile_clear(dctvol_tile *t);
  * r was set up for (DCTVOL_E_ARG otherwise); decoder errors are returned as
  * they are (dctvol_decoder_error_mb tells the macro-block). */
 DCTVOL_API int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvol_tile *tile);
+
+/* The same at a level of the caller's choice (0..3; regions of interest):
+ * the macro-block's cells at that level, sampled at the frame's step (which
+ * follows opts.lod: a level finer than the frame's is undersampled along
+ * the ray, a coarser one oversampled). DCTVOL_E_ARG for a level above 3. */
+/* The frame's level of detail (opts.lod, or what DCTVOL_LOD_AUTO chose);
+ * 0 before a successful init. */
+DCTVOL_API unsigned dctvol_render_lod(const dctvol_renderer *r);
+
+DCTVOL_API int dctvol_render_mb_level(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, unsigned level,
+                                      dctvol_tile *tile);
 
 /* All macro-blocks in order; stops at the first error. */
 DCTVOL_API int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile);

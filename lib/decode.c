@@ -883,12 +883,12 @@ static int level_axis(level_ctx *lc, unsigned a, uint32_t o, unsigned nb, unsign
         int64_t c2 = (int64_t)f * (2 * ((int64_t)g0 + k) + 1) - 1 - 2 * (int64_t)o;
         int64_t vb = c2 < 0 ? -1 : c2 / 2; /* floor(c - o), voxel within the macro-block */
         unsigned blk;
-        if (c2 < -2 * (int64_t)f || c2 > 16 * (int64_t)nb - 2 + 2 * (int64_t)f) /* more than f voxels outside */
+        if (c2 < -4 * (int64_t)f || c2 > 16 * (int64_t)nb - 2 + 4 * (int64_t)f) /* more than 2f voxels outside */
             return 0;
         blk = vb < 0 ? 0u : (unsigned)(vb / 8 >= nb ? nb - 1 : vb / 8);
         if (lc->cnt[a][blk] == 0)
             lc->p0[a][blk] = (uint8_t)k;
-        if (lc->cnt[a][blk] >= 8) /* cannot happen within the reach (at most 8 / f + 2) */
+        if (lc->cnt[a][blk] >= 8) /* cannot happen within the reach (at most 8 / f + 4) */
             return 0;
         /* u = 2t + 1 = 2c - 2o - 16 blk + 1 */
         lc->m[a][blk][lc->cnt[a][blk]++] = (uint8_t)dctvol__fold_pos((int32_t)(c2 - 16 * (int64_t)blk + 1));

@@ -30,6 +30,16 @@
  * about 6-60 bytes; the default takes the middle. Raise it for processors
  * where the IDCT is costlier (no SIMD, no fast 64-bit multiplies).
  */
+/*
+ * DCTVOL_LOD_AUTO takes level floor(log2(voxels per pixel) + bias + knee),
+ * clamped to 0..3: the knee, in 1/65536, moves the switch between levels
+ * (0: level l from 2^l voxels per pixel; docs/ACCURACY.md, "Level of detail",
+ * gives the measurements behind the default).
+ */
+#ifndef DCTVOL_LOD_KNEE_Q16
+#define DCTVOL_LOD_KNEE_Q16 0
+#endif
+
 #ifndef DCTVOL_RENDER_IDCT_BYTES
 #define DCTVOL_RENDER_IDCT_BYTES 32
 #endif
@@ -77,9 +87,9 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
                        const dctvol_transfer *tf, const dctvol_render_opts *opts)
 {
     static const dctvol_render_opts defaults = {DCTVOL_PATH_FLOAT, DCTVOL_TERMINATION_DEFAULT, 0, 0, 0.0f, 0,
-                                                DCTVOL_JITTER_DEFAULT};
+                                                DCTVOL_JITTER_DEFAULT, 0, 0.0f};
     const dctvol__xf zero = dctvol__xf_i(0);
-    dctvol__xf rot[9], step, term, sd = zero;
+    dctvol__xf rot[9], step, term, sd = zero, bias;
     int err;
     unsigned a;
 
@@ -100,6 +110,8 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
 #endif
     if (r->opts.jitter > DCTVOL_JITTER_OFF) /* r->jitter: dctvol__view_init, with the step */
         return DCTVOL_E_ARG;
+    if (r->opts.lod > DCTVOL_LOD_AUTO || get_float(r->opts.lod_bias, dctvol__xf_i(-8), dctvol__xf_i(8), &bias))
+        return DCTVOL_E_ARG;
     /* finite and >= 0 */
     if (dctvol__xf_f32(r->opts.termination, &term) || dctvol__xf_sign(term) < 0 ||
         (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))
@@ -118,7 +130,18 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     r->vmin = info->vmin;
     r->vmax = info->vmax;
     r->path = r->opts.path;
+    r->lod = 0;
     if ((err = dctvol__view_init(r, info, cam, rot, &step)) != 0)
+        return err;
+    /* the level of detail: asked for, or from the footprint (docs/RENDER.md
+     * section 7); the step follows it, so the view is set up again */
+    if (r->opts.lod == DCTVOL_LOD_AUTO) {
+        int64_t l = (int64_t)r->lod_q16 + dctvol__xf_floor(dctvol__xf_ldexp(bias, 16)) + DCTVOL_LOD_KNEE_Q16;
+        r->lod = l < 65536 ? 0u : l >= 3 * 65536 ? 3u : (unsigned)(l >> 16);
+    } else {
+        r->lod = r->opts.lod;
+    }
+    if (r->lod > 0 && (err = dctvol__view_init(r, info, cam, rot, &step)) != 0)
         return err;
     if ((err = dctvol__tf_init(r, info, tf, rot, step)) != 0)
         return err;
@@ -232,11 +255,14 @@ static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect 
     for (hi[0] = DCTVOL_MB - 1; !((any >> hi[0]) & 1u); hi[0]--)
         ;
     for (a = 0; a < 3; a++) {
-        int64_t org = r->mb.origin[a];
+        /* the cells' positions: voxels of the macro-block, or at a level
+         * 2^(32 + level) apart from lv_org (Q32) */
+        const unsigned sh = 32 + r->lvl;
+        const int64_t org = r->lvl ? r->lv_org[a] : (int64_t)r->mb.origin[a] << 32;
         if (lo[a] > r->c0[a])
-            r->lo_q[a] = (org + lo[a]) << 32;
+            r->lo_q[a] = org + ((int64_t)lo[a] << sh);
         if (hi[a] < r->c1[a])
-            r->hi_q[a] = ((org + hi[a] + 1) << 32) - 1;
+            r->hi_q[a] = org + ((int64_t)(hi[a] + 1) << sh) - 1;
     }
     if (!dctvol__footprint(r, t, &s))
         return 0;
@@ -559,12 +585,56 @@ static void to_cache(const dctvol_renderer *r, dctvol_mb_cache *c, uint32_t mb)
     dctvol__cache_publish(c, h, &r->mb, exact);
 }
 
+/*
+ * The macro-block at level r->lvl > 0 into vox: its cells (level_setup's
+ * arrays, lib/render_view.c) decoded by dctvol_decode_mb_level into the
+ * opacity storage, which classification overwrites later, then spread to
+ * vox's layout with the copies of the outermost cells at the volume's faces.
+ */
+static int level_fill(dctvol_renderer *r, dctvol_decoder *dec)
+{
+    void *cells = r->w.c.alpha;
+    uint32_t g0[3], n[3], D[3], x, y, z;
+    const unsigned bpv = r->type == DCTVOL_U8 ? 1u : 2u;
+    unsigned a;
+    int err;
+    for (a = 0; a < 3; a++) {
+        int32_t lo = r->lv_g0[a] < 0 ? 0 : r->lv_g0[a], hi = r->lv_g0[a] + r->lv_n[a] - 1;
+        D[a] = dctvol_level_dim(r->dims[a], r->lvl);
+        hi = hi > (int32_t)D[a] - 1 ? (int32_t)D[a] - 1 : hi;
+        g0[a] = (uint32_t)lo;
+        n[a] = (uint32_t)(hi - lo + 1);
+    }
+    if ((err = dctvol_decode_mb_level(dec, r->mb_no, r->lvl, g0, n, cells, sizeof r->w.c.alpha)) != 0)
+        return err;
+    for (z = 0; z < (uint32_t)r->lv_n[2]; z++)
+        for (y = 0; y < (uint32_t)r->lv_n[1]; y++)
+            for (x = 0; x < (uint32_t)r->lv_n[0]; x++) {
+                const uint32_t b[3] = {x, y, z};
+                uint32_t s[3];
+                size_t from, to = ((size_t)z * DCTVOL_MB + y) * DCTVOL_MB + x;
+                for (a = 0; a < 3; a++) {
+                    int64_t g = (int64_t)r->lv_g0[a] + b[a];
+                    g = g < 0 ? 0 : g > (int64_t)D[a] - 1 ? (int64_t)D[a] - 1 : g; /* the copies */
+                    s[a] = (uint32_t)(g - g0[a]);
+                }
+                from = ((size_t)s[2] * n[1] + s[1]) * n[0] + s[0];
+                if (bpv == 1)
+                    ((uint8_t *)r->w.v.vox)[to] = ((const uint8_t *)cells)[from];
+                else
+                    r->w.v.vox[to] = ((const uint16_t *)cells)[from];
+            }
+    return 0;
+}
+
 int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
                        const dctvol_tile *t, int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     uint64_t b0 = dctvol_decoder_bytes_read(dec), exact = 0;
     uint32_t h = DCTVOL__CACHE_NONE;
     int err, decisions;
+    if (r->lvl)
+        c = NULL; /* the cache holds full-resolution voxels */
     if (!mb_begin(r, mb, t, cull_done, rc))
         return 0;
     if (c) {
@@ -594,6 +664,19 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
                 dctvol__cache_publish(c, e, &r->mb, 0);
         }
         return 0;
+    }
+    if (r->lvl) {
+        /* a level: no block decisions (the level is the approximation);
+         * its values lie in the index range, so the skipping above held */
+        b0 = dctvol_decoder_bytes_read(dec);
+        err = level_fill(r, dec);
+        r->stats.bytes_read += dctvol_decoder_bytes_read(dec) - b0;
+        if (err)
+            return err;
+        to_u16(r);
+        r->stats.mb_rendered++;
+        r->stats.mb_lod++;
+        return dctvol__mb_classify(r, t, rc, cull_done, lv);
     }
     r->two_pass = want_two_pass(r);
     if (h != DCTVOL__CACHE_NONE) {
@@ -632,7 +715,9 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
 static int render_mb(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb, dctvol_tile *t)
 {
     dctvol__rect rc;
-    int n = dctvol__mb_prepare(r, dec, c, mb, t, 1, NULL, &rc);
+    int n;
+    r->lvl = r->lod;
+    n = dctvol__mb_prepare(r, dec, c, mb, t, 1, NULL, &rc);
     if (n > 0)
         dctvol__mb_segments(r, t, &rc);
     return n < 0 ? n : 0;
@@ -672,6 +757,28 @@ int dctvol_render_mb(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, dctvo
     return dctvol_render_mb_cached(r, dec, NULL, mb, tile);
 }
 
+unsigned dctvol_render_lod(const dctvol_renderer *r)
+{
+    return r && r->magic == DCTVOL__RENDER_MAGIC ? r->lod : 0u;
+}
+
+int dctvol_render_mb_level(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb, unsigned level, dctvol_tile *tile)
+{
+    dctvol__rect rc;
+    int n, err = check_ready(r, mb, tile);
+    if (err)
+        return err;
+    if (!dec || level >= DCTVOL_LOD_LEVELS)
+        return DCTVOL_E_ARG;
+    if ((err = dctvol__match_decoder(r, dec)) != 0)
+        return err;
+    r->lvl = level;
+    n = dctvol__mb_prepare(r, dec, NULL, mb, tile, 1, NULL, &rc);
+    if (n > 0)
+        dctvol__mb_segments(r, tile, &rc);
+    return n < 0 ? n : 0;
+}
+
 int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
 {
     return dctvol_render_cached(r, dec, NULL, tile);
@@ -683,6 +790,7 @@ int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint3
                            int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     int err;
+    r->lvl = 0; /* a raw volume has no levels: its voxels, at the frame's step */
     if (!mb_begin(r, mb, t, cull_done, rc))
         return 0;
     if ((err = dctvol__raw_fill(r, v)) != 0)

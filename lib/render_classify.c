@@ -263,10 +263,20 @@ int dctvol__tf_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_tr
         if (CMP(sp[a], smin) < 0)
             smin = sp[a];
     for (a = 0; a < 3; a++) {
+        unsigned l;
+        /* at level l the neighbours of a central difference are 2^l voxels
+         * apart: the weights of each level (dctvol__mb_setup takes its
+         * macro-block's) */
+        for (l = 0; l < DCTVOL_LOD_LEVELS; l++) {
 #if !DCTVOL_NO_FLOAT
-        r->f_grad[a] = (float)(1.0 / info->spacing[a]);
+            r->f_grad_l[l][a] = (float)(1.0 / ((double)info->spacing[a] * (double)(1u << l)));
 #endif
-        r->i_grad[a] = (int32_t)dctvol__xf_round(DIV(MUL(XI(16384), smin), sp[a]));
+            r->i_grad_l[l][a] = (int32_t)dctvol__xf_round(DIV(MUL(XI(16384 >> l), smin), sp[a]));
+        }
+#if !DCTVOL_NO_FLOAT
+        r->f_grad[a] = r->f_grad_l[0][a];
+#endif
+        r->i_grad[a] = r->i_grad_l[0][a];
     }
     /* a constant volume (vrange 0) has no gradient: any G will do but 0 */
     if (SGN(gfull) == 0)

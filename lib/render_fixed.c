@@ -972,8 +972,8 @@ FX_INLINE void segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__
 #ifdef DCTVOL__FX_AVX2
                 if (vec) {
                     uint32_t sums[4];
-                    fx_sums(alpha, rgb, off, w.i, dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16),
-                            dctvol__frac(w.lz, w.cz, 16), sums);
+                    fx_sums(alpha, rgb, off, w.i, dctvol__frac(w.lx, w.cx, g.sh, 16), dctvol__frac(w.ly, w.cy, g.sh, 16),
+                            dctvol__frac(w.lz, w.cz, g.sh, 16), sums);
                     A = sums[0];
                     R = sums[1];
                     G = sums[2];
@@ -985,8 +985,8 @@ FX_INLINE void segments_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__
                     const int32_t i = w.i, j1 = i + dx, j2 = i + dy, j3 = i + dx + dy, j4 = i + dz, j5 = i + dx + dz,
                                   j6 = i + dy + dz, j7 = i + dx + dy + dz;
                     uint32_t wt[8];
-                    weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16),
-                              dctvol__frac(w.lz, w.cz, 16), wt);
+                    weights16(dctvol__frac(w.lx, w.cx, g.sh, 16), dctvol__frac(w.ly, w.cy, g.sh, 16),
+                              dctvol__frac(w.lz, w.cz, g.sh, 16), wt);
                     {
                         const uint32_t a0 = (wt[0] * alpha[i] + 128u) >> 8, a1 = (wt[1] * alpha[j1] + 128u) >> 8,
                                        a2 = (wt[2] * alpha[j2] + 128u) >> 8, a3 = (wt[3] * alpha[j3] + 128u) >> 8,
@@ -1087,7 +1087,7 @@ void dctvol__mip_fixed(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
             while (dctvol__walk_next_mip(r, &g, &w, cur)) {
                 const int32_t i = w.i;
                 uint32_t wt[8], v;
-                weights16(dctvol__frac(w.lx, w.cx, 16), dctvol__frac(w.ly, w.cy, 16), dctvol__frac(w.lz, w.cz, 16),
+                weights16(dctvol__frac(w.lx, w.cx, g.sh, 16), dctvol__frac(w.ly, w.cy, g.sh, 16), dctvol__frac(w.lz, w.cz, g.sh, 16),
                           wt);
                 /* value in Q16: the weights sum to 2^16, voxels are below 2^16 */
                 v = wt[0] * vox[i] + wt[1] * vox[i + dx] + wt[2] * vox[i + dy] + wt[3] * vox[i + dy + dx] +

@@ -328,9 +328,9 @@ void dctvol__segments_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__re
             acc = pix[3] * s1;
             do {
                 const int32_t i = w.i;
-                const float fx = (float)dctvol__frac(w.lx, w.cx, 24) * (1.0f / 16777216.0f),
-                            fy = (float)dctvol__frac(w.ly, w.cy, 24) * (1.0f / 16777216.0f),
-                            fz = (float)dctvol__frac(w.lz, w.cz, 24) * (1.0f / 16777216.0f);
+                const float fx = (float)dctvol__frac(w.lx, w.cx, g.sh, 24) * (1.0f / 16777216.0f),
+                            fy = (float)dctvol__frac(w.ly, w.cy, g.sh, 24) * (1.0f / 16777216.0f),
+                            fz = (float)dctvol__frac(w.lz, w.cz, g.sh, 24) * (1.0f / 16777216.0f);
                 float wt[8], A, R, G, B, T;
                 {
                     float y0z0 = (1 - fy) * (1 - fz), y1z0 = fy * (1 - fz), y0z1 = (1 - fy) * fz, y1z1 = fy * fz;
@@ -414,9 +414,9 @@ void dctvol__mip_float(dctvol_renderer *r, dctvol_tile *t, const dctvol__rect *r
                 continue;
             while (dctvol__walk_next_mip(r, &g, &w, cur)) {
                 const int32_t i = w.i;
-                const float fx = (float)dctvol__frac(w.lx, w.cx, 24) * (1.0f / 16777216.0f),
-                            fy = (float)dctvol__frac(w.ly, w.cy, 24) * (1.0f / 16777216.0f),
-                            fz = (float)dctvol__frac(w.lz, w.cz, 24) * (1.0f / 16777216.0f);
+                const float fx = (float)dctvol__frac(w.lx, w.cx, g.sh, 24) * (1.0f / 16777216.0f),
+                            fy = (float)dctvol__frac(w.ly, w.cy, g.sh, 24) * (1.0f / 16777216.0f),
+                            fz = (float)dctvol__frac(w.lz, w.cz, g.sh, 24) * (1.0f / 16777216.0f);
                 float v00, v10, v01, v11, v;
                 v00 = vox[i] + fx * ((float)vox[i + dx] - (float)vox[i]);
                 v10 = vox[i + dy] + fx * ((float)vox[i + dy + dx] - (float)vox[i + dy]);

@@ -196,15 +196,16 @@ static inline int dctvol__ray_range(const dctvol_renderer *r, const dctvol__ray 
     return 1;
 }
 
-/* Samples a brick may skip from local position l (Q32) on one axis; a lower
- * bound of the samples left inside the 4^3 brick holding cell c. */
-static inline int64_t dctvol__brick_left(int64_t l, uint32_t c, int64_t qk, int64_t rq)
+/* Samples a brick may skip from local position l (Q32 voxels, cells of
+ * 2^(sh - 32) voxels) on one axis; a lower bound of the samples left inside
+ * the 4^3 brick holding cell c. */
+static inline int64_t dctvol__brick_left(int64_t l, uint32_t c, unsigned sh, int64_t qk, int64_t rq)
 {
     int64_t d;
     if (qk > 0)
-        d = ((int64_t)((c >> 2) + 1) << 34) - l;
+        d = ((int64_t)((c >> 2) + 1) << (sh + 2)) - l;
     else if (qk < 0)
-        d = l - ((int64_t)(c >> 2) << 34);
+        d = l - ((int64_t)(c >> 2) << (sh + 2));
     else
         return INT64_MAX;
     if (d <= 0)
@@ -219,10 +220,12 @@ static inline int64_t dctvol__brick_left(int64_t l, uint32_t c, int64_t qk, int6
 typedef struct dctvol__walker {
     int64_t qk0, qk1, qk2, rq0, rq1, rq2, o0, o1, o2; /* sample step, brick reciprocals, origin (Q32) */
     uint32_t c1x, c1y, c1z;                          /* last owned cell, local */
+    unsigned sh;                                     /* 32 + level: a cell is 2^sh in Q32 */
 } dctvol__walker;
 
-/* The current sample of a walk: k, its local position l (Q32, relative to
- * the macro-block's origin), its cell c (local, clamped to the owned cells)
+/* The current sample of a walk: k, its local position l (Q32 voxels,
+ * relative to the macro-block's origin, or at a level to the position of
+ * its arrays' index 0: docs/RENDER.md section 7), its cell c (local, clamped to the owned cells)
  * and the cell's index i in the macro-block's voxel arrays. */
 typedef struct dctvol__walk {
     int64_t k0, k, k1;     /* first, current and last owned sample */
@@ -239,9 +242,10 @@ DCTVOL__ALWAYS_INLINE void dctvol__walker_init(const dctvol_renderer *r, dctvol_
     g->rq0 = r->v.rq[0];
     g->rq1 = r->v.rq[1];
     g->rq2 = r->v.rq[2];
-    g->o0 = (int64_t)r->mb.origin[0] << 32;
-    g->o1 = (int64_t)r->mb.origin[1] << 32;
-    g->o2 = (int64_t)r->mb.origin[2] << 32;
+    g->o0 = r->lvl ? r->lv_org[0] : (int64_t)r->mb.origin[0] << 32;
+    g->o1 = r->lvl ? r->lv_org[1] : (int64_t)r->mb.origin[1] << 32;
+    g->o2 = r->lvl ? r->lv_org[2] : (int64_t)r->mb.origin[2] << 32;
+    g->sh = 32 + r->lvl;
     g->c1x = (uint32_t)r->c1[0];
     g->c1y = (uint32_t)r->c1[1];
     g->c1z = (uint32_t)r->c1[2];
@@ -276,8 +280,8 @@ DCTVOL__ALWAYS_INLINE void dctvol__walk_step(const dctvol__walker *g, dctvol__wa
  * the volume's far face). */
 DCTVOL__ALWAYS_INLINE void dctvol__walk_cell(const dctvol__walker *g, dctvol__walk *w)
 {
-    const uint32_t cx = (uint32_t)((uint64_t)w->lx >> 32), cy = (uint32_t)((uint64_t)w->ly >> 32),
-                   cz = (uint32_t)((uint64_t)w->lz >> 32);
+    const uint32_t cx = (uint32_t)((uint64_t)w->lx >> g->sh), cy = (uint32_t)((uint64_t)w->ly >> g->sh),
+                   cz = (uint32_t)((uint64_t)w->lz >> g->sh);
     w->cx = cx > g->c1x ? g->c1x : cx;
     w->cy = cy > g->c1y ? g->c1y : cy;
     w->cz = cz > g->c1z ? g->c1z : cz;
@@ -287,8 +291,9 @@ DCTVOL__ALWAYS_INLINE void dctvol__walk_cell(const dctvol__walker *g, dctvol__wa
  * at most to the end of the segment). */
 DCTVOL__ALWAYS_INLINE void dctvol__walk_skip_brick(const dctvol__walker *g, dctvol__walk *w)
 {
-    int64_t m = dctvol__brick_left(w->lx, w->cx, g->qk0, g->rq0), m1 = dctvol__brick_left(w->ly, w->cy, g->qk1, g->rq1),
-            m2 = dctvol__brick_left(w->lz, w->cz, g->qk2, g->rq2);
+    int64_t m = dctvol__brick_left(w->lx, w->cx, g->sh, g->qk0, g->rq0),
+            m1 = dctvol__brick_left(w->ly, w->cy, g->sh, g->qk1, g->rq1),
+            m2 = dctvol__brick_left(w->lz, w->cz, g->sh, g->qk2, g->rq2);
     m = m1 < m ? m1 : m;
     m = m2 < m ? m2 : m;
     m = m < 1 ? 1 : m > w->k1 - w->k + 1 ? w->k1 - w->k + 1 : m;
@@ -333,10 +338,11 @@ DCTVOL__ALWAYS_INLINE int dctvol__walk_next_mip(const dctvol_renderer *r, const 
     return 0;
 }
 
-/* The fractions of the current sample within its cell, Q(bits). */
-DCTVOL__ALWAYS_INLINE uint32_t dctvol__frac(int64_t l, uint32_t c, unsigned bits)
+/* The fraction of the current sample within its cell (of 2^sh in Q32),
+ * Q(bits). */
+DCTVOL__ALWAYS_INLINE uint32_t dctvol__frac(int64_t l, uint32_t c, unsigned sh, unsigned bits)
 {
-    return (uint32_t)((uint64_t)(l - ((int64_t)c << 32)) >> (32 - bits));
+    return (uint32_t)((uint64_t)(l - ((int64_t)c << sh)) >> (sh - bits));
 }
 
 #endif /* DCTVOL_RENDER_RAY_H */

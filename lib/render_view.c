@@ -99,6 +99,11 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     /* jitter: on, off, or by default on from step 3/4 (docs/ACCURACY.md) */
     r->jitter = r->opts.jitter == DCTVOL_JITTER_ON ||
                 (r->opts.jitter == DCTVOL_JITTER_DEFAULT && CMP(step, XQ(3, 2)) >= 0);
+    /* the level's samples are 2^lod times as far apart (in cells of the
+     * level, the step is the one asked for: the jitter rule above holds) */
+    step = LDX(step, (int)r->lod);
+    if (CMP(step, XI(16384)) > 0)
+        return DCTVOL_E_ARG;
 
     for (a = 0; a < 3; a++) {
         if (dctvol__xf_f32(info->spacing[a], &s[a])) /* checked by render_init: not reached */
@@ -112,6 +117,17 @@ int dctvol__view_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_
     if (diam.m == 0)
         diam = one;
     scale = DIV(MUL(zoom, XI(W < H ? W : H)), diam);
+    /* the footprint for DCTVOL_LOD_AUTO: log2 of the voxels per pixel,
+     * voxels of the geometric mean spacing, -log2(scale) - sum log2(s_a) / 3 */
+    if (dctvol__xf_sign(scale) > 0) {
+        X l = dctvol__xf_neg(dctvol__xf_log2(scale));
+        for (a = 0; a < 3; a++)
+            l = SUB(l, DIV(dctvol__xf_log2(s[a]), XI(3)));
+        l = LDX(l, 16);
+        r->lod_q16 = CMP(l, XI(INT32_MAX / 2)) > 0    ? INT32_MAX / 2
+                     : CMP(l, XI(-(INT32_MAX / 2))) < 0 ? -(INT32_MAX / 2)
+                                                       : (int32_t)dctvol__xf_floor(l);
+    }
     /* dt = step * max(smin, 1 / (16 max_a |D_a| / s_a)): steps of the
      * smallest spacing, unless they are more than 16 times finer than a step
      * that advances `step` voxels along the axis the ray crosses fastest.
@@ -260,6 +276,72 @@ uint32_t dctvol_render_order_at(const dctvol_renderer *r, uint32_t k)
     return (idx[2] * n[1] + idx[1]) * n[0] + idx[0];
 }
 
+/* floor(a / b), b > 0 */
+static int64_t floor_div(int64_t a, int64_t b)
+{
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+/*
+ * The arrays of a macro-block at level l = r->lvl > 0 (docs/RENDER.md
+ * section 7): the level's cells g (centred at voxel position f g + (f-1)/2,
+ * f = 2^l) whose interval between centres holds one of the macro-block's
+ * samples, gA..gB per axis, and one more on each side for the central
+ * differences, at array indices g - g0. The sample ownership (lo_q, hi_q)
+ * stays that of eq. 14 on voxel positions. At the volume's faces samples
+ * lie beyond the outermost cell centres: the grid is extended by cell -1,
+ * a copy of cell 0, and cell D (the level's dims), a copy of cell D - 1,
+ * and classified as a volume of D + 2 cells (central differences, one-sided
+ * at cells -1 and D), so that every sample has its 8 corners.
+ */
+static void level_setup(dctvol_renderer *r)
+{
+    static const int32_t stride[3] = {1, DCTVOL_MB, DCTVOL_MB * DCTVOL_MB};
+    const dctvol_mb_info *m = &r->mb;
+    const int64_t f = (int64_t)1 << r->lvl;
+    unsigned a;
+    for (a = 0; a < 3; a++) {
+        const uint32_t L = r->dims[a];
+        const int64_t D = (int64_t)dctvol_level_dim(L, r->lvl);
+        int64_t xlo = m->own_lo[a], xhi = m->pos[a] + 1 == r->mb_count[a] ? (int64_t)L - 1 : (int64_t)m->own_hi[a] + 1;
+        int64_t ga, gb, b0, b1, g;
+        int32_t i;
+        if (L == 1) { /* a flat axis: the one cell, at position 0 */
+            r->lv_g0[a] = 0;
+            r->lv_n[a] = 1;
+            r->lv_org[a] = 0;
+            continue; /* c0 = c1 = v0 = v1 = 0, corner 0: as set */
+        }
+        /* the cell of position X: floor((2X - f + 1) / 2f) */
+        ga = floor_div(2 * xlo - f + 1, 2 * f);
+        gb = floor_div(2 * xhi - f + 1, 2 * f) + 1;
+        ga = ga < -1 ? -1 : ga;
+        gb = gb > D ? D : gb;
+        b0 = ga - 1 < -1 ? -1 : ga - 1;
+        b1 = gb + 1 > D ? D : gb + 1;
+        r->lv_g0[a] = (int32_t)b0;
+        r->lv_n[a] = (int32_t)(b1 - b0 + 1);
+        r->lv_org[a] = (2 * f * b0 + f - 1) * ((int64_t)1 << 31);
+        r->c0[a] = (int32_t)(ga - b0);
+        r->c1[a] = (int32_t)(gb - 1 - b0);
+        r->v0[a] = r->c0[a];
+        r->v1[a] = (int32_t)(gb - b0);
+        r->corner[a] = stride[a];
+        for (i = 0; i < DCTVOL_MB; i++)
+            r->gm[a][i] = r->gp[a][i] = 0, r->gd[a][i] = 0;
+        for (i = r->v0[a]; i <= r->v1[a]; i++) {
+            /* central differences on the grid -1..D, one-sided at its ends */
+            int64_t im, ip;
+            g = b0 + i;
+            im = g > -1 ? g - 1 : g;
+            ip = g < D ? g + 1 : g;
+            r->gm[a][i] = (int16_t)((i - (im - b0)) * stride[a]);
+            r->gp[a][i] = (int16_t)(((ip - b0) - i) * stride[a]);
+            r->gd[a][i] = (uint8_t)(ip - im);
+        }
+    }
+}
+
 void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb)
 {
     static const int32_t stride[3] = {1, DCTVOL_MB, DCTVOL_MB * DCTVOL_MB};
@@ -303,8 +385,14 @@ void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb)
         }
     }
     m->blocks = m->size[0] / 8 * (m->size[1] / 8) * (m->size[2] / 8);
+    if (r->lvl)
+        level_setup(r);
     for (i = 0; i < DCTVOL_MB; i++)
         r->rowmask[i] = (uint16_t)(i >= r->v0[0] && i <= r->v1[0] ? 0xffffu : 0u);
+#if !DCTVOL_NO_FLOAT
+    memcpy(r->f_grad, r->f_grad_l[r->lvl], sizeof r->f_grad);
+#endif
+    memcpy(r->i_grad, r->i_grad_l[r->lvl], sizeof r->i_grad);
 }
 
 int dctvol__footprint(const dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc)
@@ -577,7 +665,7 @@ void dctvol__live_rows(dctvol_renderer *r, const dctvol__live *lv)
         for (k = all[2]; k <= all[3] && full; k++)
             full = (lv->bits[k] & cb) == cb;
     }
-    if (!lv || full) { /* every pixel live: every row */
+    if (!lv || full || r->lvl) { /* every pixel live (or a level's cells): every row */
         for (z = r->v0[2]; z <= r->v1[2]; z++)
             for (y = r->v0[1]; y <= r->v1[1]; y++)
                 r->mask[z * DCTVOL_MB + y] = 1;

@@ -476,6 +476,7 @@ static int take(render_job *j, wstate *w, slot *s, int may_wait)
         k = j->next++;
         mb = dctvol_render_order_at(r, k);
         /* the footprint, from the geometry alone, before anyone can look */
+        r->lvl = p->raw ? 0 : r->lod;
         dctvol__mb_setup(r, mb);
         if (!dctvol__footprint(r, j->tile, &s->rc)) {
             r->stats.mb_culled++;
@@ -676,6 +677,7 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
             s.mb_skipped += t->mb_skipped;
             s.mb_culled += t->mb_culled;
             s.mb_cached += t->mb_cached;
+            s.mb_lod += t->mb_lod;
             s.blocks_idct += t->blocks_idct;
             s.blocks_dc += t->blocks_dc;
             s.blocks_skipped += t->blocks_skipped;

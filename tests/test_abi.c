@@ -55,8 +55,8 @@
 #include "dctvol_render.h"
 
 /* The version this table describes. */
-#define ABI_VERSION_MAJOR 1
-#define ABI_VERSION_MINOR 1
+#define ABI_VERSION_MAJOR 2
+#define ABI_VERSION_MINOR 0
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -67,13 +67,14 @@
 #define ABI_HISTORY(X) \
     X(0, 1, 0x6a5aaa6fe0cb9520) \
     X(1, 0, 0xb1bbaa88623c0530) \
-    X(1, 1, 0xf9fdc7858129b8f5)
+    X(1, 1, 0xf9fdc7858129b8f5) \
+    X(2, 0, 0x41245d2fa9b96ad0)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
-#define ABI_RENDERER_FLOAT_LP64 190080
-#define ABI_RENDERER_FLOAT_ILP32 190080
-#define ABI_RENDERER_NOFLOAT_LP64 187592
-#define ABI_RENDERER_NOFLOAT_ILP32 187592
+#define ABI_RENDERER_FLOAT_LP64 190240
+#define ABI_RENDERER_FLOAT_ILP32 190240
+#define ABI_RENDERER_NOFLOAT_LP64 187704
+#define ABI_RENDERER_NOFLOAT_ILP32 187704
 #if DCTVOL_NO_FLOAT
 #define ABI_RENDERER_LP64 ABI_RENDERER_NOFLOAT_LP64
 #define ABI_RENDERER_ILP32 ABI_RENDERER_NOFLOAT_ILP32
@@ -107,7 +108,7 @@
     X(dctvol_alpha_point, 8, 8) \
     X(dctvol_color_point, 16, 16) \
     X(dctvol_transfer, 872, 872) \
-    X(dctvol_render_opts, 28, 28) \
+    X(dctvol_render_opts, 36, 36) \
     X(dctvol_tile, 32, 24) \
     X(dctvol_render_stats, 64, 64) \
     X(dctvol_raw_volume, 64, 56) \
@@ -248,6 +249,8 @@
     X(dctvol_render_opts, dc_sd, 16, 16) \
     X(dctvol_render_opts, no_skip, 20, 20) \
     X(dctvol_render_opts, jitter, 24, 24) \
+    X(dctvol_render_opts, lod, 28, 28) \
+    X(dctvol_render_opts, lod_bias, 32, 32) \
     X(dctvol_tile, x0, 0, 0) \
     X(dctvol_tile, y0, 4, 4) \
     X(dctvol_tile, width, 8, 8) \
@@ -264,6 +267,7 @@
     X(dctvol_render_stats, samples, 40, 40) \
     X(dctvol_render_stats, bytes_read, 48, 48) \
     X(dctvol_render_stats, mb_cached, 56, 56) \
+    X(dctvol_render_stats, mb_lod, 60, 60) \
     X(dctvol_cache_stats, hits, 0, 0) \
     X(dctvol_cache_stats, misses, 8, 8) \
     X(dctvol_cache_stats, inserts, 16, 16) \

@@ -83,7 +83,7 @@ static void keep_coef(void *ctx, unsigned b, const int32_t coef[512])
 }
 
 /* Check every cell of macro-block mb's reach at one level (the whole box
- * the API allows: centres up to f voxels beyond the extent) against the
+ * the API allows: centres up to 2f voxels beyond the extent) against the
  * reference. */
 static void check_mb(const dctvol_info *in, uint32_t mb, unsigned level, lstats *ls)
 {
@@ -97,9 +97,9 @@ static void check_mb(const dctvol_info *in, uint32_t mb, unsigned level, lstats 
     assert_int_equal(dctvol__decode_mb_coefs(&g_dec, mb, keep_coef, NULL), 0);
     assert_int_equal(dctvol_mb_block_stats(&g_dec, mb, st, DCTVOL_MB_BLOCKS), 0);
     for (a = 0; a < 3; a++) {
-        /* the cells whose centre is within f voxels of the extent [o, o + size - 1] */
-        double lo = ceil((mi.origin[a] - (double)f - (f - 1) / 2.0) / f),
-               hi = floor((mi.origin[a] + mi.size[a] - 1.0 + f - (f - 1) / 2.0) / f);
+        /* the cells whose centre is within 2f voxels of the extent [o, o + size - 1] */
+        double lo = ceil((mi.origin[a] - 2.0 * f - (f - 1) / 2.0) / f),
+               hi = floor((mi.origin[a] + mi.size[a] - 1.0 + 2.0 * f - (f - 1) / 2.0) / f);
         lo = lo < 0 ? 0 : lo;
         hi = hi - lo + 1 > DCTVOL_MB ? lo + DCTVOL_MB - 1 : hi;
         g0[a] = (uint32_t)lo;
@@ -449,11 +449,11 @@ static void test_bad_args(void **state)
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 0, 1, g0, n, cells, 64), 0);
     assert_int_equal(dctvol_decode_mb_level(&g_dec, in.mb_total, 1, g0, n, cells, sizeof cells), DCTVOL_E_MB);
     {
-        const uint32_t z[3] = {0, 4, 4}, big[3] = {33, 4, 4}, far[3] = {17, 0, 0}, farl3[3] = {5, 0, 0};
+        const uint32_t z[3] = {0, 4, 4}, big[3] = {33, 4, 4}, far[3] = {18, 0, 0}, farl3[3] = {6, 0, 0};
         assert_int_equal(dctvol_decode_mb_level(&g_dec, 0, 1, g0, z, cells, sizeof cells), DCTVOL_E_ARG);
         assert_int_equal(dctvol_decode_mb_level(&g_dec, 0, 1, g0, big, cells, sizeof cells), DCTVOL_E_ARG);
-        /* cells 17..20 of level 1 are centred at 34.5.., beyond macro-block
-         * 0's reach (0..31, plus 2); cell 5 of level 3 at 43.5 (31 + 8) */
+        /* cells 18..21 of level 1 are centred at 36.5.., beyond macro-block
+         * 0's reach (0..31, plus 4); cell 6 of level 3 at 51.5 (31 + 16) */
         assert_int_equal(dctvol_decode_mb_level(&g_dec, 0, 1, far, n, cells, sizeof cells), DCTVOL_E_ARG);
         assert_int_equal(dctvol_decode_mb_level(&g_dec, 0, 3, farl3, n, cells, sizeof cells), DCTVOL_E_ARG);
     }
