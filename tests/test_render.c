@@ -258,10 +258,18 @@ static void normalize3(double v[3])
 
 /* One macro-block's own decoded copy of its voxels (owner-copy mode). */
 typedef struct ref_mb {
-    uint32_t org[3], ext[3]; /* global origin; voxels in the volume */
+    uint32_t org[3], ext[3]; /* global origin; voxels in the volume (level: cells of the extended grid) */
+    unsigned lvl;            /* level of detail of the copy (RENDER.md section 7) */
     int32_t *v;
     double *alpha, *rgb;
 } ref_mb;
+
+/* Levels of detail in the reference (RENDER.md section 7): the frame's
+ * level (its step is 2^level times the camera's), and per macro-block the
+ * level of its copy (NULL: the frame's). Set by the tests around
+ * ref_render_ex. */
+static unsigned g_ref_lod;
+static const unsigned *g_ref_levels;
 
 typedef struct ref_ctx {
     uint32_t L[3], W, H;
@@ -350,6 +358,76 @@ static void ref_classify(const ref_ctx *c, const dctvol_transfer *tf, const int3
             }
 }
 
+/* The copy of macro-block mb at level b->lvl: the cells of the level's grid
+ * extended by a copy of its first cell before it and of its last after it
+ * (extended index e = g + 1, 0 .. D + 1), every cell the macro-block can
+ * evaluate (centres within 2^(l+1) voxels of its extent; the copies where
+ * that reaches past the grid), classified as a volume of D + 2 cells of
+ * 2^l times the spacing. */
+static void ref_load_level(ref_ctx *c, dctvol_decoder *dec, const dctvol_info *info, uint32_t mb, ref_mb *b,
+                           const dctvol_transfer *tf)
+{
+    static uint16_t buf[DCTVOL_MB_VOXELS];
+    const unsigned l = b->lvl;
+    const double f = (double)(1u << l);
+    dctvol_mb_info mi;
+    uint32_t g0[3], n[3], D[3], L0[3], x, y, z, a;
+    int64_t e0[3], e1[3];
+    double s0[3];
+    size_t cnt;
+    assert_int_equal(dctvol_mb_info_get(dec, mb, &mi), 0);
+    for (a = 0; a < 3; a++) {
+        double lo = ceil((mi.origin[a] - 2 * f - (f - 1) / 2) / f), hi = floor((mi.origin[a] + mi.size[a] - 1 + 2 * f - (f - 1) / 2) / f);
+        D[a] = dctvol_level_dim(info->dims[a], l);
+        lo = lo < 0 ? 0 : lo;
+        hi = hi > D[a] - 1.0 ? D[a] - 1.0 : hi;
+        if (hi - lo + 1 > DCTVOL_MB)
+            hi = lo + DCTVOL_MB - 1;
+        g0[a] = (uint32_t)lo;
+        n[a] = (uint32_t)(hi - lo + 1);
+        /* the extended cells of the copy: the real ones, and the copies at the grid's ends */
+        e0[a] = (int64_t)g0[a] + 1 - (g0[a] == 0);
+        e1[a] = (int64_t)g0[a] + n[a] + (g0[a] + n[a] == D[a]);
+        b->org[a] = (uint32_t)e0[a];
+        b->ext[a] = (uint32_t)(e1[a] - e0[a] + 1);
+    }
+    assert_int_equal(dctvol_decode_mb_level(dec, mb, l, g0, n, buf, sizeof buf), 0);
+    cnt = (size_t)b->ext[0] * b->ext[1] * b->ext[2];
+    b->v = (int32_t *)malloc(cnt * sizeof(int32_t));
+    b->alpha = (double *)malloc(cnt * sizeof(double));
+    b->rgb = (double *)malloc(3 * cnt * sizeof(double));
+    for (z = 0; z < b->ext[2]; z++)
+        for (y = 0; y < b->ext[1]; y++)
+            for (x = 0; x < b->ext[0]; x++) {
+                const uint32_t p[3] = {x, y, z};
+                uint32_t q[3];
+                size_t k;
+                for (a = 0; a < 3; a++) {
+                    int64_t g = (int64_t)b->org[a] + p[a] - 1; /* the cell, -1 .. D */
+                    g = g < 0 ? 0 : g > (int64_t)D[a] - 1 ? (int64_t)D[a] - 1 : g;
+                    q[a] = (uint32_t)(g - g0[a]);
+                }
+                k = ((size_t)q[2] * n[1] + q[1]) * n[0] + q[0];
+                b->v[((size_t)z * b->ext[1] + y) * b->ext[0] + x] =
+                    info->type == DCTVOL_U8 ? ((const uint8_t *)buf)[k]
+                    : info->type == DCTVOL_U16 ? ((const uint16_t *)buf)[k]
+                                               : ((const int16_t *)buf)[k];
+            }
+    if (c->mode == DCTVOL_MODE_COMPOSITE) {
+        for (a = 0; a < 3; a++) {
+            L0[a] = c->L[a];
+            s0[a] = c->s[a];
+            c->L[a] = info->dims[a] == 1 ? 1 : D[a] + 2; /* a flat axis stays one cell */
+            c->s[a] = s0[a] * f;
+        }
+        ref_classify(c, tf, b->v, b->org, b->ext, b->alpha, b->rgb);
+        for (a = 0; a < 3; a++) {
+            c->L[a] = L0[a];
+            c->s[a] = s0[a];
+        }
+    }
+}
+
 /* Every macro-block's own decoded copy of its voxels (dctvol_decode_mb),
  * classified: a sample in macro-block m reads m's copy (RENDER.md section 2),
  * which on lossy data differs from the owner's copy in the overlap. */
@@ -372,6 +450,11 @@ static void ref_load_copies(ref_ctx *c, const uint8_t *file, size_t size, const 
         dctvol_mb_info mi;
         uint32_t x, y, z, a;
         size_t n;
+        b->lvl = g_ref_levels ? g_ref_levels[mb] : g_ref_lod;
+        if (b->lvl) {
+            ref_load_level(c, &dec, &info, mb, b, tf);
+            continue;
+        }
         assert_int_equal(dctvol_mb_info_get(&dec, mb, &mi), 0);
         assert_int_equal(dctvol_decode_mb(&dec, mb, buf, sizeof buf), 0);
         for (a = 0; a < 3; a++) {
@@ -418,7 +501,7 @@ static void ref_setup_ex(ref_ctx *c, const int32_t *vol, const uint8_t *file, si
     c->scale = (cam->zoom == 0 ? 1.0 : (double)cam->zoom) * (double)(c->W < c->H ? c->W : c->H) / diam;
     c->pan[0] = cam->pan[0];
     c->pan[1] = cam->pan[1];
-    c->step = cam->step == 0 ? 0.5 : (double)cam->step;
+    c->step = (cam->step == 0 ? 0.5 : (double)cam->step) * (double)(1u << g_ref_lod);
     c->dt = c->step * dmin(c->s[0], dmin(c->s[1], c->s[2]));
     c->term = termination == 0 ? 0.98 : (double)termination; /* the default */
     c->mode = tf->mode;
@@ -582,6 +665,24 @@ static void ref_ray(const ref_ctx *c, uint32_t px, uint32_t py, double out[4], u
             const ref_mb *b = &c->mbs[(owner_of(c0[2], c->nmb[2]) * c->nmb[1] + owner_of(c0[1], c->nmb[1])) *
                                           c->nmb[0] +
                                       owner_of(c0[0], c->nmb[0])];
+            if (b->lvl) {
+                /* a level: the cell of the extended grid (e = g + 1) between
+                 * whose centres the sample lies */
+                const double fl = (double)(1u << b->lvl);
+                for (a = 0; a < 3; a++) {
+                    if (c->L[a] == 1) {
+                        c0[a] = c1[a] = 1;
+                        f[a] = 0;
+                    } else {
+                        const double De = dctvol_level_dim(c->L[a], b->lvl) + 2.0;
+                        double e = (q[a] - (fl - 1) / 2) / fl + 1, fe = floor(e);
+                        fe = fe > De - 2 ? De - 2 : fe < 0 ? 0 : fe;
+                        c0[a] = (uint32_t)fe;
+                        c1[a] = c0[a] + 1;
+                        f[a] = e - fe;
+                    }
+                }
+            }
             vv = b->v;
             al = b->alpha;
             rgb = b->rgb;
@@ -745,6 +846,7 @@ static void opts_make(dctvol_render_opts *o, unsigned path, float termination)
     o->path = path;
     o->termination = termination;
     o->jitter = g_jitter ? DCTVOL_JITTER_ON : DCTVOL_JITTER_OFF;
+    o->lod = g_ref_lod; /* the reference's frame level (0 unless a level test sets it) */
 }
 
 /* Render the tile (x0, y0, w, h) of c's file, accumulation rows of stride_px
@@ -790,6 +892,40 @@ static int render_full(const tcase *c, const dctvol_camera *cam, const dctvol_tr
                        const dctvol_render_opts *o, uint8_t *out, dctvol_render_stats *st)
 {
     return render_tile(c, cam, tf, o, 0, 0, cam->width, cam->height, 0, out, (size_t)cam->width * 4, st);
+}
+
+/* The whole image with macro-block mb at levels[mb] (dctvol_render_mb_level,
+ * in the view's order). */
+static int render_levels(const tcase *c, const dctvol_camera *cam, const dctvol_transfer *tf,
+                         const dctvol_render_opts *o, const unsigned *levels, uint8_t *out)
+{
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info info;
+    dctvol_tile tile;
+    uint16_t *buf;
+    uint32_t k;
+    int rc;
+    dctvol_source_memory(&src, &m, c->file, c->size);
+    if ((rc = dctvol_decoder_open(&g_dec, &src, NULL)) != 0)
+        return rc;
+    dctvol_decoder_info(&g_dec, &info);
+    if ((rc = dctvol_render_init(&g_r, &info, cam, tf, o)) != 0)
+        return rc;
+    buf = (uint16_t *)malloc((size_t)cam->width * cam->height * 4 * sizeof(uint16_t));
+    memset(&tile, 0, sizeof tile);
+    tile.width = cam->width;
+    tile.height = cam->height;
+    tile.rgba = buf;
+    rc = dctvol_tile_clear(&tile);
+    for (k = 0; !rc && k < info.mb_total; k++) {
+        const uint32_t mb = dctvol_render_order_at(&g_r, k);
+        rc = dctvol_render_mb_level(&g_r, &g_dec, mb, levels[mb], &tile);
+    }
+    if (!rc)
+        rc = dctvol_render_finish(&g_r, &tile, out, (size_t)cam->width * 4);
+    free(buf);
+    return rc;
 }
 
 /* ---- cameras and transfer functions ------------------------------------------ */
@@ -1192,6 +1328,140 @@ static void test_seam_free(void **state)
     print_message("seam-free vs owner-copy reference (all 4 configurations): float %u images min PSNR %.2f dB max "
                   "diff %d, fixed min PSNR %.2f dB max diff %d\n",
                   cfl.images, cfl.min_psnr, cfl.maxd, cfx.min_psnr, cfx.maxd);
+}
+
+/* Levels of detail (RENDER.md section 7) against the reference's level
+ * mode: every macro-block's copy of its cells at the level, on the level's
+ * grid extended at the volume's faces, classified with 2^l times the
+ * spacing, sampled at 2^l times the step; exact for both paths, every
+ * configuration, MIP, levels 1-3, anisotropic spacing and a flat axis. */
+static void test_lod_reference(void **state)
+{
+    static const struct {
+        enum vol_kind kind;
+        uint32_t d[3];
+        float sp[3];
+        unsigned type, bits;
+        double s;
+    } vols[] = {
+        {VOL_PHANTOM, {37, 35, 33}, {1, 1, 1}, DCTVOL_U16, 16, SCALE_FINE},
+        {VOL_PHANTOM, {70, 40, 67}, {0.7f, 1.3f, 1}, DCTVOL_U16, 12, 1.0},
+        {VOL_SMOOTH, {61, 33, 62}, {1, 1, 2}, DCTVOL_U8, 8, 1.0},
+        {VOL_PHANTOM, {45, 1, 38}, {1, 1, 1}, DCTVOL_I16, 16, 0.5},
+    };
+    static const uint32_t sizes[2][2] = {{48, 40}, {41, 47}};
+    uint64_t rs = 1414;
+    figs ffl, ffx;
+    size_t vi;
+    (void)state;
+    skip_if_quick();
+    figs_init(&ffl);
+    figs_init(&ffx);
+    for (vi = 0; vi < sizeof vols / sizeof vols[0]; vi++) {
+        tcase c;
+        unsigned lvl, view;
+        tcase_make(&c, vols[vi].kind, vols[vi].d[0], vols[vi].d[1], vols[vi].d[2], vols[vi].type, vols[vi].bits, 0,
+                   vols[vi].sp, vols[vi].s);
+        for (lvl = 1; lvl <= 3; lvl++)
+            for (view = 0; view < 2; view++) {
+                dctvol_camera cam;
+                int conf;
+                cam_random(&cam, &rs, sizes[view][0], sizes[view][1]);
+                if (view == 1)
+                    cam_to_matrix(&cam);
+                g_ref_lod = lvl;
+                for (conf = 0; conf <= TF_NCONF; conf++) {
+                    dctvol_transfer tf;
+                    if (conf == TF_NCONF)
+                        tf_mip(&tf, 0, 0);
+                    else
+                        tf_make(&tf, c.info.vmin, c.info.vmax, conf);
+                    check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &ffl, &ffx,
+                                conf == TF_NCONF ? "lod MIP" : tf_names[conf]);
+                }
+                g_ref_lod = 0;
+            }
+        tcase_free(&c);
+    }
+    print_message("levels 1-3 vs the reference's level mode: float %u images min PSNR %.2f dB max diff %d, fixed "
+                  "min PSNR %.2f dB max diff %d\n",
+                  ffl.images, ffl.min_psnr, ffl.maxd, ffx.min_psnr, ffx.maxd);
+}
+
+/* Macro-blocks at different levels in one frame (dctvol_render_mb_level):
+ * exact against the reference with the same level per macro-block, and no
+ * seam: against the full-resolution reference the mixed picture is no
+ * worse than the coarser level alone (its error is the levels', not the
+ * boundaries'). */
+static void test_lod_mixed(void **state)
+{
+    static const unsigned pairs[3][3] = {{0, 2, 0}, {1, 3, 1}, {0, 1, 0}}; /* fine, coarse, frame level */
+    uint64_t rs = 77;
+    size_t pi;
+    (void)state;
+    skip_if_quick();
+    for (pi = 0; pi < 3; pi++) {
+        static const float sp[3] = {1, 1, 1};
+        tcase c;
+        unsigned view;
+        tcase_make(&c, VOL_PHANTOM, 90, 64, 61, DCTVOL_U16, 12, 0, sp, 1.0);
+        for (view = 0; view < 2; view++) {
+            dctvol_camera cam;
+            dctvol_transfer tf;
+            dctvol_render_opts o;
+            rimg ref, full;
+            unsigned *lv = (unsigned *)malloc(c.info.mb_total * sizeof *lv), *coarse = (unsigned *)malloc(c.info.mb_total * sizeof *lv);
+            uint8_t *img = (uint8_t *)malloc((size_t)64 * 64 * 4), *imgc = (uint8_t *)malloc((size_t)64 * 64 * 4);
+            uint32_t mb;
+            cmp8 r, rm, rc;
+            unsigned path;
+            cam_random(&cam, &rs, 64, 64);
+            tf_make(&tf, c.info.vmin, c.info.vmax, view ? TF_SHADE_GW : TF_PLAIN);
+            for (mb = 0; mb < c.info.mb_total; mb++) {
+                const uint32_t px = mb % c.info.mb_count[0], py = mb / c.info.mb_count[0] % c.info.mb_count[1],
+                               pz = mb / c.info.mb_count[0] / c.info.mb_count[1];
+                lv[mb] = (px + py + pz) & 1 ? pairs[pi][1] : pairs[pi][0]; /* a checkerboard of levels */
+                coarse[mb] = pairs[pi][1];
+            }
+            /* the full-resolution reference, at the frame's step */
+            g_ref_lod = pairs[pi][2];
+            g_ref_levels = NULL;
+            {
+                static unsigned zero[64];
+                memset(zero, 0, sizeof zero);
+                assert_true(c.info.mb_total <= 64);
+                g_ref_levels = zero;
+                ref_render_ex(NULL, c.file, c.size, &c.info, &cam, &tf, 1.0f, &full);
+            }
+            g_ref_levels = lv;
+            ref_render_ex(NULL, c.file, c.size, &c.info, &cam, &tf, 1.0f, &ref);
+            g_ref_levels = NULL;
+            for (path = 0; path < 2; path++) {
+                opts_make(&o, path, 1.0f);
+                assert_int_equal(render_levels(&c, &cam, &tf, &o, lv, img), 0);
+                compare8(img, ref.rgba8, ref.near, 64, 64, &r);
+                if (r.psnr < 50 || (path == DCTVOL_PATH_FLOAT && r.maxd > 1))
+                    fail_msg("mixed levels %u/%u, %s path: PSNR %.2f dB, max diff %d against the reference", pairs[pi][0],
+                             pairs[pi][1], path ? "fixed" : "float", r.psnr, r.maxd);
+                assert_int_equal(render_levels(&c, &cam, &tf, &o, coarse, imgc), 0);
+                compare8(img, full.rgba8, full.near, 64, 64, &rm);
+                compare8(imgc, full.rgba8, full.near, 64, 64, &rc);
+                print_message("levels %u and %u in a checkerboard (frame level %u, %s, %s path): %.2f dB against the "
+                              "full-resolution reference; level %u alone %.2f dB\n",
+                              pairs[pi][0], pairs[pi][1], pairs[pi][2], view ? "gw+shading" : "plain",
+                              path ? "fixed" : "float", rm.psnr, pairs[pi][1], rc.psnr);
+                assert_true(rm.psnr >= rc.psnr - 0.5);
+            }
+            g_ref_lod = 0;
+            rimg_free(&ref);
+            rimg_free(&full);
+            free(lv);
+            free(coarse);
+            free(img);
+            free(imgc);
+        }
+        tcase_free(&c);
+    }
 }
 
 /* Lossy 8-bit data: the overlap copies differ, so the block-wise image can
@@ -2619,6 +2889,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_order),
         cmocka_unit_test(test_seam_free),
+        cmocka_unit_test(test_lod_reference),
+        cmocka_unit_test(test_lod_mixed),
         cmocka_unit_test(test_seam_lossy_figures),
         cmocka_unit_test(test_render_mb_sequence),
         cmocka_unit_test(test_termination),
