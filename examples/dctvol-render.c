@@ -103,7 +103,7 @@ static void usage(void)
         "  --lod auto|0|1|2|3  level of detail: decode every macro-block at 1/2^level of\n"
         "                      the resolution from the DCT's low frequencies, samples\n"
         "                      2^level times as far apart (default 0: full resolution;\n"
-        "                      auto: from the voxels per pixel, docs/RENDER.md section 7)\n"
+        "                      auto: from the voxels per pixel, docs/RENDER.md section 8)\n"
         "  --lod-bias b        with --lod auto, -8..8 added to log2(voxels per pixel):\n"
         "                      below 0 sharper, above 0 coarser (default 0)\n"
         "  --jitter on|off|auto  ray starts jittered by a hash of the pixel (moire of\n"

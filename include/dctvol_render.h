@@ -90,7 +90,7 @@ extern "C" {
 #define DCTVOL_TERMINATION_DEFAULT 0.98f
 
 #define DCTVOL_JITTER_DEFAULT 0   /* on for step >= 0.75, off below (docs/ACCURACY.md, jitter) */
-/* Level of detail (dctvol_render_opts.lod; docs/RENDER.md section 7): 0 is
+/* Level of detail (dctvol_render_opts.lod; docs/RENDER.md section 8): 0 is
  * full resolution, 1..3 decode every macro-block at 1/2, 1/4, 1/8 of it
  * (dctvol_decode_mb_level) and take samples 2^level times as far apart. */
 #define DCTVOL_LOD_LEVELS 4
@@ -165,7 +165,7 @@ typedef struct dctvol_render_opts {
     unsigned jitter;          /* ray starts: DCTVOL_JITTER_DEFAULT (0), _ON or _OFF */
     unsigned lod;             /* level of detail: 0 (full resolution) .. 3, or DCTVOL_LOD_AUTO */
     float lod_bias;           /* DCTVOL_LOD_AUTO: added to log2(voxels per pixel), |bias| <= 8;
-                               * < 0 sharper, > 0 coarser (docs/RENDER.md section 7) */
+                               * < 0 sharper, > 0 coarser (docs/RENDER.md section 8) */
 } dctvol_render_opts;
 
 /* A tile of the image and its accumulation buffer (the caller's memory). */

@@ -134,7 +134,7 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
     if ((err = dctvol__view_init(r, info, cam, rot, &step)) != 0)
         return err;
     /* the level of detail: asked for, or from the footprint (docs/RENDER.md
-     * section 7); the step follows it, so the view is set up again */
+     * section 8); the step follows it, so the view is set up again */
     if (r->opts.lod == DCTVOL_LOD_AUTO) {
         int64_t l = (int64_t)r->lod_q16 + dctvol__xf_floor(dctvol__xf_ldexp(bias, 16)) + DCTVOL_LOD_KNEE_Q16;
         r->lod = l < 65536 ? 0u : l >= 3 * 65536 ? 3u : (unsigned)(l >> 16);
@@ -586,16 +586,19 @@ static void to_cache(const dctvol_renderer *r, dctvol_mb_cache *c, uint32_t mb)
 }
 
 /*
- * The macro-block at level r->lvl > 0 into vox: its cells (level_setup's
- * arrays, lib/render_view.c) decoded by dctvol_decode_mb_level into the
- * opacity storage, which classification overwrites later, then spread to
- * vox's layout with the copies of the outermost cells at the volume's faces.
+ * The macro-block at level r->lvl > 0 into vox as value - vmin (what
+ * to_u16 makes of a full macro-block): its cells (level_setup's arrays,
+ * lib/render_view.c) decoded by dctvol_decode_mb_level into the opacity
+ * storage, which classification overwrites later, then spread to vox's
+ * layout with the copies of the outermost cells at the volume's faces.
  */
 static int level_fill(dctvol_renderer *r, dctvol_decoder *dec)
 {
     void *cells = r->w.c.alpha;
     uint32_t g0[3], n[3], D[3], x, y, z;
     const unsigned bpv = r->type == DCTVOL_U8 ? 1u : 2u;
+    /* i16: value - vmin = value + 2^(bits-1), as to_u16 */
+    const uint16_t half = r->type == DCTVOL_I16 ? (uint16_t)(1u << (r->bits - 1)) : 0u;
     unsigned a;
     int err;
     for (a = 0; a < 3; a++) {
@@ -620,9 +623,9 @@ static int level_fill(dctvol_renderer *r, dctvol_decoder *dec)
                 }
                 from = ((size_t)s[2] * n[1] + s[1]) * n[0] + s[0];
                 if (bpv == 1)
-                    ((uint8_t *)r->w.v.vox)[to] = ((const uint8_t *)cells)[from];
+                    r->w.v.vox[to] = ((const uint8_t *)cells)[from];
                 else
-                    r->w.v.vox[to] = ((const uint16_t *)cells)[from];
+                    r->w.v.vox[to] = (uint16_t)(((const uint16_t *)cells)[from] + half);
             }
     return 0;
 }
@@ -673,7 +676,6 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
         r->stats.bytes_read += dctvol_decoder_bytes_read(dec) - b0;
         if (err)
             return err;
-        to_u16(r);
         r->stats.mb_rendered++;
         r->stats.mb_lod++;
         return dctvol__mb_classify(r, t, rc, cull_done, lv);

@@ -225,7 +225,7 @@ typedef struct dctvol__walker {
 
 /* The current sample of a walk: k, its local position l (Q32 voxels,
  * relative to the macro-block's origin, or at a level to the position of
- * its arrays' index 0: docs/RENDER.md section 7), its cell c (local, clamped to the owned cells)
+ * its arrays' index 0: docs/RENDER.md section 8), its cell c (local, clamped to the owned cells)
  * and the cell's index i in the macro-block's voxel arrays. */
 typedef struct dctvol__walk {
     int64_t k0, k, k1;     /* first, current and last owned sample */

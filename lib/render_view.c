@@ -284,7 +284,7 @@ static int64_t floor_div(int64_t a, int64_t b)
 
 /*
  * The arrays of a macro-block at level l = r->lvl > 0 (docs/RENDER.md
- * section 7): the level's cells g (centred at voxel position f g + (f-1)/2,
+ * section 8): the level's cells g (centred at voxel position f g + (f-1)/2,
  * f = 2^l) whose interval between centres holds one of the macro-block's
  * samples, gA..gB per axis, and one more on each side for the central
  * differences, at array indices g - g0. The sample ownership (lo_q, hi_q)
@@ -642,6 +642,21 @@ static void span(int64_t q0, int64_t q1, int64_t f, int64_t *lo, int64_t *hi)
     *hi = a < b ? b : a;
 }
 
+/* The voxel positions (integers, conservative) of the samples that array
+ * index i of axis a serves: its voxel +- 1, or at a level its cell's centre
+ * f (g0 + i) + (f - 1)/2 +- f, i.e. f (g0 + i) - f/2 - 1 .. f (g0 + i) + 3f/2. */
+static int64_t row_lo(const dctvol_renderer *r, unsigned a, int64_t org, int32_t i)
+{
+    const int64_t f = (int64_t)1 << r->lvl;
+    return r->lvl ? f * ((int64_t)r->lv_g0[a] + i) - f / 2 - 1 : org + i - 1;
+}
+
+static int64_t row_hi(const dctvol_renderer *r, unsigned a, int64_t org, int32_t i)
+{
+    const int64_t f = (int64_t)1 << r->lvl;
+    return r->lvl ? f * ((int64_t)r->lv_g0[a] + i) + 3 * f / 2 : org + i + 1;
+}
+
 /*
  * r->mask[z * 32 + y] = 1 for the voxel rows of the macro-block set up
  * whose classification a ray of lv's live cells (NULL: any ray) may read,
@@ -653,6 +668,8 @@ static void span(int64_t q0, int64_t q1, int64_t f, int64_t *lo, int64_t *hi)
  * the margins of dctvol__footprint and one pixel more. Rows no such pixel
  * can reach are left out of classification; the rays that would read them
  * have terminated (a pixel's alpha only grows), so the picture is the same.
+ * At a level a row of cells serves samples within a cell (2^level voxels)
+ * of its centres (row_lo, row_hi).
  */
 void dctvol__live_rows(dctvol_renderer *r, const dctvol__live *lv)
 {
@@ -665,27 +682,27 @@ void dctvol__live_rows(dctvol_renderer *r, const dctvol__live *lv)
         for (k = all[2]; k <= all[3] && full; k++)
             full = (lv->bits[k] & cb) == cb;
     }
-    if (!lv || full || r->lvl) { /* every pixel live (or a level's cells): every row */
+    if (!lv || full) { /* every pixel live: every row */
         for (z = r->v0[2]; z <= r->v1[2]; z++)
             for (y = r->v0[1]; y <= r->v1[1]; y++)
                 r->mask[z * DCTVOL_MB + y] = 1;
         return;
     }
-    span(ox + r->v0[0] - 1, ox + r->v1[0] + 1, r->v.fx[0], &xl, &xh);
-    span(ox + r->v0[0] - 1, ox + r->v1[0] + 1, r->v.fy[0], &yl, &yh);
+    span(row_lo(r, 0, ox, r->v0[0]), row_hi(r, 0, ox, r->v1[0]), r->v.fx[0], &xl, &xh);
+    span(row_lo(r, 0, ox, r->v0[0]), row_hi(r, 0, ox, r->v1[0]), r->v.fy[0], &yl, &yh);
     xl += r->v.fx[3];
     xh += r->v.fx[3];
     yl += r->v.fy[3];
     yh += r->v.fy[3];
     for (z = r->v0[2]; z <= r->v1[2]; z++) {
-        span(oz + z - 1, oz + z + 1, r->v.fx[2], &al, &ah);
-        span(oz + z - 1, oz + z + 1, r->v.fy[2], &bl, &bh);
+        span(row_lo(r, 2, oz, z), row_hi(r, 2, oz, z), r->v.fx[2], &al, &ah);
+        span(row_lo(r, 2, oz, z), row_hi(r, 2, oz, z), r->v.fy[2], &bl, &bh);
         for (y = r->v0[1]; y <= r->v1[1]; y++) {
             int32_t c[4];
             int64_t dl, dh;
             uint32_t m = 0, cb;
-            span(oy + y - 1, oy + y + 1, r->v.fx[1], &cl, &ch);
-            span(oy + y - 1, oy + y + 1, r->v.fy[1], &dl, &dh);
+            span(row_lo(r, 1, oy, y), row_hi(r, 1, oy, y), r->v.fx[1], &cl, &ch);
+            span(row_lo(r, 1, oy, y), row_hi(r, 1, oy, y), r->v.fy[1], &dl, &dh);
             if (live_cells(lv, dctvol__floor16(xl + al + cl) - 1, dctvol__floor16(xh + ah + ch) + 2,
                            dctvol__floor16(yl + bl + dl) - 1, dctvol__floor16(yh + bh + dh) + 2, c)) {
                 cb = cell_bits(c[0], c[1]);

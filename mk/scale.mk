@@ -59,7 +59,32 @@ scaling: tools ## time and peak memory of compress and render, CT phantom 256^3.
 scaling-plot: $(BUILD)/plot_scaling ## SCALE_PLOT (docs/scaling.png) from SCALE_DIR/medians.txt
 	$(BUILD)/plot_scaling '$(SCALE_DIR)/medians.txt' '$(SCALE_PLOT)'
 
-$(BUILD)/plot_scaling: tests/plot_scaling.c
+$(BUILD)/plot_scaling: tests/plot_scaling.c tests/plot_draw.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALLCFLAGS) $(LDFLAGS) -o $@ $< -lpng -lz -lm
+
+# `make bench-lod` (tests/bench_lod.sh): the level-of-detail trade, docs/ACCURACY.md
+# "Level of detail" and docs/SCALING.md: time, bytes read and PSNR against the
+# full-resolution picture per level and image size, for the CT head and pelvis of
+# DATA and the CT phantom at LOD_BIG^3 (1024: 100 MB in LOD_DIR); `make lod-plot`
+# draws LOD_PLOT from LOD_DIR/lod.txt (tests/plot_lod.c). Quick check:
+# make bench-lod LOD_SIZES=256 LOD_RUNS=1 LOD_BIG=128
+LOD_DIR ?= /tmp/dctvol-lod
+LOD_SIZES ?= 256 512 1024 2048
+LOD_RUNS ?= 3
+LOD_BIG ?= 1024
+LOD_PLOT ?= docs/lod.png
+
+.PHONY: bench-lod lod-plot
+
+bench-lod: tools ## level-of-detail trade: time, bytes, PSNR per level and image size (LOD_DIR, DATA)
+	LOD_DIR='$(LOD_DIR)' LOD_DATA='$(DATA)' LOD_SIZES='$(LOD_SIZES)' LOD_RUNS='$(LOD_RUNS)' LOD_BIG='$(LOD_BIG)' \
+	  LOD_RSS=1 bash tests/bench_lod.sh '$(BUILD)'
+
+lod-plot: $(BUILD)/plot_lod ## LOD_PLOT (docs/lod.png) from LOD_DIR/lod.txt
+	$(BUILD)/plot_lod '$(LOD_DIR)/lod.txt' '$(LOD_PLOT)'
+
+$(BUILD)/plot_lod: tests/plot_lod.c tests/plot_draw.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALLCFLAGS) $(LDFLAGS) -o $@ $< -lpng -lz -lm
 # ==== scaling measurements ================================================== end ====

@@ -6,7 +6,7 @@
  * scale): CPU time in seconds (user + system, "cpu_s"; elapsed seconds for
  * lines without it) and peak resident memory in MiB, both on log
  * scales, one line per step, with the issue's 4 MiB and 16 MiB targets
- * dashed. Text is a built-in 5x7 capital font. No dependency but libpng.
+ * dashed. Drawing and the PNG: plot_draw.h.
  *
  *   plot_scaling MEDIANS.txt OUT.png
  */
@@ -22,61 +22,7 @@
 #define PW 400 /* plot area of a panel */
 #define PH 380
 
-static unsigned char img[H][W][3];
-
-typedef struct glyph {
-    char c;
-    unsigned char rows[7];
-} glyph;
-
-static const glyph font[] = {
-    {'0', {0x0e, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0e}},
-    {'1', {0x04, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e}},
-    {'2', {0x0e, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1f}},
-    {'3', {0x1f, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0e}},
-    {'4', {0x02, 0x06, 0x0a, 0x12, 0x1f, 0x02, 0x02}},
-    {'5', {0x1f, 0x10, 0x1e, 0x01, 0x01, 0x11, 0x0e}},
-    {'6', {0x06, 0x08, 0x10, 0x1e, 0x11, 0x11, 0x0e}},
-    {'7', {0x1f, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
-    {'8', {0x0e, 0x11, 0x11, 0x0e, 0x11, 0x11, 0x0e}},
-    {'9', {0x0e, 0x11, 0x11, 0x0f, 0x01, 0x02, 0x0c}},
-    {'A', {0x0e, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}},
-    {'B', {0x1e, 0x11, 0x11, 0x1e, 0x11, 0x11, 0x1e}},
-    {'C', {0x0e, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0e}},
-    {'D', {0x1c, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1c}},
-    {'E', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x1f}},
-    {'F', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x10}},
-    {'G', {0x0e, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0f}},
-    {'H', {0x11, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}},
-    {'I', {0x0e, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0e}},
-    {'J', {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0c}},
-    {'K', {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11}},
-    {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f}},
-    {'M', {0x11, 0x1b, 0x15, 0x15, 0x11, 0x11, 0x11}},
-    {'N', {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11}},
-    {'O', {0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}},
-    {'P', {0x1e, 0x11, 0x11, 0x1e, 0x10, 0x10, 0x10}},
-    {'Q', {0x0e, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0d}},
-    {'R', {0x1e, 0x11, 0x11, 0x1e, 0x14, 0x12, 0x11}},
-    {'S', {0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e}},
-    {'T', {0x1f, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
-    {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}},
-    {'V', {0x11, 0x11, 0x11, 0x11, 0x11, 0x0a, 0x04}},
-    {'W', {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0a}},
-    {'X', {0x11, 0x11, 0x0a, 0x04, 0x0a, 0x11, 0x11}},
-    {'Y', {0x11, 0x11, 0x11, 0x0a, 0x04, 0x04, 0x04}},
-    {'Z', {0x1f, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1f}},
-    {'.', {0x00, 0x00, 0x00, 0x00, 0x00, 0x0c, 0x0c}},
-    {'^', {0x04, 0x0a, 0x11, 0x00, 0x00, 0x00, 0x00}},
-    {'/', {0x01, 0x02, 0x02, 0x04, 0x08, 0x08, 0x10}},
-    {'-', {0x00, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x00}},
-    {'(', {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02}},
-    {')', {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08}},
-    {'+', {0x00, 0x04, 0x04, 0x1f, 0x04, 0x04, 0x00}},
-    {',', {0x00, 0x00, 0x00, 0x00, 0x0c, 0x04, 0x08}},
-    {'x', {0x00, 0x00, 0x11, 0x0a, 0x04, 0x0a, 0x11}},
-    {'<', {0x02, 0x04, 0x08, 0x10, 0x08, 0x04, 0x02}},
-};
+#include "plot_draw.h"
 
 typedef struct series {
     const char *step, *label;
@@ -95,67 +41,6 @@ static series ser[] = {
     {"http", "RENDER 1024^2 FROM NGINX", 1, 1, {0x60, 0x60, 0x60}, 0, {0}, {0}, {0}},
 };
 #define NSER (sizeof ser / sizeof ser[0])
-
-static void dot(int x, int y, const unsigned char c[3])
-{
-    if (x >= 0 && x < W && y >= 0 && y < H)
-        memcpy(img[y][x], c, 3);
-}
-
-static void box(int x0, int y0, int x1, int y1, const unsigned char c[3])
-{
-    int x, y;
-    for (y = y0; y <= y1; y++)
-        for (x = x0; x <= x1; x++)
-            dot(x, y, c);
-}
-
-/* A line of the given width; dash > 0 leaves every other dash pixels out. */
-static void line(double xa, double ya, double xb, double yb, int width, int dash, const unsigned char c[3])
-{
-    double len = hypot(xb - xa, yb - ya), s;
-    int k = 0;
-    for (s = 0; s <= len; s += 0.5, k++) {
-        double f = len > 0 ? s / len : 0;
-        int x = (int)floor(xa + f * (xb - xa) + 0.5), y = (int)floor(ya + f * (yb - ya) + 0.5);
-        if (dash > 0 && (k / (2 * dash)) % 2 == 1)
-            continue;
-        box(x - width / 2, y - width / 2, x + (width - 1) / 2, y + (width - 1) / 2, c);
-    }
-}
-
-static const glyph *find(char c)
-{
-    size_t k;
-    if (c >= 'a' && c <= 'z' && c != 'x')
-        c = (char)(c - 'a' + 'A');
-    for (k = 0; k < sizeof font / sizeof font[0]; k++)
-        if (font[k].c == c)
-            return &font[k];
-    return NULL;
-}
-
-/* Text with its top left at (x, y), scale pixels per font pixel; returns
- * the x after it. Characters the font lacks are spaces. */
-static int text(int x, int y, int scale, const char *s, const unsigned char c[3])
-{
-    for (; *s; s++, x += 6 * scale) {
-        const glyph *g = find(*s);
-        int r, b;
-        if (g == NULL)
-            continue;
-        for (r = 0; r < 7; r++)
-            for (b = 0; b < 5; b++)
-                if (g->rows[r] & (0x10 >> b))
-                    box(x + b * scale, y + r * scale, x + b * scale + scale - 1, y + r * scale + scale - 1, c);
-    }
-    return x;
-}
-
-static int text_width(const char *s, int scale)
-{
-    return (int)strlen(s) * 6 * scale;
-}
 
 /* One panel: log-log axes from (x0, y0) top left, decades lo..hi. */
 typedef struct panel {
@@ -205,32 +90,6 @@ static void curve(const panel *p, const series *s, const double *v)
             line(px(p, s->x[k - 1]), py(p, v[k - 1]), x, y, 3, 0, s->rgb);
         box((int)x - 4, (int)y - 4, (int)x + 4, (int)y + 4, s->rgb);
     }
-}
-
-static int write_png(const char *path)
-{
-    FILE *f = fopen(path, "wb");
-    png_structp png;
-    png_infop info;
-    int y;
-    if (f == NULL)
-        return -1;
-    png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
-    info = png ? png_create_info_struct(png) : NULL;
-    if (info == NULL || setjmp(png_jmpbuf(png))) {
-        png_destroy_write_struct(&png, info ? &info : NULL);
-        fclose(f);
-        return -1;
-    }
-    png_init_io(png, f);
-    png_set_IHDR(png, info, W, H, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    for (y = 0; y < H; y++)
-        png_write_row(png, img[y][0]);
-    png_write_end(png, info);
-    png_destroy_write_struct(&png, &info);
-    return fclose(f) == 0 ? 0 : -1;
 }
 
 int main(int argc, char **argv)

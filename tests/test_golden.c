@@ -13,7 +13,8 @@
  *  - fixed-point renders (DCTVOL_PATH_FIXED): several cameras (angles, a
  *    matrix, zoom and pan), composite transfer functions with and without
  *    gradient weighting, Blinn-Phong shading with one and two lights and
- *    both specular paths, MIP, the DC approximation, a tiled frame; the
+ *    both specular paths, MIP, the DC approximation, levels of detail 1-3,
+ *    a tiled frame; the
  *    uint16 accumulation buffer and the 8-bit RGBA of dctvol_render_finish.
  * Float-path renders are not in the table (libm and FMA contraction may
  * change their last bits from host to host); one float render is checked
@@ -177,6 +178,10 @@ static const golden golden_render[] = {
     {"u8-37x33x35/fixed/az30el20/shiny", 0xf920eb08e0deeaafull},
     {"u8-37x33x35/fixed/az200el-40r15z1.25/mip", 0x5f6050eca750e7acull},
     {"u8-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x06f2e044dabb4b72ull},
+    {"u8-37x33x35/fixed/az30el20/gw-shade/lod1", 0x34fb779a72321ac5ull},
+    {"u8-37x33x35/fixed/az30el20/gw-shade/lod2", 0xf89ec4eba9b42c60ull},
+    {"u8-37x33x35/fixed/az30el20/gw-shade/lod3", 0x1c185ed13ff17f11ull},
+    {"u8-37x33x35/fixed/az200el-40r15z1.25/mip/lod2", 0x18fa3a03b9e88aa0ull},
     {"u8-37x33x35/fixed/matrix/plain/no-skip-no-term", 0x69ffea1e32aca8d6ull},
     {"u8-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0xce71a2ef9fa54c17ull},
     {"u8-37x33x35/fixed/az30el20/gw-shade/jitter", 0x5ab3b9384f445f90ull},
@@ -190,6 +195,10 @@ static const golden golden_render[] = {
     {"u16b12-64x40x36/fixed/az30el20/shiny", 0x18f1fce14fe502bbull},
     {"u16b12-64x40x36/fixed/az200el-40r15z1.25/mip", 0x96aac0e445e24ea2ull},
     {"u16b12-64x40x36/fixed/az30el20/shade-2lights/dc-approx", 0xef091d2379ba6371ull},
+    {"u16b12-64x40x36/fixed/az30el20/gw-shade/lod1", 0x7e6cdb5842e4d39aull},
+    {"u16b12-64x40x36/fixed/az30el20/gw-shade/lod2", 0xff92283836b1324aull},
+    {"u16b12-64x40x36/fixed/az30el20/gw-shade/lod3", 0x03db99d63618e369ull},
+    {"u16b12-64x40x36/fixed/az200el-40r15z1.25/mip/lod2", 0xace584a98664605dull},
     {"u16b12-64x40x36/fixed/matrix/plain/no-skip-no-term", 0x1d1d31cdb68262d5ull},
     {"u16b12-64x40x36/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2f1d35fdf50bb04eull},
     {"u16b12-64x40x36/fixed/az30el20/gw-shade/jitter", 0xed2f90da76d6e788ull},
@@ -203,6 +212,10 @@ static const golden golden_render[] = {
     {"u16b16-37x33x35/fixed/az30el20/shiny", 0x092fc0c2dedf738eull},
     {"u16b16-37x33x35/fixed/az200el-40r15z1.25/mip", 0xa402c0fe667d0709ull},
     {"u16b16-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x42aab5af473b580eull},
+    {"u16b16-37x33x35/fixed/az30el20/gw-shade/lod1", 0x8287a1167970c3e3ull},
+    {"u16b16-37x33x35/fixed/az30el20/gw-shade/lod2", 0x535c9ca83f8e886bull},
+    {"u16b16-37x33x35/fixed/az30el20/gw-shade/lod3", 0x0b672f9ef82e4766ull},
+    {"u16b16-37x33x35/fixed/az200el-40r15z1.25/mip/lod2", 0xcd78af2df260b4b0ull},
     {"u16b16-37x33x35/fixed/matrix/plain/no-skip-no-term", 0x06477468ba720a4eull},
     {"u16b16-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x16db5fbd1910cd77ull},
     {"u16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0x9d8b203b087c39f2ull},
@@ -216,6 +229,10 @@ static const golden golden_render[] = {
     {"i16b16-37x33x35/fixed/az30el20/shiny", 0x99eb72fb25d5fac8ull},
     {"i16b16-37x33x35/fixed/az200el-40r15z1.25/mip", 0xb5cb02ab8da14d46ull},
     {"i16b16-37x33x35/fixed/az30el20/shade-2lights/dc-approx", 0x99dbd4dbb898905aull},
+    {"i16b16-37x33x35/fixed/az30el20/gw-shade/lod1", 0xaa31d30f912364c3ull},
+    {"i16b16-37x33x35/fixed/az30el20/gw-shade/lod2", 0x811086d1547a5cc1ull},
+    {"i16b16-37x33x35/fixed/az30el20/gw-shade/lod3", 0x11d9105898d16153ull},
+    {"i16b16-37x33x35/fixed/az200el-40r15z1.25/mip/lod2", 0xf6fcf14eeea70341ull},
     {"i16b16-37x33x35/fixed/matrix/plain/no-skip-no-term", 0xd719e694adaf0e70ull},
     {"i16b16-37x33x35/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0xd9b111ae1f11f77bull},
     {"i16b16-37x33x35/fixed/az30el20/gw-shade/jitter", 0xc52a870e7014049dull},
@@ -229,6 +246,10 @@ static const golden golden_render[] = {
     {"u16b12-const-40x40x40/fixed/az30el20/shiny", 0x2e12471f8680d325ull},
     {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/mip", 0x9122f868cb34e4feull},
     {"u16b12-const-40x40x40/fixed/az30el20/shade-2lights/dc-approx", 0xa06928ab44cf5a17ull},
+    {"u16b12-const-40x40x40/fixed/az30el20/gw-shade/lod1", 0x2e12471f8680d325ull},
+    {"u16b12-const-40x40x40/fixed/az30el20/gw-shade/lod2", 0x2e12471f8680d325ull},
+    {"u16b12-const-40x40x40/fixed/az30el20/gw-shade/lod3", 0x2e12471f8680d325ull},
+    {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/mip/lod2", 0xd57516452400e519ull},
     {"u16b12-const-40x40x40/fixed/matrix/plain/no-skip-no-term", 0x68f735141b7dd3f6ull},
     {"u16b12-const-40x40x40/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2e12471f8680d325ull},
     {"u16b12-const-40x40x40/fixed/az30el20/gw-shade/jitter", 0x2e12471f8680d325ull},
@@ -242,6 +263,10 @@ static const golden golden_render[] = {
     {"phantom-u16b12-48x40x36/fixed/az30el20/shiny", 0x1b637bc374e13294ull},
     {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/mip", 0x95684519949a7bffull},
     {"phantom-u16b12-48x40x36/fixed/az30el20/shade-2lights/dc-approx", 0x1efb33c1c1ad22e4ull},
+    {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/lod1", 0x3877d37d14ea9585ull},
+    {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/lod2", 0xd67c4920cfcf3988ull},
+    {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/lod3", 0x5589c3f3cf485f43ull},
+    {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/mip/lod2", 0x00997a8e034caf75ull},
     {"phantom-u16b12-48x40x36/fixed/matrix/plain/no-skip-no-term", 0x3fce999e388c59dbull},
     {"phantom-u16b12-48x40x36/fixed/az200el-40r15z1.25/shiny/tiles-13x9", 0x2a924961c6a3a70bull},
     {"phantom-u16b12-48x40x36/fixed/az30el20/gw-shade/jitter", 0xde6dc3bebcf9edf2ull},
@@ -786,6 +811,25 @@ static void test_render_fixed(void **state)
             dctvol_render_stats st;
             assert_int_equal(dctvol_render_get_stats(&g_r, &st), 0);
             assert_true(st.blocks_dc > 0); /* the approximation did something */
+        }
+        /* levels of detail: each level with the shaded TF, MIP at level 2 */
+        {
+            unsigned lv;
+            for (lv = 1; lv <= 3; lv++) {
+                opts_fixed(&o);
+                o.lod = lv;
+                cam_make(&cam, CAM_A);
+                tf_make(&tf, info.vmin, info.vmax, TF_GW_SHADE);
+                snprintf(name, sizeof name, "%s/fixed/%s/%s/lod%u", c->name, cam_names[CAM_A], tf_names[TF_GW_SHADE],
+                         lv);
+                golden_check(golden_render, name, render_hash(file, size, &cam, &tf, &o, 0, 0, NULL));
+            }
+            opts_fixed(&o);
+            o.lod = 2;
+            cam_make(&cam, CAM_B);
+            tf_make(&tf, info.vmin, info.vmax, TF_MIP);
+            snprintf(name, sizeof name, "%s/fixed/%s/%s/lod2", c->name, cam_names[CAM_B], tf_names[TF_MIP]);
+            golden_check(golden_render, name, render_hash(file, size, &cam, &tf, &o, 0, 0, NULL));
         }
         opts_fixed(&o);
         o.no_skip = 1;

@@ -259,12 +259,12 @@ static void normalize3(double v[3])
 /* One macro-block's own decoded copy of its voxels (owner-copy mode). */
 typedef struct ref_mb {
     uint32_t org[3], ext[3]; /* global origin; voxels in the volume (level: cells of the extended grid) */
-    unsigned lvl;            /* level of detail of the copy (RENDER.md section 7) */
+    unsigned lvl;            /* level of detail of the copy (RENDER.md section 8) */
     int32_t *v;
     double *alpha, *rgb;
 } ref_mb;
 
-/* Levels of detail in the reference (RENDER.md section 7): the frame's
+/* Levels of detail in the reference (RENDER.md section 8): the frame's
  * level (its step is 2^level times the camera's), and per macro-block the
  * level of its copy (NULL: the frame's). Set by the tests around
  * ref_render_ex. */
@@ -1330,11 +1330,12 @@ static void test_seam_free(void **state)
                   cfl.images, cfl.min_psnr, cfl.maxd, cfx.min_psnr, cfx.maxd);
 }
 
-/* Levels of detail (RENDER.md section 7) against the reference's level
+/* Levels of detail (RENDER.md section 8) against the reference's level
  * mode: every macro-block's copy of its cells at the level, on the level's
  * grid extended at the volume's faces, classified with 2^l times the
  * spacing, sampled at 2^l times the step; exact for both paths, every
- * configuration, MIP, levels 1-3, anisotropic spacing and a flat axis. */
+ * configuration, MIP, early termination, levels 1-3, anisotropic spacing and
+ * a flat axis. */
 static void test_lod_reference(void **state)
 {
     static const struct {
@@ -1351,12 +1352,14 @@ static void test_lod_reference(void **state)
     };
     static const uint32_t sizes[2][2] = {{48, 40}, {41, 47}};
     uint64_t rs = 1414;
-    figs ffl, ffx;
+    figs ffl, ffx, ftl, ftx;
     size_t vi;
     (void)state;
     skip_if_quick();
     figs_init(&ffl);
     figs_init(&ffx);
+    figs_init(&ftl);
+    figs_init(&ftx);
     for (vi = 0; vi < sizeof vols / sizeof vols[0]; vi++) {
         tcase c;
         unsigned lvl, view;
@@ -1378,14 +1381,23 @@ static void test_lod_reference(void **state)
                         tf_make(&tf, c.info.vmin, c.info.vmax, conf);
                     check_paths(&c, NULL, 1, &cam, &tf, 1.0f, 50, 1, 50, &ffl, &ffx,
                                 conf == TF_NCONF ? "lod MIP" : tf_names[conf]);
+                    /* early termination (0.98): the rows behind terminated
+                     * rays are left out at a level too (dctvol__live_rows); a
+                     * ray may stop one sample apart from the reference's at
+                     * the threshold, as at level 0 (test_termination's bound) */
+                    if (conf == TF_SHADE_GW || conf == TF_PLAIN)
+                        check_paths(&c, NULL, 1, &cam, &tf, 0.98f, 40, (int)ceil(0.02 * 255) + 1, 40, &ftl, &ftx,
+                                    "lod, termination 0.98");
                 }
                 g_ref_lod = 0;
             }
         tcase_free(&c);
     }
     print_message("levels 1-3 vs the reference's level mode: float %u images min PSNR %.2f dB max diff %d, fixed "
-                  "min PSNR %.2f dB max diff %d\n",
-                  ffl.images, ffl.min_psnr, ffl.maxd, ffx.min_psnr, ffx.maxd);
+                  "min PSNR %.2f dB max diff %d; with termination 0.98: float %u images min PSNR %.2f dB max diff "
+                  "%d, fixed min PSNR %.2f dB\n",
+                  ffl.images, ffl.min_psnr, ffl.maxd, ffx.min_psnr, ffx.maxd, ftl.images, ftl.min_psnr, ftl.maxd,
+                  ftx.min_psnr);
 }
 
 /* Macro-blocks at different levels in one frame (dctvol_render_mb_level):
