@@ -20,7 +20,11 @@
  *   1,2 image width, height: 1 + b % 48
  *   3   tiles: bit 0 two columns, bit 1 one pixel narrower, bit 2 two rows,
  *       bit 3 one pixel lower (at most 3 x 3 tiles), bit 4 tiles in the float
- *       frame (else in the fixed one; the other frames are one tile)
+ *       frame (else in the fixed one; the other frames are one tile);
+ *       bits 5-7 the level of detail: 0-3 that level, 4 DCTVOL_LOD_AUTO, 5
+ *       auto with bias +1.5 and the frame through dctvol_render_mb rendered
+ *       at level (mb % 4) by dctvol_render_mb_level, 6 auto with bias -1,
+ *       7 an invalid lod (7: DCTVOL_E_ARG)
  *   4,5 alpha / colour point counts: 1 + b % 32 (INVALID: b)
  *   6-8 azimuth, elevation, roll; 9 zoom; 10 step; 11,12 pan
  *   13  termination; 14 DC approximation n; 15 its sd
@@ -170,6 +174,12 @@ static void make_opts(setup *s)
     o->dc_sd = (float)(b[15] / 8.0);
     o->no_skip = (b[0] & 16) != 0;
     o->jitter = (unsigned)(b[36] >> 6) % 3u;
+    switch (b[3] >> 5) {
+    case 4: o->lod = DCTVOL_LOD_AUTO; break;
+    case 5: o->lod = DCTVOL_LOD_AUTO; o->lod_bias = 1.5f; break;
+    case 6: o->lod = DCTVOL_LOD_AUTO; o->lod_bias = -1.0f; break;
+    default: o->lod = (unsigned)(b[3] >> 5); break; /* 0..3, or 7: invalid */
+    }
 }
 
 /* INVALID mode: one field gets raw float bits (NaN, infinities, negatives...). */
@@ -230,6 +240,7 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
     if (err)
         return;
     FUZZ_CHECK(dctvol_render_order_at(&rend, h->mb_total) == UINT32_MAX);
+    FUZZ_CHECK(dctvol_render_lod(&rend) < DCTVOL_LOD_LEVELS && (o.lod == DCTVOL_LOD_AUTO || dctvol_render_lod(&rend) == o.lod));
     for (y0 = 0; y0 < H; y0 += th)
         for (x0 = 0; x0 < W; x0 += tw) {
             dctvol_tile t;
@@ -249,7 +260,10 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
                     uint32_t mb = dctvol_render_order_at(&rend, k);
                     FUZZ_CHECK(mb < h->mb_total && !seen[mb]);
                     seen[mb] = 1;
-                    err = dctvol_render_mb(&rend, &dec, mb, &t);
+                    if ((s->b[3] >> 5) == 5)
+                        err = dctvol_render_mb_level(&rend, &dec, mb, mb % 4u, &t);
+                    else
+                        err = dctvol_render_mb(&rend, &dec, mb, &t);
                 }
             } else {
                 err = dctvol_render(&rend, &dec, &t);

@@ -323,6 +323,13 @@ static void render_prefix(uint8_t *b, unsigned variant)
         b[42] = 5;
         b[43] = 3;
         break;
+    case 4: /* level 2, float path one macro-block at a time */
+        b[3] = 0x05 | (2 << 5);
+        break;
+    case 5: /* auto level with bias +1.5, per-macro-block levels in the frame by macro-block */
+        b[3] = 0x05 | (5 << 5);
+        b[36] = 1 | 16;
+        break;
     default: /* INVALID mode: a NaN opacity */
         b[0] = 64 | 4;
         b[92] = 1;
@@ -357,8 +364,11 @@ static void dcv_seeds(void)
             put("fuzz_decode", name, decode_ctl[v], 8, file, size);
         }
         if (mb_total(s) <= 8 && mb_work(s) <= 65536) { /* fuzz_render's caps */
-            for (v = 0; v < 5; v++) {
-                if (v > 0 && k % 4 != v % 4 && v != 4)
+            for (v = 0; v < 7; v++) {
+                /* variants 1-3 and the levels 4, 5 on some files, the INVALID one (6) on all */
+                if (v > 0 && v < 4 && k % 4 != v % 4)
+                    continue;
+                if ((v == 4 || v == 5) && k % 2 != v % 2)
                     continue;
                 render_prefix(prefix, (unsigned)v);
                 snprintf(name, sizeof name, "%s-tf%lu", s->name, (unsigned long)v);
