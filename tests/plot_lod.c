@@ -179,7 +179,7 @@ int main(int argc, char **argv)
         box(70 + s * 150, H - 24, 84 + s * 150, H - 16, colours[s]);
         text(92 + s * 150, H - 24, 1, buf, black);
     }
-    text(70 + 4 * 150, H - 24, 1, "RING: LOD AUTO", black);
+    text(70 + 4 * 150, H - 24, 1, "RING - THE LEVEL LOD AUTO CHOSE", black);
     if (write_png(argv[2]) != 0) {
         fprintf(stderr, "plot_lod: cannot write %s\n", argv[2]);
         return 1;
