@@ -262,7 +262,7 @@ int main(int argc, char **argv)
     FILE *f = NULL, *of;
     int err, streaming = 0, positional, to_stdout, rc = TOOL_EXIT_FAIL, fd = -1, i;
     uint64_t vol_bytes;
-    uint32_t odims[3]; /* of the output: dims, or the level's */
+    uint32_t odims[3] = {0, 0, 0}; /* of the output: dims, or the level's (set below) */
     unsigned threads = 0;
     dctvol_pool *pool = NULL;
     put_ctx pc;

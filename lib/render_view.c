@@ -317,8 +317,12 @@ static void level_setup(dctvol_renderer *r)
         gb = floor_div(2 * xhi - f + 1, 2 * f) + 1;
         ga = ga < -1 ? -1 : ga;
         gb = gb > D ? D : gb;
-        b0 = ga - 1 < -1 ? -1 : ga - 1;
-        b1 = gb + 1 > D ? D : gb + 1;
+        /* one more on each side for the differences, within -1..D (ga is -1
+         * for the first macro-block of an axis, gb < D for all but the last) */
+        /* cppcheck-suppress knownConditionTrueFalse ; not for every macro-block (above) */
+        b0 = ga > -1 ? ga - 1 : -1;
+        /* cppcheck-suppress knownConditionTrueFalse ; not for every macro-block (above) */
+        b1 = gb < D ? gb + 1 : D;
         r->lv_g0[a] = (int32_t)b0;
         r->lv_n[a] = (int32_t)(b1 - b0 + 1);
         r->lv_org[a] = (2 * f * b0 + f - 1) * ((int64_t)1 << 31);
