@@ -220,7 +220,7 @@ FUZZ_LEN_render := 65633
 # Arithmetic loops run per voxel or per sample: their comparisons are not
 # traced (libFuzzer's trace-cmp there costs 2x the executions, and they
 # hold no magic numbers to find).
-FUZZ_NOCMP     := lib/crc32.c lib/idct.c lib/render.c lib/render_classify.c lib/render_fixed.c \
+FUZZ_NOCMP     := lib/crc32.c lib/idct.c lib/idct_reduced.c lib/render.c lib/render_classify.c lib/render_fixed.c \
                   lib/render_float.c
 fuzz_dict = $(or $(FUZZ_DICT_$(1)),fuzz/dcv.dict)
 fuzz_len  = $(or $(FUZZ_LEN_$(1)),65536)

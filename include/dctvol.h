@@ -613,6 +613,17 @@ DCTVOL_API int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_
  * cell's value is their trilinear interpolation at its centre (clamped at
  * the outermost block centres), rounded and clamped to [vmin, vmax].
  */
+/*
+ * DCTVOL_NO_LOD: define it to 1 when compiling the library to leave the
+ * levels of detail out (about 7 KiB of code; docs/EMBEDDED.md): init then
+ * fails with DCTVOL_E_ARG for a lod other than 0, dctvol_render_mb_level
+ * (dctvol_render.h) for a level other than 0 and dctvol_decode_mb_level
+ * always. The state is
+ * the same, so callers need not know.
+ */
+#ifndef DCTVOL_NO_LOD
+#define DCTVOL_NO_LOD 0
+#endif
 DCTVOL_API uint32_t dctvol_level_dim(uint32_t L, unsigned level);
 /* The cells [lo, hi] of an axis (eq. 14's ownership of floor(centre), capped
  * at L - 1) that macro-block i owns at level 1..3; lo > hi if none. */

@@ -114,6 +114,7 @@ extern "C" {
 #define DCTVOL_NO_FLOAT 0
 #endif
 
+
 typedef struct dctvol_camera {
     float azimuth, elevation, roll; /* degrees; used when use_matrix is 0 */
     int use_matrix;                 /* 1: the rows of matrix are image right, image up

@@ -757,6 +757,7 @@ void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, ui
     }
 }
 
+#if !DCTVOL_NO_LOD
 static int64_t shift_round(int64_t v, unsigned s);
 
 typedef struct level_ctx {
@@ -896,9 +897,16 @@ static int level_axis(level_ctx *lc, unsigned a, uint32_t o, unsigned nb, unsign
     return 1;
 }
 
+#endif /* !DCTVOL_NO_LOD */
+
 int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, const uint32_t g0[3],
                            const uint32_t n[3], void *dst, size_t dst_bytes)
 {
+#if DCTVOL_NO_LOD
+    int r = ready(dec);
+    (void)mb, (void)level, (void)g0, (void)n, (void)dst, (void)dst_bytes;
+    return r ? r : DCTVOL_E_ARG; /* built without levels */
+#else
     dctvol_mb_info mi;
     level_ctx lc;
     uint64_t cells = 1;
@@ -932,6 +940,7 @@ int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, con
     if (!r)
         level3_cells(dec, &lc, &mi, g0, 8);
     return r;
+#endif
 }
 
 /* ---- statistics in the transform domain ---------------------------------------------------- */

@@ -112,6 +112,10 @@ int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol
         return DCTVOL_E_ARG;
     if (r->opts.lod > DCTVOL_LOD_AUTO || get_float(r->opts.lod_bias, dctvol__xf_i(-8), dctvol__xf_i(8), &bias))
         return DCTVOL_E_ARG;
+#if DCTVOL_NO_LOD
+    if (r->opts.lod != 0) /* the levels are compiled out */
+        return DCTVOL_E_ARG;
+#endif
     /* finite and >= 0 */
     if (dctvol__xf_f32(r->opts.termination, &term) || dctvol__xf_sign(term) < 0 ||
         (r->opts.dc_approx && get_float(r->opts.dc_sd, zero, dctvol__xf_q(1, -128), &sd)))
@@ -257,8 +261,8 @@ static int shrink_region(dctvol_renderer *r, const dctvol_tile *t, dctvol__rect 
     for (a = 0; a < 3; a++) {
         /* the cells' positions: voxels of the macro-block, or at a level
          * 2^(32 + level) apart from lv_org (Q32) */
-        const unsigned sh = 32 + r->lvl;
-        const int64_t org = r->lvl ? r->lv_org[a] : (int64_t)r->mb.origin[a] << 32;
+        const unsigned sh = 32 + DCTVOL__LVL(r);
+        const int64_t org = DCTVOL__LVL(r) ? r->lv_org[a] : (int64_t)r->mb.origin[a] << 32;
         if (lo[a] > r->c0[a])
             r->lo_q[a] = org + ((int64_t)lo[a] << sh);
         if (hi[a] < r->c1[a])
@@ -585,6 +589,7 @@ static void to_cache(const dctvol_renderer *r, dctvol_mb_cache *c, uint32_t mb)
     dctvol__cache_publish(c, h, &r->mb, exact);
 }
 
+#if !DCTVOL_NO_LOD
 /*
  * The macro-block at level r->lvl > 0 into vox as value - vmin (what
  * to_u16 makes of a full macro-block): its cells (level_setup's arrays,
@@ -630,13 +635,15 @@ static int level_fill(dctvol_renderer *r, dctvol_decoder *dec)
     return 0;
 }
 
+#endif /* !DCTVOL_NO_LOD */
+
 int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache *c, uint32_t mb,
                        const dctvol_tile *t, int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     uint64_t b0 = dctvol_decoder_bytes_read(dec), exact = 0;
     uint32_t h = DCTVOL__CACHE_NONE;
     int err, decisions;
-    if (r->lvl)
+    if (DCTVOL__LVL(r))
         c = NULL; /* the cache holds full-resolution voxels */
     if (!mb_begin(r, mb, t, cull_done, rc))
         return 0;
@@ -668,6 +675,7 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
         }
         return 0;
     }
+#if !DCTVOL_NO_LOD
     if (r->lvl) {
         /* a level: no block decisions (the level is the approximation);
          * its values lie in the index range, so the skipping above held */
@@ -680,6 +688,7 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
         r->stats.mb_lod++;
         return dctvol__mb_classify(r, t, rc, cull_done, lv);
     }
+#endif
     r->two_pass = want_two_pass(r);
     if (h != DCTVOL__CACHE_NONE) {
         int served = from_cache(r, c, h, exact);
@@ -770,7 +779,7 @@ int dctvol_render_mb_level(dctvol_renderer *r, dctvol_decoder *dec, uint32_t mb,
     int n, err = check_ready(r, mb, tile);
     if (err)
         return err;
-    if (!dec || level >= DCTVOL_LOD_LEVELS)
+    if (!dec || level >= DCTVOL_LOD_LEVELS || (DCTVOL_NO_LOD && level != 0))
         return DCTVOL_E_ARG;
     if ((err = dctvol__match_decoder(r, dec)) != 0)
         return err;

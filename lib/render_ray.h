@@ -42,6 +42,10 @@
 
 #include "dctvol_render.h"
 
+/* The current macro-block's level (0 when built with DCTVOL_NO_LOD, so
+ * that the compiler drops the levels' code). */
+#define DCTVOL__LVL(r) (DCTVOL_NO_LOD ? 0u : (r)->lvl)
+
 /* For the walk's helpers, which the compilers otherwise may leave out of
  * line inside the paths' sample loops. */
 #if defined(__GNUC__) || defined(__clang__)
@@ -242,10 +246,10 @@ DCTVOL__ALWAYS_INLINE void dctvol__walker_init(const dctvol_renderer *r, dctvol_
     g->rq0 = r->v.rq[0];
     g->rq1 = r->v.rq[1];
     g->rq2 = r->v.rq[2];
-    g->o0 = r->lvl ? r->lv_org[0] : (int64_t)r->mb.origin[0] << 32;
-    g->o1 = r->lvl ? r->lv_org[1] : (int64_t)r->mb.origin[1] << 32;
-    g->o2 = r->lvl ? r->lv_org[2] : (int64_t)r->mb.origin[2] << 32;
-    g->sh = 32 + r->lvl;
+    g->o0 = DCTVOL__LVL(r) ? r->lv_org[0] : (int64_t)r->mb.origin[0] << 32;
+    g->o1 = DCTVOL__LVL(r) ? r->lv_org[1] : (int64_t)r->mb.origin[1] << 32;
+    g->o2 = DCTVOL__LVL(r) ? r->lv_org[2] : (int64_t)r->mb.origin[2] << 32;
+    g->sh = 32 + DCTVOL__LVL(r);
     g->c1x = (uint32_t)r->c1[0];
     g->c1y = (uint32_t)r->c1[1];
     g->c1z = (uint32_t)r->c1[2];

@@ -276,6 +276,7 @@ uint32_t dctvol_render_order_at(const dctvol_renderer *r, uint32_t k)
     return (idx[2] * n[1] + idx[1]) * n[0] + idx[0];
 }
 
+#if !DCTVOL_NO_LOD
 /* floor(a / b), b > 0 */
 static int64_t floor_div(int64_t a, int64_t b)
 {
@@ -346,6 +347,8 @@ static void level_setup(dctvol_renderer *r)
     }
 }
 
+#endif /* !DCTVOL_NO_LOD */
+
 void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb)
 {
     static const int32_t stride[3] = {1, DCTVOL_MB, DCTVOL_MB * DCTVOL_MB};
@@ -389,14 +392,16 @@ void dctvol__mb_setup(dctvol_renderer *r, uint32_t mb)
         }
     }
     m->blocks = m->size[0] / 8 * (m->size[1] / 8) * (m->size[2] / 8);
+#if !DCTVOL_NO_LOD
     if (r->lvl)
         level_setup(r);
+#endif
     for (i = 0; i < DCTVOL_MB; i++)
         r->rowmask[i] = (uint16_t)(i >= r->v0[0] && i <= r->v1[0] ? 0xffffu : 0u);
 #if !DCTVOL_NO_FLOAT
-    memcpy(r->f_grad, r->f_grad_l[r->lvl], sizeof r->f_grad);
+    memcpy(r->f_grad, r->f_grad_l[DCTVOL__LVL(r)], sizeof r->f_grad);
 #endif
-    memcpy(r->i_grad, r->i_grad_l[r->lvl], sizeof r->i_grad);
+    memcpy(r->i_grad, r->i_grad_l[DCTVOL__LVL(r)], sizeof r->i_grad);
 }
 
 int dctvol__footprint(const dctvol_renderer *r, const dctvol_tile *t, dctvol__rect *rc)
@@ -651,14 +656,14 @@ static void span(int64_t q0, int64_t q1, int64_t f, int64_t *lo, int64_t *hi)
  * f (g0 + i) + (f - 1)/2 +- f, i.e. f (g0 + i) - f/2 - 1 .. f (g0 + i) + 3f/2. */
 static int64_t row_lo(const dctvol_renderer *r, unsigned a, int64_t org, int32_t i)
 {
-    const int64_t f = (int64_t)1 << r->lvl;
-    return r->lvl ? f * ((int64_t)r->lv_g0[a] + i) - f / 2 - 1 : org + i - 1;
+    const int64_t f = (int64_t)1 << DCTVOL__LVL(r);
+    return DCTVOL__LVL(r) ? f * ((int64_t)r->lv_g0[a] + i) - f / 2 - 1 : org + i - 1;
 }
 
 static int64_t row_hi(const dctvol_renderer *r, unsigned a, int64_t org, int32_t i)
 {
-    const int64_t f = (int64_t)1 << r->lvl;
-    return r->lvl ? f * ((int64_t)r->lv_g0[a] + i) + 3 * f / 2 : org + i + 1;
+    const int64_t f = (int64_t)1 << DCTVOL__LVL(r);
+    return DCTVOL__LVL(r) ? f * ((int64_t)r->lv_g0[a] + i) + 3 * f / 2 : org + i + 1;
 }
 
 /*

@@ -11,12 +11,12 @@ M4_BUILD  ?= build-m4
 M4_PREFIX ?= arm-none-eabi-
 M4_CC     := $(M4_PREFIX)gcc
 M4_ARCH   := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
-M4_CFLAGS := $(M4_ARCH) -Os -DDCTVOL_NO_FLOAT=1 -ffunction-sections -fdata-sections $(WARN) -Werror \
+M4_CFLAGS := $(M4_ARCH) -Os -DDCTVOL_NO_FLOAT=1 -DDCTVOL_NO_LOD=1 -ffunction-sections -fdata-sections $(WARN) -Werror \
              -Iinclude -Ilib
 M4_LDFLAGS := $(M4_ARCH) --specs=nano.specs --specs=nosys.specs -nostartfiles -Wl,--gc-sections \
               -T examples/embedded/m4.ld
 # the decoder and the renderer (render_float.c compiles to nothing here)
-M4_LIB_SRC := lib/crc32.c lib/decode.c lib/format.c lib/huffman.c lib/idct.c lib/render.c \
+M4_LIB_SRC := lib/crc32.c lib/decode.c lib/format.c lib/huffman.c lib/idct.c lib/idct_reduced.c lib/render.c \
               lib/render_classify.c lib/render_fixed.c lib/render_fixmath.c lib/render_float.c \
               lib/render_raw.c lib/render_view.c lib/cache.c
 M4_LIB_OBJ := $(M4_LIB_SRC:lib/%.c=$(M4_BUILD)/lib/%.o)
