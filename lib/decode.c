@@ -619,6 +619,18 @@ typedef struct ex_ctx {
     void *ctx;
 } ex_ctx;
 
+/* Store value v (in the type's range) as element i of dst, of the file's
+ * storage type. */
+static void put_value(void *dst, unsigned type, size_t i, int32_t v)
+{
+    if (type == DCTVOL_U8)
+        ((uint8_t *)dst)[i] = (uint8_t)v;
+    else if (type == DCTVOL_U16)
+        ((uint16_t *)dst)[i] = (uint16_t)v;
+    else
+        ((int16_t *)dst)[i] = (int16_t)v;
+}
+
 /* Fill a block of the output with one value. */
 static void fill_block(dctvol_decoder *dec, void *dst, unsigned bx, unsigned by, unsigned bz, int32_t v)
 {
@@ -627,14 +639,8 @@ static void fill_block(dctvol_decoder *dec, void *dst, unsigned bx, unsigned by,
     for (z = 0; z < 8; z++)
         for (y = 0; y < 8; y++) {
             size_t o = base + (z * DCTVOL_MB + y) * DCTVOL_MB;
-            for (x = 0; x < 8; x++) {
-                if (dec->info.type == DCTVOL_U8)
-                    ((uint8_t *)dst)[o + x] = (uint8_t)v;
-                else if (dec->info.type == DCTVOL_U16)
-                    ((uint16_t *)dst)[o + x] = (uint16_t)v;
-                else
-                    ((int16_t *)dst)[o + x] = (int16_t)v;
-            }
+            for (x = 0; x < 8; x++)
+                put_value(dst, dec->info.type, o + x, v);
         }
 }
 
@@ -759,6 +765,7 @@ void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, ui
 
 #if !DCTVOL_NO_LOD
 static int64_t shift_round(int64_t v, unsigned s);
+static int64_t block_mean_q8(const dctvol_decoder *dec);
 
 typedef struct level_ctx {
     void *dst;
@@ -776,8 +783,7 @@ static int level3_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx,
 {
     level_ctx *lc = (level_ctx *)ctx;
     (void)bx, (void)by, (void)bz, (void)nnz, (void)last, (void)ss_ac;
-    /* 256 / sqrt(512) = 11.3137084989847604 in Q24 */
-    lc->mean_q8[b] = shift_round((int64_t)dec->coef[0] * 189812532, 24) + (int64_t)dec->info.level_shift * 256;
+    lc->mean_q8[b] = block_mean_q8(dec);
     return 0;
 }
 
@@ -818,13 +824,7 @@ static void level3_cells(const dctvol_decoder *dec, const level_ctx *lc, const d
                             wz * ((8 - wy) * ((8 - wx) * m[sz] + wx * m[sz + sx]) +
                                   wy * ((8 - wx) * m[sz + sy] + wx * m[sz + sy + sx]));
                 v = shift_round(v, 17); /* 512 x 256 */
-                v = v < mi->vmin ? mi->vmin : v > mi->vmax ? mi->vmax : v;
-                if (dec->info.type == DCTVOL_U8)
-                    ((uint8_t *)lc->dst)[o] = (uint8_t)v;
-                else if (dec->info.type == DCTVOL_U16)
-                    ((uint16_t *)lc->dst)[o] = (uint16_t)v;
-                else
-                    ((int16_t *)lc->dst)[o] = (int16_t)v;
+                put_value(lc->dst, dec->info.type, o, (int32_t)(v < mi->vmin ? mi->vmin : v > mi->vmax ? mi->vmax : v));
             }
 }
 
@@ -845,9 +845,10 @@ static int level_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, 
             return 0; /* no cell of the box in this block */
         memcpy(m[a], lc->m[a][bb[a]], 8);
     }
-    if (lc->n > 1) {
-        /* clamp to the block's rigorous range as well: a transparent block
-         * stays provably transparent at every level */
+    {
+        /* clamp to the block's rigorous range as well (levels 1 and 2: level
+         * 3 has level3_block): a transparent block stays provably
+         * transparent at every level */
         dctvol_block_stats st;
         block_stats(dec, nnz, last, ss_ac, &st);
         lo = st.lo > lo ? st.lo : lo;
@@ -860,14 +861,8 @@ static int level_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, 
         for (y = 0; y < cnt[1]; y++) {
             size_t o = ((size_t)(lc->p0[2][bz] + z) * lc->box[1] + lc->p0[1][by] + y) * lc->box[0] + lc->p0[0][bx];
             for (x = 0; x < cnt[0]; x++, k++) {
-                int32_t v = out[k] + shift;
-                v = v < lo ? lo : v > hi ? hi : v;
-                if (dec->info.type == DCTVOL_U8)
-                    ((uint8_t *)lc->dst)[o + x] = (uint8_t)v;
-                else if (dec->info.type == DCTVOL_U16)
-                    ((uint16_t *)lc->dst)[o + x] = (uint16_t)v;
-                else
-                    ((int16_t *)lc->dst)[o + x] = (int16_t)v;
+                const int32_t v = out[k] + shift;
+                put_value(lc->dst, dec->info.type, o + x, v < lo ? lo : v > hi ? hi : v);
             }
         }
     return 0;
@@ -967,12 +962,19 @@ static int64_t floor_div256(int64_t v)
 }
 
 /* Stats of the block in dec->coef (nzpos lists its non-zero AC positions). */
+/* The block's mean (eq. 16) in 1/256 voxel, level shift added back, from
+ * its DC coefficient in dec->coef[0]. */
+static int64_t block_mean_q8(const dctvol_decoder *dec)
+{
+    /* 256 / sqrt(512) = 11.3137084989847604 in Q24 */
+    return shift_round((int64_t)dec->coef[0] * 189812532, 24) + (int64_t)dec->info.level_shift * 256;
+}
+
 static void block_stats(const dctvol_decoder *dec, unsigned nnz, unsigned last, int64_t ss_ac,
                         dctvol_block_stats *o)
 {
     const dctvol_info *in = &dec->info;
-    /* 256 / sqrt(512) = 11.3137084989847604 in Q24 */
-    int64_t mean_q8 = shift_round((int64_t)dec->coef[0] * 189812532, 24) + (int64_t)in->level_shift * 256;
+    int64_t mean_q8 = block_mean_q8(dec);
     uint64_t dev_q24 = 0, dev_q8;
     int64_t lo, hi;
     unsigned k;
