@@ -523,26 +523,18 @@ static uint64_t hash_level(const uint8_t *file, size_t size, unsigned level)
     open_dec(file, size, &m, &info);
     for (mb = 0; mb < info.mb_total; mb++) {
         dctvol_mb_info mi;
-        uint32_t lo[3], hi[3], n[3], a, k, total = 1;
-        int none = 0;
+        uint32_t lo[3], n[3], a, k, total;
         assert_int_equal(dctvol_mb_info_get(&g_dec, mb, &mi), 0);
-        for (a = 0; a < 3; a++) {
-            dctvol_level_owned(info.dims[a], mi.pos[a], level, &lo[a], &hi[a]);
-            none |= lo[a] > hi[a];
-            n[a] = hi[a] - lo[a] + 1;
-            total *= n[a];
-        }
-        if (none)
+        if (!t_level_box(&info, &mi, level, lo, n))
             continue;
+        total = n[0] * n[1] * n[2];
         assert_int_equal(dctvol_decode_mb_level(&g_dec, mb, level, lo, n, buf, sizeof buf), 0);
         for (a = 0; a < 3; a++) {
             h = fnv_u32(h, lo[a]);
             h = fnv_u32(h, n[a]);
         }
         for (k = 0; k < total; k++)
-            h = fnv_i32(h, info.type == DCTVOL_U8 ? ((const uint8_t *)buf)[k]
-                           : info.type == DCTVOL_U16 ? ((const uint16_t *)buf)[k]
-                                                     : ((const int16_t *)buf)[k]);
+            h = fnv_i32(h, t_value(buf, info.type, k));
     }
     return h;
 }

@@ -53,15 +53,6 @@ static void open_dec(const uint8_t *file, size_t size, t_source *ts, dctvol_info
     assert_int_equal(dctvol_decoder_info(&g_dec, info), 0);
 }
 
-static int32_t cell_value(const void *buf, unsigned type, size_t i)
-{
-    if (type == DCTVOL_U8)
-        return ((const uint8_t *)buf)[i];
-    if (type == DCTVOL_U16)
-        return ((const uint16_t *)buf)[i];
-    return ((const int16_t *)buf)[i];
-}
-
 /* A8_i(t) of the 8-point orthonormal DCT basis at any real position t. */
 static double basis(unsigned i, double t)
 {
@@ -157,7 +148,7 @@ static void check_mb(const dctvol_info *in, uint32_t mb, unsigned level, lstats 
                     hi = st[bi].hi < hi ? st[bi].hi : hi;
                 }
                 sum = sum < lo ? lo : sum > hi ? hi : sum;
-                v = cell_value(cells, in->type, ((size_t)z * cnt[1] + y) * cnt[0] + x);
+                v = t_value(cells, in->type, ((size_t)z * cnt[1] + y) * cnt[0] + x);
                 err = fabs(v - sum);
                 ls->worst = err > ls->worst ? err : ls->worst;
                 assert_true(v >= mi.vmin && v <= mi.vmax);
@@ -241,15 +232,9 @@ static int32_t *assemble(const dctvol_info *in, unsigned level, uint32_t d[3])
     assert_non_null(seen);
     for (mb = 0; mb < in->mb_total; mb++) {
         dctvol_mb_info mi;
-        uint32_t lo[3], hi[3], n[3], x, y, z;
-        int empty = 0;
+        uint32_t lo[3], n[3], x, y, z;
         assert_int_equal(dctvol_mb_info_get(&g_dec, mb, &mi), 0);
-        for (a = 0; a < 3; a++) {
-            dctvol_level_owned(in->dims[a], mi.pos[a], level, &lo[a], &hi[a]);
-            empty |= lo[a] > hi[a];
-            n[a] = hi[a] - lo[a] + 1;
-        }
-        if (empty)
+        if (!t_level_box(in, &mi, level, lo, n))
             continue;
         assert_int_equal(dctvol_decode_mb_level(&g_dec, mb, level, lo, n, cells, sizeof cells), 0);
         for (z = 0; z < n[2]; z++)
@@ -259,7 +244,7 @@ static int32_t *assemble(const dctvol_info *in, unsigned level, uint32_t d[3])
                     assert_true(o < total);
                     assert_int_equal(seen[o], 0);
                     seen[o] = 1;
-                    vol[o] = cell_value(cells, in->type, ((size_t)z * n[1] + y) * n[0] + x);
+                    vol[o] = t_value(cells, in->type, ((size_t)z * n[1] + y) * n[0] + x);
                     assert_true(vol[o] >= mi.vmin && vol[o] <= mi.vmax);
                 }
     }
@@ -385,23 +370,17 @@ static void test_reads_and_damage(void **state)
     t_source ts;
     dctvol_info in;
     dctvol_mb_info mi;
-    uint32_t lo[3], hi[3], n[3], a;
+    uint32_t lo[3], n[3];
     (void)state;
     open_dec(file, size, &ts, &in);
     assert_int_equal(dctvol_mb_info_get(&g_dec, 1, &mi), 0);
-    for (a = 0; a < 3; a++) {
-        dctvol_level_owned(in.dims[a], mi.pos[a], 3, &lo[a], &hi[a]);
-        n[a] = hi[a] - lo[a] + 1;
-    }
+    assert_true(t_level_box(&in, &mi, 3, lo, n));
     ts.bytes = 0;
     ts.calls = 0;
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 1, 3, lo, n, cells, sizeof cells), 0);
     assert_int_equal(ts.bytes, 48 + mi.dc_size);
     ts.bytes = 0;
-    for (a = 0; a < 3; a++) {
-        dctvol_level_owned(in.dims[a], mi.pos[a], 1, &lo[a], &hi[a]);
-        n[a] = hi[a] - lo[a] + 1;
-    }
+    assert_true(t_level_box(&in, &mi, 1, lo, n));
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 1, 1, lo, n, cells, sizeof cells), 0);
     assert_true(ts.bytes >= 48 + mi.dc_size + mi.ac_size);
     printf("macro-block 1 of %s: level 3 reads %u bytes, level 1 %llu\n", c->name, 48 + mi.dc_size,
@@ -409,16 +388,10 @@ static void test_reads_and_damage(void **state)
     /* damage the AC segment's last byte */
     file[mi.ac_offset + mi.ac_size - 1] ^= 0x5a;
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 1, 1, lo, n, cells, sizeof cells), DCTVOL_E_CRC);
-    for (a = 0; a < 3; a++) {
-        dctvol_level_owned(in.dims[a], mi.pos[a], 2, &lo[a], &hi[a]);
-        n[a] = hi[a] - lo[a] + 1;
-    }
+    assert_true(t_level_box(&in, &mi, 2, lo, n));
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 1, 2, lo, n, cells, sizeof cells), DCTVOL_E_CRC);
     assert_int_equal(dctvol_decoder_error_mb(&g_dec), 1);
-    for (a = 0; a < 3; a++) {
-        dctvol_level_owned(in.dims[a], mi.pos[a], 3, &lo[a], &hi[a]);
-        n[a] = hi[a] - lo[a] + 1;
-    }
+    assert_true(t_level_box(&in, &mi, 3, lo, n));
     assert_int_equal(dctvol_decode_mb_level(&g_dec, 1, 3, lo, n, cells, sizeof cells), 0);
     /* ... and a damaged DC segment is DCTVOL_E_CRC at level 3 */
     file[mi.dc_offset] ^= 0x21;

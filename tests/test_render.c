@@ -408,10 +408,7 @@ static void ref_load_level(ref_ctx *c, dctvol_decoder *dec, const dctvol_info *i
                     q[a] = (uint32_t)(g - g0[a]);
                 }
                 k = ((size_t)q[2] * n[1] + q[1]) * n[0] + q[0];
-                b->v[((size_t)z * b->ext[1] + y) * b->ext[0] + x] =
-                    info->type == DCTVOL_U8 ? ((const uint8_t *)buf)[k]
-                    : info->type == DCTVOL_U16 ? ((const uint16_t *)buf)[k]
-                                               : ((const int16_t *)buf)[k];
+                b->v[((size_t)z * b->ext[1] + y) * b->ext[0] + x] = t_value(buf, info->type, k);
             }
     if (c->mode == DCTVOL_MODE_COMPOSITE) {
         for (a = 0; a < 3; a++) {

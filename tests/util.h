@@ -64,8 +64,13 @@ typedef struct t_source {
 int t_source_read(void *ctx, uint64_t off, void *dst, size_t len);
 void t_source_init(t_source *ts, dctvol_source *src, const uint8_t *data, size_t size);
 
-/* Voxel of a decoded macro-block buffer (storage type of info) as int32. */
+/* Element i of a buffer of the storage type as int32; voxel (x, y, z) of a
+ * decoded macro-block buffer (32^3, storage type of info). */
+int32_t t_value(const void *buf, unsigned type, size_t i);
 int32_t t_mb_voxel(const void *buf, unsigned type, unsigned x, unsigned y, unsigned z);
+/* The cells macro-block mi owns at level 1..3 (dctvol_level_owned on each
+ * axis) as the box g0, n of dctvol_decode_mb_level; 0 if it owns none. */
+int t_level_box(const dctvol_info *in, const dctvol_mb_info *mi, unsigned level, uint32_t g0[3], uint32_t n[3]);
 
 /* Rewrite the header CRC / tables CRC / an index entry CRC after a patch. */
 void t_fix_header_crc(uint8_t *file);

@@ -236,14 +236,31 @@ int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned th
     return 0;
 }
 
-int32_t t_mb_voxel(const void *buf, unsigned type, unsigned x, unsigned y, unsigned z)
+int32_t t_value(const void *buf, unsigned type, size_t i)
 {
-    size_t i = ((size_t)z * 32 + y) * 32 + x;
     if (type == DCTVOL_U8)
         return ((const uint8_t *)buf)[i];
     if (type == DCTVOL_U16)
         return ((const uint16_t *)buf)[i];
     return ((const int16_t *)buf)[i];
+}
+
+int32_t t_mb_voxel(const void *buf, unsigned type, unsigned x, unsigned y, unsigned z)
+{
+    return t_value(buf, type, ((size_t)z * 32 + y) * 32 + x);
+}
+
+int t_level_box(const dctvol_info *in, const dctvol_mb_info *mi, unsigned level, uint32_t g0[3], uint32_t n[3])
+{
+    unsigned a;
+    int any = 1;
+    for (a = 0; a < 3; a++) {
+        uint32_t hi;
+        dctvol_level_owned(in->dims[a], mi->pos[a], level, &g0[a], &hi);
+        any &= g0[a] <= hi;
+        n[a] = g0[a] <= hi ? hi - g0[a] + 1 : 0;
+    }
+    return any;
 }
 
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info)
