@@ -71,11 +71,17 @@ $(BUILD)/dctvol-%: examples/dctvol-%.c $(TOOL_UTIL) $(LIB_A) $(wildcard examples
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALLCFLAGS) $(TOOL_CFLAGS) -Iexamples $< $(TOOL_UTIL) $(LIB_A) $(LDFLAGS) $(PNG_LIBS) $(TOOL_LIBS) -lm $(THREAD_LIBS) -o $@
 
-test: $(TEST_BIN) tools $(LIB_A) check-heap check-threads ## build and run every unit test
+# The second decoder of docs/FORMAT.md (section 13) as a command: no library code.
+$(BUILD)/tests/ref_decode: tests/ref/ref_decode.c tests/ref/ref_decode.h
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $< (reference decoder)")
+	$(Q)$(CC) $(ALLCFLAGS) -DREF_DECODE_MAIN $< $(LDFLAGS) -lm -o $@
+
+test: $(TEST_BIN) tools $(LIB_A) $(BUILD)/tests/ref_decode check-heap check-threads ## build and run every unit test
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; $$t || fail=1; \
 	done; \
-	echo "== tests/test_tools.sh"; BIN=$(BUILD) bash tests/test_tools.sh || fail=1; \
+	echo "== tests/test_tools.sh"; BIN=$(BUILD) REF=$(BUILD)/tests/ref_decode bash tests/test_tools.sh || fail=1; \
 	echo "== tests/test_render_tools.sh"; BIN=$(BUILD) bash tests/test_render_tools.sh || fail=1; \
 	echo "== tests/test_tools_faults.sh"; BIN=$(BUILD) bash tests/test_tools_faults.sh || fail=1; \
 	echo "== tests/test_stream.sh"; BIN=$(BUILD) bash tests/test_stream.sh || fail=1; \
@@ -198,7 +204,7 @@ AFL_SECONDS  ?= 60
 # (to fuzz on while a crash recorded there is not fixed yet).
 FUZZ_REGRESS ?= fuzz/regress
 
-FUZZ_HARNESSES := open decode preview render nrrd tf
+FUZZ_HARNESSES := open decode preview render nrrd tf refdec
 FUZZ_NAMES   := $(FUZZ_HARNESSES:%=fuzz_%)
 FUZZ_HDRS    := fuzz/fuzz_common.h examples/tool.h $(HDRS)
 FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all
@@ -217,6 +223,8 @@ FUZZ_LEN_nrrd  := 16384
 FUZZ_LEN_tf    := 8192
 FUZZ_LEN_decode := 65544
 FUZZ_LEN_render := 65633
+# fuzz_refdec.c #includes the reference decoder of tests/ref/ (FORMAT.md section 13)
+FUZZ_DEP_refdec := tests/ref/ref_decode.c tests/ref/ref_decode.h
 # Arithmetic loops run per voxel or per sample: their comparisons are not
 # traced (libFuzzer's trace-cmp there costs 2x the executions, and they
 # hold no magic numbers to find).

@@ -18,9 +18,11 @@ static void usage(void)
            "level shift, format version, section offsets and sizes), a summary of the\n"
            "macro-block index and, unless --summary, one line per macro-block: number,\n"
            "grid position, size, coded bytes (DC + AC), CRCs and value range [vmin,vmax].\n"
-           "Nothing is decoded (index entries only) unless --check is given, which decodes\n"
+           "Nothing is decoded (index entries only) unless --check is given, which checks\n"
+           "that the segments follow each other in macro-block order without gaps, decodes\n"
            "every macro-block and fails on the first error, or on the first whose decoded\n"
-           "values do not span the [vmin, vmax] of its index entry. IN may be an http:// or\n"
+           "values do not span the [vmin, vmax] of its index entry: what a decoder of one\n"
+           "macro-block cannot see (docs/FORMAT.md section 10). IN may be an http:// or\n"
            "https:// URL (docs/REMOTE.md). --max-voxels N refuses a file of more voxels\n"
            "(default 2^36, as every tool).\n");
 }
@@ -68,6 +70,8 @@ int main(int argc, char **argv)
     uint32_t mb, *sizes = NULL, full = 0;
     uint64_t dc_min = UINT64_MAX, dc_max = 0, ac_min = UINT64_MAX, ac_max = 0;
     int32_t lo = INT32_MAX, hi = INT32_MIN;
+    uint64_t dc_next, ac_next;    /* where the next segments must start (FORMAT.md section 1) */
+    uint32_t layout_bad = UINT32_MAX; /* the first macro-block whose segments are elsewhere */
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
@@ -127,11 +131,17 @@ int main(int argc, char **argv)
     if (!summary)
         printf("%-8s %-14s %-8s %8s %8s %8s %-10s %-10s %s\n", "mb", "grid", "size", "bytes", "dc",
                "ac", "dc_crc", "ac_crc", "range");
+    dc_next = h.dc_offset;
+    ac_next = h.ac_offset;
     for (mb = 0; mb < h.mb_total; mb++) {
         if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0) {
             tool_error_decoder(path, &dec, err, mb);
             goto fail;
         }
+        if (layout_bad == UINT32_MAX && (m.dc_offset != dc_next || m.ac_offset != ac_next))
+            layout_bad = mb;
+        dc_next = m.dc_offset + m.dc_size;
+        ac_next = m.ac_offset + m.ac_size;
         sizes[mb] = m.dc_size + m.ac_size;
         dc_min = m.dc_size < dc_min ? m.dc_size : dc_min;
         dc_max = m.dc_size > dc_max ? m.dc_size : dc_max;
@@ -164,6 +174,18 @@ int main(int argc, char **argv)
     printf("mb ranges  decoded values within [%ld, %ld]\n", (long)lo, (long)hi);
 
     if (check) {
+        /* the one valid layout: segments one after another in macro-block order,
+         * ending at their sections' ends; a decoder of one macro-block cannot see it */
+        if (layout_bad == UINT32_MAX && (dc_next != h.dc_offset + h.dc_size || ac_next != h.ac_offset + h.ac_size))
+            layout_bad = h.mb_total;
+        if (layout_bad != UINT32_MAX) {
+            if (layout_bad == h.mb_total)
+                tool_error(path, "the segments leave a gap at the end of a section (FORMAT.md section 1)");
+            else
+                tool_error(path, "macro-block %lu: its segments are not right after those of the one before "
+                           "(FORMAT.md section 1)", (unsigned long)layout_bad);
+            goto fail;
+        }
         for (mb = 0; mb < h.mb_total; mb++) {
             dctvol_mb_info e;
             int32_t dlo = INT32_MAX, dhi = INT32_MIN;
@@ -194,7 +216,8 @@ int main(int argc, char **argv)
                 goto fail;
             }
         }
-        printf("check      all %lu macro-blocks decode, to the value ranges their index entries state\n",
+        printf("check      segments in order without gaps; all %lu macro-blocks decode, to the value ranges "
+               "their index entries state\n",
                (unsigned long)h.mb_total);
     }
     free(sizes);

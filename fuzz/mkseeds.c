@@ -363,6 +363,10 @@ static void dcv_seeds(void)
             snprintf(name, sizeof name, "%s-ctl%lu", s->name, (unsigned long)v);
             put("fuzz_decode", name, decode_ctl[v], 8, file, size);
         }
+        if (mb_total(s) <= 27 && mb_work(s) <= 65536) { /* fuzz_refdec's caps (fuzz_decode's) */
+            snprintf(name, sizeof name, "%s.dcv", s->name);
+            put("fuzz_refdec", name, NULL, 0, file, size);
+        }
         if (mb_total(s) <= 8 && mb_work(s) <= 65536) { /* fuzz_render's caps */
             for (v = 0; v < 7; v++) {
                 /* variants 1-3 and the levels 4, 5 on some files, the INVALID one (6) on all */
@@ -575,7 +579,7 @@ static void tf_seeds(void)
 int main(int argc, char **argv)
 {
     static const char *const subs[] = {"fuzz_open", "fuzz_decode", "fuzz_preview", "fuzz_render",
-                                       "fuzz_nrrd", "fuzz_tf"};
+                                       "fuzz_nrrd", "fuzz_tf", "fuzz_refdec"};
     size_t k;
     if (argc != 2) {
         fprintf(stderr, "usage: mkseeds OUTDIR\n");
@@ -589,7 +593,7 @@ int main(int argc, char **argv)
     dcv_seeds();
     nrrd_seeds();
     tf_seeds();
-    printf("mkseeds: %lu seed files in %s/{fuzz_open,fuzz_decode,fuzz_preview,fuzz_render,fuzz_nrrd,fuzz_tf}\n",
+    printf("mkseeds: %lu seed files in %s/{fuzz_open,fuzz_decode,fuzz_preview,fuzz_render,fuzz_nrrd,fuzz_tf,fuzz_refdec}\n",
            written, outdir);
     return 0;
 }

@@ -86,9 +86,9 @@ extern "C" {
 /* ---- versions ---------------------------------------------------------- */
 
 #define DCTVOL_VERSION_MAJOR 2
-#define DCTVOL_VERSION_MINOR 0
+#define DCTVOL_VERSION_MINOR 1
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "2.0.0"
+#define DCTVOL_VERSION_STRING "2.1.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
@@ -180,13 +180,15 @@ DCTVOL_API unsigned dctvol_version(void);
     X(DCTVOL_E_NOSPACE, -24, "output buffer too small")                                  \
     X(DCTVOL_E_LIMIT, -25, "file exceeds a limit set by the caller")                    \
     X(DCTVOL_E_TF, -26, "invalid transfer function")                                     \
-    X(DCTVOL_E_GEOMETRY, -27, "invalid geometry block")
+    X(DCTVOL_E_GEOMETRY, -27, "invalid geometry block")                                  \
+    X(DCTVOL_E_TRAILING, -28, "bytes after the end of the file")                         \
+    X(DCTVOL_E_SYNTAX, -29, "coded data breaks a rule of the format (padding, ZRL)")
 
 enum dctvol_error {
 #define DCTVOL__ENUM(name, value, text) name = value,
     DCTVOL_ERROR_LIST(DCTVOL__ENUM)
 #undef DCTVOL__ENUM
-    DCTVOL_E_LAST = -27
+    DCTVOL_E_LAST = -29
 };
 
 /* A static string naming the code (never NULL; "unknown error" if unknown). */

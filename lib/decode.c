@@ -138,8 +138,8 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
     /* sections: exactly [header+tables][index][DC][AC], nothing between */
     *dctab = dctvol__rd32(h + DCTVOL__H_DCTAB);
     *actab = dctvol__rd32(h + DCTVOL__H_ACTAB);
-    if (*dctab < 34 || *dctab > 32u + 2u * DCTVOL_DC_SYMBOLS || *actab < 34 ||
-        *actab > 32u + 2u * DCTVOL_AC_SYMBOLS)
+    if (*dctab < 34 || *dctab > DCTVOL__DC_TABLE_BYTES_MAX || *actab < 34 ||
+        *actab > DCTVOL__AC_TABLE_BYTES_MAX)
         return DCTVOL_E_HUFF_TABLE;
     in->index_offset = dctvol__rd64(h + DCTVOL__H_INDEX);
     in->dc_offset = dctvol__rd64(h + DCTVOL__H_DCOFF);
@@ -160,6 +160,10 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
         return DCTVOL_E_RANGE;
     if (dec->src.size && dec->src.size < in->file_size)
         return DCTVOL_E_EOF;
+    /* a 1.0 file ends with its AC section (a 1.1 file's end is checked with
+     * its geometry block, dctvol_decoder_geometry; a later minor's is its own) */
+    if (dec->src.size && in->format_minor == 0 && dec->src.size != in->file_size)
+        return DCTVOL_E_TRAILING;
     if (lim && lim->max_file_size && in->file_size > lim->max_file_size)
         return DCTVOL_E_LIMIT;
     return 0;
@@ -351,14 +355,22 @@ static uint64_t bits_used(const dctvol__bitreader *br, uint64_t fetched)
     return 8u * (fetched - (uint64_t)(br->end - br->p) + br->pad_bytes) - br->nbits;
 }
 
-/* The segment must end in the last byte that holds a used bit. */
+/* The segment must end in the last byte that holds a used bit, and the rest
+ * of that byte must be zero (FORMAT.md sections 8, 9). That byte was buffered
+ * whole when its first bit was used, so its padding bits are the next ones. */
 static int segment_done(const dctvol__bitreader *br, uint64_t fetched, uint64_t size)
 {
     uint64_t used;
+    unsigned pad;
     if (dctvol__br_overrun(br))
         return DCTVOL_E_SEGMENT;
     used = bits_used(br, fetched);
-    return (used + 7u) / 8u == size ? 0 : DCTVOL_E_SEGMENT;
+    if ((used + 7u) / 8u != size)
+        return DCTVOL_E_SEGMENT;
+    pad = (unsigned)((8u - used % 8u) % 8u);
+    if (pad > br->nbits)
+        return DCTVOL_E_SEGMENT;
+    return pad && dctvol__br_peek(br, pad) != 0 ? DCTVOL_E_SYNTAX : 0;
 }
 
 /* Per-block callback of the decode loop. */
@@ -444,6 +456,9 @@ static int decode_ac(dctvol_decoder *dec, dctvol__bitreader *brp, unsigned *nnz,
         lastn = n;
         n++;
     }
+    /* a ZRL must have a value after it in its block: not an EOB, not the end */
+    if (!r && n != lastn + 1u)
+        r = DCTVOL_E_SYNTAX;
     *brp = br;
     *nnz = k;
     *last = lastn;

@@ -178,6 +178,10 @@ int dctvol_decoder_geometry(dctvol_decoder *dec, dctvol_geometry *out)
         return r < 0 ? r : DCTVOL_E_IO;
     if ((r = dctvol__geometry_get(b, &g)) != 0)
         return r;
+    /* a 1.1 file ends with its geometry block (a later minor may add more) */
+    if (dec->src.size && dec->info.format_minor == 1 &&
+        dec->src.size - off != (uint64_t)b[4] + ((uint64_t)b[5] << 8))
+        return DCTVOL_E_TRAILING;
     *out = g;
     return 0;
 }

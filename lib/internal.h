@@ -126,7 +126,11 @@ int dctvol__decode_mb_coefs(dctvol_decoder *dec, uint32_t mb,
 
 #define DCTVOL__HEADER_SIZE 256u   /* fixed part of the header */
 #define DCTVOL__INDEX_ENTRY 48u    /* bytes per index entry */
-#define DCTVOL__TABLE_MAX (32u + 2u * DCTVOL_AC_SYMBOLS) /* one serialized table */
+#define DCTVOL__TABLE_MAX (32u + 2u * DCTVOL_AC_SYMBOLS) /* room for one serialized table */
+/* The largest valid tables (FORMAT.md section 5): 32 + 2 n bytes, n at most the
+ * symbols a table may hold: DC sizes 0..24, AC 16 runs x sizes 1..24 + EOB + ZRL */
+#define DCTVOL__DC_TABLE_BYTES_MAX (32u + 2u * 25u)
+#define DCTVOL__AC_TABLE_BYTES_MAX (32u + 2u * (16u * 24u + 2u))
 
 extern const uint8_t dctvol__magic[8];
 

@@ -56,7 +56,7 @@
 
 /* The version this table describes. */
 #define ABI_VERSION_MAJOR 2
-#define ABI_VERSION_MINOR 0
+#define ABI_VERSION_MINOR 1
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -68,7 +68,8 @@
     X(0, 1, 0x6a5aaa6fe0cb9520) \
     X(1, 0, 0xb1bbaa88623c0530) \
     X(1, 1, 0xf9fdc7858129b8f5) \
-    X(2, 0, 0x41245d2fa9b96ad0)
+    X(2, 0, 0x41245d2fa9b96ad0) \
+    X(2, 1, 0x161b8a2f0f29cf02)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -356,7 +357,9 @@
     X(DCTVOL_E_LIMIT, -25) \
     X(DCTVOL_E_TF, -26) \
     X(DCTVOL_E_GEOMETRY, -27) \
-    X(DCTVOL_E_LAST, -27) \
+    X(DCTVOL_E_TRAILING, -28) \
+    X(DCTVOL_E_SYNTAX, -29) \
+    X(DCTVOL_E_LAST, -29) \
     X(DCTVOL_SPACE_NONE, 0) \
     X(DCTVOL_SPACE_LPS, 1) \
     X(DCTVOL_SPACE_RAS, 2) \

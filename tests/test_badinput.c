@@ -416,17 +416,18 @@ static void test_garbage_with_valid_crc(void **state)
         assert_int_equal(open_copy(c, fsize, fsize), 0);
         r = dctvol_decode_mb(&dec, 4, mbbuf, sizeof mbbuf);
         assert_true(r == 0 || r == DCTVOL_E_HUFF_CODE || r == DCTVOL_E_OVERRUN || r == DCTVOL_E_COEF ||
-                    r == DCTVOL_E_SEGMENT);
+                    r == DCTVOL_E_SEGMENT || r == DCTVOL_E_SYNTAX);
         seen[-r]++;
         if (r)
             assert_int_equal(dctvol_decoder_error_mb(&dec), 4);
         r = dctvol_mb_block_stats(&dec, 4, (dctvol_block_stats *)(void *)mbbuf, 64);
         assert_true(r == 0 || r == DCTVOL_E_HUFF_CODE || r == DCTVOL_E_OVERRUN || r == DCTVOL_E_COEF ||
-                    r == DCTVOL_E_SEGMENT);
+                    r == DCTVOL_E_SEGMENT || r == DCTVOL_E_SYNTAX);
         free(c);
     }
-    fprintf(stderr, "  600 garbage segments: ok %u, overrun %u, segment end %u, coefficient %u, code %u\n", seen[0],
-            seen[-DCTVOL_E_OVERRUN], seen[-DCTVOL_E_SEGMENT], seen[-DCTVOL_E_COEF], seen[-DCTVOL_E_HUFF_CODE]);
+    fprintf(stderr, "  600 garbage segments: ok %u, overrun %u, segment end %u, coefficient %u, code %u, syntax %u\n",
+            seen[0], seen[-DCTVOL_E_OVERRUN], seen[-DCTVOL_E_SEGMENT], seen[-DCTVOL_E_COEF], seen[-DCTVOL_E_HUFF_CODE],
+            seen[-DCTVOL_E_SYNTAX]);
     assert_true(seen[-DCTVOL_E_OVERRUN] > 0);
     assert_true(seen[-DCTVOL_E_SEGMENT] > 0);
 }

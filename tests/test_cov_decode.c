@@ -39,7 +39,8 @@ static void wr32le(uint8_t *p, uint32_t v)
 
 static int is_data_error(int e)
 {
-    return e == DCTVOL_E_HUFF_CODE || e == DCTVOL_E_SEGMENT || e == DCTVOL_E_OVERRUN || e == DCTVOL_E_COEF;
+    return e == DCTVOL_E_HUFF_CODE || e == DCTVOL_E_SEGMENT || e == DCTVOL_E_OVERRUN || e == DCTVOL_E_COEF ||
+           e == DCTVOL_E_SYNTAX;
 }
 
 static void test_dc_segment_checked_past_crc(void **state)

@@ -1058,15 +1058,24 @@ static void test_coded_limits(void **state)
         put(&S.ac[0], 511, 9);
         r = syn_run(&oe);
         CHECK(ok, oe == 0 && r == DCTVOL_E_HUFF_CODE, "unused AC code: %s\n", dctvol_strerror(r));
-        /* padding bits that are not zero: docs/FORMAT.md has the writer pad
-         * with zeros but asks no check of the reader; the checksum is what
-         * protects them (accepted, docs/LIMITS.md) */
+        /* padding bits that are not zero (docs/FORMAT.md sections 8, 9: they
+         * are zero), in both segments, then one bit in each */
         one_block(0);
         eob(&S.ac[0]);
         put(&S.ac[0], 0x7f, 7);
         put(&S.dc[0], 7, 3);
         r = syn_run(&oe);
-        CHECK(ok, oe == 0 && r == 0, "padding bits of ones: %s\n", dctvol_strerror(r));
+        CHECK(ok, oe == 0 && r == DCTVOL_E_SYNTAX, "padding bits of ones: %s\n", dctvol_strerror(r));
+        one_block(0);
+        eob(&S.ac[0]);
+        put(&S.dc[0], 1, 3);
+        r = syn_run(&oe);
+        CHECK(ok, oe == 0 && r == DCTVOL_E_SYNTAX, "the last DC padding bit set: %s\n", dctvol_strerror(r));
+        one_block(0);
+        eob(&S.ac[0]);
+        put(&S.ac[0], 1, 7);
+        r = syn_run(&oe);
+        CHECK(ok, oe == 0 && r == DCTVOL_E_SYNTAX, "the last AC padding bit set: %s\n", dctvol_strerror(r));
         want = 0;
         (void)want;
         n += 8;

@@ -575,4 +575,30 @@ echo keep >"$W/keep.raw"
 "$P-decompress" "$W/flip.dcv" "$W/keep.raw" 2>/dev/null || true
 if [ "$(cat "$W/keep.raw")" = keep ]; then ok "failed run keeps the old output"; else bad "failed run clobbered the old output"; fi
 
+# The second decoder (tests/ref/ref_decode.c, written from docs/FORMAT.md alone)
+# on every valid .dcv this script made: the same voxels as dctvol-decompress,
+# and every whole-file rule kept (segment layout, exact index ranges, nothing
+# after the end). REF is its binary (make test passes build/tests/ref_decode).
+if [ -n "${REF:-}" ] && [ -x "$REF" ]; then
+    nref=0
+    for f in "$W"/*.dcv; do
+        "$P-info" "$f" --summary >/dev/null 2>&1 || continue # the damaged ones
+        "$P-decompress" "$f" "$W/ref-a.raw" --threads 1 2>/dev/null || continue
+        if "$REF" "$f" "$W/ref-b.raw" >/dev/null 2>"$W/ref.err" && cmp -s "$W/ref-a.raw" "$W/ref-b.raw"; then
+            nref=$((nref + 1))
+        else
+            bad "reference decoder on $(basename "$f"): $(head -c 300 "$W/ref.err")"
+        fi
+    done
+    if [ "$nref" -ge 10 ]; then ok "reference decoder: $nref files, the same voxels as dctvol-decompress"
+    else bad "reference decoder: only $nref files compared"; fi
+    cp "$W/p16.dcv" "$W/tail.dcv" && printf 'x' >>"$W/tail.dcv"
+    must_fail "a byte after the end: decompress" decompress "tail.dcv: .*after the end" "$W/e.raw" \
+        "$P-decompress" "$W/tail.dcv" "$W/e.raw"
+    if "$REF" "$W/tail.dcv" >/dev/null 2>&1; then bad "reference decoder accepts a byte after the end"
+    else ok "reference decoder rejects a byte after the end"; fi
+else
+    echo "skip reference decoder comparison (REF not set or not built)"
+fi
+
 test_end
