@@ -182,13 +182,14 @@ DCTVOL_API unsigned dctvol_version(void);
     X(DCTVOL_E_TF, -26, "invalid transfer function")                                     \
     X(DCTVOL_E_GEOMETRY, -27, "invalid geometry block")                                  \
     X(DCTVOL_E_TRAILING, -28, "bytes after the end of the file")                         \
-    X(DCTVOL_E_SYNTAX, -29, "coded data breaks a rule of the format (padding, ZRL)")
+    X(DCTVOL_E_SYNTAX, -29, "coded data breaks a rule of the format (padding, ZRL)")                          \
+    X(DCTVOL_E_RESIDUAL, -30, "invalid residual layer")
 
 enum dctvol_error {
 #define DCTVOL__ENUM(name, value, text) name = value,
     DCTVOL_ERROR_LIST(DCTVOL__ENUM)
 #undef DCTVOL__ENUM
-    DCTVOL_E_LAST = -29
+    DCTVOL_E_LAST = -30
 };
 
 /* A static string naming the code (never NULL; "unknown error" if unknown). */
@@ -553,6 +554,56 @@ DCTVOL_API int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info)
  * do not make the decoder unusable.
  */
 DCTVOL_API int dctvol_decoder_geometry(dctvol_decoder *dec, dctvol_geometry *out);
+
+/*
+ * The residual layer of format 1.2 (docs/FORMAT.md section 14): for every
+ * voxel a macro-block owns, the difference to the lossy layer, quantized
+ * with the step 2 max_error + 1, so that the refined voxels are within
+ * max_error of the original (0: lossless). dctvol_decoder_residual reads and
+ * checks the section's header (two reads): a file before 1.2 gives
+ * present = 0. Errors: DCTVOL_E_RESIDUAL, DCTVOL_E_GEOMETRY (its block's
+ * size), DCTVOL_E_EOF, DCTVOL_E_TRAILING, I/O errors; the decoder stays
+ * usable.
+ */
+#define DCTVOL_MAX_ERROR_MAX 65535u
+typedef struct dctvol_residual {
+    uint64_t offset;       /* of the section */
+    uint64_t index_offset; /* its index: 24 bytes per macro-block */
+    uint64_t data_offset, data_size; /* its segments */
+    uint32_t max_error;    /* E: every refined voxel within E of the original */
+    uint32_t present;      /* 0: the file has no residual layer */
+} dctvol_residual;
+DCTVOL_API int dctvol_decoder_residual(dctvol_decoder *dec, dctvol_residual *out);
+
+/*
+ * dctvol_decode_mb with the accurate IDCT (whatever dctvol_decoder_set_idct
+ * chose), then the voxels the macro-block owns refined by the residual
+ * layer res (from dctvol_decoder_residual; res->present 0 decodes the lossy
+ * layer alone). The voxels it does not own (the overlap) stay lossy: the
+ * renderer reads the lossy layer, the exact volume is the owned voxels of
+ * every macro-block. Errors as dctvol_decode_mb's, and for the residual
+ * segment DCTVOL_E_INDEX_CRC, DCTVOL_E_INDEX, DCTVOL_E_RANGE, DCTVOL_E_CRC,
+ * DCTVOL_E_SYNTAX, DCTVOL_E_SEGMENT.
+ */
+DCTVOL_API int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint32_t mb, void *dst,
+                                      size_t dst_bytes);
+
+/*
+ * Make a .dcv lossless (max_error 0) or error-bounded: append the residual
+ * layer to the finished 1.0 or 1.1 file that 'file' reads (a 1.0 file gets a
+ * default geometry block first), and set its header to 1.2. The volume is
+ * read again through io->read_slices (from z = 0, in order, each macro-block
+ * row's owned slices, at most 32), output goes through io->write at offsets
+ * past the file's end and, last, to the header; io->progress is called per
+ * row. Memory: one allocation through io->alloc of 32 slices plus about
+ * 800 KB, and the decoder (io->workspace is not used). *residual_bytes (may
+ * be NULL) gets the bytes added. Errors: DCTVOL_E_ARG (no alloc, a file that
+ * has a residual layer already, max_error past DCTVOL_MAX_ERROR_MAX), the
+ * decoder's and the callbacks' codes, DCTVOL_E_VOXEL for an input voxel
+ * outside the file's bit depth.
+ */
+DCTVOL_API int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const dctvol_encoder_io *io,
+                                      uint64_t *residual_bytes);
 
 /* Read and check the index entry of macro-block mb (file order: x fastest). */
 DCTVOL_API int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out);

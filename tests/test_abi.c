@@ -69,7 +69,7 @@
     X(1, 0, 0xb1bbaa88623c0530) \
     X(1, 1, 0xf9fdc7858129b8f5) \
     X(2, 0, 0x41245d2fa9b96ad0) \
-    X(2, 1, 0x161b8a2f0f29cf02)
+    X(2, 1, 0xc956efa934edd7b8)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -359,7 +359,8 @@
     X(DCTVOL_E_GEOMETRY, -27) \
     X(DCTVOL_E_TRAILING, -28) \
     X(DCTVOL_E_SYNTAX, -29) \
-    X(DCTVOL_E_LAST, -29) \
+    X(DCTVOL_E_RESIDUAL, -30) \
+    X(DCTVOL_E_LAST, -30) \
     X(DCTVOL_SPACE_NONE, 0) \
     X(DCTVOL_SPACE_LPS, 1) \
     X(DCTVOL_SPACE_RAS, 2) \

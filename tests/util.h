@@ -48,6 +48,11 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
 int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
                   size_t *out_size);
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
+/* Append the residual layer of t at max_error to the file (*file, *size: malloc'd, grown);
+ * *added (may be NULL) gets the bytes added. */
+int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, uint64_t *added);
+/* t_decode_all through dctvol_decode_mb_exact (the residual layer applied when the file has one). */
+int t_decode_exact(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
 
 /* A memory source that logs reads and can fail. */
 typedef struct t_source {

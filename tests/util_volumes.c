@@ -360,3 +360,77 @@ void t_fix_entry_crc(uint8_t *file, uint32_t mb)
     uint8_t *e = file + h + (size_t)mb * 48;
     wr32(e + 44, dctvol_crc32(0, e, 44));
 }
+
+int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, uint64_t *added)
+{
+    dctvol_encoder_io io;
+    dctvol_mem_writer w;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    size_t own = (size_t)t->dims[0] * t->dims[1] * t->dims[2], cap;
+    uint8_t *buf;
+    int r;
+    /* room for the layer's worst case: 18 bytes per voxel, 16 + 24 per macro-block, the blocks */
+    cap = *size + 18 * own + 64 * 1024 + 16384;
+    buf = (uint8_t *)realloc(*file, cap);
+    if (!buf)
+        return DCTVOL_E_NOMEM;
+    *file = buf;
+    memset(&io, 0, sizeof io);
+    memset(&w, 0, sizeof w);
+    w.data = buf;
+    w.capacity = cap;
+    w.size = *size;
+    io.in_ctx = (void *)(uintptr_t)t;
+    io.read_slices = tvol_slices;
+    io.out_ctx = &w;
+    io.write = dctvol_mem_write;
+    io.alloc.alloc = t_alloc;
+    io.alloc.free = t_free;
+    dctvol_source_memory(&src, &m, buf, *size);
+    r = dctvol_residual_append(&src, max_error, &io, added);
+    if (!r)
+        *size = w.size;
+    return r;
+}
+
+int t_decode_exact(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info)
+{
+    static dctvol_decoder dec;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_residual res;
+    int32_t *v;
+    void *buf;
+    uint32_t mb;
+    int r;
+    dctvol_source_memory(&src, &m, file, size);
+    if ((r = dctvol_decoder_open(&dec, &src, NULL)) != 0)
+        return r;
+    dctvol_decoder_info(&dec, info);
+    if ((r = dctvol_decoder_residual(&dec, &res)) != 0)
+        return r;
+    v = (int32_t *)malloc((size_t)info->dims[0] * info->dims[1] * info->dims[2] * sizeof(int32_t));
+    buf = malloc(DCTVOL_MB_VOXELS * 2);
+    for (mb = 0; mb < info->mb_total; mb++) {
+        dctvol_mb_info mi;
+        uint32_t x, y, z;
+        r = dctvol_decode_mb_exact(&dec, &res, mb, buf, DCTVOL_MB_VOXELS * 2);
+        if (!r)
+            r = dctvol_mb_info_get(&dec, mb, &mi);
+        if (r)
+            break;
+        for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+            for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+                for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++)
+                    v[((size_t)z * info->dims[1] + y) * info->dims[0] + x] =
+                        t_mb_voxel(buf, info->type, x - mi.origin[0], y - mi.origin[1], z - mi.origin[2]);
+    }
+    free(buf);
+    if (r) {
+        free(v);
+        return r;
+    }
+    *out = v;
+    return 0;
+}

@@ -328,6 +328,126 @@ static int geometry_fields(rctx *c, const uint8_t *g)
     return 0;
 }
 
+/* ---- section 14: the residual layer ------------------------------------------------ */
+
+typedef struct rrc {
+    uint32_t range, code;
+    const uint8_t *p;
+    uint64_t size, taken;
+} rrc;
+
+static unsigned rrc_byte(rrc *d)
+{
+    unsigned b = d->taken < d->size ? d->p[d->taken] : 0;
+    d->taken++;
+    return b;
+}
+
+static void rrc_norm(rrc *d)
+{
+    while (d->range < (1u << 24)) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | rrc_byte(d);
+    }
+}
+
+static unsigned rrc_bit(rrc *d, uint16_t *p)
+{
+    uint32_t bound = (d->range >> 11) * *p;
+    unsigned bit;
+    if (d->code < bound) {
+        d->range = bound;
+        *p = (uint16_t)(*p + ((2048 - *p) >> 5));
+        bit = 0;
+    } else {
+        d->code -= bound;
+        d->range -= bound;
+        *p = (uint16_t)(*p - (*p >> 5));
+        bit = 1;
+    }
+    rrc_norm(d);
+    return bit;
+}
+
+static unsigned rrc_bypass(rrc *d)
+{
+    unsigned bit = 0;
+    d->range >>= 1;
+    if (d->code >= d->range) {
+        d->code -= d->range;
+        bit = 1;
+    }
+    rrc_norm(d);
+    return bit;
+}
+
+static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, uint32_t ny, uint32_t nz,
+                       uint32_t E, int64_t vlo, int64_t vhi, int32_t *vox, const uint32_t o0[3], uint32_t X,
+                       uint32_t Y)
+{
+    static uint16_t Zm[12], Pm[12][16];
+    static unsigned mag[32 * 32]; /* min(|q|, 255) of the current z-slice of the box */
+    rrc d;
+    uint32_t x, y, z;
+    unsigned i, j;
+    for (i = 0; i < 12; i++) {
+        Zm[i] = 1024;
+        for (j = 0; j < 16; j++)
+            Pm[i][j] = 1024;
+    }
+    d.range = 0xffffffffu;
+    d.code = 0;
+    d.p = seg;
+    d.size = size;
+    d.taken = 0;
+    for (i = 0; i < 5; i++)
+        d.code = (d.code << 8) | rrc_byte(&d);
+    for (z = 0; z < nz; z++)
+        for (y = 0; y < ny; y++)
+            for (x = 0; x < nx; x++) {
+                unsigned a = x > 0 ? mag[y * 32 + x - 1] : 0, b = y > 0 ? mag[(y - 1) * 32 + x] : 0;
+                unsigned cc = (y > 0 && x + 1 < nx) ? mag[(y - 1) * 32 + x + 1] : 0, t = a + b + cc, C = 0, k, n = 0;
+                int64_t q = 0, val;
+                size_t at;
+                if (t > 0) {
+                    unsigned l = 0;
+                    while ((t >> (l + 1)) != 0)
+                        l++;
+                    C = 1 + l < 11 ? 1 + l : 11;
+                }
+                if (rrc_bit(&d, &Zm[C])) {
+                    unsigned neg = rrc_bypass(&d);
+                    uint64_t w = 0;
+                    k = C > 3 ? C - 3 : 0;
+                    while (rrc_bit(&d, &Pm[C][n < 15 ? n : 15])) {
+                        w += (uint64_t)1 << k;
+                        k++;
+                        if (++n >= 18)
+                            return rfail(c, REF_E_SYNTAX, "residual: Exp-Golomb prefix of 18 ones");
+                    }
+                    {
+                        uint64_t low = 0;
+                        while (k > 0) {
+                            k--;
+                            low |= (uint64_t)rrc_bypass(&d) << k;
+                        }
+                        w += low;
+                    }
+                    if (w + 1 > 65536)
+                        return rfail(c, REF_E_SYNTAX, "residual: |q| above 65536");
+                    q = neg ? -(int64_t)(w + 1) : (int64_t)(w + 1);
+                }
+                mag[y * 32 + x] = (unsigned)((q < 0 ? -q : q) > 255 ? 255 : (q < 0 ? -q : q));
+                at = ((size_t)(z + o0[2]) * Y + y + o0[1]) * X + x + o0[0];
+                val = vox[at] + q * (2 * (int64_t)E + 1);
+                vox[at] = (int32_t)(val < vlo ? vlo : val > vhi ? vhi : val);
+            }
+    if (d.taken != size)
+        return rfail(c, REF_E_CODE, "residual: %llu bytes taken of a %u-byte segment", (unsigned long long)d.taken,
+                     size);
+    return 0;
+}
+
 /* ---- the file -------------------------------------------------------------- */
 
 static uint32_t mb_count(uint32_t L) { return L <= 32 ? 1 : (L - 3 + 28) / 29; }
@@ -353,7 +473,8 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
     unsigned zz[512];
     uint32_t X, Y, Z, H, dcts, acts, nmb, n[3], Q[22], B, type;
     int64_t S, lo, hi;
-    uint64_t idx, dco, dcs, aco, acs, fsize, dc_next, ac_next, end;
+    uint64_t idx, dco, dcs, aco, acs, fsize, dc_next, ac_next, end, roff, rD = 0, r_next = 0;
+    uint32_t rE = 0, nmb_r = 0;
     uint32_t mb;
     int r, i;
     int32_t *F = NULL, *blk = NULL, *mbv = NULL;
@@ -435,7 +556,25 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
             return r;
         end = fsize + gs;
     }
-    if (v->minor <= 1 && size != end)
+    roff = end;
+    if (v->minor == 2) {
+        /* section 14: the residual header */
+        const uint8_t *h = f + roff;
+        if (size - roff < 32)
+            return rfail(&c, REF_E_EOF, "residual header missing");
+        if (memcmp(h, "DCVR", 4) != 0 || le16(h + 4) != 32 || h[6] != 1 || h[7] != 0 || le32(h + 12) != 0 ||
+            le32(h + 24) != 0 || crc32_ref(h, 28) != le32(h + 28) || le32(h + 8) > 65535)
+            return rfail(&c, REF_E_RESIDUAL, "residual header");
+        rE = le32(h + 8);
+        rD = le64(h + 16);
+        nmb_r = le32(f + 148);
+        if (rD < 5 * (uint64_t)nmb_r || rD > (18 * 32768 + 16) * (uint64_t)nmb_r)
+            return rfail(&c, REF_E_RESIDUAL, "residual data size");
+        if ((size - roff - 32) / 24 < nmb_r || size - roff - 32 - 24 * (uint64_t)nmb_r < rD)
+            return rfail(&c, REF_E_EOF, "residual section past the end");
+        end = roff + 32 + 24 * (uint64_t)nmb_r + rD;
+    }
+    if (v->minor <= 2 && size != end)
         return rfail(&c, REF_E_TRAILING, "%llu bytes after the end of the file's last part",
                     (unsigned long long)(size - end));
 
@@ -601,7 +740,30 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                     for (gx = o0[0]; gx <= o1[0]; gx++)
                         v->vox[((size_t)gz * Y + gy) * X + gx] =
                             mbv[((gz - 29 * p[2]) * 32 + gy - 29 * p[1]) * 32 + gx - 29 * p[0]];
+            if (v->minor == 2) {
+                const uint8_t *re = f + roff + 32 + 24 * (uint64_t)mb;
+                uint64_t so = le64(re);
+                uint32_t ss = le32(re + 8), nx = o1[0] - o0[0] + 1, ny = o1[1] - o0[1] + 1, nz = o1[2] - o0[2] + 1;
+                if (r_next == 0)
+                    r_next = roff + 32 + 24 * (uint64_t)nmb_r;
+                if (crc32_ref(re, 20) != le32(re + 20) || le32(re + 16) != 0 || ss < 5 ||
+                    ss > 18 * (uint64_t)nx * ny * nz + 16 || so != r_next || so + ss > end) {
+                    r = rfail(&c, REF_E_INDEX, "macro-block %u: residual entry", mb);
+                    goto out;
+                }
+                if (crc32_ref(f + so, ss) != le32(re + 12)) {
+                    r = rfail(&c, REF_E_CRC, "macro-block %u: residual segment CRC", mb);
+                    goto out;
+                }
+                r_next = so + ss;
+                if ((r = residual_mb(&c, f + so, ss, nx, ny, nz, rE, lo + S, hi + S, v->vox, o0, X, Y)) != 0)
+                    goto out;
+            }
         }
+    }
+    if (v->minor == 2 && r_next != end) {
+        r = rfail(&c, REF_E_INDEX, "gap after the last residual segment");
+        goto out;
     }
     if (dc_next != dco + dcs || ac_next != aco + acs) {
         r = rfail(&c, REF_E_INDEX, "gap after the last segment");

@@ -51,6 +51,7 @@ enum {
     REF_E_RANGE,       /* an index entry's [vmin, vmax] is not the decoded range */
     REF_E_TRAILING,    /* bytes after the last part */
     REF_E_GEOMETRY,    /* the geometry block of a 1.1 file */
+    REF_E_RESIDUAL,    /* the residual header of a 1.2 file */
     REF_E_NOMEM
 };
 

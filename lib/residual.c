@@ -1,0 +1,733 @@
+/*
+ * residual.c - the residual layer of format 1.2 (docs/FORMAT.md section 14):
+ * lossless and error-bounded files on top of the lossy DCT layer.
+ *
+ * What: for every voxel a macro-block owns (eq. 14), the difference r between
+ * the original value x and the lossy layer's x' (the normative integer IDCT
+ * of section 6.1 makes x' the same in every decoder), quantized with the
+ * step 2E + 1, q = sign(r) floor((|r| + E) / (2E + 1)), so that the refined
+ * value clamp(x' + q (2E + 1)) is within E of x: E = 0 is lossless. No
+ * floating point anywhere, so the bound holds by construction.
+ *
+ * How: q is coded per macro-block with an adaptive binary range coder (the
+ * carry-propagating coder of G. N. N. Martin, "Range encoding", 1979, with
+ * 11-bit probabilities adapted by 1/32 per bit, the arrangement LZMA made
+ * common), in raster order over the owned box. Context: t = |q| of the left,
+ * upper and upper-right neighbours in the same slice (each clipped to 255,
+ * 0 outside the box), class c = 0 for t = 0 else 1 + floor(log2 t) (at most
+ * 11); a zero flag per class, the sign as a bypass bit, |q| - 1 as an
+ * Exp-Golomb code of order k = max(c - 3, 0) whose unary prefix bits have a
+ * model per class and position (up to 16), the suffix bypass bits. The
+ * model is that of JPEG-LS and CALIC in spirit (the local magnitude picks
+ * the code), in 12 x 17 probabilities.
+ *
+ * Precision trade: none in the layer itself (it is exact); the lossy layer's
+ * scale decides how the bits split between the layers (docs/ACCURACY.md,
+ * "Lossless and error-bounded").
+ *
+ * Memory: the decoder keeps its models in dctvol_decoder.nzpos and two rows
+ * of neighbour magnitudes in dctvol_decoder.coef (cleared again after), so
+ * the decoder state does not grow; the appender allocates once (slab of
+ * owned slices, one decoded macro-block, one segment) through the caller's
+ * allocator.
+ */
+#include <string.h>
+
+#include "internal.h"
+
+/* ---- range coder -------------------------------------------------------------- */
+
+#define RC_PROB_BITS 11
+#define RC_PROB_ONE (1u << RC_PROB_BITS)
+#define RC_MOVE 5
+#define RC_TOP (1u << 24)
+
+typedef struct rc_enc {
+    uint64_t low;
+    uint32_t range;
+    uint8_t cache;
+    uint64_t pending; /* bytes held back: the cache and the 0xFF bytes after it */
+    uint8_t *out;
+    size_t cap, n;
+    int overflow;
+} rc_enc;
+
+static void rc_put(rc_enc *e, unsigned b)
+{
+    if (e->n < e->cap)
+        e->out[e->n] = (uint8_t)b;
+    else
+        e->overflow = 1;
+    e->n++;
+}
+
+static void rc_shift(rc_enc *e)
+{
+    if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
+        unsigned carry = (unsigned)(e->low >> 32);
+        unsigned b = e->cache;
+        do {
+            rc_put(e, (b + carry) & 0xFFu);
+            b = 0xFF;
+        } while (--e->pending != 0);
+        e->cache = (uint8_t)(e->low >> 24);
+    }
+    e->pending++;
+    e->low = (e->low & 0x00FFFFFFu) << 8;
+}
+
+static void rc_enc_init(rc_enc *e, uint8_t *out, size_t cap)
+{
+    e->low = 0;
+    e->range = 0xFFFFFFFFu;
+    e->cache = 0;
+    e->pending = 1;
+    e->out = out;
+    e->cap = cap;
+    e->n = 0;
+    e->overflow = 0;
+}
+
+static void rc_bit(rc_enc *e, uint16_t *p, unsigned bit)
+{
+    uint32_t bound = (e->range >> RC_PROB_BITS) * *p;
+    if (!bit) {
+        e->range = bound;
+        *p = (uint16_t)(*p + ((RC_PROB_ONE - *p) >> RC_MOVE));
+    } else {
+        e->low += bound;
+        e->range -= bound;
+        *p = (uint16_t)(*p - (*p >> RC_MOVE));
+    }
+    while (e->range < RC_TOP) {
+        e->range <<= 8;
+        rc_shift(e);
+    }
+}
+
+static void rc_bypass(rc_enc *e, unsigned bit)
+{
+    e->range >>= 1;
+    if (bit)
+        e->low += e->range;
+    while (e->range < RC_TOP) {
+        e->range <<= 8;
+        rc_shift(e);
+    }
+}
+
+static void rc_flush(rc_enc *e)
+{
+    unsigned i;
+    for (i = 0; i < 5; i++)
+        rc_shift(e);
+}
+
+/* The decoder pulls bytes from a refill hook (the segment through the
+ * decoder's I/O buffer, or memory); past the segment's end it reads zeros
+ * and counts them. */
+typedef struct rc_dec {
+    uint32_t range, code;
+    const uint8_t *p, *end;
+    uint64_t taken;     /* bytes taken, zeros past the end included */
+    int (*refill)(void *ctx, const uint8_t **p, const uint8_t **end);
+    void *ctx;
+    int err;
+} rc_dec;
+
+static unsigned rc_byte(rc_dec *d)
+{
+    d->taken++;
+    if (d->p == d->end && d->refill && !d->err) {
+        int r = d->refill(d->ctx, &d->p, &d->end);
+        if (r < 0)
+            d->err = r;
+        else if (r > 0)
+            d->refill = NULL; /* the segment has no more bytes */
+    }
+    if (d->p < d->end)
+        return *d->p++;
+    return 0;
+}
+
+static void rc_dec_init(rc_dec *d)
+{
+    unsigned i;
+    d->range = 0xFFFFFFFFu;
+    d->code = 0;
+    d->taken = 0;
+    d->err = 0;
+    for (i = 0; i < 5; i++)
+        d->code = (d->code << 8) | rc_byte(d);
+}
+
+static unsigned rc_dbit(rc_dec *d, uint16_t *p)
+{
+    uint32_t bound = (d->range >> RC_PROB_BITS) * *p;
+    unsigned bit;
+    if (d->code < bound) {
+        d->range = bound;
+        *p = (uint16_t)(*p + ((RC_PROB_ONE - *p) >> RC_MOVE));
+        bit = 0;
+    } else {
+        d->code -= bound;
+        d->range -= bound;
+        *p = (uint16_t)(*p - (*p >> RC_MOVE));
+        bit = 1;
+    }
+    while (d->range < RC_TOP) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | rc_byte(d);
+    }
+    return bit;
+}
+
+static unsigned rc_dbypass(rc_dec *d)
+{
+    unsigned bit = 0;
+    d->range >>= 1;
+    if (d->code >= d->range) {
+        d->code -= d->range;
+        bit = 1;
+    }
+    while (d->range < RC_TOP) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | rc_byte(d);
+    }
+    return bit;
+}
+
+/* ---- the residual model ---------------------------------------------------------- */
+
+#define RES_CLASSES 12
+#define RES_PREFIX 16 /* prefix positions with their own model; later ones share the last */
+#define RES_MODELS (RES_CLASSES * (1 + RES_PREFIX))
+#define RES_MAX_PREFIX 18 /* |q| - 1 < 2^17 needs at most 17 prefix ones: 18 is corrupt */
+
+typedef char res_models_fit[RES_MODELS <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
+typedef char res_rows_fit[2 * 32 <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
+
+static void models_init(uint16_t *m)
+{
+    unsigned i;
+    for (i = 0; i < RES_MODELS; i++)
+        m[i] = RC_PROB_ONE / 2;
+}
+
+static unsigned ilog2u(uint32_t t)
+{
+    unsigned n = 0;
+    while (t >>= 1)
+        n++;
+    return n;
+}
+
+/* class of the neighbours' magnitudes a (left), b (up), c (up-right) */
+static unsigned res_class(unsigned a, unsigned b, unsigned c)
+{
+    unsigned t = a + b + c, k;
+    if (t == 0)
+        return 0;
+    k = 1 + ilog2u(t);
+    return k < RES_CLASSES ? k : RES_CLASSES - 1;
+}
+
+static unsigned clip255(uint32_t v)
+{
+    return v > 255 ? 255 : v;
+}
+
+/* Code the q values of an nx x ny x nz box (x fastest) into out; returns the
+ * length, or 0 when out (cap bytes) is too small. */
+static size_t res_encode(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, uint8_t *out, size_t cap)
+{
+    uint16_t m[RES_MODELS];
+    uint8_t rows[2][32];
+    rc_enc e;
+    unsigned x, y, z;
+    rc_enc_init(&e, out, cap);
+    models_init(m);
+    for (z = 0; z < nz; z++) {
+        memset(rows, 0, sizeof rows);
+        for (y = 0; y < ny; y++) {
+            uint8_t *cur = rows[y & 1], *up = rows[(y & 1) ^ 1];
+            if (y == 0)
+                memset(up, 0, 32);
+            for (x = 0; x < nx; x++) {
+                const int32_t v = q[((size_t)z * ny + y) * nx + x];
+                const uint32_t a = (uint32_t)(v < 0 ? -(int64_t)v : v);
+                unsigned c = res_class(x ? cur[x - 1] : 0, up[x], x + 1 < nx ? up[x + 1] : 0);
+                uint16_t *pm = m + c * (1 + RES_PREFIX);
+                rc_bit(&e, &pm[0], a != 0);
+                if (a) {
+                    unsigned k = c > 3 ? c - 3 : 0, i = 0;
+                    uint32_t w = a - 1;
+                    rc_bypass(&e, v < 0);
+                    while (w >= ((uint32_t)1 << k)) {
+                        rc_bit(&e, &pm[1 + (i < RES_PREFIX ? i : RES_PREFIX - 1)], 1);
+                        w -= (uint32_t)1 << k;
+                        k++;
+                        i++;
+                    }
+                    rc_bit(&e, &pm[1 + (i < RES_PREFIX ? i : RES_PREFIX - 1)], 0);
+                    while (k--)
+                        rc_bypass(&e, (w >> k) & 1u);
+                }
+                cur[x] = (uint8_t)clip255(a);
+            }
+        }
+    }
+    rc_flush(&e);
+    return e.overflow ? 0 : e.n;
+}
+
+/*
+ * Decode the q values of an nx x ny x nz box and apply them: put(ctx, i, q)
+ * for voxel i of the box in raster order. m: RES_MODELS models, rows: 64
+ * bytes of scratch. Returns 0, DCTVOL_E_SYNTAX for an Exp-Golomb prefix
+ * past 17, DCTVOL_E_SEGMENT when the decoder did not take exactly size
+ * bytes, or a read error.
+ */
+static int res_decode(rc_dec *d, uint16_t *m, uint8_t *rows, unsigned nx, unsigned ny, unsigned nz, uint64_t size,
+                       void (*put)(void *ctx, size_t i, int32_t q), void *ctx)
+{
+    unsigned x, y, z;
+    size_t i = 0;
+    models_init(m);
+    rc_dec_init(d);
+    for (z = 0; z < nz; z++) {
+        memset(rows, 0, 64);
+        for (y = 0; y < ny; y++) {
+            uint8_t *cur = rows + 32 * (y & 1), *up = rows + 32 * ((y & 1) ^ 1);
+            if (y == 0)
+                memset(up, 0, 32);
+            for (x = 0; x < nx; x++, i++) {
+                unsigned c = res_class(x ? cur[x - 1] : 0, up[x], x + 1 < nx ? up[x + 1] : 0);
+                uint16_t *pm = m + c * (1 + RES_PREFIX);
+                uint32_t a = 0;
+                if (rc_dbit(d, &pm[0])) {
+                    unsigned k = c > 3 ? c - 3 : 0, n = 0, neg = rc_dbypass(d);
+                    uint32_t w = 0;
+                    while (rc_dbit(d, &pm[1 + (n < RES_PREFIX ? n : RES_PREFIX - 1)])) {
+                        w += (uint32_t)1 << k;
+                        k++;
+                        if (++n >= RES_MAX_PREFIX)
+                            return d->err ? d->err : DCTVOL_E_SYNTAX;
+                    }
+                    {
+                        uint32_t low = 0; /* the suffix: k bits after the prefix's sum */
+                        while (k--)
+                            low |= (uint32_t)rc_dbypass(d) << k;
+                        w += low;
+                    }
+                    a = w + 1;
+                    if (a > 65536u)
+                        return d->err ? d->err : DCTVOL_E_SYNTAX;
+                    put(ctx, i, neg ? -(int32_t)a : (int32_t)a);
+                } else {
+                    put(ctx, i, 0);
+                }
+                cur[x] = (uint8_t)clip255(a);
+            }
+        }
+    }
+    if (d->err)
+        return d->err;
+    return d->taken == size ? 0 : DCTVOL_E_SEGMENT;
+}
+
+/* ---- the section (FORMAT.md section 14) --------------------------------------------- */
+
+enum {
+    R_MAGIC = 0,   /* "DCVR" */
+    R_SIZE = 4,    /* u16: 32 */
+    R_MODE = 6,    /* u8: 1 */
+    R_FLAGS = 7,   /* u8: 0 */
+    R_E = 8,       /* u32: max error E, 0..65535 */
+    R_RES1 = 12,   /* u32: 0 */
+    R_DSIZE = 16,  /* u64: bytes of the segments */
+    R_RES2 = 24,   /* u32: 0 */
+    R_CRC = 28,    /* u32: CRC-32 of bytes 0..27 */
+    R_BYTES = 32
+};
+enum {
+    RE_OFF = 0,   /* u64: segment offset */
+    RE_SIZE = 8,  /* u32 */
+    RE_CRC = 12,  /* u32: CRC-32 of the segment */
+    RE_RES = 16,  /* u32: 0 */
+    RE_ECRC = 20, /* u32: CRC-32 of bytes 0..19 */
+    RE_BYTES = 24
+};
+static const uint8_t res_magic[4] = {'D', 'C', 'V', 'R'};
+
+/* Largest segment of a macro-block that owns n voxels (FORMAT.md section 14). */
+static uint64_t seg_max(uint64_t n)
+{
+    return 18u * n + 16u;
+}
+
+static int res_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
+{
+    int r;
+    if (dec->src.size && (off > dec->src.size || len > dec->src.size - off))
+        return DCTVOL_E_EOF;
+    dec->reads++;
+    dec->bytes_read += len;
+    r = dec->src.read(dec->src.ctx, off, dst, len);
+    return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
+}
+
+static int dec_ready(const dctvol_decoder *dec)
+{
+    if (!dec || dec->magic_open != DCTVOL__DEC_MAGIC)
+        return DCTVOL_E_STATE;
+    return dec->status ? DCTVOL_E_STATE : 0;
+}
+
+int dctvol_decoder_residual(dctvol_decoder *dec, dctvol_residual *out)
+{
+    uint8_t g[6], h[R_BYTES];
+    uint64_t gsize, off, end;
+    int r;
+    if (!out)
+        return DCTVOL_E_ARG;
+    memset(out, 0, sizeof *out);
+    if ((r = dec_ready(dec)) != 0)
+        return r;
+    if (dec->info.format_minor < 2)
+        return 0; /* no residual layer */
+    /* the geometry block's size (the block itself: dctvol_decoder_geometry) */
+    if ((r = res_read(dec, dec->info.file_size, g, sizeof g)) != 0)
+        return r;
+    gsize = (uint64_t)g[4] | (uint64_t)g[5] << 8;
+    if (memcmp(g, "DCVG", 4) != 0 || gsize < DCTVOL_GEOMETRY_BYTES)
+        return DCTVOL_E_GEOMETRY;
+    off = dec->info.file_size + gsize;
+    if ((r = res_read(dec, off, h, sizeof h)) != 0)
+        return r;
+    if (memcmp(h + R_MAGIC, res_magic, 4) != 0 || dctvol__rd16(h + R_SIZE) != R_BYTES ||
+        dctvol_crc32(0, h, R_CRC) != dctvol__rd32(h + R_CRC))
+        return DCTVOL_E_RESIDUAL;
+    if (h[R_MODE] != 1 || h[R_FLAGS] != 0 || dctvol__rd32(h + R_RES1) != 0 || dctvol__rd32(h + R_RES2) != 0 ||
+        dctvol__rd32(h + R_E) > DCTVOL_MAX_ERROR_MAX)
+        return DCTVOL_E_RESIDUAL;
+    out->data_size = dctvol__rd64(h + R_DSIZE);
+    /* each segment is 5 .. seg_max(32^3) bytes */
+    if (out->data_size < 5u * dec->info.mb_total || out->data_size > seg_max(32768) * dec->info.mb_total)
+        return DCTVOL_E_RESIDUAL;
+    out->offset = off;
+    out->index_offset = off + R_BYTES;
+    out->data_offset = out->index_offset + (uint64_t)RE_BYTES * dec->info.mb_total;
+    out->max_error = dctvol__rd32(h + R_E);
+    end = out->data_offset + out->data_size;
+    if (dec->src.size && dec->src.size < end)
+        return DCTVOL_E_EOF;
+    if (dec->src.size && dec->src.size > end)
+        return DCTVOL_E_TRAILING;
+    out->present = 1;
+    return 0;
+}
+
+/* the segment through the decoder's I/O buffer, CRC as it goes */
+typedef struct seg_reader {
+    dctvol_decoder *dec;
+    uint64_t pos, left;
+    uint32_t crc;
+} seg_reader;
+
+static int seg_refill(void *ctx, const uint8_t **p, const uint8_t **end)
+{
+    seg_reader *s = (seg_reader *)ctx;
+    size_t n;
+    int r;
+    if (s->left == 0)
+        return 1;
+    n = s->left < DCTVOL_IO_BUF ? (size_t)s->left : DCTVOL_IO_BUF;
+    if ((r = res_read(s->dec, s->pos, s->dec->io, n)) != 0)
+        return r;
+    s->crc = dctvol_crc32(s->crc, s->dec->io, n);
+    s->pos += n;
+    s->left -= n;
+    *p = s->dec->io;
+    *end = s->dec->io + n;
+    return 0;
+}
+
+typedef struct apply_ctx {
+    void *dst;
+    unsigned type;
+    int32_t lo, hi, step;
+    unsigned nx, ny, x0, y0, z0;
+} apply_ctx;
+
+static void apply_q(void *ctx, size_t i, int32_t q)
+{
+    const apply_ctx *a = (const apply_ctx *)ctx;
+    unsigned x = (unsigned)(i % a->nx), y = (unsigned)(i / a->nx % a->ny), z = (unsigned)(i / a->nx / a->ny);
+    size_t k = ((size_t)(z + a->z0) * DCTVOL_MB + y + a->y0) * DCTVOL_MB + x + a->x0;
+    int64_t v;
+    if (a->type == DCTVOL_U8)
+        v = ((uint8_t *)a->dst)[k];
+    else if (a->type == DCTVOL_U16)
+        v = ((uint16_t *)a->dst)[k];
+    else
+        v = ((int16_t *)a->dst)[k];
+    v += (int64_t)q * a->step;
+    v = v < a->lo ? a->lo : v > a->hi ? a->hi : v;
+    if (a->type == DCTVOL_U8)
+        ((uint8_t *)a->dst)[k] = (uint8_t)v;
+    else if (a->type == DCTVOL_U16)
+        ((uint16_t *)a->dst)[k] = (uint16_t)v;
+    else
+        ((int16_t *)a->dst)[k] = (int16_t)v;
+}
+
+int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint32_t mb, void *dst, size_t dst_bytes)
+{
+    uint8_t e[RE_BYTES];
+    dctvol_mb_info mi;
+    uint32_t kind;
+    uint64_t off, size, n;
+    seg_reader s;
+    rc_dec d;
+    apply_ctx a;
+    unsigned i;
+    int r;
+    if (!res)
+        return DCTVOL_E_ARG;
+    if ((r = dec_ready(dec)) != 0)
+        return r;
+    kind = dec->idct;
+    if (kind != DCTVOL_IDCT_ACCURATE && (r = dctvol_decoder_set_idct(dec, DCTVOL_IDCT_ACCURATE)) != 0)
+        return r;
+    r = dctvol_decode_mb(dec, mb, dst, dst_bytes);
+    if (kind != DCTVOL_IDCT_ACCURATE)
+        dctvol_decoder_set_idct(dec, kind);
+    if (r || !res->present)
+        return r;
+    if ((r = dctvol_mb_info_get(dec, mb, &mi)) != 0)
+        return r;
+    if ((r = res_read(dec, res->index_offset + (uint64_t)RE_BYTES * mb, e, sizeof e)) != 0)
+        goto fail;
+    if (dctvol_crc32(0, e, RE_ECRC) != dctvol__rd32(e + RE_ECRC)) {
+        r = DCTVOL_E_INDEX_CRC;
+        goto fail;
+    }
+    off = dctvol__rd64(e + RE_OFF);
+    size = dctvol__rd32(e + RE_SIZE);
+    for (i = 0, n = 1; i < 3; i++)
+        n *= (uint64_t)(mi.own_hi[i] - mi.own_lo[i] + 1);
+    if (dctvol__rd32(e + RE_RES) != 0 || size < 5 || size > seg_max(n)) {
+        r = DCTVOL_E_INDEX;
+        goto fail;
+    }
+    if (off < res->data_offset || off > res->data_offset + res->data_size ||
+        size > res->data_offset + res->data_size - off) {
+        r = DCTVOL_E_RANGE;
+        goto fail;
+    }
+    s.dec = dec;
+    s.pos = off;
+    s.left = size;
+    s.crc = 0;
+    d.p = d.end = NULL;
+    d.refill = seg_refill;
+    d.ctx = &s;
+    a.dst = dst;
+    a.type = dec->info.type;
+    a.lo = dec->info.vmin;
+    a.hi = dec->info.vmax;
+    a.step = 2 * (int32_t)res->max_error + 1;
+    a.nx = mi.own_hi[0] - mi.own_lo[0] + 1;
+    a.ny = mi.own_hi[1] - mi.own_lo[1] + 1;
+    a.x0 = mi.own_lo[0] - mi.origin[0];
+    a.y0 = mi.own_lo[1] - mi.origin[1];
+    a.z0 = mi.own_lo[2] - mi.origin[2];
+    r = res_decode(&d, dec->nzpos, (uint8_t *)dec->coef, a.nx, a.ny, mi.own_hi[2] - mi.own_lo[2] + 1, size,
+                           apply_q, &a);
+    memset(dec->coef, 0, 64); /* the rows: coef is all zero between blocks */
+    if (r == DCTVOL_E_IO || r == DCTVOL_E_EOF || (r < 0 && d.err))
+        goto fail;
+    /* the rest of the segment, for its checksum; a mismatch wins over the decoding error */
+    while (s.left > 0) {
+        const uint8_t *p, *q;
+        int rr = seg_refill(&s, &p, &q);
+        if (rr < 0) {
+            r = rr;
+            goto fail;
+        }
+    }
+    if (s.crc != dctvol__rd32(e + RE_CRC))
+        r = DCTVOL_E_CRC;
+    if (!r)
+        return 0;
+fail:
+    dec->error_mb = mb;
+    return r;
+}
+
+/* ---- the appender -------------------------------------------------------------- */
+
+static int put_out(const dctvol_encoder_io *io, uint64_t off, const void *p, size_t n)
+{
+    int r = io->write(io->out_ctx, off, p, n);
+    return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
+}
+
+/* first voxel macro-block i owns along an axis of L voxels, and its last */
+static void own_range(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi)
+{
+    uint32_t n = dctvol_mb_count(L);
+    *lo = i == 0 ? 0 : 29u * i + 1u;
+    *hi = i + 1 == n ? L - 1 : 29u * i + 29u;
+}
+
+static int32_t voxel_at(const void *p, unsigned type, size_t k)
+{
+    if (type == DCTVOL_U8)
+        return ((const uint8_t *)p)[k];
+    if (type == DCTVOL_U16)
+        return ((const uint16_t *)p)[k];
+    return ((const int16_t *)p)[k];
+}
+
+int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const dctvol_encoder_io *io,
+                           uint64_t *residual_bytes)
+{
+    dctvol_decoder *dec;
+    dctvol_info in;
+    uint8_t *ws = NULL, *slab, *seg, hdr[DCTVOL__HEADER_SIZE], rh[R_BYTES], ge[DCTVOL_GEOMETRY_BYTES];
+    uint16_t *mbuf;
+    int32_t *q;
+    size_t vb, s_slab, s_seg, need;
+    uint64_t roff, ioff, doff, dpos, gsize;
+    uint32_t pz, py, px, zlo, zhi, step;
+    int r;
+    if (residual_bytes)
+        *residual_bytes = 0;
+    if (!file || !io || !io->read_slices || !io->write || max_error > DCTVOL_MAX_ERROR_MAX)
+        return DCTVOL_E_ARG;
+    if (!io->alloc.alloc)
+        return DCTVOL_E_ARG;
+    dec = (dctvol_decoder *)io->alloc.alloc(io->alloc.ctx, sizeof *dec);
+    if (!dec)
+        return DCTVOL_E_NOMEM;
+    if ((r = dctvol_decoder_open(dec, file, NULL)) != 0)
+        goto out;
+    dctvol_decoder_info(dec, &in);
+    if (in.format_minor >= 2) {
+        r = DCTVOL_E_ARG; /* it has one already */
+        goto out;
+    }
+    vb = in.type == DCTVOL_U8 ? 1u : 2u;
+    s_slab = (size_t)32 * in.dims[0] * in.dims[1] * vb;
+    s_seg = (size_t)seg_max(DCTVOL_MB_VOXELS);
+    need = s_slab + s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
+    ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, need);
+    if (!ws) {
+        r = DCTVOL_E_NOMEM;
+        goto out;
+    }
+    mbuf = (uint16_t *)(void *)(((uintptr_t)ws + 15u) & ~(uintptr_t)15u);
+    q = (int32_t *)(void *)((uint8_t *)mbuf + DCTVOL_MB_VOXELS * 2);
+    slab = (uint8_t *)(q + DCTVOL_MB_VOXELS);
+    seg = slab + s_slab;
+
+    /* the geometry block: kept (1.1) or a default one written (1.0) */
+    if (in.format_minor == 1) {
+        if ((r = res_read(dec, in.file_size, ge, 6)) != 0)
+            goto out;
+        gsize = (uint64_t)ge[4] | (uint64_t)ge[5] << 8;
+    } else {
+        dctvol_geometry g;
+        dctvol_geometry_default(&g);
+        if ((r = dctvol__geometry_put(&g, ge)) != 0 || (r = put_out(io, in.file_size, ge, sizeof ge)) != 0)
+            goto out;
+        gsize = DCTVOL_GEOMETRY_BYTES;
+    }
+    roff = in.file_size + gsize;
+    ioff = roff + R_BYTES;
+    doff = ioff + (uint64_t)RE_BYTES * in.mb_total;
+    dpos = doff;
+    step = 2u * max_error + 1u;
+
+    for (pz = 0; pz < in.mb_count[2]; pz++) {
+        own_range(in.dims[2], pz, &zlo, &zhi);
+        if ((r = io->read_slices(io->in_ctx, zlo, zhi - zlo + 1, slab)) != 0) {
+            r = r < 0 ? r : DCTVOL_E_IO;
+            goto out;
+        }
+        for (py = 0; py < in.mb_count[1]; py++)
+            for (px = 0; px < in.mb_count[0]; px++) {
+                const uint32_t mb = (pz * in.mb_count[1] + py) * in.mb_count[0] + px;
+                dctvol_mb_info mi;
+                uint32_t x, y, z, nx, ny, nz;
+                uint8_t e[RE_BYTES];
+                size_t len, i = 0;
+                if ((r = dctvol_decode_mb(dec, mb, mbuf, DCTVOL_MB_VOXELS * 2)) != 0 ||
+                    (r = dctvol_mb_info_get(dec, mb, &mi)) != 0)
+                    goto out;
+                nx = mi.own_hi[0] - mi.own_lo[0] + 1;
+                ny = mi.own_hi[1] - mi.own_lo[1] + 1;
+                nz = mi.own_hi[2] - mi.own_lo[2] + 1;
+                for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+                    for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+                        for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
+                            int32_t xo = voxel_at(slab, in.type, ((size_t)(z - zlo) * in.dims[1] + y) * in.dims[0] + x);
+                            int32_t xl = voxel_at(mbuf, in.type,
+                                                  ((size_t)(z - mi.origin[2]) * DCTVOL_MB + y - mi.origin[1]) *
+                                                          DCTVOL_MB + x - mi.origin[0]);
+                            int32_t d = xo - xl, a = d < 0 ? -d : d;
+                            if (xo < in.vmin || xo > in.vmax) {
+                                r = DCTVOL_E_VOXEL;
+                                goto out;
+                            }
+                            a = (int32_t)(((uint32_t)a + max_error) / step);
+                            q[i] = d < 0 ? -a : a;
+                        }
+                len = res_encode(q, nx, ny, nz, seg, s_seg);
+                if (len == 0) {
+                    r = DCTVOL_E_NOSPACE; /* cannot happen: seg_max bounds the coder */
+                    goto out;
+                }
+                if ((r = put_out(io, dpos, seg, len)) != 0)
+                    goto out;
+                memset(e, 0, sizeof e);
+                dctvol__wr64(e + RE_OFF, dpos);
+                dctvol__wr32(e + RE_SIZE, (uint32_t)len);
+                dctvol__wr32(e + RE_CRC, dctvol_crc32(0, seg, len));
+                dctvol__wr32(e + RE_ECRC, dctvol_crc32(0, e, RE_ECRC));
+                if ((r = put_out(io, ioff + (uint64_t)RE_BYTES * mb, e, sizeof e)) != 0)
+                    goto out;
+                dpos += len;
+            }
+        if (io->progress && io->progress(io->progress_ctx, (double)(pz + 1) / in.mb_count[2])) {
+            r = DCTVOL_E_CANCELED;
+            goto out;
+        }
+    }
+    memset(rh, 0, sizeof rh);
+    memcpy(rh + R_MAGIC, res_magic, 4);
+    dctvol__wr16(rh + R_SIZE, R_BYTES);
+    rh[R_MODE] = 1;
+    dctvol__wr32(rh + R_E, max_error);
+    dctvol__wr64(rh + R_DSIZE, dpos - doff);
+    dctvol__wr32(rh + R_CRC, dctvol_crc32(0, rh, R_CRC));
+    if ((r = put_out(io, roff, rh, sizeof rh)) != 0)
+        goto out;
+    /* last, the header: minor 2 and its CRC */
+    if ((r = res_read(dec, 0, hdr, sizeof hdr)) != 0)
+        goto out;
+    dctvol__wr16(hdr + DCTVOL__H_MINOR, 2);
+    dctvol__wr32(hdr + 252, dctvol_crc32(0, hdr, 252));
+    if ((r = put_out(io, 0, hdr, sizeof hdr)) != 0)
+        goto out;
+    if (residual_bytes)
+        *residual_bytes = (in.format_minor == 0 ? DCTVOL_GEOMETRY_BYTES : 0) + (dpos - roff);
+out:
+    if (ws && io->alloc.free)
+        io->alloc.free(io->alloc.ctx, ws);
+    if (io->alloc.free)
+        io->alloc.free(io->alloc.ctx, dec);
+    return r;
+}
