@@ -4,6 +4,7 @@
  * at the largest s that still reaches a target SNR (eq. 19).
  */
 #define _POSIX_C_SOURCE 200809L /* sysconf */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +28,7 @@ static void usage(void)
 {
     printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
+           "                       [--lossless | --max-error E]\n"
            "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
            "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
            "                       [--rescale slope,intercept] [--unit NAME] [--any-data-file]\n"
@@ -44,7 +46,14 @@ static void usage(void)
            "                    e.g. 12 for CT stored in u16\n"
            "  --spacing x,y,z   voxel spacing (default: the NRRD header's, else 1,1,1)\n"
            "  --scale s         quantization scale, %g..%g (default 1): larger is smaller\n"
-           "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection)\n"
+           "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection);\n"
+           "                    a target the smallest s misses gives a lossless file\n"
+           "  --lossless        add the residual layer (format 1.2): every voxel exact;\n"
+           "                    renderers and older readers see the lossy layer, whose\n"
+           "                    --scale is 4 by default here (near the smallest total;\n"
+           "                    docs/FORMAT.md section 14, docs/ACCURACY.md)\n"
+           "  --max-error E     the same with every voxel within E (0..65535) of the\n"
+           "                    original, guaranteed (E = 0 is --lossless)\n"
            "  --qbits N         make the steps for N-bit data: s x Table I x 2^(N-12)\n"
            "                    (default: --bits, so s = 1 is the same quality at every\n"
            "                    depth; 12 = Table I's absolute steps, the paper's)\n"
@@ -71,6 +80,9 @@ static void usage(void)
            (unsigned long long)(default_max_memory() >> 20));
 }
 
+/* --lossless / --max-error without --scale: the lossy layer's s */
+#define BOUND_DEFAULT_SCALE 4.0
+
 typedef struct job {
     dctvol_enc_params p;
     dctvol_encoder_io io;
@@ -79,7 +91,61 @@ typedef struct job {
     tool_progress prog;
     int32_t lo, hi;         /* the data's range, from the slices read */
     const dctvol_geometry *geom; /* NULL: no geometry block (format 1.0) */
+    long max_error;         /* the residual layer's E, or -1 for none */
 } job;
+
+static void *tool_malloc(void *ctx, size_t n)
+{
+    (void)ctx;
+    return malloc(n);
+}
+
+static void tool_free(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+static int read_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
+
+/* The residual layer onto the lossy file just written to out (a regular
+ * file: read back through its temporary name). *added: its bytes. */
+static int add_residual(job *j, tool_out *out, uint64_t *added)
+{
+    dctvol_encoder_io io;
+    dctvol_source src;
+    FILE *rf;
+    int err;
+    if (out->tmp == NULL) {
+        tool_error(out->path, "--lossless and --max-error need a regular output file");
+        return -1;
+    }
+    if (fflush(out->f) != 0 || (rf = fopen(out->tmp, "rb")) == NULL) {
+        tool_error(out->path, "cannot read back the file written: %s", strerror(errno));
+        return -1;
+    }
+    memset(&io, 0, sizeof io);
+    io.in_ctx = j;
+    io.read_slices = read_slices;
+    io.out_ctx = out->f;
+    io.write = dctvol_file_write;
+    io.progress = tool_progress_cb;
+    io.progress_ctx = &j->prog;
+    io.alloc.alloc = tool_malloc;
+    io.alloc.free = tool_free;
+    err = dctvol_source_file(&src, rf);
+    if (!err)
+        err = dctvol_residual_append(&src, (uint32_t)j->max_error, &io, added);
+    fclose(rf);
+    if (err == 0)
+        return 0;
+    tool_progress_end(&j->prog);
+    if (j->in.msg[0] != '\0')
+        tool_error(j->in.path, "%s", j->in.msg);
+    else
+        tool_error_code(err == DCTVOL_E_IO ? out->path : j->in.path, err);
+    return -1;
+}
 
 /* The input's slices, and the range of their values on the way (the bits
  * the data needs are known after the encoder's first pass). */
@@ -163,12 +229,14 @@ static int search_scale(job *j, double target, int quiet, double *best)
     if (encode(j, DCTVOL_SCALE_MIN, NULL, NULL, &st) != 0)
         return -1;
     if (st.snr_db < target) {
+        /* past what the lossy layer reaches: lossless, with the default lossy layer */
         tool_progress_end(&j->prog);
         if (!quiet)
             fprintf(stderr, "%s: %s: SNR %.2f dB at the smallest s (%g) is below the target %g "
-                            "dB; using that s\n",
-                    tool_name(), j->in.path, st.snr_db, DCTVOL_SCALE_MIN, target);
-        *best = DCTVOL_SCALE_MIN;
+                            "dB; writing a lossless file (the residual layer on s = %g)\n",
+                    tool_name(), j->in.path, st.snr_db, DCTVOL_SCALE_MIN, target, BOUND_DEFAULT_SCALE);
+        *best = BOUND_DEFAULT_SCALE;
+        j->max_error = 0;
         return 0;
     }
     j->prog.base += j->prog.span;
@@ -195,18 +263,30 @@ static int search_scale(job *j, double target, int quiet, double *best)
     return 0;
 }
 
-static void report(const job *j, const char *out_path, double s, const dctvol_enc_stats *st)
+static void report(const job *j, const char *out_path, double s, const dctvol_enc_stats *st, uint64_t added)
 {
     unsigned bytes = tool_type_bytes(j->p.type);
     unsigned bits = j->p.bits ? j->p.bits : tool_type_bits(j->p.type);
-    double size = (double)st->file_size, vox = (double)st->voxels;
+    double size = (double)st->file_size + (double)added, vox = (double)st->voxels;
 
     printf("%s: %llu bytes, %lux%lux%lu %s (%u bits), s = %.6g (steps for %u bits), %lu macro-blocks\n",
-           out_path, (unsigned long long)st->file_size, (unsigned long)j->p.dims[0],
+           out_path, (unsigned long long)(st->file_size + added), (unsigned long)j->p.dims[0],
            (unsigned long)j->p.dims[1], (unsigned long)j->p.dims[2], tool_type_name(j->p.type),
            bits, s, j->p.qbits ? j->p.qbits : bits, (unsigned long)st->macroblocks);
     printf("  ratio %.2f vs %u-bit storage, %.2f vs %u bits used; %.4f bits/voxel\n",
            vox * bytes / size, 8 * bytes, vox * bits / 8.0 / size, bits, size * 8.0 / vox);
+    if (j->max_error >= 0) {
+        const double lossy = (double)st->file_size;
+        printf("  lossy layer %llu bytes (%.4f bits/voxel): SNR %.2f dB, max error %lu; residual layer %llu "
+               "bytes (%.4f bits/voxel)\n",
+               (unsigned long long)st->file_size, lossy * 8.0 / vox, st->snr_db, (unsigned long)st->max_err,
+               (unsigned long long)added, (double)added * 8.0 / vox);
+        if (j->max_error == 0)
+            printf("  lossless: every voxel exact\n");
+        else
+            printf("  every voxel within %ld of the original (guaranteed by the residual layer)\n", j->max_error);
+        return;
+    }
     printf("  SNR %.2f dB (eq. 19), PSNR %.2f dB, max error %lu\n", st->snr_db, st->psnr_db,
            (unsigned long)st->max_err);
     if (j->lo <= j->hi) {
@@ -246,7 +326,8 @@ int main(int argc, char **argv)
     float spacing[3] = {0, 0, 0};
     long bits = 0, qbits = 0, threads = (long)dctvol_cpu_count();
     double scale = 1.0, target = 0;
-    int have_scale = 0, have_target = 0, quiet = 0, i, k;
+    int have_scale = 0, have_target = 0, have_bound = 0, quiet = 0, i, k;
+    uint64_t added = 0;
     unsigned in_flags = 0;
     uint64_t max_voxels = DEFAULT_MAX_VOXELS, max_memory = default_max_memory();
     /* geometry options: given[] for space, origin, direction, rescale, unit */
@@ -267,6 +348,7 @@ int main(int argc, char **argv)
     in_path = argv[1];
     out_path = argv[2];
     dctvol_geometry_default(&gopt);
+    j.max_error = -1;
     for (i = 3; i < argc; i++) {
         double d[9];
         unsigned n;
@@ -296,6 +378,23 @@ int main(int argc, char **argv)
             if (tool_parse_double(v, -1000, 1000, &target) != 0)
                 tool_usage_error("--target-snr", "expected a number of dB, not \"%s\"", v);
             have_target = 1;
+        } else if (strcmp(argv[i], "--lossless") == 0) {
+            if (j.max_error > 0)
+                tool_usage_error("--lossless", "cannot be combined with --max-error");
+            j.max_error = 0;
+            have_bound = 1;
+        } else if (tool_opt(argc, argv, &i, "--max-error", &v)) {
+            long e;
+            char *end;
+            errno = 0;
+            e = strtol(v, &end, 10);
+            if (errno || end == v || *end || e < 0 || e > (long)DCTVOL_MAX_ERROR_MAX)
+                tool_usage_error("--max-error", "expected an integer 0..%lu, not \"%s\"",
+                                 (unsigned long)DCTVOL_MAX_ERROR_MAX, v);
+            if (have_bound && j.max_error != e)
+                tool_usage_error("--max-error", "cannot be combined with --lossless");
+            j.max_error = e;
+            have_bound = 1;
         } else if (tool_opt(argc, argv, &i, "--threads", &v)) {
             if (tool_parse_long(v, 1, TOOL_MAX_THREADS, &threads) != 0)
                 tool_usage_error("--threads", "expected 1..%d, not \"%s\"", TOOL_MAX_THREADS, v);
@@ -363,6 +462,12 @@ int main(int argc, char **argv)
     j.threads = (unsigned)threads;
     if (have_scale && have_target)
         tool_usage_error("--target-snr", "cannot be combined with --scale");
+    if (have_bound && have_target)
+        tool_usage_error("--target-snr", "cannot be combined with --lossless or --max-error");
+    /* lossless / error-bounded: the lossy layer's scale at the knee of the total size
+     * (docs/ACCURACY.md, "Lossless and error-bounded files") unless --scale says */
+    if (have_bound && !have_scale)
+        scale = BOUND_DEFAULT_SCALE;
 
     if (tool_input_probe(&j.in, in_path, in_flags) != 0)
         return TOOL_EXIT_FAIL;
@@ -484,13 +589,22 @@ int main(int argc, char **argv)
         tool_out_abort(&out);
         goto fail_early;
     }
+    if (j.max_error >= 0) {
+        j.prog.label = j.max_error ? "residual layer" : "lossless layer";
+        j.prog.base = 0;
+        j.prog.span = 1;
+        if (add_residual(&j, &out, &added) != 0) {
+            tool_out_abort(&out);
+            goto fail_early;
+        }
+    }
     tool_progress_end(&j.prog);
     if (tool_out_commit(&out) != 0)
         goto fail_early;
     free(j.io.workspace);
     tool_input_close(&j.in);
     if (!quiet)
-        report(&j, out_path, scale, &st);
+        report(&j, out_path, scale, &st, added);
     check_bits(&j, quiet);
     return tool_stdout_done();
 

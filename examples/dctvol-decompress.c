@@ -47,7 +47,7 @@
 
 static void usage(void)
 {
-    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--reduce N] [--threads N] [--max-voxels N]\n"
+    printf("usage: dctvol-decompress IN.dcv|- OUT.raw|- [--reduce N] [--threads N] [--lossy] [--max-voxels N]\n"
            "\n"
            "Decodes every macro-block of IN.dcv and writes the volume as a headerless raw\n"
            "file: X*Y*Z voxels of the file's type, x fastest, little-endian (use\n"
@@ -71,7 +71,12 @@ static void usage(void)
            "\n"
            "--threads N decodes on N workers (1..256; default: the online processors),\n"
            "each with its own decoder (about 100 KiB); the output is the same for every N.\n"
-           "A stream (IN \"-\", a pipe) is read once in order, so it is decoded on one.\n");
+           "A stream (IN \"-\", a pipe) is read once in order, so it is decoded on one.\n"
+           "\n"
+           "A lossless or error-bounded file (dctvol-compress --lossless, --max-error; format\n"
+           "1.2) is written exact or within its bound, from its residual layer (on one\n"
+           "thread, from a file, not a stream); --lossy writes its lossy layer instead, as\n"
+           "--reduce does.\n");
 }
 
 /* The level written (--reduce): 0 full resolution, else 1..3. */
@@ -264,6 +269,8 @@ int main(int argc, char **argv)
     uint64_t vol_bytes;
     uint32_t odims[3] = {0, 0, 0}; /* of the output: dims, or the level's (set below) */
     unsigned threads = 0;
+    int lossy = 0;
+    dctvol_residual res;
     dctvol_pool *pool = NULL;
     put_ctx pc;
 
@@ -276,8 +283,10 @@ int main(int argc, char **argv)
         (argv[2][0] == '-' && argv[2][1] != '\0'))
         tool_usage_error(NULL, "needs an input and an output file (or -)");
     for (i = 3; i < argc; i++)
-        if (!tool_threads_opt(argc, argv, &i, &threads) && !tool_limits_opt(argc, argv, &i) &&
-            !tool_reduce_opt(argc, argv, &i, &g_level))
+        if (strcmp(argv[i], "--lossy") == 0)
+            lossy = 1;
+        else if (!tool_threads_opt(argc, argv, &i, &threads) && !tool_limits_opt(argc, argv, &i) &&
+                 !tool_reduce_opt(argc, argv, &i, &g_level))
             tool_usage_error(argv[i], "unknown option");
     in_path = argv[1];
     out_path = argv[2];
@@ -320,8 +329,21 @@ int main(int argc, char **argv)
     }
     if (streaming && tool_stream_layout(&ts, &info) != 0)
         goto fail_stream;
-    /* the workers decode whole macro-blocks: a level is decoded on one */
-    threads = streaming || g_level ? 1 : tool_threads(threads);
+    /* the residual layer (format 1.2): the exact voxels, unless --lossy or a level */
+    memset(&res, 0, sizeof res);
+    if (!lossy && !g_level && info.format_minor >= 2) {
+        if (streaming) {
+            tool_error(in_name, "the residual layer (lossless or error-bounded voxels) is at the file's end: "
+                                "decode from a file, or give --lossy for the lossy layer");
+            goto done;
+        }
+        if ((err = dctvol_decoder_residual(&dec, &res)) != 0) {
+            tool_error_code(in_name, err);
+            goto done;
+        }
+    }
+    /* the workers decode whole macro-blocks: a level, and the residual layer, are decoded on one */
+    threads = streaming || g_level || res.present ? 1 : tool_threads(threads);
     if (threads > 1 && (err = dctvol_pool_new(&pool, &src, NULL, threads, NULL)) != 0) {
         tool_error_code(in_name, err);
         goto done;
@@ -433,7 +455,8 @@ int main(int argc, char **argv)
                         continue;
                     }
                     if ((err = dctvol_mb_info_get(&dec, mb, &m)) != 0 ||
-                        (err = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
+                        (err = res.present ? dctvol_decode_mb_exact(&dec, &res, mb, mbuf, sizeof mbuf)
+                                           : dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0) {
                         if (streaming && ts.msg[0])
                             tool_error(in_name, "macro-block %lu: %s", (unsigned long)mb, ts.msg);
                         else

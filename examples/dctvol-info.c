@@ -72,6 +72,7 @@ int main(int argc, char **argv)
     int32_t lo = INT32_MAX, hi = INT32_MIN;
     uint64_t dc_next, ac_next;    /* where the next segments must start (FORMAT.md section 1) */
     uint32_t layout_bad = UINT32_MAX; /* the first macro-block whose segments are elsewhere */
+    dctvol_residual res;
 
     tool_set_name(argv[0]);
     if (tool_wants_help(argc, argv)) {
@@ -120,6 +121,22 @@ int main(int argc, char **argv)
             printf("values     stored v means %.17g v + %.17g%s%s\n", g.slope, g.intercept, g.unit[0] ? " " : "",
                    g.unit);
         }
+    }
+
+    memset(&res, 0, sizeof res);
+    if (h.format_minor >= 2) {
+        if ((err = dctvol_decoder_residual(&dec, &res)) != 0) {
+            tool_error_code(path, err);
+            tool_dcv_close(&in);
+            return TOOL_EXIT_FAIL;
+        }
+        if (res.max_error == 0)
+            printf("residual   lossless (format 1.2): %llu bytes of residual segments at %llu\n",
+                   (unsigned long long)res.data_size, (unsigned long long)res.data_offset);
+        else
+            printf("residual   every voxel within %lu (format 1.2): %llu bytes of residual segments at %llu\n",
+                   (unsigned long)res.max_error, (unsigned long long)res.data_size,
+                   (unsigned long long)res.data_offset);
     }
 
     sizes = (uint32_t *)malloc((size_t)h.mb_total * sizeof *sizes);
@@ -210,6 +227,10 @@ int main(int argc, char **argv)
                         if (v > dhi)
                             dhi = v;
                     }
+            if (res.present && (err = dctvol_decode_mb_exact(&dec, &res, mb, mbuf, sizeof mbuf)) != 0) {
+                tool_error_decoder(path, &dec, err, mb);
+                goto fail;
+            }
             if (dlo != e.vmin || dhi != e.vmax) {
                 tool_error(path, "macro-block %lu: its index entry says values [%ld, %ld], it decodes to [%ld, %ld]",
                            (unsigned long)mb, (long)e.vmin, (long)e.vmax, (long)dlo, (long)dhi);

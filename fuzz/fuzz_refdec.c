@@ -5,8 +5,9 @@
  *
  * Input: a .dcv; it is run with its CRCs recomputed (fuzz_fix_crcs), so that
  * the mutations reach the rules behind the checksums. The library decodes
- * the whole file (open with the length told, the geometry block, every
- * macro-block, the owned voxels assembled); the reference decodes it as
+ * the whole file (open with the length told, the geometry block, the
+ * residual layer of a 1.2 file, every macro-block exactly, the owned voxels
+ * assembled); the reference decodes it as
  * well. The contract:
  *  - what the reference accepts the library accepts, to the same voxels;
  *  - what the library rejects the reference rejects;
@@ -34,6 +35,7 @@ static int lib_whole(const uint8_t *d, size_t size, dctvol_info *h)
     fuzz_mem m;
     dctvol_limits lim;
     dctvol_geometry g;
+    dctvol_residual res;
     uint32_t mb;
     int r;
     memset(&lim, 0, sizeof lim);
@@ -42,12 +44,13 @@ static int lib_whole(const uint8_t *d, size_t size, dctvol_info *h)
     if ((r = dctvol_decoder_open(&dec, &src, &lim)) != 0)
         return r;
     FUZZ_CHECK(dctvol_decoder_info(&dec, h) == 0);
-    if ((r = dctvol_decoder_geometry(&dec, &g)) != 0)
+    if ((r = dctvol_decoder_geometry(&dec, &g)) != 0 || (r = dctvol_decoder_residual(&dec, &res)) != 0)
         return r;
     for (mb = 0; mb < h->mb_total; mb++) {
         dctvol_mb_info mi;
         uint32_t x, y, z;
-        if ((r = dctvol_mb_info_get(&dec, mb, &mi)) != 0 || (r = dctvol_decode_mb(&dec, mb, mbuf, sizeof mbuf)) != 0)
+        if ((r = dctvol_mb_info_get(&dec, mb, &mi)) != 0 ||
+            (r = dctvol_decode_mb_exact(&dec, &res, mb, mbuf, sizeof mbuf)) != 0)
             return r;
         for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
             for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)

@@ -612,9 +612,9 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     dec = (dctvol_decoder *)io->alloc.alloc(io->alloc.ctx, sizeof *dec);
     if (!dec)
         return DCTVOL_E_NOMEM;
-    if ((r = dctvol_decoder_open(dec, file, NULL)) != 0)
+    memset(&in, 0, sizeof in);
+    if ((r = dctvol_decoder_open(dec, file, NULL)) != 0 || (r = dctvol_decoder_info(dec, &in)) != 0)
         goto out;
-    dctvol_decoder_info(dec, &in);
     if (in.format_minor >= 2) {
         r = DCTVOL_E_ARG; /* it has one already */
         goto out;

@@ -426,6 +426,31 @@ done
 s30=$(field "$W/snr.stats" "s =")
 run "--target-snr 30 picks s > 1" ge "$s30" 1.0001
 
+# ---- lossless and error-bounded files (format 1.2, the residual layer) --------
+# Checked against the input itself (cmp; dctvol-compare-raw's max error).
+for c in "u8 8 37x29x33" "u16 12 45x38x33" "i16 16 33x17x40" "u16 16 61x9x31"; do
+    set -- $c
+    "$P-phantom-raw" "$W/ll.raw" --dims $3 --type $1 --bits $2 --kind ct
+    run "--lossless $1/$2 $3: exact" sh -c "'$P-compress' '$W/ll.raw' '$W/ll-$1-$2.dcv' --dims $3 --type $1 --bits $2 --lossless --quiet &&
+        '$P-decompress' '$W/ll-$1-$2.dcv' '$W/ll.out' && cmp '$W/ll.raw' '$W/ll.out'"
+    for e in 1 5; do
+        run "--max-error $e $1/$2 $3: within $e" sh -c "'$P-compress' '$W/ll.raw' '$W/me-$1-$2-$e.dcv' --dims $3 --type $1 --bits $2 --max-error $e --quiet &&
+            '$P-decompress' '$W/me-$1-$2-$e.dcv' '$W/me.out' &&
+            '$P-compare-raw' '$W/ll.raw' '$W/me.out' --dims $3 --type $1 --bits $2 --max-err $e"
+    done
+done
+run "info names the residual layer" sh -c "'$P-info' '$W/ll-u16-12.dcv' --summary | grep -q '^residual   lossless'"
+run "info --check decodes the residual layer" "$P-info" "$W/ll-u16-12.dcv" --summary --check
+run "--lossy: the lossy layer of a lossless file" sh -c "'$P-decompress' '$W/ll-u16-12.dcv' '$W/ll.out' --lossy &&
+    ! cmp -s '$W/ll.raw' '$W/ll.out'"
+"$P-phantom-raw" "$W/ll.raw" --dims 45x38x33 --type u16 --bits 12 --kind ct
+run "--target-snr 200 (past the lossy layer): a lossless file" sh -c "'$P-compress' '$W/ll.raw' '$W/t200.dcv' --dims 45x38x33 --type u16 --bits 12 --target-snr 200 --quiet &&
+    '$P-decompress' '$W/t200.dcv' '$W/ll.out' && cmp '$W/ll.raw' '$W/ll.out'"
+must_fail "--lossless from a stream" decompress "residual layer" "$W/e.raw" \
+    sh -c "cat '$W/ll-u16-12.dcv' | '$P-decompress' - '$W/e.raw'"
+must_fail "--max-error 70000" compress "max-error" "$W/bad.dcv" "$P-compress" "$W/ll.raw" "$W/bad.dcv" \
+    --dims 45x38x33 --type u16 --bits 12 --max-error 70000
+
 # ---- --threads: the same file for every thread count -------------------------
 # compress from a raw file and from a gzip NRRD (a forward-only reader), the
 # phantom tool (both kinds), and the --target-snr search (measure-only runs).
