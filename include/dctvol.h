@@ -596,7 +596,7 @@ DCTVOL_API int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual
  * row's owned slices, at most 32), output goes through io->write at offsets
  * past the file's end and, last, to the header; io->progress is called per
  * row. Memory: one allocation through io->alloc of 32 slices plus about
- * 800 KB, and the decoder (io->workspace is not used). *residual_bytes (may
+ * 1.1 MB, and the decoder (io->workspace is not used). *residual_bytes (may
  * be NULL) gets the bytes added. Errors: DCTVOL_E_ARG (no alloc, a file that
  * has a residual layer already, max_error past DCTVOL_MAX_ERROR_MAX), the
  * decoder's and the callbacks' codes, DCTVOL_E_VOXEL for an input voxel

@@ -10,9 +10,10 @@
  * floating point anywhere, so the bound holds by construction.
  *
  * How: q is coded per macro-block with an adaptive binary range coder (the
- * carry-propagating coder of G. N. N. Martin, "Range encoding", 1979, with
- * 11-bit probabilities adapted by 1/32 per bit, the arrangement LZMA made
- * common), in raster order over the owned box. Context: t = |q| of the left,
+ * carry-propagating coder of G. N. N. Martin, "Range encoding", 1979, in
+ * the arrangement LZMA made common, here with 15-bit probabilities adapted
+ * by 1/32 per bit, so that a near-certain zero costs 0.0014 bits and not
+ * the 0.022 of 11 bits: error-bounded files at large E are mostly zeros), in raster order over the owned box. Context: t = |q| of the left,
  * upper and upper-right neighbours in the same slice (each clipped to 255,
  * 0 outside the box), class c = 0 for t = 0 else 1 + floor(log2 t) (at most
  * 11); a zero flag per class, the sign as a bypass bit, |q| - 1 as an
@@ -37,7 +38,7 @@
 
 /* ---- range coder -------------------------------------------------------------- */
 
-#define RC_PROB_BITS 11
+#define RC_PROB_BITS 15
 #define RC_PROB_ONE (1u << RC_PROB_BITS)
 #define RC_MOVE 5
 #define RC_TOP (1u << 24)
@@ -202,10 +203,12 @@ static unsigned rc_dbypass(rc_dec *d)
 #define RES_CLASSES 12
 #define RES_PREFIX 16 /* prefix positions with their own model; later ones share the last */
 #define RES_MODELS (RES_CLASSES * (1 + RES_PREFIX))
-#define RES_MAX_PREFIX 18 /* |q| - 1 < 2^17 needs at most 17 prefix ones: 18 is corrupt */
+#define RES_MAX_PREFIX 20 /* |d| - 1 < 2^19 needs at most 19 prefix ones: 20 is corrupt */
+#define RES_Q_MAX 65535   /* |q| of a valid file: |r| <= 65535 */
+#define RES_D_MAX (1 << 19)
 
 typedef char res_models_fit[RES_MODELS <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
-typedef char res_rows_fit[2 * 32 <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
+typedef char res_rows_fit[4 * 32 <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
 
 static void models_init(uint16_t *m)
 {
@@ -222,115 +225,149 @@ static unsigned ilog2u(uint32_t t)
     return n;
 }
 
-/* class of the neighbours' magnitudes a (left), b (up), c (up-right) */
-static unsigned res_class(unsigned a, unsigned b, unsigned c)
+/*
+ * The rows of the current z-slice of the box: q (the values) and g (the
+ * magnitudes of the prediction errors d, clipped to 255) of the row above
+ * and of this row, 32 each; 0 outside the box. Borrowed from the decoder's
+ * coef[] when decoding (4 x 32 int32).
+ */
+typedef struct res_rows {
+    int32_t *w; /* w[0..63]: q of rows y-1 / y (by parity), w[64..127]: g of the same */
+} res_rows;
+
+/* The prediction of q at (x, y) (LOCO-I's median edge detector on the left,
+ * upper and upper-left q) and the class of the neighbours' error magnitudes
+ * (left, upper, upper-right). */
+static int32_t res_predict(const res_rows *r, unsigned x, unsigned y, unsigned nx, int med, unsigned *cls)
 {
-    unsigned t = a + b + c, k;
+    const int32_t *qc = r->w + 32 * (y & 1), *qu = r->w + 32 * ((y & 1) ^ 1);
+    const int32_t *gc = qc + 64, *gu = qu + 64;
+    int32_t a = x ? qc[x - 1] : 0, b = y ? qu[x] : 0, c = x && y ? qu[x - 1] : 0;
+    uint32_t t = (uint32_t)(x ? gc[x - 1] : 0) + (uint32_t)(y ? gu[x] : 0) + (uint32_t)(y && x + 1 < nx ? gu[x + 1] : 0);
+    int32_t mx = a > b ? a : b, mn = a < b ? a : b;
     if (t == 0)
+        *cls = 0;
+    else {
+        unsigned k = 1 + ilog2u(t);
+        *cls = k < RES_CLASSES ? k : RES_CLASSES - 1;
+    }
+    if (!med)
         return 0;
-    k = 1 + ilog2u(t);
-    return k < RES_CLASSES ? k : RES_CLASSES - 1;
+    return c >= mx ? mn : c <= mn ? mx : a + b - c;
 }
 
-static unsigned clip255(uint32_t v)
+static void res_store(res_rows *r, unsigned x, unsigned y, int32_t q, int32_t d)
 {
-    return v > 255 ? 255 : v;
+    int32_t *qc = r->w + 32 * (y & 1);
+    uint32_t g = (uint32_t)(d < 0 ? -(int64_t)d : d);
+    qc[x] = q;
+    qc[x + 64] = (int32_t)(g > 255 ? 255 : g);
 }
 
 /* Code the q values of an nx x ny x nz box (x fastest) into out; returns the
  * length, or 0 when out (cap bytes) is too small. */
-static size_t res_encode(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, uint8_t *out, size_t cap)
+static size_t res_encode_with(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, int med, uint8_t *out,
+                              size_t cap)
 {
     uint16_t m[RES_MODELS];
-    uint8_t rows[2][32];
+    int32_t w[128];
+    res_rows rows;
     rc_enc e;
     unsigned x, y, z;
+    rows.w = w;
     rc_enc_init(&e, out, cap);
     models_init(m);
-    for (z = 0; z < nz; z++) {
-        memset(rows, 0, sizeof rows);
-        for (y = 0; y < ny; y++) {
-            uint8_t *cur = rows[y & 1], *up = rows[(y & 1) ^ 1];
-            if (y == 0)
-                memset(up, 0, 32);
+    rc_bypass(&e, (unsigned)med);
+    for (z = 0; z < nz; z++)
+        for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++) {
                 const int32_t v = q[((size_t)z * ny + y) * nx + x];
-                const uint32_t a = (uint32_t)(v < 0 ? -(int64_t)v : v);
-                unsigned c = res_class(x ? cur[x - 1] : 0, up[x], x + 1 < nx ? up[x + 1] : 0);
+                unsigned c;
+                const int32_t d = v - res_predict(&rows, x, y, nx, med, &c);
+                const uint32_t a = (uint32_t)(d < 0 ? -(int64_t)d : d);
                 uint16_t *pm = m + c * (1 + RES_PREFIX);
                 rc_bit(&e, &pm[0], a != 0);
                 if (a) {
                     unsigned k = c > 3 ? c - 3 : 0, i = 0;
-                    uint32_t w = a - 1;
-                    rc_bypass(&e, v < 0);
-                    while (w >= ((uint32_t)1 << k)) {
+                    uint32_t t = a - 1;
+                    rc_bypass(&e, d < 0);
+                    while (t >= ((uint32_t)1 << k)) {
                         rc_bit(&e, &pm[1 + (i < RES_PREFIX ? i : RES_PREFIX - 1)], 1);
-                        w -= (uint32_t)1 << k;
+                        t -= (uint32_t)1 << k;
                         k++;
                         i++;
                     }
                     rc_bit(&e, &pm[1 + (i < RES_PREFIX ? i : RES_PREFIX - 1)], 0);
                     while (k--)
-                        rc_bypass(&e, (w >> k) & 1u);
+                        rc_bypass(&e, (t >> k) & 1u);
                 }
-                cur[x] = (uint8_t)clip255(a);
+                res_store(&rows, x, y, v, d);
             }
-        }
-    }
     rc_flush(&e);
     return e.overflow ? 0 : e.n;
 }
 
+/* Both predictions (none: the residual as it is; the median of the
+ * neighbours: better where the lossy layer is coarse), the shorter kept.
+ * scratch: cap more bytes. */
+static size_t res_encode(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, uint8_t *out, uint8_t *scratch,
+                         size_t cap)
+{
+    size_t a = res_encode_with(q, nx, ny, nz, 0, out, cap), b = res_encode_with(q, nx, ny, nz, 1, scratch, cap);
+    if (b && (!a || b < a)) {
+        memcpy(out, scratch, b);
+        return b;
+    }
+    return a;
+}
+
 /*
  * Decode the q values of an nx x ny x nz box and apply them: put(ctx, i, q)
- * for voxel i of the box in raster order. m: RES_MODELS models, rows: 64
- * bytes of scratch. Returns 0, DCTVOL_E_SYNTAX for an Exp-Golomb prefix
- * past 17, DCTVOL_E_SEGMENT when the decoder did not take exactly size
- * bytes, or a read error.
+ * for voxel i of the box in raster order. m: RES_MODELS models, w: 128
+ * int32 of scratch. Returns 0, DCTVOL_E_SYNTAX for an Exp-Golomb prefix of
+ * RES_MAX_PREFIX ones or a |q| past RES_Q_MAX, DCTVOL_E_SEGMENT when the
+ * decoder did not take exactly size bytes, or a read error.
  */
-static int res_decode(rc_dec *d, uint16_t *m, uint8_t *rows, unsigned nx, unsigned ny, unsigned nz, uint64_t size,
-                       void (*put)(void *ctx, size_t i, int32_t q), void *ctx)
+static int res_decode(rc_dec *d, uint16_t *m, int32_t *w, unsigned nx, unsigned ny, unsigned nz, uint64_t size,
+                      void (*put)(void *ctx, size_t i, int32_t q), void *ctx)
 {
+    res_rows rows;
     unsigned x, y, z;
     size_t i = 0;
+    int med;
+    rows.w = w;
     models_init(m);
     rc_dec_init(d);
-    for (z = 0; z < nz; z++) {
-        memset(rows, 0, 64);
-        for (y = 0; y < ny; y++) {
-            uint8_t *cur = rows + 32 * (y & 1), *up = rows + 32 * ((y & 1) ^ 1);
-            if (y == 0)
-                memset(up, 0, 32);
+    med = (int)rc_dbypass(d);
+    for (z = 0; z < nz; z++)
+        for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++, i++) {
-                unsigned c = res_class(x ? cur[x - 1] : 0, up[x], x + 1 < nx ? up[x + 1] : 0);
+                unsigned c;
+                const int32_t p = res_predict(&rows, x, y, nx, med, &c);
                 uint16_t *pm = m + c * (1 + RES_PREFIX);
-                uint32_t a = 0;
+                int32_t v, e = 0;
                 if (rc_dbit(d, &pm[0])) {
                     unsigned k = c > 3 ? c - 3 : 0, n = 0, neg = rc_dbypass(d);
-                    uint32_t w = 0;
+                    uint32_t t = 0, low = 0;
                     while (rc_dbit(d, &pm[1 + (n < RES_PREFIX ? n : RES_PREFIX - 1)])) {
-                        w += (uint32_t)1 << k;
+                        t += (uint32_t)1 << k;
                         k++;
                         if (++n >= RES_MAX_PREFIX)
                             return d->err ? d->err : DCTVOL_E_SYNTAX;
                     }
-                    {
-                        uint32_t low = 0; /* the suffix: k bits after the prefix's sum */
-                        while (k--)
-                            low |= (uint32_t)rc_dbypass(d) << k;
-                        w += low;
-                    }
-                    a = w + 1;
-                    if (a > 65536u)
+                    while (k--) /* the suffix: k bits after the prefix's sum */
+                        low |= (uint32_t)rc_dbypass(d) << k;
+                    t += low;
+                    if (t + 1 > RES_D_MAX)
                         return d->err ? d->err : DCTVOL_E_SYNTAX;
-                    put(ctx, i, neg ? -(int32_t)a : (int32_t)a);
-                } else {
-                    put(ctx, i, 0);
+                    e = neg ? -(int32_t)(t + 1) : (int32_t)(t + 1);
                 }
-                cur[x] = (uint8_t)clip255(a);
+                v = p + e;
+                if (v > RES_Q_MAX || v < -RES_Q_MAX)
+                    return d->err ? d->err : DCTVOL_E_SYNTAX;
+                put(ctx, i, v);
+                res_store(&rows, x, y, v, e);
             }
-        }
-    }
     if (d->err)
         return d->err;
     return d->taken == size ? 0 : DCTVOL_E_SEGMENT;
@@ -363,7 +400,7 @@ static const uint8_t res_magic[4] = {'D', 'C', 'V', 'R'};
 /* Largest segment of a macro-block that owns n voxels (FORMAT.md section 14). */
 static uint64_t seg_max(uint64_t n)
 {
-    return 18u * n + 16u;
+    return 30u * n + 16u;
 }
 
 static int res_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
@@ -543,9 +580,9 @@ int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint
     a.x0 = mi.own_lo[0] - mi.origin[0];
     a.y0 = mi.own_lo[1] - mi.origin[1];
     a.z0 = mi.own_lo[2] - mi.origin[2];
-    r = res_decode(&d, dec->nzpos, (uint8_t *)dec->coef, a.nx, a.ny, mi.own_hi[2] - mi.own_lo[2] + 1, size,
-                           apply_q, &a);
-    memset(dec->coef, 0, 64); /* the rows: coef is all zero between blocks */
+    r = res_decode(&d, dec->nzpos, dec->coef, a.nx, a.ny, mi.own_hi[2] - mi.own_lo[2] + 1, size, apply_q, &a);
+    for (i = 0; i < 128; i++)
+        dec->coef[i] = 0; /* the rows: coef is all zero between blocks */
     if (r == DCTVOL_E_IO || r == DCTVOL_E_EOF || (r < 0 && d.err))
         goto fail;
     /* the rest of the segment, for its checksum; a mismatch wins over the decoding error */
@@ -622,7 +659,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     vb = in.type == DCTVOL_U8 ? 1u : 2u;
     s_slab = (size_t)32 * in.dims[0] * in.dims[1] * vb;
     s_seg = (size_t)seg_max(DCTVOL_MB_VOXELS);
-    need = s_slab + s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
+    need = s_slab + 2 * s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
     ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, need);
     if (!ws) {
         r = DCTVOL_E_NOMEM;
@@ -685,7 +722,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
                             a = (int32_t)(((uint32_t)a + max_error) / step);
                             q[i] = d < 0 ? -a : a;
                         }
-                len = res_encode(q, nx, ny, nz, seg, s_seg);
+                len = res_encode(q, nx, ny, nz, seg, seg + s_seg, s_seg);
                 if (len == 0) {
                     r = DCTVOL_E_NOSPACE; /* cannot happen: seg_max bounds the coder */
                     goto out;

@@ -370,8 +370,8 @@ int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, 
     size_t own = (size_t)t->dims[0] * t->dims[1] * t->dims[2], cap;
     uint8_t *buf;
     int r;
-    /* room for the layer's worst case: 18 bytes per voxel, 16 + 24 per macro-block, the blocks */
-    cap = *size + 18 * own + 64 * 1024 + 16384;
+    /* room for the layer's worst case: 30 bytes per voxel, 16 + 24 per macro-block, the blocks */
+    cap = *size + 30 * own + 64 * 1024 + 16384;
     buf = (uint8_t *)realloc(*file, cap);
     if (!buf)
         return DCTVOL_E_NOMEM;

@@ -353,11 +353,11 @@ static void rrc_norm(rrc *d)
 
 static unsigned rrc_bit(rrc *d, uint16_t *p)
 {
-    uint32_t bound = (d->range >> 11) * *p;
+    uint32_t bound = (d->range >> 15) * *p;
     unsigned bit;
     if (d->code < bound) {
         d->range = bound;
-        *p = (uint16_t)(*p + ((2048 - *p) >> 5));
+        *p = (uint16_t)(*p + ((32768 - *p) >> 5));
         bit = 0;
     } else {
         d->code -= bound;
@@ -386,14 +386,15 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                        uint32_t Y)
 {
     static uint16_t Zm[12], Pm[12][16];
-    static unsigned mag[32 * 32]; /* min(|q|, 255) of the current z-slice of the box */
+    static int64_t qv[32 * 32];   /* q of the current z-slice of the box */
+    static unsigned gv[32 * 32];  /* min(|d|, 255) of the same */
     rrc d;
     uint32_t x, y, z;
-    unsigned i, j;
+    unsigned i, j, M;
     for (i = 0; i < 12; i++) {
-        Zm[i] = 1024;
+        Zm[i] = 16384;
         for (j = 0; j < 16; j++)
-            Pm[i][j] = 1024;
+            Pm[i][j] = 16384;
     }
     d.range = 0xffffffffu;
     d.code = 0;
@@ -402,13 +403,19 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
     d.taken = 0;
     for (i = 0; i < 5; i++)
         d.code = (d.code << 8) | rrc_byte(&d);
+    M = rrc_bypass(&d);
     for (z = 0; z < nz; z++)
         for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++) {
-                unsigned a = x > 0 ? mag[y * 32 + x - 1] : 0, b = y > 0 ? mag[(y - 1) * 32 + x] : 0;
-                unsigned cc = (y > 0 && x + 1 < nx) ? mag[(y - 1) * 32 + x + 1] : 0, t = a + b + cc, C = 0, k, n = 0;
-                int64_t q = 0, val;
+                int64_t a = x > 0 ? qv[y * 32 + x - 1] : 0, b = y > 0 ? qv[(y - 1) * 32 + x] : 0;
+                int64_t cq = x > 0 && y > 0 ? qv[(y - 1) * 32 + x - 1] : 0, p = 0, e = 0, q, val;
+                unsigned g = x > 0 ? gv[y * 32 + x - 1] : 0, h = y > 0 ? gv[(y - 1) * 32 + x] : 0;
+                unsigned u = (y > 0 && x + 1 < nx) ? gv[(y - 1) * 32 + x + 1] : 0, t = g + h + u, C = 0, k, n = 0;
                 size_t at;
+                if (M) {
+                    int64_t mx = a > b ? a : b, mn = a < b ? a : b;
+                    p = cq >= mx ? mn : cq <= mn ? mx : a + b - cq;
+                }
                 if (t > 0) {
                     unsigned l = 0;
                     while ((t >> (l + 1)) != 0)
@@ -417,27 +424,28 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                 }
                 if (rrc_bit(&d, &Zm[C])) {
                     unsigned neg = rrc_bypass(&d);
-                    uint64_t w = 0;
+                    uint64_t w = 0, low = 0;
                     k = C > 3 ? C - 3 : 0;
                     while (rrc_bit(&d, &Pm[C][n < 15 ? n : 15])) {
                         w += (uint64_t)1 << k;
                         k++;
-                        if (++n >= 18)
-                            return rfail(c, REF_E_SYNTAX, "residual: Exp-Golomb prefix of 18 ones");
+                        if (++n >= 20)
+                            return rfail(c, REF_E_SYNTAX, "residual: Exp-Golomb prefix of 20 ones");
                     }
-                    {
-                        uint64_t low = 0;
-                        while (k > 0) {
-                            k--;
-                            low |= (uint64_t)rrc_bypass(&d) << k;
-                        }
-                        w += low;
+                    while (k > 0) {
+                        k--;
+                        low |= (uint64_t)rrc_bypass(&d) << k;
                     }
-                    if (w + 1 > 65536)
-                        return rfail(c, REF_E_SYNTAX, "residual: |q| above 65536");
-                    q = neg ? -(int64_t)(w + 1) : (int64_t)(w + 1);
+                    w += low;
+                    if (w + 1 > ((uint64_t)1 << 19))
+                        return rfail(c, REF_E_SYNTAX, "residual: |d| above 2^19");
+                    e = neg ? -(int64_t)(w + 1) : (int64_t)(w + 1);
                 }
-                mag[y * 32 + x] = (unsigned)((q < 0 ? -q : q) > 255 ? 255 : (q < 0 ? -q : q));
+                q = p + e;
+                if (q > 65535 || q < -65535)
+                    return rfail(c, REF_E_SYNTAX, "residual: |q| above 65535");
+                qv[y * 32 + x] = q;
+                gv[y * 32 + x] = (unsigned)((e < 0 ? -e : e) > 255 ? 255 : (e < 0 ? -e : e));
                 at = ((size_t)(z + o0[2]) * Y + y + o0[1]) * X + x + o0[0];
                 val = vox[at] + q * (2 * (int64_t)E + 1);
                 vox[at] = (int32_t)(val < vlo ? vlo : val > vhi ? vhi : val);
@@ -568,7 +576,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
         rE = le32(h + 8);
         rD = le64(h + 16);
         nmb_r = le32(f + 148);
-        if (rD < 5 * (uint64_t)nmb_r || rD > (18 * 32768 + 16) * (uint64_t)nmb_r)
+        if (rD < 5 * (uint64_t)nmb_r || rD > (30 * 32768 + 16) * (uint64_t)nmb_r)
             return rfail(&c, REF_E_RESIDUAL, "residual data size");
         if ((size - roff - 32) / 24 < nmb_r || size - roff - 32 - 24 * (uint64_t)nmb_r < rD)
             return rfail(&c, REF_E_EOF, "residual section past the end");
@@ -747,7 +755,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                 if (r_next == 0)
                     r_next = roff + 32 + 24 * (uint64_t)nmb_r;
                 if (crc32_ref(re, 20) != le32(re + 20) || le32(re + 16) != 0 || ss < 5 ||
-                    ss > 18 * (uint64_t)nx * ny * nz + 16 || so != r_next || so + ss > end) {
+                    ss > 30 * (uint64_t)nx * ny * nz + 16 || so != r_next || so + ss > end) {
                     r = rfail(&c, REF_E_INDEX, "macro-block %u: residual entry", mb);
                     goto out;
                 }
