@@ -68,4 +68,20 @@ bench-codec-peers: tools ## dctvol's codec vs ZFP: bpv/SNR curves, max error, Mv
 	$(MAKE) -s --no-print-directory $(BUILD)/peers-bin/codec_peers && \
 	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' PEERS_DIR='$(PEERS_DIR)' PEERS_QUICK='$(PEERS_QUICK)' \
 	PEERS_REPS='$(PEERS_REPS)' REFNUM='$(REFNUM)' bash bench/peers/bench_codec_peers.sh
+
+# make bench-bound-peers: the residual layer (lossless, --max-error) against JPEG-LS
+# (libcharls-dev, slice by slice, lossless and near-lossless), zstd -19, xz -9 and
+# SZ3's points of REFERENCE-NUMBERS.md (bench/peers/bench_bound_peers.sh; DATA;
+# BOUND_QUICK=1 the CT head only). Without libcharls-dev the JPEG-LS column says so.
+BOUND_DIR   ?= $(BUILD)/bound-peers
+BOUND_QUICK ?= 0
+$(BUILD)/peers-bin/jpegls_peer: bench/peers/jpegls_peer.c
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(CFLAGS) $< $(LDFLAGS) -lcharls -lm -o $@
+.PHONY: bench-bound-peers
+bench-bound-peers: tools ## the residual layer vs JPEG-LS, zstd, xz (lossless) and SZ3's points (--max-error) (DATA)
+	@if [ -f /usr/include/charls/charls.h ]; then $(MAKE) -s --no-print-directory $(BUILD)/peers-bin/jpegls_peer; \
+	  else echo "bench-bound-peers: CharLS not found (apt-get install libcharls-dev): no JPEG-LS column"; fi; \
+	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' BOUND_DIR='$(BOUND_DIR)' BOUND_QUICK='$(BOUND_QUICK)' \
+	bash bench/peers/bench_bound_peers.sh
 # ==== the peers ============================================================= end ====

@@ -196,6 +196,262 @@ static void test_damage(void **state)
     tvol_free(&v);
 }
 
+/* ---- every check of the section and of a segment, and the appender's errors ---- */
+
+static uint32_t rd32(const uint8_t *p) { return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24; }
+static void wr32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v, p[1] = (uint8_t)(v >> 8), p[2] = (uint8_t)(v >> 16), p[3] = (uint8_t)(v >> 24);
+}
+
+/* open g (size n) and read its residual header: the code */
+static int res_open(dctvol_decoder *dec, const uint8_t *g, size_t n, dctvol_residual *res)
+{
+    static dctvol_source src;
+    static dctvol_mem_reader m;
+    int r;
+    dctvol_source_memory(&src, &m, g, n);
+    if ((r = dctvol_decoder_open(dec, &src, NULL)) != 0)
+        return r;
+    return dctvol_decoder_residual(dec, res);
+}
+
+static void test_section_checks(void **state)
+{
+    static dctvol_decoder dec;
+    static uint8_t buf[DCTVOL_MB_VOXELS];
+    tvol v;
+    uint8_t *f = NULL, *g;
+    size_t size;
+    uint64_t roff, fsize;
+    dctvol_residual res;
+    unsigned k;
+    (void)state;
+    tvol_make(&v, VOL_NOISE, 40, 36, 34, DCTVOL_U8, 8, 0);
+    assert_int_equal(t_encode(&v, 1, &f, &size, NULL), 0);
+    assert_int_equal(t_residual(&v, 2, &f, &size, NULL), 0);
+    g = malloc(size);
+    fsize = (uint64_t)rd32(f + 192) | (uint64_t)rd32(f + 196) << 32;
+    roff = fsize + 160;
+    assert_int_equal(res_open(&dec, f, size, &res), 0);
+    assert_int_equal(res.present, 1);
+    assert_int_equal(res.max_error, 2);
+    assert_int_equal(res.offset, roff);
+    /* the header's fields, one at a time, CRC fixed (and once not) */
+    {
+        static const struct {
+            unsigned off, width;
+            uint32_t value;
+        } hs[] = {{0, 1, 'X'}, {4, 1, 33}, {6, 1, 2}, {7, 1, 1}, {8, 4, 65536}, {12, 4, 1}, {24, 4, 1},
+                  {16, 4, 1}, {16, 4, 0xffffffffu}};
+        for (k = 0; k < sizeof hs / sizeof hs[0] + 1; k++) {
+            memcpy(g, f, size);
+            if (k < sizeof hs / sizeof hs[0]) {
+                if (hs[k].width == 1)
+                    g[roff + hs[k].off] = (uint8_t)hs[k].value;
+                else
+                    wr32(g + roff + hs[k].off, hs[k].value);
+                wr32(g + roff + 28, dctvol_crc32(0, g + roff, 28));
+            } else {
+                g[roff + 9] ^= 1; /* E changed, CRC not */
+            }
+            assert_int_equal(res_open(&dec, g, size, &res), DCTVOL_E_RESIDUAL);
+            assert_int_equal(res.present, 0);
+        }
+    }
+    /* a file cut inside the section; the geometry block's size field broken */
+    assert_int_equal(res_open(&dec, f, size - 1, &res), DCTVOL_E_EOF);
+    memcpy(g, f, size);
+    g[fsize + 4] = 100; /* below 160 */
+    assert_int_equal(res_open(&dec, g, size, &res), DCTVOL_E_GEOMETRY);
+    /* index entries: CRC, reserved, sizes, offsets; then a segment's bytes */
+    for (k = 0; k < 6; k++) {
+        uint8_t *e;
+        int r;
+        memcpy(g, f, size);
+        assert_int_equal(res_open(&dec, g, size, &res), 0);
+        e = g + res.index_offset + 24;
+        if (k == 0)
+            e[3] ^= 1; /* the entry CRC no longer matches */
+        else if (k == 1)
+            wr32(e + 16, 1); /* reserved */
+        else if (k == 2)
+            wr32(e + 8, 4); /* below 5 */
+        else if (k == 3)
+            wr32(e + 8, 30u * 32768u + 17u); /* above the bound */
+        else if (k == 4)
+            wr32(e, (uint32_t)res.index_offset); /* outside the data */
+        else
+            g[rd32(e) + rd32(e + 8) / 2] ^= 0x20; /* the segment's bytes: its CRC */
+        if (k != 0)
+            wr32(e + 20, dctvol_crc32(0, e, 20));
+        r = dctvol_decode_mb_exact(&dec, &res, 1, buf, sizeof buf);
+        assert_int_equal(r, k == 0 ? DCTVOL_E_INDEX_CRC : k < 4 ? DCTVOL_E_INDEX : k == 4 ? DCTVOL_E_RANGE : DCTVOL_E_CRC);
+        assert_int_equal(dctvol_decoder_error_mb(&dec), 1);
+        /* the decoder stays usable */
+        assert_int_equal(dctvol_decode_mb_exact(&dec, &res, 0, buf, sizeof buf), 0);
+    }
+    /* a segment whose CRC is right but whose coding is not: a byte changed and its CRC fixed */
+    {
+        unsigned seen = 0, n;
+        for (n = 0; n < 40; n++) {
+            uint8_t *e;
+            int r;
+            memcpy(g, f, size);
+            assert_int_equal(res_open(&dec, g, size, &res), 0);
+            e = g + res.index_offset + 24 * (n % 4);
+            g[rd32(e) + 5 + n * 7 % (rd32(e + 8) - 6)] ^= (uint8_t)(1u << (n % 8));
+            wr32(e + 12, dctvol_crc32(0, g + rd32(e), rd32(e + 8)));
+            wr32(e + 20, dctvol_crc32(0, e, 20));
+            r = dctvol_decode_mb_exact(&dec, &res, n % 4, buf, sizeof buf);
+            assert_true(r == 0 || r == DCTVOL_E_SEGMENT || r == DCTVOL_E_SYNTAX);
+            seen += r != 0;
+            if (n % 4 == 0 || r != 0) /* alike in the reference (which reads every macro-block) */
+                assert_int_equal(ref_code_of(g, size) != 0, r != 0);
+        }
+        assert_true(seen > 0);
+    }
+    /* a failing source while the segment streams */
+    {
+        t_source ts;
+        dctvol_source src;
+        unsigned fail, errs = 0;
+        for (fail = 1; fail < 12; fail++) {
+            int r;
+            t_source_init(&ts, &src, f, size);
+            assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+            assert_int_equal(dctvol_decoder_residual(&dec, &res), 0);
+            ts.fail_at = ts.calls + fail;
+            r = dctvol_decode_mb_exact(&dec, &res, 0, buf, sizeof buf);
+            assert_true(r == 0 || r == DCTVOL_E_IO);
+            errs += r == DCTVOL_E_IO;
+        }
+        assert_true(errs > 0);
+    }
+    /* a 1.1 file gets a layer too (its geometry block kept); res->present 0 decodes the lossy layer */
+    {
+        dctvol_geometry geo;
+        uint8_t *h = NULL;
+        size_t hs;
+        int32_t *out = NULL;
+        dctvol_info in;
+        dctvol_geometry_default(&geo);
+        geo.space = DCTVOL_SPACE_RAS;
+        assert_int_equal(t_encode_geom(&v, 1, &geo, 1, &h, &hs), 0);
+        assert_int_equal(t_residual(&v, 0, &h, &hs, NULL), 0);
+        assert_int_equal(t_decode_exact(h, hs, &out, &in), 0);
+        assert_memory_equal(out, v.v, (size_t)40 * 36 * 34 * sizeof(int32_t));
+        free(out);
+        assert_int_equal(res_open(&dec, h, hs, &res), 0);
+        assert_int_equal(dctvol_decoder_geometry(&dec, &geo), 0);
+        assert_int_equal(geo.space, DCTVOL_SPACE_RAS);
+        memset(&res, 0, sizeof res);
+        assert_int_equal(dctvol_decode_mb_exact(&dec, &res, 0, buf, sizeof buf), 0);
+        free(h);
+    }
+    assert_int_equal(dctvol_decode_mb_exact(&dec, NULL, 0, buf, sizeof buf), DCTVOL_E_ARG);
+    assert_int_equal(dctvol_decoder_residual(&dec, NULL), DCTVOL_E_ARG);
+    free(g);
+    free(f);
+    tvol_free(&v);
+}
+
+/* the appender's errors: arguments, allocator, a voxel past the depth, callbacks */
+static int fail_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    (void)ctx, (void)z, (void)nz, (void)dst;
+    return DCTVOL_E_IO;
+}
+static int big_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    const tvol *t = (const tvol *)ctx;
+    memset(dst, 0xff, (size_t)t->dims[0] * t->dims[1] * nz * 2); /* 65535: past 12 bits */
+    (void)z;
+    return 0;
+}
+static int fail_write(void *ctx, uint64_t off, const void *p, size_t n)
+{
+    (void)ctx, (void)off, (void)p, (void)n;
+    return DCTVOL_E_IO;
+}
+static int cancel(void *ctx, double fraction)
+{
+    (void)ctx, (void)fraction;
+    return 1;
+}
+static void *no_mem(void *ctx, size_t n)
+{
+    (void)ctx, (void)n;
+    return NULL;
+}
+static void *t_malloc(void *ctx, size_t n)
+{
+    (void)ctx;
+    return malloc(n);
+}
+static void t_freef(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+static void test_append_errors(void **state)
+{
+    static const struct {
+        const char *what;
+        int want;
+    } cs[] = {{"max_error past 65535", DCTVOL_E_ARG}, {"no memory", DCTVOL_E_NOMEM},
+              {"no allocator", DCTVOL_E_ARG},     {"the slice reader fails", DCTVOL_E_IO},
+              {"a voxel past the depth", DCTVOL_E_VOXEL}, {"the writer fails", DCTVOL_E_IO},
+              {"canceled", DCTVOL_E_CANCELED},    {"no file", DCTVOL_E_ARG},
+              {"a file that has a layer", DCTVOL_E_ARG}};
+    tvol v;
+    uint8_t *f = NULL, *out;
+    size_t size;
+    unsigned k;
+    (void)state;
+    tvol_make(&v, VOL_PHANTOM, 20, 20, 20, DCTVOL_U16, 12, 0);
+    assert_int_equal(t_encode(&v, 1, &f, &size, NULL), 0);
+    out = malloc(size + (1u << 20));
+    for (k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+        dctvol_encoder_io io;
+        dctvol_mem_writer w;
+        dctvol_source src;
+        dctvol_mem_reader m;
+        int r;
+        memcpy(out, f, size);
+        memset(&io, 0, sizeof io);
+        memset(&w, 0, sizeof w);
+        w.data = out;
+        w.capacity = size + (1u << 20);
+        w.size = size;
+        io.in_ctx = &v;
+        io.read_slices = k == 3 ? fail_slices : k == 4 ? big_slices : t_slices;
+        io.out_ctx = &w;
+        io.write = k == 5 ? fail_write : dctvol_mem_write;
+        io.progress = k == 6 ? cancel : NULL;
+        io.alloc.alloc = k == 1 ? no_mem : k == 2 ? NULL : t_malloc;
+        io.alloc.free = t_freef;
+        if (k == 8) {
+            size_t s2 = size;
+            uint8_t *g = malloc(size);
+            memcpy(g, f, size);
+            assert_int_equal(t_residual(&v, 0, &g, &s2, NULL), 0);
+            dctvol_source_memory(&src, &m, g, s2);
+            r = dctvol_residual_append(&src, 0, &io, NULL);
+            free(g);
+        } else {
+            dctvol_source_memory(&src, &m, out, size);
+            r = dctvol_residual_append(k == 7 ? NULL : &src, k == 0 ? 65536 : 0, &io, NULL);
+        }
+        if (r != cs[k].want)
+            fail_msg("%s: %s, not %s", cs[k].what, dctvol_strerror(r), dctvol_strerror(cs[k].want));
+    }
+    free(out);
+    free(f);
+    tvol_free(&v);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -203,6 +459,8 @@ int main(void)
         cmocka_unit_test(test_full_range),
         cmocka_unit_test(test_rate_follows_bound),
         cmocka_unit_test(test_damage),
+        cmocka_unit_test(test_section_checks),
+        cmocka_unit_test(test_append_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

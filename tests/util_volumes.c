@@ -361,6 +361,11 @@ void t_fix_entry_crc(uint8_t *file, uint32_t mb)
     wr32(e + 44, dctvol_crc32(0, e, 44));
 }
 
+int t_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
+{
+    return tvol_slices(ctx, z, nz, dst);
+}
+
 int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, uint64_t *added)
 {
     dctvol_encoder_io io;
