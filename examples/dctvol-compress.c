@@ -50,8 +50,9 @@ static void usage(void)
            "                    a target the smallest s misses gives a lossless file\n"
            "  --lossless        add the residual layer (format 1.2): every voxel exact;\n"
            "                    renderers and older readers see the lossy layer, whose\n"
-           "                    --scale is 4 by default here (near the smallest total;\n"
-           "                    docs/FORMAT.md section 14, docs/ACCURACY.md)\n"
+           "                    --scale is 1024 by default here (the smallest file;\n"
+           "                    give 1..4 for a lossy layer that renders well: larger\n"
+           "                    files, docs/ACCURACY.md \"Lossless and error-bounded\")\n"
            "  --max-error E     the same with every voxel within E (0..65535) of the\n"
            "                    original, guaranteed (E = 0 is --lossless)\n"
            "  --qbits N         make the steps for N-bit data: s x Table I x 2^(N-12)\n"
@@ -81,7 +82,7 @@ static void usage(void)
 }
 
 /* --lossless / --max-error without --scale: the lossy layer's s */
-#define BOUND_DEFAULT_SCALE 4.0
+#define BOUND_DEFAULT_SCALE 1024.0
 
 typedef struct job {
     dctvol_enc_params p;

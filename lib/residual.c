@@ -206,6 +206,31 @@ static unsigned rc_dbypass(rc_dec *d)
 #define RES_MAX_PREFIX 20 /* |d| - 1 < 2^19 needs at most 19 prefix ones: 20 is corrupt */
 #define RES_Q_MAX 65535   /* |q| of a valid file: |r| <= 65535 */
 #define RES_D_MAX (1 << 19)
+/* The prediction of a segment (its first two bypass bits) */
+#define RES_MODE_NONE 0  /* q coded as it is: the residual of the lossy layer */
+#define RES_MODE_MED 1   /* q predicted by the median of its neighbours' q */
+#define RES_MODE_VALUE 2 /* the voxel predicted from its refined neighbours (3D Lorenzo), not from the lossy layer */
+
+/*
+ * The value prediction (RES_MODE_VALUE) of voxel (x, y, z) of a macro-block
+ * buffer (local coordinates): the 3D Lorenzo predictor of S. Ibarria et al.
+ * (2003; SZ's), a + b + c - ab - ac - bc + abc over the seven neighbours
+ * with smaller coordinates, which hold refined values inside the owned box
+ * and the lossy layer outside it; where one of them is outside the
+ * macro-block (a coordinate 0), the voxel's own lossy value. Clamped to
+ * [lo, hi]. get(buf, k) reads voxel k of the buffer.
+ */
+static int32_t lorenzo(const void *buf, int32_t (*get)(const void *, size_t), unsigned x, unsigned y, unsigned z,
+                       int32_t lo, int32_t hi)
+{
+    const size_t sx = 1, sy = DCTVOL_MB, sz = (size_t)DCTVOL_MB * DCTVOL_MB, k = z * sz + y * sy + x;
+    int64_t p;
+    if (x == 0 || y == 0 || z == 0)
+        return get(buf, k);
+    p = (int64_t)get(buf, k - sx) + get(buf, k - sy) + get(buf, k - sz) - get(buf, k - sx - sy) -
+        get(buf, k - sx - sz) - get(buf, k - sy - sz) + get(buf, k - sx - sy - sz);
+    return (int32_t)(p < lo ? lo : p > hi ? hi : p);
+}
 
 typedef char res_models_fit[RES_MODELS <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
 typedef char res_rows_fit[4 * 32 <= DCTVOL_BLOCK_VOXELS ? 1 : -1];
@@ -238,7 +263,7 @@ typedef struct res_rows {
 /* The prediction of q at (x, y) (LOCO-I's median edge detector on the left,
  * upper and upper-left q) and the class of the neighbours' error magnitudes
  * (left, upper, upper-right). */
-static int32_t res_predict(const res_rows *r, unsigned x, unsigned y, unsigned nx, int med, unsigned *cls)
+static int32_t res_predict(const res_rows *r, unsigned x, unsigned y, unsigned nx, unsigned mode, unsigned *cls)
 {
     const int32_t *qc = r->w + 32 * (y & 1), *qu = r->w + 32 * ((y & 1) ^ 1);
     const int32_t *gc = qc + 64, *gu = qu + 64;
@@ -251,7 +276,7 @@ static int32_t res_predict(const res_rows *r, unsigned x, unsigned y, unsigned n
         unsigned k = 1 + ilog2u(t);
         *cls = k < RES_CLASSES ? k : RES_CLASSES - 1;
     }
-    if (!med)
+    if (mode != RES_MODE_MED)
         return 0;
     return c >= mx ? mn : c <= mn ? mx : a + b - c;
 }
@@ -266,7 +291,7 @@ static void res_store(res_rows *r, unsigned x, unsigned y, int32_t q, int32_t d)
 
 /* Code the q values of an nx x ny x nz box (x fastest) into out; returns the
  * length, or 0 when out (cap bytes) is too small. */
-static size_t res_encode_with(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, int med, uint8_t *out,
+static size_t res_encode_with(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, unsigned mode, uint8_t *out,
                               size_t cap)
 {
     uint16_t m[RES_MODELS];
@@ -277,13 +302,14 @@ static size_t res_encode_with(const int32_t *q, unsigned nx, unsigned ny, unsign
     rows.w = w;
     rc_enc_init(&e, out, cap);
     models_init(m);
-    rc_bypass(&e, (unsigned)med);
+    rc_bypass(&e, mode >> 1);
+    rc_bypass(&e, mode & 1u);
     for (z = 0; z < nz; z++)
         for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++) {
                 const int32_t v = q[((size_t)z * ny + y) * nx + x];
                 unsigned c;
-                const int32_t d = v - res_predict(&rows, x, y, nx, med, &c);
+                const int32_t d = v - res_predict(&rows, x, y, nx, mode, &c);
                 const uint32_t a = (uint32_t)(d < 0 ? -(int64_t)d : d);
                 uint16_t *pm = m + c * (1 + RES_PREFIX);
                 rc_bit(&e, &pm[0], a != 0);
@@ -307,18 +333,21 @@ static size_t res_encode_with(const int32_t *q, unsigned nx, unsigned ny, unsign
     return e.overflow ? 0 : e.n;
 }
 
-/* Both predictions (none: the residual as it is; the median of the
- * neighbours: better where the lossy layer is coarse), the shorter kept.
- * scratch: cap more bytes. */
-static size_t res_encode(const int32_t *q, unsigned nx, unsigned ny, unsigned nz, uint8_t *out, uint8_t *scratch,
-                         size_t cap)
+/* Code q (modes none and median) and q2 (the value prediction's, mode
+ * RES_MODE_VALUE) and keep the shortest in out; scratch: cap more bytes. */
+static size_t res_encode(const int32_t *q, const int32_t *q2, unsigned nx, unsigned ny, unsigned nz, uint8_t *out,
+                         uint8_t *scratch, size_t cap)
 {
-    size_t a = res_encode_with(q, nx, ny, nz, 0, out, cap), b = res_encode_with(q, nx, ny, nz, 1, scratch, cap);
-    if (b && (!a || b < a)) {
-        memcpy(out, scratch, b);
-        return b;
+    size_t best = res_encode_with(q, nx, ny, nz, RES_MODE_NONE, out, cap), n;
+    unsigned mode;
+    for (mode = RES_MODE_MED; mode <= RES_MODE_VALUE; mode++) {
+        n = res_encode_with(mode == RES_MODE_VALUE ? q2 : q, nx, ny, nz, mode, scratch, cap);
+        if (n && (!best || n < best)) {
+            memcpy(out, scratch, n);
+            best = n;
+        }
     }
-    return a;
+    return best;
 }
 
 /*
@@ -329,21 +358,24 @@ static size_t res_encode(const int32_t *q, unsigned nx, unsigned ny, unsigned nz
  * decoder did not take exactly size bytes, or a read error.
  */
 static int res_decode(rc_dec *d, uint16_t *m, int32_t *w, unsigned nx, unsigned ny, unsigned nz, uint64_t size,
-                      void (*put)(void *ctx, size_t i, int32_t q), void *ctx)
+                      void (*put)(void *ctx, size_t i, int32_t q, unsigned mode), void *ctx)
 {
     res_rows rows;
     unsigned x, y, z;
     size_t i = 0;
-    int med;
+    unsigned mode;
     rows.w = w;
     models_init(m);
     rc_dec_init(d);
-    med = (int)rc_dbypass(d);
+    mode = rc_dbypass(d) << 1;
+    mode |= rc_dbypass(d);
+    if (mode > RES_MODE_VALUE)
+        return d->err ? d->err : DCTVOL_E_SYNTAX;
     for (z = 0; z < nz; z++)
         for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++, i++) {
                 unsigned c;
-                const int32_t p = res_predict(&rows, x, y, nx, med, &c);
+                const int32_t p = res_predict(&rows, x, y, nx, mode, &c);
                 uint16_t *pm = m + c * (1 + RES_PREFIX);
                 int32_t v, e = 0;
                 if (rc_dbit(d, &pm[0])) {
@@ -365,7 +397,7 @@ static int res_decode(rc_dec *d, uint16_t *m, int32_t *w, unsigned nx, unsigned 
                 v = p + e;
                 if (v > RES_Q_MAX || v < -RES_Q_MAX)
                     return d->err ? d->err : DCTVOL_E_SYNTAX;
-                put(ctx, i, v);
+                put(ctx, i, v, mode);
                 res_store(&rows, x, y, v, e);
             }
     if (d->err)
@@ -497,18 +529,19 @@ typedef struct apply_ctx {
     unsigned nx, ny, x0, y0, z0;
 } apply_ctx;
 
-static void apply_q(void *ctx, size_t i, int32_t q)
+static int32_t get_u8(const void *b, size_t k) { return ((const uint8_t *)b)[k]; }
+static int32_t get_u16(const void *b, size_t k) { return ((const uint16_t *)b)[k]; }
+static int32_t get_i16(const void *b, size_t k) { return ((const int16_t *)b)[k]; }
+static int32_t get_i32(const void *b, size_t k) { return ((const int32_t *)b)[k]; }
+
+static void apply_q(void *ctx, size_t i, int32_t q, unsigned mode)
 {
     const apply_ctx *a = (const apply_ctx *)ctx;
-    unsigned x = (unsigned)(i % a->nx), y = (unsigned)(i / a->nx % a->ny), z = (unsigned)(i / a->nx / a->ny);
-    size_t k = ((size_t)(z + a->z0) * DCTVOL_MB + y + a->y0) * DCTVOL_MB + x + a->x0;
-    int64_t v;
-    if (a->type == DCTVOL_U8)
-        v = ((uint8_t *)a->dst)[k];
-    else if (a->type == DCTVOL_U16)
-        v = ((uint16_t *)a->dst)[k];
-    else
-        v = ((int16_t *)a->dst)[k];
+    unsigned x = (unsigned)(i % a->nx) + a->x0, y = (unsigned)(i / a->nx % a->ny) + a->y0;
+    unsigned z = (unsigned)(i / a->nx / a->ny) + a->z0;
+    size_t k = ((size_t)z * DCTVOL_MB + y) * DCTVOL_MB + x;
+    int32_t (*get)(const void *, size_t) = a->type == DCTVOL_U8 ? get_u8 : a->type == DCTVOL_U16 ? get_u16 : get_i16;
+    int64_t v = mode == RES_MODE_VALUE ? lorenzo(a->dst, get, x, y, z, a->lo, a->hi) : get(a->dst, k);
     v += (int64_t)q * a->step;
     v = v < a->lo ? a->lo : v > a->hi ? a->hi : v;
     if (a->type == DCTVOL_U8)
@@ -635,7 +668,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     dctvol_info in;
     uint8_t *ws = NULL, *slab, *seg, hdr[DCTVOL__HEADER_SIZE], rh[R_BYTES], ge[DCTVOL_GEOMETRY_BYTES];
     uint16_t *mbuf;
-    int32_t *q;
+    int32_t *q, *q2, *xt;
     size_t vb, s_slab, s_seg, need;
     uint64_t roff, ioff, doff, dpos, gsize;
     uint32_t pz, py, px, zlo, zhi, step;
@@ -659,7 +692,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     vb = in.type == DCTVOL_U8 ? 1u : 2u;
     s_slab = (size_t)32 * in.dims[0] * in.dims[1] * vb;
     s_seg = (size_t)seg_max(DCTVOL_MB_VOXELS);
-    need = s_slab + 2 * s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
+    need = s_slab + 2 * s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + 3 * (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
     ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, need);
     if (!ws) {
         r = DCTVOL_E_NOMEM;
@@ -667,7 +700,9 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     }
     mbuf = (uint16_t *)(void *)(((uintptr_t)ws + 15u) & ~(uintptr_t)15u);
     q = (int32_t *)(void *)((uint8_t *)mbuf + DCTVOL_MB_VOXELS * 2);
-    slab = (uint8_t *)(q + DCTVOL_MB_VOXELS);
+    q2 = q + DCTVOL_MB_VOXELS;
+    xt = q2 + DCTVOL_MB_VOXELS;
+    slab = (uint8_t *)(xt + DCTVOL_MB_VOXELS);
     seg = slab + s_slab;
 
     /* the geometry block: kept (1.1) or a default one written (1.0) */
@@ -722,7 +757,29 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
                             a = (int32_t)(((uint32_t)a + max_error) / step);
                             q[i] = d < 0 ? -a : a;
                         }
-                len = res_encode(q, nx, ny, nz, seg, seg + s_seg, s_seg);
+                /* the value prediction's q, on a copy of the macro-block refined as the decoder will */
+                {
+                    size_t kk;
+                    for (kk = 0; kk < DCTVOL_MB_VOXELS; kk++)
+                        xt[kk] = voxel_at(mbuf, in.type, kk);
+                    i = 0;
+                    for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+                        for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+                            for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
+                                const unsigned lx = x - mi.origin[0], ly = y - mi.origin[1], lz = z - mi.origin[2];
+                                const size_t at = ((size_t)lz * DCTVOL_MB + ly) * DCTVOL_MB + lx;
+                                const int32_t xo = voxel_at(slab, in.type,
+                                                            ((size_t)(z - zlo) * in.dims[1] + y) * in.dims[0] + x);
+                                const int32_t p = lorenzo(xt, get_i32, lx, ly, lz, in.vmin, in.vmax);
+                                int32_t d = xo - p, a = d < 0 ? -d : d;
+                                int64_t t;
+                                a = (int32_t)(((uint32_t)a + max_error) / step);
+                                q2[i] = d < 0 ? -a : a;
+                                t = (int64_t)p + (int64_t)q2[i] * step;
+                                xt[at] = (int32_t)(t < in.vmin ? in.vmin : t > in.vmax ? in.vmax : t);
+                            }
+                }
+                len = res_encode(q, q2, nx, ny, nz, seg, seg + s_seg, s_seg);
                 if (len == 0) {
                     r = DCTVOL_E_NOSPACE; /* cannot happen: seg_max bounds the coder */
                     goto out;

@@ -69,7 +69,7 @@
     X(1, 0, 0xb1bbaa88623c0530) \
     X(1, 1, 0xf9fdc7858129b8f5) \
     X(2, 0, 0x41245d2fa9b96ad0) \
-    X(2, 1, 0xc956efa934edd7b8)
+    X(2, 1, 0x88e363e53ad0fc43)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -115,7 +115,8 @@
     X(dctvol_raw_volume, 64, 56) \
     X(dctvol_cache_stats, 56, 56) \
     X(dctvol_mb_cache, 200, 176) \
-    X(dctvol_geometry, 136, 136)
+    X(dctvol_geometry, 136, 136) \
+    X(dctvol_residual, 40, 40)
 
 #define ABI_OFFSETS(X) \
     X(dctvol_info, dims, 0, 0) \
@@ -288,7 +289,13 @@
     X(dctvol_geometry, direction, 32, 32) \
     X(dctvol_geometry, slope, 104, 104) \
     X(dctvol_geometry, intercept, 112, 112) \
-    X(dctvol_geometry, unit, 120, 120)
+    X(dctvol_geometry, unit, 120, 120) \
+    X(dctvol_residual, offset, 0, 0) \
+    X(dctvol_residual, index_offset, 8, 8) \
+    X(dctvol_residual, data_offset, 16, 16) \
+    X(dctvol_residual, data_size, 24, 24) \
+    X(dctvol_residual, max_error, 32, 32) \
+    X(dctvol_residual, present, 36, 36)
 
 /* X(name, value): integer constants and error codes, exact. */
 #define ABI_INTS(X) \
@@ -364,7 +371,8 @@
     X(DCTVOL_SPACE_NONE, 0) \
     X(DCTVOL_SPACE_LPS, 1) \
     X(DCTVOL_SPACE_RAS, 2) \
-    X(DCTVOL_GEOMETRY_BYTES, 160)
+    X(DCTVOL_GEOMETRY_BYTES, 160) \
+    X(DCTVOL_MAX_ERROR_MAX, 65535)
 
 /* X(name, value): floating-point limits, compared exactly as double. */
 #define ABI_REALS(X) \

@@ -139,21 +139,24 @@ static void test_full_range(void **state)
     }
 }
 
-/* Bits against E on a smooth phantom: more error allowed, fewer bits (a test that the
- * quantization of the residual is used), and E = 65535 adds about nothing. */
+/* Bits against E on noise (every voxel needs its bits): more error allowed, fewer bits, by
+ * about log2(2E + 1) per voxel (a test that the quantization of the residual is used), and
+ * E = 65535 adds about nothing to the lossy layer. (On a noiseless piecewise-constant phantom
+ * lossless can cost less than E = 1: the value prediction is exact on its flat parts, and a
+ * quantization error, once made, spreads to the predictions after it.) */
 static void test_rate_follows_bound(void **state)
 {
     tvol v;
     double b0, b1, b7, bmax;
     (void)state;
-    tvol_make(&v, VOL_PHANTOM, 64, 64, 40, DCTVOL_U16, 12, 0);
-    b0 = one(&v, 1, 0, "phantom E 0");
-    b1 = one(&v, 1, 1, "phantom E 1");
-    b7 = one(&v, 1, 7, "phantom E 7");
-    bmax = one(&v, 1, 65535, "phantom E 65535");
-    printf("phantom 64x64x40 u16/12, lossy s = 1: %.3f bpv lossless, %.3f at E 1, %.3f at E 7, %.3f at E 65535\n",
+    tvol_make(&v, VOL_NOISE, 64, 64, 40, DCTVOL_U16, 12, 0);
+    b0 = one(&v, 1, 0, "noise E 0");
+    b1 = one(&v, 1, 1, "noise E 1");
+    b7 = one(&v, 1, 7, "noise E 7");
+    bmax = one(&v, 1, 65535, "noise E 65535");
+    printf("noise 64x64x40 u16/12, lossy s = 1: %.3f bpv lossless, %.3f at E 1, %.3f at E 7, %.3f at E 65535\n",
            b0, b1, b7, bmax);
-    assert_true(b0 > b1 && b1 > b7 && b7 > bmax);
+    assert_true(b0 > b1 + 1.2 && b1 > b7 + 1.8 && b7 > bmax);
     tvol_free(&v);
 }
 

@@ -3,15 +3,15 @@
 # residual layer (format 1.2, issue 15) against the lossless and error-bounded
 # peers, on the volumes of ../shared/data.
 #
-# 1. Lossless: dctvol-compress --lossless (lossy layer at the default s = 4,
-#    and at s = 1024, the smallest total), JPEG-LS slice by slice (CharLS,
+# 1. Lossless: dctvol-compress --lossless (lossy layer at the default s = 1024,
+#    and at s = 1 and 4, better lossy layers for rendering), JPEG-LS slice by slice (CharLS,
 #    bench/peers/jpegls_peer.c, NEAR = 0), zstd -19, xz -9: bytes and bits per
 #    voxel; every dctvol file is decompressed and compared (cmp) with the input.
 # 2. Error-bounded at SZ3's points of ../shared/REFERENCE-NUMBERS.md ("Peers":
 #    absolute error bound eb, its bpv, SNR and max error; SZ3 ran elsewhere,
 #    so its figures are copied, not measured here): dctvol-compress
 #    --max-error E with E = floor(eb) (the same guarantee as SZ3's) over
-#    s = 2, 4, 8, 16, 32, 64; the smallest file, and the SNR interpolated at
+#    s = 2, 4, 8, ..., 256, 1024; the smallest file, and the SNR interpolated at
 #    SZ3's bpv (log bpv, linear dB, between the two sweep points around it);
 #    and JPEG-LS near-lossless with NEAR = E. SNR and max error from
 #    dctvol-compare-raw on the decompressed volume (eq. 19).
@@ -37,7 +37,7 @@ vols="cthead8_256x256x99_u8.raw 256x256x99 u8 8
 mri_ch2_181x217x181_u8.raw 181x217x181 u8 8
 pelvis_512x512x150_u16.raw 512x512x150 u16 12"
 [ "$QUICK" = 1 ] && vols="cthead8_256x256x99_u8.raw 256x256x99 u8 8"
-scales="2 4 8 16 32 64"
+scales="2 4 8 16 32 64 128 256 1024"
 [ "$QUICK" = 1 ] && scales="4 16"
 
 # SZ3's points (REFERENCE-NUMBERS.md, "Peers"): file eb bpv snr maxerr
@@ -61,13 +61,13 @@ say "# dctvol's residual layer against lossless and error-bounded peers ($(date 
 say ""
 say "## Lossless: bytes (bits per voxel)"
 say ""
-say "| volume | dctvol --lossless (s = 4) | dctvol --lossless --scale 1024 | JPEG-LS (CharLS, per slice) | zstd -19 | xz -9 |"
-say "|---|---|---|---|---|---|"
+say "| volume | dctvol --lossless --scale 1 | --scale 4 | --scale 1024 (the default) | JPEG-LS (CharLS, per slice) | zstd -19 | xz -9 |"
+say "|---|---|---|---|---|---|---|"
 echo "$vols" | while read -r f dims ty bits; do
     [ -f "$DATA/$f" ] || { echo "bench-bound-peers: $DATA/$f missing: skipped"; continue; }
     n=$(nvox "$dims")
     row="| $f |"
-    for s in 4 1024; do
+    for s in 1 4 1024; do
         "$BIN/dctvol-compress" "$DATA/$f" "$W/l.dcv" --dims "$dims" --type "$ty" --bits "$bits" --lossless \
             --scale "$s" --quiet || exit 1
         "$BIN/dctvol-decompress" "$W/l.dcv" "$W/l.raw" || exit 1

@@ -381,9 +381,13 @@ static unsigned rrc_bypass(rrc *d)
     return bit;
 }
 
+/*
+ * Refine the owned box (size nx x ny x nz at local l0 of the macro-block's
+ * window win, which holds the lossy layer) in win, then copy it to the volume.
+ */
 static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, uint32_t ny, uint32_t nz,
-                       uint32_t E, int64_t vlo, int64_t vhi, int32_t *vox, const uint32_t o0[3], uint32_t X,
-                       uint32_t Y)
+                       uint32_t E, int64_t vlo, int64_t vhi, int32_t *win, const uint32_t l0[3], int32_t *vox,
+                       const uint32_t o0[3], uint32_t X, uint32_t Y)
 {
     static uint16_t Zm[12], Pm[12][16];
     static int64_t qv[32 * 32];   /* q of the current z-slice of the box */
@@ -403,7 +407,10 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
     d.taken = 0;
     for (i = 0; i < 5; i++)
         d.code = (d.code << 8) | rrc_byte(&d);
-    M = rrc_bypass(&d);
+    M = rrc_bypass(&d) << 1;
+    M |= rrc_bypass(&d);
+    if (M == 3)
+        return rfail(c, REF_E_SYNTAX, "residual: prediction 3");
     for (z = 0; z < nz; z++)
         for (y = 0; y < ny; y++)
             for (x = 0; x < nx; x++) {
@@ -412,7 +419,7 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                 unsigned g = x > 0 ? gv[y * 32 + x - 1] : 0, h = y > 0 ? gv[(y - 1) * 32 + x] : 0;
                 unsigned u = (y > 0 && x + 1 < nx) ? gv[(y - 1) * 32 + x + 1] : 0, t = g + h + u, C = 0, k, n = 0;
                 size_t at;
-                if (M) {
+                if (M == 1) {
                     int64_t mx = a > b ? a : b, mn = a < b ? a : b;
                     p = cq >= mx ? mn : cq <= mn ? mx : a + b - cq;
                 }
@@ -446,9 +453,23 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                     return rfail(c, REF_E_SYNTAX, "residual: |q| above 65535");
                 qv[y * 32 + x] = q;
                 gv[y * 32 + x] = (unsigned)((e < 0 ? -e : e) > 255 ? 255 : (e < 0 ? -e : e));
-                at = ((size_t)(z + o0[2]) * Y + y + o0[1]) * X + x + o0[0];
-                val = vox[at] + q * (2 * (int64_t)E + 1);
-                vox[at] = (int32_t)(val < vlo ? vlo : val > vhi ? vhi : val);
+                {
+                    /* the window position; the base: the lossy value, or (M = 2) the 3D Lorenzo
+                     * prediction from the window (refined inside the box, lossy outside) */
+                    const int lx = (int)(x + l0[0]), ly = (int)(y + l0[1]), lz = (int)(z + l0[2]);
+                    int64_t base = win[(lz * 32 + ly) * 32 + lx];
+#define W_(dx, dy, dz) ((int64_t)win[((lz - (dz)) * 32 + ly - (dy)) * 32 + lx - (dx)])
+                    if (M == 2 && lx > 0 && ly > 0 && lz > 0) {
+                        base = W_(1, 0, 0) + W_(0, 1, 0) + W_(0, 0, 1) - W_(1, 1, 0) - W_(1, 0, 1) - W_(0, 1, 1) +
+                               W_(1, 1, 1);
+                        base = base < vlo ? vlo : base > vhi ? vhi : base;
+                    }
+#undef W_
+                    val = base + q * (2 * (int64_t)E + 1);
+                    win[(lz * 32 + ly) * 32 + lx] = (int32_t)(val < vlo ? vlo : val > vhi ? vhi : val);
+                    at = ((size_t)(z + o0[2]) * Y + y + o0[1]) * X + x + o0[0];
+                    vox[at] = win[(lz * 32 + ly) * 32 + lx];
+                }
             }
     if (d.taken != size)
         return rfail(c, REF_E_CODE, "residual: %llu bytes taken of a %u-byte segment", (unsigned long long)d.taken,
@@ -764,8 +785,13 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                     goto out;
                 }
                 r_next = so + ss;
-                if ((r = residual_mb(&c, f + so, ss, nx, ny, nz, rE, lo + S, hi + S, v->vox, o0, X, Y)) != 0)
-                    goto out;
+                {
+                    uint32_t l0[3];
+                    for (i = 0; i < 3; i++)
+                        l0[i] = o0[i] - 29 * p[i];
+                    if ((r = residual_mb(&c, f + so, ss, nx, ny, nz, rE, lo + S, hi + S, mbv, l0, v->vox, o0, X, Y)) != 0)
+                        goto out;
+                }
             }
         }
     }
