@@ -271,7 +271,7 @@ static void report(const job *j, const char *out_path, double s, const dctvol_en
     double size = (double)st->file_size + (double)added, vox = (double)st->voxels;
 
     printf("%s: %llu bytes, %lux%lux%lu %s (%u bits), s = %.6g (steps for %u bits), %lu macro-blocks\n",
-           out_path, (unsigned long long)(st->file_size + added), (unsigned long)j->p.dims[0],
+           out_path, (unsigned long long)st->file_size + (unsigned long long)added, (unsigned long)j->p.dims[0],
            (unsigned long)j->p.dims[1], (unsigned long)j->p.dims[2], tool_type_name(j->p.type),
            bits, s, j->p.qbits ? j->p.qbits : bits, (unsigned long)st->macroblocks);
     printf("  ratio %.2f vs %u-bit storage, %.2f vs %u bits used; %.4f bits/voxel\n",
