@@ -10,6 +10,9 @@
  *  - the transform-domain block statistics of every macro-block;
  *  - the DC-only preview (dctvol_decode_dc_preview);
  *  - the volume at levels 1, 2 and 3 (dctvol_decode_mb_level);
+ *  - format 1.2 (every other case): the file with the residual layer at
+ *    E = 0 and E = 3 (dctvol_residual_append) and its exact decode at E = 3
+ *    (the one at E = 0 is checked equal to the volume instead);
  *  - fixed-point renders (DCTVOL_PATH_FIXED): several cameras (angles, a
  *    matrix, zoom and pan), composite transfer functions with and without
  *    gradient weighting, Blinn-Phong shading with one and two lights and
@@ -67,6 +70,9 @@ static const golden golden_codec[] = {
     {"u8-37x33x35/level1", 0xf6fe927caf970481ull},
     {"u8-37x33x35/level2", 0x6da873ef8307765aull},
     {"u8-37x33x35/level3", 0x8a321170b9a67c40ull},
+    {"u8-37x33x35/dcv-e0", 0x52d60c1414da2510ull},
+    {"u8-37x33x35/dcv-e3", 0x4a9ce66c6dc50ce5ull},
+    {"u8-37x33x35/exact-e3", 0x858e0639924f08e5ull},
     {"u16b12-64x40x36/dcv", 0x292fc2231bbea9c1ull},
     {"u16b12-64x40x36/decode", 0xc4d3738eb56c0b6dull},
     {"u16b12-64x40x36/decode-fast", 0x350d5ae64245db29ull},
@@ -83,6 +89,9 @@ static const golden golden_codec[] = {
     {"u16b12-64x40x36-s4/level1", 0xe7184970e93c5cedull},
     {"u16b12-64x40x36-s4/level2", 0xd148a7aea7415c80ull},
     {"u16b12-64x40x36-s4/level3", 0x9a3e0438d49797b7ull},
+    {"u16b12-64x40x36-s4/dcv-e0", 0xde567e15acf8664full},
+    {"u16b12-64x40x36-s4/dcv-e3", 0x7e920d2ae36f0151ull},
+    {"u16b12-64x40x36-s4/exact-e3", 0xfee916ac445f503dull},
     {"u16b16-37x33x35/dcv", 0xb47ae48473032c01ull},
     {"u16b16-37x33x35/decode", 0x565bbe810db13d3eull},
     {"u16b16-37x33x35/decode-fast", 0x565bbe810db13d3eull},
@@ -99,6 +108,9 @@ static const golden golden_codec[] = {
     {"u16b16-37x33x35-q12/level1", 0xfc5d1a15d3f80061ull},
     {"u16b16-37x33x35-q12/level2", 0x83842408f8960efeull},
     {"u16b16-37x33x35-q12/level3", 0xfbf751fb6408a3bfull},
+    {"u16b16-37x33x35-q12/dcv-e0", 0x9a129c255be2ab9aull},
+    {"u16b16-37x33x35-q12/dcv-e3", 0x14b4a45cc5552f46ull},
+    {"u16b16-37x33x35-q12/exact-e3", 0x6caf272a38fad565ull},
     {"i16b16-37x33x35/dcv", 0x7eaf749d8fdc80b2ull},
     {"i16b16-37x33x35/decode", 0x8d6f79994a42dde0ull},
     {"i16b16-37x33x35/decode-fast", 0x8d6f79994a42dde0ull},
@@ -115,6 +127,9 @@ static const golden golden_codec[] = {
     {"i16b12-30x61x9/level1", 0x7044bd7ec384e5f0ull},
     {"i16b12-30x61x9/level2", 0xbda8fbe2ab28d0a5ull},
     {"i16b12-30x61x9/level3", 0xd1a01c1c498ace83ull},
+    {"i16b12-30x61x9/dcv-e0", 0xe0066d5fec3147bbull},
+    {"i16b12-30x61x9/dcv-e3", 0xdd56ff9bbe2b7ab4ull},
+    {"i16b12-30x61x9/exact-e3", 0xb028e6d72fab9e3bull},
     {"u8-1x1x1/dcv", 0x7aa3a08e2fecb136ull},
     {"u8-1x1x1/decode", 0x38045c858674d5adull},
     {"u8-1x1x1/decode-fast", 0x38045c858674d5adull},
@@ -131,6 +146,9 @@ static const golden golden_codec[] = {
     {"u16b10-3x2x1/level1", 0x0012569ba421793aull},
     {"u16b10-3x2x1/level2", 0xe7ea0ce5312fa17dull},
     {"u16b10-3x2x1/level3", 0xa675172cc3e13123ull},
+    {"u16b10-3x2x1/dcv-e0", 0x8be58132fd6b8f20ull},
+    {"u16b10-3x2x1/dcv-e3", 0x418c7e1022e0c487ull},
+    {"u16b10-3x2x1/exact-e3", 0x62528b461e4b5f29ull},
     {"i16b16-9x1x8/dcv", 0xacb4e0a32d5951f3ull},
     {"i16b16-9x1x8/decode", 0xa0c1d4bfa20a1784ull},
     {"i16b16-9x1x8/decode-fast", 0xa0c1d4bfa20a1784ull},
@@ -147,6 +165,9 @@ static const golden golden_codec[] = {
     {"u8b5-7x13x2/level1", 0x66e1cdd4d63f7d7dull},
     {"u8b5-7x13x2/level2", 0x7520c255ff3f1b52ull},
     {"u8b5-7x13x2/level3", 0xe85ec43fbca901f7ull},
+    {"u8b5-7x13x2/dcv-e0", 0xc34aeb838b75f852ull},
+    {"u8b5-7x13x2/dcv-e3", 0x6f5226164ccbeea7ull},
+    {"u8b5-7x13x2/exact-e3", 0x91bd2f57a0f2bb89ull},
     {"u16b12-const-40x40x40/dcv", 0xf812f294e1ec353dull},
     {"u16b12-const-40x40x40/decode", 0x59b9344dc83152e5ull},
     {"u16b12-const-40x40x40/decode-fast", 0x59b9344dc83152e5ull},
@@ -163,6 +184,9 @@ static const golden golden_codec[] = {
     {"phantom-u16b12-48x40x36/level1", 0xbfc2739831917fd3ull},
     {"phantom-u16b12-48x40x36/level2", 0x029abd794ff003a4ull},
     {"phantom-u16b12-48x40x36/level3", 0x41066881ce2601dfull},
+    {"phantom-u16b12-48x40x36/dcv-e0", 0x44457582e54e30ccull},
+    {"phantom-u16b12-48x40x36/dcv-e3", 0xdc56b32bfebf71b7ull},
+    {"phantom-u16b12-48x40x36/exact-e3", 0x8ca945d227e86fb9ull},
     {NULL, 0}
 };
 /* golden_codec: end */
@@ -573,6 +597,37 @@ static void test_codec(void **state)
             }
         }
         free(file);
+        if (k % 2 == 0) {
+            /* format 1.2: the residual layer at E = 0 (the file's bytes; the decode is the
+             * volume itself, checked) and at E = 3 (bytes and the exact decode) */
+            static const uint32_t es[2] = {0, 3};
+            unsigned ie;
+            tvol t;
+            case_volume(c, &t);
+            for (ie = 0; ie < 2; ie++) {
+                int32_t *v = NULL;
+                dctvol_info in;
+                size_t n = (size_t)c->dims[0] * c->dims[1] * c->dims[2], i;
+                uint64_t hv = FNV_OFFSET;
+                file = case_encode(c, &size);
+                assert_int_equal(t_residual(&t, es[ie], &file, &size, NULL), 0);
+                snprintf(name, sizeof name, "%s/dcv-e%u", c->name, (unsigned)es[ie]);
+                golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+                assert_int_equal(t_decode_exact(file, size, &v, &in), 0);
+                for (i = 0; i < n; i++) {
+                    int32_t d = v[i] - t.v[i];
+                    assert_true(d <= (int32_t)es[ie] && -d <= (int32_t)es[ie]);
+                    hv = fnv_i32(hv, v[i]);
+                }
+                if (es[ie]) {
+                    snprintf(name, sizeof name, "%s/exact-e%u", c->name, (unsigned)es[ie]);
+                    golden_check(golden_codec, name, hv);
+                }
+                free(v);
+                free(file);
+            }
+            tvol_free(&t);
+        }
     }
     if (g_mismatch)
         fail_msg("%u codec hashes differ from the table (DCTVOL_GOLDEN_PRINT=1 prints them)", g_mismatch);
