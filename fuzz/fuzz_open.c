@@ -6,7 +6,8 @@
  * and without caller limits, length not told) through fuzz_mem_read, and
  * once through the library's own memory reader; then, with its CRCs
  * recomputed (fuzz_fix_crcs), once more, so that the checks behind the
- * checksums are reached.
+ * checksums are reached. The geometry block and the residual layer's header
+ * are read on every file that opens.
  */
 #include "fuzz_common.h"
 
@@ -104,11 +105,23 @@ static void one_file(const uint8_t *data, size_t size)
             /* the geometry block (format 1.1): a checked one, or a known error */
             dctvol_geometry g;
             const int eg = dctvol_decoder_geometry(&dec, &g);
-            FUZZ_CHECK(eg == 0 || eg == DCTVOL_E_EOF || eg == DCTVOL_E_GEOMETRY);
+            FUZZ_CHECK(eg == 0 || eg == DCTVOL_E_EOF || eg == DCTVOL_E_GEOMETRY || eg == DCTVOL_E_TRAILING);
             FUZZ_CHECK(h.format_minor != 0 || eg == 0);
+            FUZZ_CHECK(eg != DCTVOL_E_TRAILING || h.format_minor == 1);
             if (eg == 0)
                 FUZZ_CHECK(dctvol_geometry_check(&g) == 0);
             FUZZ_CHECK(dctvol_decoder_info(&dec, &h) == 0); /* still usable */
+        }
+        {
+            /* the residual layer's header (format 1.2): checked, or a known error */
+            dctvol_residual res;
+            const int er = dctvol_decoder_residual(&dec, &res);
+            FUZZ_CHECK(er == 0 || er == DCTVOL_E_EOF || er == DCTVOL_E_GEOMETRY || er == DCTVOL_E_RESIDUAL ||
+                       er == DCTVOL_E_TRAILING);
+            FUZZ_CHECK(er != 0 || res.present == (h.format_minor >= 2));
+            if (er == 0 && res.present)
+                FUZZ_CHECK(res.max_error <= DCTVOL_MAX_ERROR_MAX && res.data_offset + res.data_size <= size);
+            FUZZ_CHECK(dctvol_decoder_info(&dec, &h) == 0);
         }
     } else {
         dctvol_info tmp;

@@ -229,6 +229,61 @@ static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
     return mw.size;
 }
 
+static void *seed_alloc(void *ctx, size_t n)
+{
+    (void)ctx;
+    return malloc(n);
+}
+
+static void seed_free(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+/* The seed's file with the residual layer (format 1.2) at max_error E. */
+static size_t encode_residual(const seed *s, uint32_t E, uint8_t **out)
+{
+    dctvol_encoder_io io;
+    dctvol_mem_volume mv;
+    dctvol_mem_writer mw;
+    dctvol_source src;
+    dctvol_mem_reader mr;
+    size_t size = encode(s, NULL, out), n = (size_t)s->x * s->y * s->z;
+    void *vox = malloc(n * 2 + 16);
+    uint8_t *grown = (uint8_t *)realloc(*out, size + 30 * n + 65536);
+    int err;
+    if (vox == NULL || grown == NULL) {
+        fprintf(stderr, "mkseeds: out of memory\n");
+        exit(1);
+    }
+    *out = grown;
+    fill(s, vox);
+    mv.voxels = vox;
+    mv.dims[0] = s->x;
+    mv.dims[1] = s->y;
+    mv.dims[2] = s->z;
+    mv.type = s->type;
+    mw.data = grown;
+    mw.capacity = size + 30 * n + 65536;
+    mw.size = size;
+    memset(&io, 0, sizeof io);
+    io.in_ctx = &mv;
+    io.read_slices = dctvol_mem_read_slices;
+    io.out_ctx = &mw;
+    io.write = dctvol_mem_write;
+    io.alloc.alloc = seed_alloc;
+    io.alloc.free = seed_free;
+    dctvol_source_memory(&src, &mr, grown, size);
+    err = dctvol_residual_append(&src, E, &io, NULL);
+    if (err != 0) {
+        fprintf(stderr, "mkseeds: %s: residual layer: %s\n", s->name, dctvol_strerror(err));
+        exit(1);
+    }
+    free(vox);
+    return mw.size;
+}
+
 static uint32_t mb_total(const seed *s)
 {
     return dctvol_mb_count(s->x) * dctvol_mb_count(s->y) * dctvol_mb_count(s->z);
@@ -366,6 +421,14 @@ static void dcv_seeds(void)
         if (mb_total(s) <= 27 && mb_work(s) <= 65536) { /* fuzz_refdec's caps (fuzz_decode's) */
             snprintf(name, sizeof name, "%s.dcv", s->name);
             put("fuzz_refdec", name, NULL, 0, file, size);
+            if (k % 2 == 0) { /* and with the residual layer: lossless, or within 2 */
+                uint8_t *rf;
+                size_t rs = encode_residual(s, k % 4 == 0 ? 0 : 2, &rf);
+                snprintf(name, sizeof name, "%s-e%u.dcv", s->name, k % 4 == 0 ? 0u : 2u);
+                if (rs <= DCV_MAX_SEED)
+                    put("fuzz_refdec", name, NULL, 0, rf, rs);
+                free(rf);
+            }
         }
         if (mb_total(s) <= 8 && mb_work(s) <= 65536) { /* fuzz_render's caps */
             for (v = 0; v < 7; v++) {
