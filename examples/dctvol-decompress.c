@@ -74,9 +74,8 @@ static void usage(void)
            "A stream (IN \"-\", a pipe) is read once in order, so it is decoded on one.\n"
            "\n"
            "A lossless or error-bounded file (dctvol-compress --lossless, --max-error; format\n"
-           "1.2) is written exact or within its bound, from its residual layer (on one\n"
-           "thread, from a file, not a stream); --lossy writes its lossy layer instead, as\n"
-           "--reduce does.\n");
+           "1.2) is written exact or within its bound, from its residual layer (from a\n"
+           "file, not a stream); --lossy writes its lossy layer instead, as --reduce does.\n");
 }
 
 /* The level written (--reduce): 0 full resolution, else 1..3. */
@@ -342,9 +341,10 @@ int main(int argc, char **argv)
             goto done;
         }
     }
-    /* the workers decode whole macro-blocks: a level, and the residual layer, are decoded on one */
-    threads = streaming || g_level || res.present ? 1 : tool_threads(threads);
-    if (threads > 1 && (err = dctvol_pool_new(&pool, &src, NULL, threads, NULL)) != 0) {
+    /* the workers decode whole macro-blocks (with the residual layer if any): a level is decoded on one */
+    threads = streaming || g_level ? 1 : tool_threads(threads);
+    if (threads > 1 && ((err = dctvol_pool_new(&pool, &src, NULL, threads, NULL)) != 0 ||
+                        (res.present && (err = dctvol_pool_set_residual(pool, &res)) != 0))) {
         tool_error_code(in_name, err);
         goto done;
     }

@@ -102,6 +102,10 @@ DCTVOL_API int dctvol_pool_set_idct(dctvol_pool *p, unsigned kind);
 /* The macro-block of the last error of a decode or a frame (UINT32_MAX if
  * none, or if the error was not about one). */
 DCTVOL_API uint32_t dctvol_pool_error_mb(const dctvol_pool *p);
+/* dctvol_pool_decode through dctvol_decode_mb_exact with res (from
+ * dctvol_decoder_residual on the same file; copied), or the lossy layer for
+ * NULL (the default). DCTVOL_E_ARG for a raw pool. */
+DCTVOL_API int dctvol_pool_set_residual(dctvol_pool *p, const dctvol_residual *res);
 
 /*
  * Decode macro-blocks first .. first + count - 1 and give each to put, from

@@ -97,6 +97,7 @@ struct dctvol_pool {
     void *block;          /* the allocation that holds it all */
     wstate *w;            /* n workers */
     uint32_t error_mb;
+    dctvol_residual res;  /* dctvol_pool_set_residual: present 0 decodes the lossy layer */
 };
 
 static void *default_alloc(void *ctx, size_t size)
@@ -202,6 +203,17 @@ int dctvol_pool_set_idct(dctvol_pool *p, unsigned kind)
     return err;
 }
 
+int dctvol_pool_set_residual(dctvol_pool *p, const dctvol_residual *res)
+{
+    if (!pool_ok(p) || p->raw)
+        return DCTVOL_E_ARG;
+    if (res)
+        p->res = *res;
+    else
+        memset(&p->res, 0, sizeof p->res);
+    return 0;
+}
+
 uint32_t dctvol_pool_error_mb(const dctvol_pool *p)
 {
     return pool_ok(p) ? p->error_mb : UINT32_MAX;
@@ -236,7 +248,8 @@ static void decode_worker(void *ctx, unsigned wi)
         dctvol__mutex_unlock(&j->mu);
         err = dctvol_mb_info_get(&w->dec, mb, &mi);
         if (!err)
-            err = dctvol_decode_mb(&w->dec, mb, w->vox, sizeof w->vox);
+            err = j->p->res.present ? dctvol_decode_mb_exact(&w->dec, &j->p->res, mb, w->vox, sizeof w->vox)
+                                    : dctvol_decode_mb(&w->dec, mb, w->vox, sizeof w->vox);
         if (err) {
             dctvol__mutex_lock(&j->mu);
             if (!j->err) {

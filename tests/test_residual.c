@@ -23,6 +23,7 @@
 #include <cmocka.h>
 
 #include "dctvol.h"
+#include "dctvol_thread.h"
 #include "util.h"
 
 #include "ref/ref_decode.c"
@@ -455,6 +456,61 @@ static void test_append_errors(void **state)
     tvol_free(&v);
 }
 
+/* dctvol_pool_decode with the residual layer: the same voxels as one decoder */
+typedef struct pool_ctx {
+    int32_t *v;
+    const dctvol_info *in;
+} pool_ctx;
+
+static int pool_put(void *ctx, uint32_t mb, const dctvol_mb_info *mi, const void *vox)
+{
+    const pool_ctx *pc = (const pool_ctx *)ctx;
+    uint32_t x, y, z;
+    (void)mb;
+    for (z = mi->own_lo[2]; z <= mi->own_hi[2]; z++)
+        for (y = mi->own_lo[1]; y <= mi->own_hi[1]; y++)
+            for (x = mi->own_lo[0]; x <= mi->own_hi[0]; x++)
+                pc->v[((size_t)z * pc->in->dims[1] + y) * pc->in->dims[0] + x] =
+                    t_mb_voxel(vox, pc->in->type, x - mi->origin[0], y - mi->origin[1], z - mi->origin[2]);
+    return 0;
+}
+
+static void test_pool(void **state)
+{
+    static dctvol_decoder dec;
+    tvol v;
+    uint8_t *f = NULL;
+    size_t size, n;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_info in;
+    dctvol_residual res;
+    dctvol_pool *pool = NULL;
+    pool_ctx pc;
+    (void)state;
+    tvol_make(&v, VOL_PHANTOM, 70, 40, 35, DCTVOL_I16, 14, 0);
+    assert_int_equal(t_encode(&v, 2, &f, &size, NULL), 0);
+    assert_int_equal(t_residual(&v, 0, &f, &size, NULL), 0);
+    dctvol_source_memory(&src, &m, f, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    assert_int_equal(dctvol_decoder_info(&dec, &in), 0);
+    assert_int_equal(dctvol_decoder_residual(&dec, &res), 0);
+    assert_int_equal(dctvol_pool_new(&pool, &src, NULL, 3, NULL), 0);
+    assert_int_equal(dctvol_pool_set_residual(pool, &res), 0);
+    n = (size_t)70 * 40 * 35;
+    pc.v = malloc(n * sizeof *pc.v);
+    pc.in = &in;
+    assert_int_equal(dctvol_pool_decode(pool, 0, in.mb_total, pool_put, &pc), 0);
+    assert_memory_equal(pc.v, v.v, n * sizeof *pc.v); /* lossless: the volume itself */
+    assert_int_equal(dctvol_pool_set_residual(pool, NULL), 0);
+    assert_int_equal(dctvol_pool_decode(pool, 0, in.mb_total, pool_put, &pc), 0);
+    assert_true(memcmp(pc.v, v.v, n * sizeof *pc.v) != 0); /* the lossy layer */
+    dctvol_pool_free(pool);
+    free(pc.v);
+    free(f);
+    tvol_free(&v);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -464,6 +520,7 @@ int main(void)
         cmocka_unit_test(test_damage),
         cmocka_unit_test(test_section_checks),
         cmocka_unit_test(test_append_errors),
+        cmocka_unit_test(test_pool),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

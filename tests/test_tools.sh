@@ -439,6 +439,8 @@ for c in "u8 8 37x29x33" "u16 12 45x38x33" "i16 16 33x17x40" "u16 16 61x9x31"; d
             '$P-compare-raw' '$W/ll.raw' '$W/me.out' --dims $3 --type $1 --bits $2 --max-err $e"
     done
 done
+run "--lossless: decompress on one thread and on three, the same exact volume" sh -c "'$P-decompress' '$W/ll-u16-12.dcv' '$W/ll1.out' --threads 1 &&
+    '$P-decompress' '$W/ll-u16-12.dcv' '$W/ll3.out' --threads 3 && cmp '$W/ll1.out' '$W/ll3.out'"
 run "info names the residual layer" sh -c "'$P-info' '$W/ll-u16-12.dcv' --summary | grep -q '^residual   lossless'"
 run "info --check decodes the residual layer" "$P-info" "$W/ll-u16-12.dcv" --summary --check
 run "--lossy: the lossy layer of a lossless file" sh -c "'$P-decompress' '$W/ll-u16-12.dcv' '$W/ll.out' --lossy &&
