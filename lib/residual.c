@@ -2,35 +2,39 @@
  * residual.c - the residual layer of format 1.2 (docs/FORMAT.md section 14):
  * lossless and error-bounded files on top of the lossy DCT layer.
  *
- * What: for every voxel a macro-block owns (eq. 14), the difference r between
- * the original value x and the lossy layer's x' (the normative integer IDCT
- * of section 6.1 makes x' the same in every decoder), quantized with the
- * step 2E + 1, q = sign(r) floor((|r| + E) / (2E + 1)), so that the refined
- * value clamp(x' + q (2E + 1)) is within E of x: E = 0 is lossless. No
- * floating point anywhere, so the bound holds by construction.
+ * What: every voxel a macro-block owns (eq. 14) refined to within E of the
+ * original x (E = 0: exact). The refinement is q (2E + 1) added to a base:
+ * the lossy layer's x' (the normative integer IDCT of section 6.1 makes x'
+ * the same in every decoder) or a prediction from already refined
+ * neighbours, with q = sign(x - base) floor((|x - base| + E) / (2E + 1)).
+ * Integer arithmetic only, so the bound holds by construction.
  *
- * How: q is coded per macro-block with an adaptive binary range coder (the
- * carry-propagating coder of G. N. N. Martin, "Range encoding", 1979, in
- * the arrangement LZMA made common, here with 15-bit probabilities adapted
- * by 1/32 per bit, so that a near-certain zero costs 0.0014 bits and not
- * the 0.022 of 11 bits: error-bounded files at large E are mostly zeros), in raster order over the owned box. Context: t = |q| of the left,
- * upper and upper-right neighbours in the same slice (each clipped to 255,
- * 0 outside the box), class c = 0 for t = 0 else 1 + floor(log2 t) (at most
- * 11); a zero flag per class, the sign as a bypass bit, |q| - 1 as an
- * Exp-Golomb code of order k = max(c - 3, 0) whose unary prefix bits have a
- * model per class and position (up to 16), the suffix bypass bits. The
- * model is that of JPEG-LS and CALIC in spirit (the local magnitude picks
- * the code), in 12 x 17 probabilities.
+ * How: per macro-block, one of three predictions, the shortest kept by the
+ * writer: none (q codes the residual x - x' as it is), the median of the
+ * neighbours' q (LOCO-I's median edge detector, for a coarse lossy layer),
+ * or the value prediction (3D Lorenzo from the refined neighbours, the
+ * lossy layer standing in outside the owned box). The coded values go
+ * through an adaptive binary range coder (the carry-propagating coder of
+ * G. N. N. Martin, "Range encoding", 1979, in the arrangement LZMA made
+ * common) with 15-bit probabilities adapted by 1/32 per bit (a near-certain
+ * zero costs 0.0014 bits, not the 0.022 of 11 bits: error-bounded files at
+ * large E are mostly zeros). Context: the class of the left, upper and
+ * upper-right neighbours' coded magnitudes; a zero flag per class, the sign
+ * bypass, the magnitude as an Exp-Golomb code whose order follows the class
+ * and whose prefix bits have a model per class and position: 12 x 17
+ * probabilities.
  *
- * Precision trade: none in the layer itself (it is exact); the lossy layer's
+ * Precision trade: none in the layer (it is exact to E); the lossy layer's
  * scale decides how the bits split between the layers (docs/ACCURACY.md,
- * "Lossless and error-bounded").
+ * "Lossless and error-bounded files": the coarsest lossy layer gives the
+ * smallest files, a finer one a better picture for renderers).
  *
  * Memory: the decoder keeps its models in dctvol_decoder.nzpos and two rows
- * of neighbour magnitudes in dctvol_decoder.coef (cleared again after), so
- * the decoder state does not grow; the appender allocates once (slab of
- * owned slices, one decoded macro-block, one segment) through the caller's
- * allocator.
+ * of q and of coded magnitudes in dctvol_decoder.coef (cleared again after),
+ * and the value prediction reads the caller's macro-block buffer, so the
+ * decoder state does not grow; the appender allocates once (a slab of owned
+ * slices, a decoded macro-block and its refined copy, the q of both
+ * codings, two segment buffers) through the caller's allocator.
  */
 #include <string.h>
 
