@@ -4,9 +4,11 @@
  * Written from the text, section by section; the section numbers below are
  * FORMAT.md's. Plain C99, no library code: its own CRC (bit by bit), its own
  * canonical Huffman decoder (one bit at a time against the code lengths),
- * its own zigzag (built from the rule of section 7), and the integer IDCT
- * as the three matrix products of section 6 with the two tables printed
- * there. Build with -DREF_DECODE_MAIN for the command line
+ * its own zigzag (built from the rule of section 7), the integer IDCT as the
+ * three matrix products of section 6 with the two tables printed there, and
+ * for 1.2 files the residual layer of section 14 (its own range decoder and
+ * the three predictions, applied in a copy of each macro-block's window).
+ * Build with -DREF_DECODE_MAIN for the command line
  * `ref_decode IN.dcv [OUT.raw]` (OUT: the voxels as little-endian u8, u16
  * or i16, x fastest, as dctvol-decompress writes raw).
  */

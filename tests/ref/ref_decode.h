@@ -5,9 +5,11 @@
  * its zigzag table, its inverse transform (the normative integer IDCT of
  * FORMAT.md section 6, computed as the three matrix products the text
  * defines, not through the library's flow graph) and its partition are its
- * own, each the plainest reading of the text. It is slow on purpose: clear
- * before fast. tests/test_refdec.c holds it against the library bit for bit
- * and on what it rejects; build/tests/ref_decode is its command line.
+ * own, each the plainest reading of the text, and so is its decoding of the
+ * residual layer of 1.2 files (section 14). It is slow on purpose: clear
+ * before fast. tests/test_refdec.c and tests/test_residual.c hold it against
+ * the library bit for bit and on what it rejects, fuzz/fuzz_refdec.c on
+ * mutated files; build/tests/ref_decode is its command line.
  *
  * It checks everything the text makes checkable from the whole file,
  * including what a one-macro-block decoder cannot see: that the segments
