@@ -495,7 +495,8 @@ int dctvol_decoder_residual(dctvol_decoder *dec, dctvol_residual *out)
     end = out->data_offset + out->data_size;
     if (dec->src.size && dec->src.size < end)
         return DCTVOL_E_EOF;
-    if (dec->src.size && dec->src.size > end)
+    /* a 1.2 file ends here; a later minor keeps this section and may add parts after it */
+    if (dec->src.size && dec->src.size > end && dec->info.format_minor == 2)
         return DCTVOL_E_TRAILING;
     out->present = 1;
     return 0;

@@ -186,6 +186,19 @@ static void test_damage(void **state)
     assert_int_equal(dctvol_decoder_open(dec, &src, NULL), 0);
     assert_int_equal(dctvol_decoder_residual(dec, &res), DCTVOL_E_TRAILING);
     assert_int_equal(ref_code_of(g, size + 1), REF_E_TRAILING);
+    /* a later minor (1.3) keeps the section and may add parts after it: read, the rest ignored */
+    memcpy(g, f, size);
+    g[10] = 3;
+    {
+        uint32_t c = dctvol_crc32(0, g, 252);
+        g[252] = (uint8_t)c, g[253] = (uint8_t)(c >> 8), g[254] = (uint8_t)(c >> 16), g[255] = (uint8_t)(c >> 24);
+    }
+    g[size] = 0x55;
+    dctvol_source_memory(&src, &m, g, size + 1);
+    assert_int_equal(dctvol_decoder_open(dec, &src, NULL), 0);
+    assert_int_equal(dctvol_decoder_residual(dec, &res), 0);
+    assert_int_equal(res.present, 1);
+    assert_int_equal(ref_code_of(g, size + 1), 0);
     /* a flipped byte in the last residual segment: its checksum */
     memcpy(g, f, size);
     g[size - 3] ^= 0x10;

@@ -588,8 +588,8 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
         end = fsize + gs;
     }
     roff = end;
-    if (v->minor == 2) {
-        /* section 14: the residual header */
+    if (v->minor >= 2) {
+        /* section 14: the residual header (a later minor keeps it, section 11) */
         const uint8_t *h = f + roff;
         if (size - roff < 32)
             return rfail(&c, REF_E_EOF, "residual header missing");
@@ -771,7 +771,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                     for (gx = o0[0]; gx <= o1[0]; gx++)
                         v->vox[((size_t)gz * Y + gy) * X + gx] =
                             mbv[((gz - 29 * p[2]) * 32 + gy - 29 * p[1]) * 32 + gx - 29 * p[0]];
-            if (v->minor == 2) {
+            if (v->minor >= 2) {
                 const uint8_t *re = f + roff + 32 + 24 * (uint64_t)mb;
                 uint64_t so = le64(re);
                 uint32_t ss = le32(re + 8), nx = o1[0] - o0[0] + 1, ny = o1[1] - o0[1] + 1, nz = o1[2] - o0[2] + 1;
@@ -797,7 +797,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
             }
         }
     }
-    if (v->minor == 2 && r_next != end) {
+    if (v->minor >= 2 && r_next != end) {
         r = rfail(&c, REF_E_INDEX, "gap after the last residual segment");
         goto out;
     }
