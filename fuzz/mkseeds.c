@@ -168,9 +168,24 @@ static void fill(const seed *s, void *vox)
     (void)n;
 }
 
+static void *seed_alloc(void *ctx, size_t n)
+{
+    (void)ctx;
+    return malloc(n);
+}
+
+static void seed_free(void *ctx, void *p)
+{
+    (void)ctx;
+    free(p);
+}
+
+#define NO_RESIDUAL UINT32_MAX
+
 /* Encode s into *out (malloc'd), with a geometry block when g is given
- * (format 1.1); returns its size. */
-static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
+ * (format 1.1) and the residual layer at max_error E unless E is
+ * NO_RESIDUAL (format 1.2); returns its size. */
+static size_t encode_e(const seed *s, const dctvol_geometry *g, uint32_t E, uint8_t **out)
 {
     dctvol_enc_params p;
     dctvol_encoder_io io;
@@ -193,6 +208,8 @@ static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
     p.spacing[2] = 2.0f;
     ws = dctvol_encoder_workspace_size(&p);
     bound = dctvol_compress_bound(&p) + DCTVOL_GEOMETRY_BYTES;
+    if (E != NO_RESIDUAL)
+        bound += 30 * (uint64_t)n + 65536; /* the layer's worst case (FORMAT.md section 14) */
     if (vox == NULL || ws == 0 || bound == DCTVOL_GEOMETRY_BYTES) {
         fprintf(stderr, "mkseeds: %s: bad parameters\n", s->name);
         exit(1);
@@ -219,6 +236,14 @@ static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
     io.workspace = work;
     io.workspace_size = ws;
     err = dctvol_encode_ex(&p, g, &io, NULL);
+    if (err == 0 && E != NO_RESIDUAL) {
+        dctvol_source src;
+        dctvol_mem_reader mr;
+        io.alloc.alloc = seed_alloc;
+        io.alloc.free = seed_free;
+        dctvol_source_memory(&src, &mr, mw.data, mw.size);
+        err = dctvol_residual_append(&src, E, &io, NULL);
+    }
     if (err != 0) {
         fprintf(stderr, "mkseeds: %s: %s\n", s->name, dctvol_strerror(err));
         exit(1);
@@ -229,59 +254,9 @@ static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
     return mw.size;
 }
 
-static void *seed_alloc(void *ctx, size_t n)
+static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
 {
-    (void)ctx;
-    return malloc(n);
-}
-
-static void seed_free(void *ctx, void *p)
-{
-    (void)ctx;
-    free(p);
-}
-
-/* The seed's file with the residual layer (format 1.2) at max_error E. */
-static size_t encode_residual(const seed *s, uint32_t E, uint8_t **out)
-{
-    dctvol_encoder_io io;
-    dctvol_mem_volume mv;
-    dctvol_mem_writer mw;
-    dctvol_source src;
-    dctvol_mem_reader mr;
-    size_t size = encode(s, NULL, out), n = (size_t)s->x * s->y * s->z;
-    void *vox = malloc(n * 2 + 16);
-    uint8_t *grown = (uint8_t *)realloc(*out, size + 30 * n + 65536);
-    int err;
-    if (vox == NULL || grown == NULL) {
-        fprintf(stderr, "mkseeds: out of memory\n");
-        exit(1);
-    }
-    *out = grown;
-    fill(s, vox);
-    mv.voxels = vox;
-    mv.dims[0] = s->x;
-    mv.dims[1] = s->y;
-    mv.dims[2] = s->z;
-    mv.type = s->type;
-    mw.data = grown;
-    mw.capacity = size + 30 * n + 65536;
-    mw.size = size;
-    memset(&io, 0, sizeof io);
-    io.in_ctx = &mv;
-    io.read_slices = dctvol_mem_read_slices;
-    io.out_ctx = &mw;
-    io.write = dctvol_mem_write;
-    io.alloc.alloc = seed_alloc;
-    io.alloc.free = seed_free;
-    dctvol_source_memory(&src, &mr, grown, size);
-    err = dctvol_residual_append(&src, E, &io, NULL);
-    if (err != 0) {
-        fprintf(stderr, "mkseeds: %s: residual layer: %s\n", s->name, dctvol_strerror(err));
-        exit(1);
-    }
-    free(vox);
-    return mw.size;
+    return encode_e(s, g, NO_RESIDUAL, out);
 }
 
 static uint32_t mb_total(const seed *s)
@@ -423,7 +398,7 @@ static void dcv_seeds(void)
             put("fuzz_refdec", name, NULL, 0, file, size);
             if (k % 2 == 0) { /* and with the residual layer: lossless, or within 2 */
                 uint8_t *rf;
-                size_t rs = encode_residual(s, k % 4 == 0 ? 0 : 2, &rf);
+                size_t rs = encode_e(s, NULL, k % 4 == 0 ? 0 : 2, &rf);
                 snprintf(name, sizeof name, "%s-e%u.dcv", s->name, k % 4 == 0 ? 0u : 2u);
                 if (rs <= DCV_MAX_SEED)
                     put("fuzz_refdec", name, NULL, 0, rf, rs);

@@ -22,7 +22,7 @@ typedef char dcbuf_size_check[sizeof(((dctvol_decoder *)0)->dcbuf) == DCTVOL__DC
 
 /* ---- source access --------------------------------------------------------- */
 
-static int src_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
+int dctvol__src_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
 {
     int r;
     if (dec->src.size && (off > dec->src.size || len > dec->src.size - off))
@@ -182,11 +182,11 @@ int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dct
     if (!src || !src->read)
         return DCTVOL_E_ARG;
     dec->src = *src;
-    r = src_read(dec, 0, dec->io, DCTVOL__HEADER_SIZE);
+    r = dctvol__src_read(dec, 0, dec->io, DCTVOL__HEADER_SIZE);
     if (!r)
         r = parse_header(dec, dec->io, lim, &dct, &act);
     if (!r)
-        r = src_read(dec, DCTVOL__HEADER_SIZE, dec->io, (size_t)dct + act + 4u);
+        r = dctvol__src_read(dec, DCTVOL__HEADER_SIZE, dec->io, (size_t)dct + act + 4u);
     if (!r) {
         crc = dctvol__rd32(dec->io + dct + act);
         if (dctvol_crc32(0, dec->io, (size_t)dct + act) != crc)
@@ -219,7 +219,7 @@ int dctvol_decoder_open(dctvol_decoder *dec, const dctvol_source *src, const dct
     return 0;
 }
 
-static int ready(const dctvol_decoder *dec)
+int dctvol__dec_ready(const dctvol_decoder *dec)
 {
     if (!dec || dec->magic_open != OPEN_MAGIC)
         return DCTVOL_E_STATE;
@@ -228,7 +228,7 @@ static int ready(const dctvol_decoder *dec)
 
 int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info)
 {
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (!info)
@@ -239,7 +239,7 @@ int dctvol_decoder_info(const dctvol_decoder *dec, dctvol_info *info)
 
 int dctvol_decoder_set_idct(dctvol_decoder *dec, unsigned kind)
 {
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (kind != DCTVOL_IDCT_ACCURATE && kind != DCTVOL_IDCT_FAST)
@@ -312,14 +312,14 @@ static int parse_entry(const dctvol_info *in, uint32_t mb, const uint8_t *e, dct
 int dctvol_mb_info_get(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *out)
 {
     uint8_t e[DCTVOL__INDEX_ENTRY];
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (!out)
         return DCTVOL_E_ARG;
     if (mb >= dec->info.mb_total)
         return DCTVOL_E_MB;
-    r = src_read(dec, dec->info.index_offset + (uint64_t)mb * DCTVOL__INDEX_ENTRY, e, sizeof e);
+    r = dctvol__src_read(dec, dec->info.index_offset + (uint64_t)mb * DCTVOL__INDEX_ENTRY, e, sizeof e);
     if (!r)
         r = parse_entry(&dec->info, mb, e, out);
     if (r)
@@ -338,7 +338,7 @@ static int ac_refill(void *ctx, const uint8_t **p, const uint8_t **end)
     if (dec->seg_left == 0)
         return 1;
     n = dec->seg_left < DCTVOL_IO_BUF ? (size_t)dec->seg_left : DCTVOL_IO_BUF;
-    r = src_read(dec, dec->seg_pos, dec->io, n);
+    r = dctvol__src_read(dec, dec->seg_pos, dec->io, n);
     if (r)
         return r;
     dec->seg_crc = dctvol_crc32(dec->seg_crc, dec->io, n);
@@ -483,7 +483,7 @@ static int decode_blocks_dc(dctvol_decoder *dec, uint32_t mb, dctvol_mb_info *mi
     r = dctvol_mb_info_get(dec, mb, mi);
     if (r)
         return r;
-    r = src_read(dec, mi->dc_offset, dec->dcbuf, mi->dc_size);
+    r = dctvol__src_read(dec, mi->dc_offset, dec->dcbuf, mi->dc_size);
     if (r)
         goto fail;
     if (dctvol_crc32(0, dec->dcbuf, mi->dc_size) != mi->dc_crc) {
@@ -683,7 +683,7 @@ int dctvol_decode_mb_ex(dctvol_decoder *dec, uint32_t mb, void *dst, size_t dst_
 {
     dctvol_mb_info mi;
     ex_ctx x;
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (!dst || dst_bytes < (size_t)DCTVOL_MB_VOXELS * (dec->info.type == DCTVOL_U8 ? 1u : 2u))
@@ -722,7 +722,7 @@ int dctvol__decode_mb_coefs(dctvol_decoder *dec, uint32_t mb, void (*fn)(void *c
 {
     dctvol_mb_info mi;
     coef_ctx cc;
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (mb >= dec->info.mb_total || !fn)
@@ -913,7 +913,7 @@ int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, con
                            const uint32_t n[3], void *dst, size_t dst_bytes)
 {
 #if DCTVOL_NO_LOD
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     (void)mb, (void)level, (void)g0, (void)n, (void)dst, (void)dst_bytes;
     return r ? r : DCTVOL_E_ARG; /* built without levels */
 #else
@@ -921,7 +921,7 @@ int dctvol_decode_mb_level(dctvol_decoder *dec, uint32_t mb, unsigned level, con
     level_ctx lc;
     uint64_t cells = 1;
     unsigned a;
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (level < 1 || level > 3 || !g0 || !n || !dst)
@@ -1029,7 +1029,7 @@ static int stats_block(dctvol_decoder *dec, void *ctx, unsigned b, unsigned bx, 
 int dctvol_mb_block_stats(dctvol_decoder *dec, uint32_t mb, dctvol_block_stats *out, size_t n)
 {
     dctvol_mb_info mi;
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     if (!out)
@@ -1063,7 +1063,7 @@ static int window_get(dctvol_decoder *dec, window *w, uint64_t off, size_t len, 
     if (len > w->cap || off > limit || len > limit - off)
         return DCTVOL_E_RANGE;
     n = limit - off < w->cap ? (size_t)(limit - off) : w->cap;
-    r = src_read(dec, off, w->buf, n);
+    r = dctvol__src_read(dec, off, w->buf, n);
     if (r) {
         w->have = 0;
         return r;
@@ -1095,7 +1095,7 @@ int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count)
     const dctvol_info *in;
     window wi, wd;
     uint32_t pd[3], mb;
-    int r = ready(dec);
+    int r = dctvol__dec_ready(dec);
     if (r)
         return r;
     in = &dec->info;

@@ -162,20 +162,15 @@ int dctvol_decoder_geometry(dctvol_decoder *dec, dctvol_geometry *out)
     int r;
     if (!dec || !out)
         return DCTVOL_E_ARG;
-    if (dec->magic_open != DCTVOL__DEC_MAGIC || dec->status != 0)
+    if (dctvol__dec_ready(dec) != 0)
         return DCTVOL_E_STATE;
     if (dec->info.format_minor == 0) {
         dctvol_geometry_default(out);
         return 0;
     }
     off = dec->info.file_size;
-    if (dec->src.size && (off > dec->src.size || DCTVOL_GEOMETRY_BYTES > dec->src.size - off))
-        return DCTVOL_E_EOF;
-    dec->reads++;
-    dec->bytes_read += DCTVOL_GEOMETRY_BYTES;
-    r = dec->src.read(dec->src.ctx, off, b, DCTVOL_GEOMETRY_BYTES);
-    if (r)
-        return r < 0 ? r : DCTVOL_E_IO;
+    if ((r = dctvol__src_read(dec, off, b, DCTVOL_GEOMETRY_BYTES)) != 0)
+        return r;
     if ((r = dctvol__geometry_get(b, &g)) != 0)
         return r;
     /* a 1.1 file ends with its geometry block (a later minor may add more) */

@@ -183,6 +183,13 @@ static inline int32_t dctvol__extend(uint32_t bits, unsigned n)
 #define DCTVOL__DEC_MAGIC 0x44435644u /* "DVCD" */
 
 /* geometry.c: the geometry block (docs/FORMAT.md section 12), checked */
+/* decode.c: read len bytes at off from the decoder's source, counted in its
+ * statistics (DCTVOL_E_EOF past a known size, the callback's code, or
+ * DCTVOL_E_IO for a positive one); 0 when the decoder is open and usable,
+ * else DCTVOL_E_STATE. For the readers of the later parts (geometry.c,
+ * residual.c). */
+int dctvol__src_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len);
+int dctvol__dec_ready(const dctvol_decoder *dec);
 int dctvol__geometry_put(const dctvol_geometry *g, uint8_t out[DCTVOL_GEOMETRY_BYTES]);
 int dctvol__geometry_get(const uint8_t in[DCTVOL_GEOMETRY_BYTES], dctvol_geometry *g);
 

@@ -439,24 +439,6 @@ static uint64_t seg_max(uint64_t n)
     return 30u * n + 16u;
 }
 
-static int res_read(dctvol_decoder *dec, uint64_t off, void *dst, size_t len)
-{
-    int r;
-    if (dec->src.size && (off > dec->src.size || len > dec->src.size - off))
-        return DCTVOL_E_EOF;
-    dec->reads++;
-    dec->bytes_read += len;
-    r = dec->src.read(dec->src.ctx, off, dst, len);
-    return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
-}
-
-static int dec_ready(const dctvol_decoder *dec)
-{
-    if (!dec || dec->magic_open != DCTVOL__DEC_MAGIC)
-        return DCTVOL_E_STATE;
-    return dec->status ? DCTVOL_E_STATE : 0;
-}
-
 int dctvol_decoder_residual(dctvol_decoder *dec, dctvol_residual *out)
 {
     uint8_t g[6], h[R_BYTES];
@@ -465,18 +447,18 @@ int dctvol_decoder_residual(dctvol_decoder *dec, dctvol_residual *out)
     if (!out)
         return DCTVOL_E_ARG;
     memset(out, 0, sizeof *out);
-    if ((r = dec_ready(dec)) != 0)
+    if ((r = dctvol__dec_ready(dec)) != 0)
         return r;
     if (dec->info.format_minor < 2)
         return 0; /* no residual layer */
     /* the geometry block's size (the block itself: dctvol_decoder_geometry) */
-    if ((r = res_read(dec, dec->info.file_size, g, sizeof g)) != 0)
+    if ((r = dctvol__src_read(dec, dec->info.file_size, g, sizeof g)) != 0)
         return r;
     gsize = (uint64_t)g[4] | (uint64_t)g[5] << 8;
     if (memcmp(g, "DCVG", 4) != 0 || gsize < DCTVOL_GEOMETRY_BYTES)
         return DCTVOL_E_GEOMETRY;
     off = dec->info.file_size + gsize;
-    if ((r = res_read(dec, off, h, sizeof h)) != 0)
+    if ((r = dctvol__src_read(dec, off, h, sizeof h)) != 0)
         return r;
     if (memcmp(h + R_MAGIC, res_magic, 4) != 0 || dctvol__rd16(h + R_SIZE) != R_BYTES ||
         dctvol_crc32(0, h, R_CRC) != dctvol__rd32(h + R_CRC))
@@ -517,7 +499,7 @@ static int seg_refill(void *ctx, const uint8_t **p, const uint8_t **end)
     if (s->left == 0)
         return 1;
     n = s->left < DCTVOL_IO_BUF ? (size_t)s->left : DCTVOL_IO_BUF;
-    if ((r = res_read(s->dec, s->pos, s->dec->io, n)) != 0)
+    if ((r = dctvol__src_read(s->dec, s->pos, s->dec->io, n)) != 0)
         return r;
     s->crc = dctvol_crc32(s->crc, s->dec->io, n);
     s->pos += n;
@@ -539,13 +521,20 @@ static int32_t get_u16(const void *b, size_t k) { return ((const uint16_t *)b)[k
 static int32_t get_i16(const void *b, size_t k) { return ((const int16_t *)b)[k]; }
 static int32_t get_i32(const void *b, size_t k) { return ((const int32_t *)b)[k]; }
 
+/* the reader of a buffer of a storage type */
+typedef int32_t (*get_fn)(const void *, size_t);
+static get_fn getter(unsigned type)
+{
+    return type == DCTVOL_U8 ? get_u8 : type == DCTVOL_U16 ? get_u16 : get_i16;
+}
+
 static void apply_q(void *ctx, size_t i, int32_t q, unsigned mode)
 {
     const apply_ctx *a = (const apply_ctx *)ctx;
     unsigned x = (unsigned)(i % a->nx) + a->x0, y = (unsigned)(i / a->nx % a->ny) + a->y0;
     unsigned z = (unsigned)(i / a->nx / a->ny) + a->z0;
     size_t k = ((size_t)z * DCTVOL_MB + y) * DCTVOL_MB + x;
-    int32_t (*get)(const void *, size_t) = a->type == DCTVOL_U8 ? get_u8 : a->type == DCTVOL_U16 ? get_u16 : get_i16;
+    const get_fn get = getter(a->type);
     int64_t v = mode == RES_MODE_VALUE ? lorenzo(a->dst, get, x, y, z, a->lo, a->hi) : get(a->dst, k);
     v += (int64_t)q * a->step;
     v = v < a->lo ? a->lo : v > a->hi ? a->hi : v;
@@ -570,7 +559,7 @@ int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint
     int r;
     if (!res)
         return DCTVOL_E_ARG;
-    if ((r = dec_ready(dec)) != 0)
+    if ((r = dctvol__dec_ready(dec)) != 0)
         return r;
     kind = dec->idct;
     if (kind != DCTVOL_IDCT_ACCURATE && (r = dctvol_decoder_set_idct(dec, DCTVOL_IDCT_ACCURATE)) != 0)
@@ -582,7 +571,7 @@ int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint
         return r;
     if ((r = dctvol_mb_info_get(dec, mb, &mi)) != 0)
         return r;
-    if ((r = res_read(dec, res->index_offset + (uint64_t)RE_BYTES * mb, e, sizeof e)) != 0)
+    if ((r = dctvol__src_read(dec, res->index_offset + (uint64_t)RE_BYTES * mb, e, sizeof e)) != 0)
         goto fail;
     if (dctvol_crc32(0, e, RE_ECRC) != dctvol__rd32(e + RE_ECRC)) {
         r = DCTVOL_E_INDEX_CRC;
@@ -659,11 +648,7 @@ static void own_range(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi)
 
 static int32_t voxel_at(const void *p, unsigned type, size_t k)
 {
-    if (type == DCTVOL_U8)
-        return ((const uint8_t *)p)[k];
-    if (type == DCTVOL_U16)
-        return ((const uint16_t *)p)[k];
-    return ((const int16_t *)p)[k];
+    return getter(type)(p, k);
 }
 
 int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const dctvol_encoder_io *io,
@@ -712,7 +697,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
 
     /* the geometry block: kept (1.1) or a default one written (1.0) */
     if (in.format_minor == 1) {
-        if ((r = res_read(dec, in.file_size, ge, 6)) != 0)
+        if ((r = dctvol__src_read(dec, in.file_size, ge, 6)) != 0)
             goto out;
         gsize = (uint64_t)ge[4] | (uint64_t)ge[5] << 8;
     } else {
@@ -815,7 +800,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     if ((r = put_out(io, roff, rh, sizeof rh)) != 0)
         goto out;
     /* last, the header: minor 2 and its CRC */
-    if ((r = res_read(dec, 0, hdr, sizeof hdr)) != 0)
+    if ((r = dctvol__src_read(dec, 0, hdr, sizeof hdr)) != 0)
         goto out;
     dctvol__wr16(hdr + DCTVOL__H_MINOR, 2);
     dctvol__wr32(hdr + 252, dctvol_crc32(0, hdr, 252));

@@ -401,16 +401,6 @@ static void *no_mem(void *ctx, size_t n)
     (void)ctx, (void)n;
     return NULL;
 }
-static void *t_malloc(void *ctx, size_t n)
-{
-    (void)ctx;
-    return malloc(n);
-}
-static void t_freef(void *ctx, void *p)
-{
-    (void)ctx;
-    free(p);
-}
 
 static void test_append_errors(void **state)
 {
@@ -447,8 +437,11 @@ static void test_append_errors(void **state)
         io.out_ctx = &w;
         io.write = k == 5 ? fail_write : dctvol_mem_write;
         io.progress = k == 6 ? cancel : NULL;
-        io.alloc.alloc = k == 1 ? no_mem : k == 2 ? NULL : t_malloc;
-        io.alloc.free = t_freef;
+        t_malloc_allocator(&io.alloc);
+        if (k == 1)
+            io.alloc.alloc = no_mem;
+        else if (k == 2)
+            io.alloc.alloc = NULL;
         if (k == 8) {
             size_t s2 = size;
             uint8_t *g = malloc(size);

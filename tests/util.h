@@ -48,6 +48,8 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
 int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
                   size_t *out_size);
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
+/* malloc and free as a dctvol_allocator. */
+void t_malloc_allocator(dctvol_allocator *a);
 /* The slice reader of t (a tvol *) for dctvol_encoder_io.read_slices. */
 int t_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 /* Append the residual layer of t at max_error to the file (*file, *size: malloc'd, grown);

@@ -148,6 +148,13 @@ static void t_free(void *ctx, void *p)
     free(p);
 }
 
+void t_malloc_allocator(dctvol_allocator *a)
+{
+    a->ctx = NULL;
+    a->alloc = t_alloc;
+    a->free = t_free;
+}
+
 int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
 {
     return t_encode_sp(t, NULL, s, out, out_size, st);
@@ -263,11 +270,13 @@ int t_level_box(const dctvol_info *in, const dctvol_mb_info *mi, unsigned level,
     return any;
 }
 
-int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info)
+/* The owned voxels of every macro-block; exact: through the residual layer. */
+static int decode_whole(const uint8_t *file, size_t size, int exact, int32_t **out, dctvol_info *info)
 {
     static dctvol_decoder dec; /* ~35 KiB: not on the stack of every test */
     dctvol_source src;
     dctvol_mem_reader m;
+    dctvol_residual res;
     int32_t *v;
     void *buf;
     uint32_t mb;
@@ -277,12 +286,16 @@ int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *i
     if (r)
         return r;
     dctvol_decoder_info(&dec, info);
+    memset(&res, 0, sizeof res);
+    if (exact && (r = dctvol_decoder_residual(&dec, &res)) != 0)
+        return r;
     v = (int32_t *)malloc((size_t)info->dims[0] * info->dims[1] * info->dims[2] * sizeof(int32_t));
     buf = malloc(DCTVOL_MB_VOXELS * 2);
     for (mb = 0; mb < info->mb_total; mb++) {
         dctvol_mb_info mi;
         uint32_t x, y, z;
-        r = dctvol_decode_mb(&dec, mb, buf, DCTVOL_MB_VOXELS * 2);
+        r = exact ? dctvol_decode_mb_exact(&dec, &res, mb, buf, DCTVOL_MB_VOXELS * 2)
+                  : dctvol_decode_mb(&dec, mb, buf, DCTVOL_MB_VOXELS * 2);
         if (!r)
             r = dctvol_mb_info_get(&dec, mb, &mi);
         if (r)
@@ -300,6 +313,11 @@ int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *i
     }
     *out = v;
     return 0;
+}
+
+int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info)
+{
+    return decode_whole(file, size, 0, out, info);
 }
 
 int t_source_read(void *ctx, uint64_t off, void *dst, size_t len)
@@ -401,41 +419,5 @@ int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, 
 
 int t_decode_exact(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info)
 {
-    static dctvol_decoder dec;
-    dctvol_source src;
-    dctvol_mem_reader m;
-    dctvol_residual res;
-    int32_t *v;
-    void *buf;
-    uint32_t mb;
-    int r;
-    dctvol_source_memory(&src, &m, file, size);
-    if ((r = dctvol_decoder_open(&dec, &src, NULL)) != 0)
-        return r;
-    dctvol_decoder_info(&dec, info);
-    if ((r = dctvol_decoder_residual(&dec, &res)) != 0)
-        return r;
-    v = (int32_t *)malloc((size_t)info->dims[0] * info->dims[1] * info->dims[2] * sizeof(int32_t));
-    buf = malloc(DCTVOL_MB_VOXELS * 2);
-    for (mb = 0; mb < info->mb_total; mb++) {
-        dctvol_mb_info mi;
-        uint32_t x, y, z;
-        r = dctvol_decode_mb_exact(&dec, &res, mb, buf, DCTVOL_MB_VOXELS * 2);
-        if (!r)
-            r = dctvol_mb_info_get(&dec, mb, &mi);
-        if (r)
-            break;
-        for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
-            for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
-                for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++)
-                    v[((size_t)z * info->dims[1] + y) * info->dims[0] + x] =
-                        t_mb_voxel(buf, info->type, x - mi.origin[0], y - mi.origin[1], z - mi.origin[2]);
-    }
-    free(buf);
-    if (r) {
-        free(v);
-        return r;
-    }
-    *out = v;
-    return 0;
+    return decode_whole(file, size, 1, out, info);
 }
