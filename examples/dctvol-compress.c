@@ -29,6 +29,7 @@ static void usage(void)
     printf("usage: dctvol-compress IN OUT.dcv [--dims XxYxZ --type u8|u16|i16] [--bits N]\n"
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
            "                       [--lossless | --max-error E]\n"
+           "                       [--profile paper|mse] [--steps paper|flat] [--dead-zone F]\n"
            "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
            "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
            "                       [--rescale slope,intercept] [--unit NAME] [--any-data-file]\n"
@@ -55,6 +56,15 @@ static void usage(void)
            "                    files, docs/ACCURACY.md \"Lossless and error-bounded\")\n"
            "  --max-error E     the same with every voxel within E (0..65535) of the\n"
            "                    original, guaranteed (E = 0 is --lossless)\n"
+           "  --profile P       paper (default): Table I's steps, rounded (the paper's\n"
+           "                    coder, Table VII); mse: flat steps and a dead zone of\n"
+           "                    0.2, 1.1-1.5 dB more SNR at the same size on CT\n"
+           "                    (docs/ACCURACY.md \"Quantization profiles\"); any\n"
+           "                    reader decodes both\n"
+           "  --steps S         paper (Table I) or flat (one step, Table I's DC step,\n"
+           "                    on every frequency)\n"
+           "  --dead-zone F     quantize AC coefficients as floor(|f|/step + 0.5 - F),\n"
+           "                    F in 0..0.496 (default 0: rounding)\n"
            "  --qbits N         make the steps for N-bit data: s x Table I x 2^(N-12)\n"
            "                    (default: --bits, so s = 1 is the same quality at every\n"
            "                    depth; 12 = Table I's absolute steps, the paper's)\n"
@@ -93,6 +103,7 @@ typedef struct job {
     int32_t lo, hi;         /* the data's range, from the slices read */
     const dctvol_geometry *geom; /* NULL: no geometry block (format 1.0) */
     long max_error;         /* the residual layer's E, or -1 for none */
+    dctvol_enc_tuning tune; /* --profile, --steps, --dead-zone */
 } job;
 
 static void *tool_malloc(void *ctx, size_t n)
@@ -203,8 +214,8 @@ static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_
     j->p.scale = s;
     j->io.out_ctx = out;
     j->io.write = out ? dctvol_file_write : NULL;
-    err = j->threads > 1 ? dctvol_encode_mt_ex(&j->p, j->geom, &j->io, j->threads, st)
-                         : dctvol_encode_ex(&j->p, j->geom, &j->io, st);
+    err = j->threads > 1 ? dctvol_encode_mt_tuned(&j->p, &j->tune, j->geom, &j->io, j->threads, st)
+                         : dctvol_encode_tuned(&j->p, &j->tune, j->geom, &j->io, st);
     if (err == 0)
         return 0;
     tool_progress_end(&j->prog);
@@ -274,6 +285,9 @@ static void report(const job *j, const char *out_path, double s, const dctvol_en
            out_path, (unsigned long long)st->file_size + (unsigned long long)added, (unsigned long)j->p.dims[0],
            (unsigned long)j->p.dims[1], (unsigned long)j->p.dims[2], tool_type_name(j->p.type),
            bits, s, j->p.qbits ? j->p.qbits : bits, (unsigned long)st->macroblocks);
+    if (j->tune.steps != DCTVOL_STEPS_PAPER || j->tune.dead_zone != 0)
+        printf("  quantization: %s steps, dead zone %.3f of a step\n",
+               j->tune.steps == DCTVOL_STEPS_FLAT ? "flat" : "Table I", j->tune.dead_zone / 256.0);
     printf("  ratio %.2f vs %u-bit storage, %.2f vs %u bits used; %.4f bits/voxel\n",
            vox * bytes / size, 8 * bytes, vox * bits / 8.0 / size, bits, size * 8.0 / vox);
     if (j->max_error >= 0) {
@@ -366,6 +380,28 @@ int main(int argc, char **argv)
         } else if (tool_opt(argc, argv, &i, "--qbits", &v)) {
             if (tool_parse_long(v, 1, 16, &qbits) != 0)
                 tool_usage_error("--qbits", "expected 1..16, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--profile", &v)) {
+            if (strcmp(v, "paper") == 0) {
+                j.tune.steps = DCTVOL_STEPS_PAPER;
+                j.tune.dead_zone = 0;
+            } else if (strcmp(v, "mse") == 0) {
+                j.tune.steps = DCTVOL_STEPS_FLAT;
+                j.tune.dead_zone = DCTVOL_DEAD_ZONE_MSE;
+            } else
+                tool_usage_error("--profile", "expected paper or mse, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--steps", &v)) {
+            if (strcmp(v, "paper") == 0)
+                j.tune.steps = DCTVOL_STEPS_PAPER;
+            else if (strcmp(v, "flat") == 0)
+                j.tune.steps = DCTVOL_STEPS_FLAT;
+            else
+                tool_usage_error("--steps", "expected paper or flat, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--dead-zone", &v)) {
+            double dz;
+            if (tool_parse_double(v, 0, DCTVOL_DEAD_ZONE_MAX / 256.0, &dz) != 0)
+                tool_usage_error("--dead-zone", "expected a fraction of a step in 0..%.4f, not \"%s\"",
+                                 DCTVOL_DEAD_ZONE_MAX / 256.0, v);
+            j.tune.dead_zone = (unsigned)(dz * 256 + 0.5);
         } else if (tool_opt(argc, argv, &i, "--spacing", &v)) {
             if (tool_parse_spacing(v, spacing) != 0)
                 tool_usage_error("--spacing", "expected three numbers x,y,z within 1e-12..1e12 and 1e4 of each other, not \"%s\"",

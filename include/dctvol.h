@@ -86,9 +86,9 @@ extern "C" {
 /* ---- versions ---------------------------------------------------------- */
 
 #define DCTVOL_VERSION_MAJOR 2
-#define DCTVOL_VERSION_MINOR 1
+#define DCTVOL_VERSION_MINOR 2
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "2.1.0"
+#define DCTVOL_VERSION_STRING "2.2.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
@@ -448,6 +448,41 @@ DCTVOL_API int dctvol_geometry_check(const dctvol_geometry *g);
  */
 DCTVOL_API int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
                                 dctvol_enc_stats *stats);
+
+/*
+ * How the encoder quantizes, beyond the paper (docs/ACCURACY.md "Quantization
+ * profiles"). Any file it makes is an ordinary 1.0/1.1 file: every reader
+ * decodes it, nothing in the format changes. All zero is the paper's coder
+ * (what dctvol_encode does), which `make eval` holds to Table VII.
+ *
+ * steps: DCTVOL_STEPS_PAPER: step(c) = s * Table I(c) * 2^(qbits - 12);
+ *        DCTVOL_STEPS_FLAT: step(c) = s * 16 * 2^(qbits - 12) on every plane
+ *        c (Table I's DC step everywhere). The orthonormal DCT keeps squared
+ *        errors (Parseval), so one step on every coefficient is what
+ *        minimizes the mean squared error at a given rate; Table I's larger
+ *        high-frequency steps weigh what the eye sees in 2D images.
+ * dead_zone: 0..127, in 1/256 of a step: an AC coefficient f is quantized to
+ *        sign(f) floor(|f| / step + 1/2 - dead_zone / 256) instead of rounded
+ *        (halves away from zero), i.e. down by one where |f| / step lies
+ *        less than dead_zone / 256 above a rounding boundary. Values near a
+ *        boundary cost bits for little error (the coefficients are roughly
+ *        Laplacian); the DC is always rounded.
+ * DCTVOL_TUNING_MSE is the profile at the knee: flat steps, dead zone 51
+ * (0.2 of a step).
+ */
+#define DCTVOL_STEPS_PAPER 0u
+#define DCTVOL_STEPS_FLAT 1u
+#define DCTVOL_DEAD_ZONE_MAX 127u
+#define DCTVOL_DEAD_ZONE_MSE 51u
+typedef struct dctvol_enc_tuning {
+    unsigned steps;     /* DCTVOL_STEPS_PAPER or DCTVOL_STEPS_FLAT */
+    unsigned dead_zone; /* 0 .. DCTVOL_DEAD_ZONE_MAX */
+} dctvol_enc_tuning;
+
+/* dctvol_encode_ex quantizing as t says (t NULL: the paper's coder, as
+ * dctvol_encode_ex). DCTVOL_E_ARG if a field of t is out of range. */
+DCTVOL_API int dctvol_encode_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_geometry *g,
+                                   const dctvol_encoder_io *io, dctvol_enc_stats *stats);
 
 /* ---- decoder ---------------------------------------------------------------- */
 

@@ -77,6 +77,11 @@ DCTVOL_API int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder
 DCTVOL_API int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
                                    unsigned threads, dctvol_enc_stats *stats);
 
+/* dctvol_encode_mt_ex quantizing as t says (dctvol_encode_tuned); the same
+ * file as dctvol_encode_tuned. */
+DCTVOL_API int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_geometry *g,
+                                      const dctvol_encoder_io *io, unsigned threads, dctvol_enc_stats *stats);
+
 /* ---- decoder and renderer (lib/thread_render.c) --------------------------- */
 
 /*

@@ -123,7 +123,8 @@ uint64_t dctvol_compress_bound(const dctvol_enc_params *p)
            nmb * (DCTVOL__INDEX_ENTRY + DCTVOL__DC_SEG_MAX + DCTVOL__AC_SEG_MAX);
 }
 
-int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_encoder_io *io)
+int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *tune,
+                     const dctvol_encoder_io *io)
 {
     unsigned c, n, qbits;
     double min_ac;
@@ -134,6 +135,8 @@ int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_en
     r = check_params(p, &e->bits);
     if (r)
         return r;
+    if (tune && (tune->steps > DCTVOL_STEPS_FLAT || tune->dead_zone > DCTVOL_DEAD_ZONE_MAX))
+        return DCTVOL_E_ARG;
     e->io = io;
     e->writing = io->write != NULL;
     e->type = p->type;
@@ -147,8 +150,10 @@ int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_en
     dctvol__range(e->type, e->bits, &e->shift, &e->vmin, &e->vmax);
     e->scale = p->scale != 0 ? p->scale : 1.0;
     qbits = p->qbits ? p->qbits : e->bits;
+    /* flat steps: Table I's DC step (plane 0) on every plane */
     for (c = 0; c < DCTVOL_QPLANES; c++)
-        e->qstep[c] = dctvol__qstep(c, e->scale, qbits);
+        e->qstep[c] = dctvol__qstep(tune && tune->steps == DCTVOL_STEPS_FLAT ? 0 : c, e->scale, qbits);
+    e->dz = tune ? tune->dead_zone / 256.0 : 0;
     min_ac = HUGE_VAL;
     for (n = 0; n < 512; n++) {
         e->nstep[n] = e->qstep[dctvol__plane_of[n]];
@@ -642,6 +647,12 @@ int dctvol_encode(const dctvol_enc_params *p, const dctvol_encoder_io *io, dctvo
 int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
                      dctvol_enc_stats *stats)
 {
+    return dctvol_encode_tuned(p, NULL, g, io, stats);
+}
+
+int dctvol_encode_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
+                        const dctvol_encoder_io *io, dctvol_enc_stats *stats)
+{
     dctvol__enc e;
     dctvol__enc_mb mb;
     size_t need, s_slab, s_idx, s_dc;
@@ -651,7 +662,7 @@ int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const
 
     if (g && dctvol_geometry_check(g) != 0)
         return DCTVOL_E_GEOMETRY;
-    r = dctvol__enc_init(&e, p, io);
+    r = dctvol__enc_init(&e, p, tune, io);
     if (r)
         return r;
     e.geom = g;

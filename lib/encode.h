@@ -95,6 +95,7 @@ typedef struct dctvol__enc {
     double qzero[512];               /* |f| below it quantizes to 0 for sure */
     uint32_t nstep[512];             /* qstep of the plane of n */
     uint16_t zzpos[512];             /* zigzag position of n */
+    double dz;                       /* dead zone in steps (dctvol_enc_tuning / 256); 0: none */
     double skip_e512;                /* 512 * sum((v - mean)^2) below it: all AC zero */
 
     /* Huffman codes, from pass 1 */
@@ -117,7 +118,7 @@ typedef struct dctvol__enc {
 size_t dctvol__enc_sizes(const dctvol_enc_params *p, size_t *slab, size_t *idx, size_t *dc);
 
 /* Check p and io, fill e (no memory is touched but e). 0 or DCTVOL_E_*. */
-int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_encoder_io *io);
+int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_encoder_io *io);
 
 /* Passes are 1, 2 (only when writing: e->writing) and 3. */
 void dctvol__enc_begin_pass(dctvol__enc *e, int pass);

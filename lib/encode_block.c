@@ -556,6 +556,33 @@ static int reconstruct(const dctvol__enc *e, mbctx *m, const int16_t *p, size_t 
     return 0;
 }
 
+/*
+ * The dead zone of dctvol_enc_tuning: |q| = round(|f| / step) goes down by
+ * one where |f| < step (|q| - 1/2 + dz), i.e. q = sign(f) floor(|f| / step +
+ * 1/2 - dz). Only non-zero q can change; the DC is never touched. The
+ * bound is one product of exact operands (|q| - 1/2 + k/256 is exact), so
+ * every IEEE-754 host makes the same choice.
+ */
+static void dead_zone(const dctvol__enc *e, const double *f, int32_t *q, uint64_t nz[8])
+{
+    unsigned w;
+    for (w = 0; w < 8; w++) {
+        uint64_t b = nz[w];
+        while (b) {
+            unsigned n = 64 * w + ctz64(b);
+            int32_t a = q[n] < 0 ? -q[n] : q[n];
+            double af = f[n] < 0 ? -f[n] : f[n];
+            if (n > 0 && af < e->qeff[n] * ((double)a - 0.5 + e->dz)) {
+                a--;
+                q[n] = q[n] < 0 ? -a : a;
+                if (a == 0)
+                    nz[w] &= ~((uint64_t)1 << (n & 63));
+            }
+            b &= b - 1;
+        }
+    }
+}
+
 static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx *m, mbrun *run,
                       dctvol__enc_part *part, dctvol__enc_mb *mb, unsigned bx, unsigned by, unsigned bz)
 {
@@ -589,6 +616,8 @@ static int code_block(const dctvol__enc *e, int pass, const int16_t *slab, mbctx
             memset(z->zm, 0, sizeof z->zm);
         } else {
             dctvol__fdct_quant(e, p, ys, zs, f, q, nz, e->simd);
+            if (e->dz > 0)
+                dead_zone(e, f, q, nz);
             for (w = 0; w < 8; w++)
                 any_ac |= nz[w] != 0;
             if (any_ac)

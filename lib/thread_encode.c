@@ -377,6 +377,12 @@ int dctvol_encode_mt(const dctvol_enc_params *p, const dctvol_encoder_io *io, un
 int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const dctvol_encoder_io *io,
                         unsigned threads, dctvol_enc_stats *stats)
 {
+    return dctvol_encode_mt_tuned(p, NULL, g, io, threads, stats);
+}
+
+int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
+                           const dctvol_encoder_io *io, unsigned threads, dctvol_enc_stats *stats)
+{
     mtjob j;
     size_t need, s_slab, s_idx, s_dc, s_slot, k;
     uint8_t *ws, *own = NULL;
@@ -386,7 +392,7 @@ int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, co
     memset(&j, 0, sizeof j);
     if (g && dctvol_geometry_check(g) != 0)
         return DCTVOL_E_GEOMETRY;
-    r = dctvol__enc_init(&j.e, p, io);
+    r = dctvol__enc_init(&j.e, p, tune, io);
     if (r)
         return r;
     j.e.geom = g;

@@ -56,7 +56,7 @@
 
 /* The version this table describes. */
 #define ABI_VERSION_MAJOR 2
-#define ABI_VERSION_MINOR 1
+#define ABI_VERSION_MINOR 2
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -69,7 +69,8 @@
     X(1, 0, 0xb1bbaa88623c0530) \
     X(1, 1, 0xf9fdc7858129b8f5) \
     X(2, 0, 0x41245d2fa9b96ad0) \
-    X(2, 1, 0x88e363e53ad0fc43)
+    X(2, 1, 0x88e363e53ad0fc43) \
+    X(2, 2, 0x45a52c1e0c8cdd28)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -116,7 +117,8 @@
     X(dctvol_cache_stats, 56, 56) \
     X(dctvol_mb_cache, 200, 176) \
     X(dctvol_geometry, 136, 136) \
-    X(dctvol_residual, 40, 40)
+    X(dctvol_residual, 40, 40) \
+    X(dctvol_enc_tuning, 8, 8)
 
 #define ABI_OFFSETS(X) \
     X(dctvol_info, dims, 0, 0) \
@@ -295,7 +297,9 @@
     X(dctvol_residual, data_offset, 16, 16) \
     X(dctvol_residual, data_size, 24, 24) \
     X(dctvol_residual, max_error, 32, 32) \
-    X(dctvol_residual, present, 36, 36)
+    X(dctvol_residual, present, 36, 36) \
+    X(dctvol_enc_tuning, steps, 0, 0) \
+    X(dctvol_enc_tuning, dead_zone, 4, 4)
 
 /* X(name, value): integer constants and error codes, exact. */
 #define ABI_INTS(X) \
@@ -328,6 +332,10 @@
     X(DCTVOL_IDCT_FAST, 1) \
     X(DCTVOL_TF_MAX, 32) \
     X(DCTVOL_MAX_LIGHTS, 4) \
+    X(DCTVOL_STEPS_PAPER, 0) \
+    X(DCTVOL_STEPS_FLAT, 1) \
+    X(DCTVOL_DEAD_ZONE_MAX, 127) \
+    X(DCTVOL_DEAD_ZONE_MSE, 51) \
     X(DCTVOL_MAX_IMAGE, 16384) \
     X(DCTVOL_MODE_COMPOSITE, 0) \
     X(DCTVOL_MODE_MIP, 1) \

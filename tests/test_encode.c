@@ -154,7 +154,7 @@ static void init_enc(dctvol__enc *e, dctvol_encoder_io *io, unsigned type, unsig
     p.scale = s;
     p.qbits = qbits;
     io->read_slices = dummy_read;
-    assert_int_equal(dctvol__enc_init(e, &p, io), 0);
+    assert_int_equal(dctvol__enc_init(e, &p, NULL, io), 0);
 }
 
 /* q and nz against the division, for f. Returns the non-zero count. */
@@ -408,6 +408,129 @@ static void test_encoder_sums_and_range(void **state)
     assert_int_equal(bad_runs, 0);
 }
 
+/* ---- quantization profiles (dctvol_encode_tuned) ------------------------------------------ */
+
+static int32_t g_tcoef[DCTVOL_MB_BLOCKS][512];
+
+static void keep_tcoef(void *ctx, unsigned b, const int32_t coef[512])
+{
+    (void)ctx;
+    memcpy(g_tcoef[b], coef, sizeof g_tcoef[b]);
+}
+
+/* F of section 6 for a quantized value: sign(fq) floor((|fq| Q + 128) / 256). */
+static int64_t spec_dequant(int64_t fq, uint32_t qstep)
+{
+    int64_t a = fq < 0 ? -fq : fq;
+    a = (a * qstep + 128) / 256;
+    return fq < 0 ? -a : a;
+}
+
+/*
+ * A 32^3 volume (one macro-block, every 8^3 block real voxels) coded with
+ * flat or Table I steps and dead zones 0, 51 and 127 (the largest): every
+ * coefficient the decoder reads equals sign(f) floor(|f| / step + 1/2 - dz),
+ * f from the double-precision DCT of the block (dctvol_fdct_double), the DC
+ * rounded; a coefficient within 1e-7 steps of its rounding boundary may go
+ * either way (the encoder's transform is not the double one) and is counted.
+ * The header's steps are Table I's DC step on every plane for flat steps.
+ * One thread and two give the same bytes; tunings out of range are refused.
+ */
+static void test_tuning(void **state)
+{
+    static const unsigned dzs[] = {0, DCTVOL_DEAD_ZONE_MSE, DCTVOL_DEAD_ZONE_MAX};
+    static const unsigned types[][2] = {{DCTVOL_U8, 8}, {DCTVOL_U16, 12}, {DCTVOL_I16, 16}};
+    static const double scales[] = {1.0 / 64, 1.0, 8.0};
+    unsigned ti, si, di, st, kind;
+    uint64_t checked = 0, near = 0, lowered = 0;
+    (void)state;
+    for (ti = 0; ti < 3; ti++)
+        for (kind = 0; kind < 2; kind++)
+            for (st = 0; st < 2; st++)
+                for (si = 0; si < 3; si++)
+                    for (di = 0; di < 3; di++) {
+                        dctvol_enc_tuning tu;
+                        tvol t;
+                        uint8_t *f1, *f2;
+                        size_t n1, n2;
+                        dctvol_info info;
+                        t_source ts;
+                        dctvol_source src;
+                        unsigned c, b;
+                        double dz = dzs[di] / 256.0;
+                        tvol_make(&t, kind ? VOL_SMOOTH : VOL_NOISE, 32, 32, 32, types[ti][0], types[ti][1],
+                                  (int64_t)(ti * 7 + kind * 3 + si));
+                        tu.steps = st ? DCTVOL_STEPS_FLAT : DCTVOL_STEPS_PAPER;
+                        tu.dead_zone = dzs[di];
+                        assert_int_equal(t_encode_tuned(&t, scales[si], &tu, NULL, 0, &f1, &n1), 0);
+                        assert_int_equal(t_encode_tuned(&t, scales[si], &tu, NULL, 2, &f2, &n2), 0);
+                        assert_true(n1 == n2 && memcmp(f1, f2, n1) == 0);
+                        free(f2);
+                        t_source_init(&ts, &src, f1, n1);
+                        {
+                            static dctvol_decoder dec;
+                            assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+                            assert_int_equal(dctvol_decoder_info(&dec, &info), 0);
+                            for (c = 0; c < DCTVOL_QPLANES; c++)
+                                assert_int_equal(info.qstep[c], dctvol__qstep(st ? 0 : c, scales[si], types[ti][1]));
+                            assert_int_equal(dctvol__decode_mb_coefs(&dec, 0, keep_tcoef, NULL), 0);
+                        }
+                        for (b = 0; b < 64; b++) {
+                            double in[512], f[512];
+                            unsigned x, y, z, n;
+                            for (z = 0; z < 8; z++)
+                                for (y = 0; y < 8; y++)
+                                    for (x = 0; x < 8; x++) {
+                                        size_t g = ((size_t)(8 * (b / 16) + z) * 32 + 8 * (b / 4 % 4) + y) * 32 +
+                                                   8 * (b % 4) + x;
+                                        in[(z * 8 + y) * 8 + x] = (double)t.v[g] - info.level_shift;
+                                    }
+                            dctvol_fdct_double(in, f);
+                            for (n = 0; n < 512; n++) {
+                                uint32_t q = info.qstep[st ? 0 : dctvol__plane_of[n]];
+                                double u = fabs(f[n]) / (q / 256.0), k = n ? floor(u + 0.5 - dz) : floor(u + 0.5);
+                                double frac = u + 0.5 - (n ? dz : 0) - k; /* distance above the boundary */
+                                int64_t want = spec_dequant(f[n] < 0 ? -(int64_t)k : (int64_t)k, q);
+                                checked++;
+                                if (n && k < floor(u + 0.5))
+                                    lowered++;
+                                if (g_tcoef[b][n] == want)
+                                    continue;
+                                if (frac < 1e-7 || frac > 1 - 1e-7) {
+                                    near++;
+                                    continue;
+                                }
+                                fail_msg("type %u kind %u steps %u s %g dz %u block %u coef %u: f = %.9g step %u: "
+                                         "got %d, want %lld",
+                                         ti, kind, st, scales[si], dzs[di], b, n, f[n], q, g_tcoef[b][n],
+                                         (long long)want);
+                            }
+                        }
+                        free(f1);
+                        tvol_free(&t);
+                    }
+    print_message("tuning: %llu coefficients as the double DCT and the dead-zone rule give (%llu of them lowered "
+                  "by the dead zone, %llu within 1e-7 of a boundary)\n",
+                  (unsigned long long)checked, (unsigned long long)lowered, (unsigned long long)near);
+    assert_true(lowered > 0);
+    assert_true(near * 100000 < checked);
+    {
+        dctvol_enc_tuning tu;
+        tvol t;
+        uint8_t *f1;
+        size_t n1;
+        tvol_make(&t, VOL_NOISE, 9, 9, 9, DCTVOL_U8, 8, 1);
+        tu.steps = 2;
+        tu.dead_zone = 0;
+        assert_int_equal(t_encode_tuned(&t, 1, &tu, NULL, 0, &f1, &n1), DCTVOL_E_ARG);
+        tu.steps = DCTVOL_STEPS_FLAT;
+        tu.dead_zone = DCTVOL_DEAD_ZONE_MAX + 1;
+        assert_int_equal(t_encode_tuned(&t, 1, &tu, NULL, 0, &f1, &n1), DCTVOL_E_ARG);
+        assert_int_equal(t_encode_tuned(&t, 1, &tu, NULL, 2, &f1, &n1), DCTVOL_E_ARG);
+        tvol_free(&t);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -416,6 +539,7 @@ int main(void)
         cmocka_unit_test(test_quantize_boundaries),
         cmocka_unit_test(test_zero_bound),
         cmocka_unit_test(test_encoder_sums_and_range),
+        cmocka_unit_test(test_tuning),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

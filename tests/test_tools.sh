@@ -90,6 +90,27 @@ if [ ! -s "$W/err" ] && grep -q "12 of the 12 bits declared needed; PSNR" "$W/p1
 else
     bad "compress --bits 12: $(cat "$W/err") / $(grep data "$W/p16.stats")"
 fi
+
+# Quantization profiles (docs/ACCURACY.md "Quantization profiles"): --profile mse is an ordinary
+# file with flat steps (Table I's DC step, 16 s, on every plane), the same bytes on one thread and
+# two and as --steps flat --dead-zone 0.2; --check passes and the reference decoder (below) reads it.
+run "compress --profile mse" "$P-compress" "$W/p16.raw" "$W/mse.dcv" --dims $D --type u16 --bits 12 --scale 2 \
+    --profile mse --threads 1
+if grep -q "quantization: flat steps, dead zone 0.199 of a step" "$W/out"; then ok "compress --profile mse: reported"
+else bad "compress --profile mse: no quantization line"; fi
+run "compress --profile mse, 2 threads" "$P-compress" "$W/p16.raw" "$W/mse2.dcv" --dims $D --type u16 --bits 12 \
+    --scale 2 --profile mse --threads 2
+run "compress --steps flat --dead-zone 0.2" "$P-compress" "$W/p16.raw" "$W/mse3.dcv" --dims $D --type u16 --bits 12 \
+    --scale 2 --dead-zone 0.2 --steps flat
+if cmp -s "$W/mse.dcv" "$W/mse2.dcv" && cmp -s "$W/mse.dcv" "$W/mse3.dcv"; then ok "--profile mse: same bytes on 1 and 2 threads and spelled out"
+else bad "--profile mse: files differ"; fi
+run "info --check on an mse file" "$P-info" "$W/mse.dcv" --check
+if grep -Eq "^steps .*: (32 ){21}32$" "$W/out"; then ok "mse file: step 32 (16 s) on every plane"
+else bad "mse file: steps $(grep '^steps' "$W/out")"; fi
+must_fail "compress --dead-zone 0.6" compress "--dead-zone" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --dead-zone 0.6
+must_fail "compress --profile fast" compress "--profile" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --profile fast
 run "compress u16 declared 16 bits" "$P-compress" "$W/p16.raw" "$W/p16w.dcv" --dims $D --type u16 --scale 0.5
 if [ "$(wc -l <"$W/err")" -eq 1 ] && grep -q "warning: the data (0\.\.4095) needs 12 bits of the 16 declared: steps for 16 bits are 16x" "$W/err" &&
     grep -q "data 0\.\.4095, 12 of the 16 bits declared needed" "$W/out"; then

@@ -47,6 +47,9 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
  * (threads 0) or dctvol_encode_mt_ex, into a malloc'd buffer. */
 int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
                   size_t *out_size);
+/* The same quantized as tune says (dctvol_encode_tuned / dctvol_encode_mt_tuned). */
+int t_encode_tuned(const tvol *t, double s, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
+                   unsigned threads, uint8_t **out, size_t *out_size);
 int t_decode_all(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
 /* malloc and free as a dctvol_allocator. */
 void t_malloc_allocator(dctvol_allocator *a);

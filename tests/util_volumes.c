@@ -208,6 +208,12 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
 int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned threads, uint8_t **out,
                   size_t *out_size)
 {
+    return t_encode_tuned(t, s, NULL, g, threads, out, out_size);
+}
+
+int t_encode_tuned(const tvol *t, double s, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
+                   unsigned threads, uint8_t **out, size_t *out_size)
+{
     dctvol_enc_params p;
     dctvol_encoder_io io;
     dctvol_mem_writer w;
@@ -233,7 +239,7 @@ int t_encode_geom(const tvol *t, double s, const dctvol_geometry *g, unsigned th
     io.write = dctvol_mem_write;
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
-    r = threads ? dctvol_encode_mt_ex(&p, g, &io, threads, NULL) : dctvol_encode_ex(&p, g, &io, NULL);
+    r = threads ? dctvol_encode_mt_tuned(&p, tune, g, &io, threads, NULL) : dctvol_encode_tuned(&p, tune, g, &io, NULL);
     if (r) {
         free(w.data);
         return r;
