@@ -84,4 +84,14 @@ bench-bound-peers: tools ## the residual layer vs JPEG-LS, zstd, xz (lossless) a
 	  else echo "bench-bound-peers: CharLS not found (apt-get install libcharls-dev): no JPEG-LS column"; fi; \
 	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' BOUND_DIR='$(BOUND_DIR)' BOUND_QUICK='$(BOUND_QUICK)' \
 	bash bench/peers/bench_bound_peers.sh
+# make bench-profiles: the quantization profiles (--profile paper, mse) against SZ3's
+# points of REFERENCE-NUMBERS.md, and the decoder's speed on both (bench/peers/bench_profiles.sh;
+# DATA; PROF_REPS turns, default 5; PROF_QUICK=1 the CT head only, no timing).
+PROF_DIR   ?= $(BUILD)/profiles
+PROF_QUICK ?= 0
+PROF_REPS  ?= 5
+.PHONY: bench-profiles
+bench-profiles: tools ## quantization profiles paper/mse vs SZ3's points, and decode speed (DATA)
+	@BIN=$(BUILD) DATA='$(DATA)' PROF_DIR='$(PROF_DIR)' PROF_QUICK='$(PROF_QUICK)' PROF_REPS='$(PROF_REPS)' \
+	bash bench/peers/bench_profiles.sh
 # ==== the peers ============================================================= end ====

@@ -1,0 +1,131 @@
+#!/usr/bin/env bash
+# bench_profiles.sh - `make bench-profiles` (mk/peers.mk): the quantization
+# profiles of dctvol-compress (--profile paper: Table I's steps, rounded, the
+# paper's coder; --profile mse: flat steps and a dead zone of 0.2 step) against
+# SZ3's points of ../shared/REFERENCE-NUMBERS.md ("Peers"), on the volumes of
+# ../shared/data, and the decoder's speed on files of both profiles.
+#
+# 1. Rate-distortion: each profile over s = 1/8 .. 256 (powers of two); bits
+#    per voxel over every byte of the file and SNR (eq. 19) as dctvol-compress
+#    measures them over every voxel; the SNR at SZ3's bpv interpolated between
+#    the two sweep points around it (log bpv, linear dB), beside SZ3's. The
+#    8-bit volumes use Table I's absolute steps (--qbits 12), as the reference
+#    numbers do. SZ3 ran elsewhere: its figures are copied, not measured.
+# 2. Decoding speed: the pelvis with the paper's steps at s = 1 and an mse
+#    file of about the same size, dctvol-decompress --threads 1 (accurate
+#    IDCT) in turns, PROF_REPS times each; min and median wall seconds and
+#    Mvoxels/s, and the ratio of the medians.
+# Output: stdout and PROF_DIR/results.md. Environment: BIN, DATA, PROF_DIR,
+# PROF_REPS (default 5), PROF_QUICK=1 (the CT head only, fewer s, no timing).
+set -u
+
+BIN=${BIN:-build}
+DATA=${DATA:-../shared/data}
+W=${PROF_DIR:-$BIN/profiles}
+REPS=${PROF_REPS:-5}
+QUICK=${PROF_QUICK:-0}
+mkdir -p "$W"
+out=$W/results.md
+: >"$out"
+say() { echo "$*" | tee -a "$out"; }
+
+# volume rows: key file dims type options
+vols="ct cthead8_256x256x99_u8.raw 256x256x99 u8 --qbits=12
+mri mri_ch2_181x217x181_u8.raw 181x217x181 u8 --qbits=12
+pel pelvis_512x512x150_u16.raw 512x512x150 u16 --bits=12"
+# SZ3 (REFERENCE-NUMBERS.md "Peers"): key bpv snr
+sz3="ct 0.2094 21.64
+ct 0.1245 19.70
+ct 0.0748 16.13
+ct 0.0425 13.56
+mri 0.1464 23.26
+mri 0.0879 15.45
+mri 0.0526 12.89
+mri 0.0307 11.32
+pel 0.8151 31.91
+pel 0.4492 28.60
+pel 0.2412 25.35
+pel 0.1347 24.63"
+scales="0.125 0.25 0.5 1 2 4 8 16 32 64 128 256"
+if [ "$QUICK" = 1 ]; then
+    vols=$(echo "$vols" | head -1)
+    scales="1 4 16"
+fi
+
+for f in $(echo "$vols" | awk '{ print $2 }'); do
+    if [ ! -r "$DATA/$f" ]; then
+        echo "bench-profiles: cannot read $DATA/$f: point DATA= at the shared volumes" >&2
+        exit 1
+    fi
+done
+
+say "# Quantization profiles against SZ3 ($(date -u +%Y-%m-%d), $(uname -m))"
+say ""
+say "| volume | SZ3 bpv | SZ3 SNR | paper | mse | mse - SZ3 |"
+say "|---|---|---|---|---|---|"
+echo "$vols" | while read -r key f dims ty opt; do
+    for prof in paper mse; do
+        : >"$W/$key.$prof"
+        for s in $scales; do
+            "$BIN/dctvol-compress" "$DATA/$f" "$W/t.dcv" --dims "$dims" --type "$ty" ${opt/=/ } --scale "$s" \
+                --profile "$prof" --threads 2 >"$W/log" || exit 1
+            awk -v s="$s" '/bits\/voxel/ { b = $(NF - 1) } /^  SNR/ { print s, b, $2 }' "$W/log" >>"$W/$key.$prof"
+        done
+    done
+    echo "$sz3" | awk -v k="$key" '$1 == k' | while read -r _ sb ss; do
+        at() {
+            sort -n -k2 "$1" | awk -v t="$sb" '
+                { b[NR] = $2; d[NR] = $3 }
+                END {
+                    for (i = 1; i < NR; i++)
+                        if (b[i] <= t && t <= b[i + 1]) {
+                            u = (log(t) - log(b[i])) / (log(b[i + 1]) - log(b[i]))
+                            printf "%.2f", d[i] + u * (d[i + 1] - d[i]); exit
+                        }
+                    printf "-"
+                }'
+        }
+        p=$(at "$W/$key.paper")
+        m=$(at "$W/$key.mse")
+        g=$(awk -v m="$m" -v s="$ss" 'BEGIN { if (m == "-") print "-"; else printf "%+.2f", m - s }')
+        say "| $key | $sb | $ss | $p | $m | $g |"
+    done
+done
+say ""
+say "Sweeps (s, bpv, SNR dB): $W/<volume>.<profile>"
+
+[ "$QUICK" = 1 ] && exit 0
+
+# 2. decoding speed, pelvis: paper s = 1 against mse at about its size
+f=$DATA/pelvis_512x512x150_u16.raw
+"$BIN/dctvol-compress" "$f" "$W/pp.dcv" --dims 512x512x150 --type u16 --bits 12 --scale 1 --quiet || exit 1
+target=$(stat -c %s "$W/pp.dcv")
+best=""
+for s in 2 2.1 2.2 2.3 2.4 2.5 2.6 2.8 3; do
+    "$BIN/dctvol-compress" "$f" "$W/t.dcv" --dims 512x512x150 --type u16 --bits 12 --scale "$s" --profile mse --quiet
+    sz=$(stat -c %s "$W/t.dcv")
+    d=$(awk -v a="$sz" -v b="$target" 'BEGIN { x = a - b; print x < 0 ? -x : x }')
+    if [ -z "$best" ] || [ "$d" -lt "$bestd" ]; then best=$s; bestd=$d; cp "$W/t.dcv" "$W/pm.dcv"; fi
+done
+say ""
+say "Decoding the pelvis, one thread, accurate IDCT ($REPS turns each, interleaved):"
+: >"$W/times"
+for r in $(seq "$REPS"); do
+    for k in pp pm; do
+        t0=$(date +%s.%N)
+        "$BIN/dctvol-decompress" "$W/$k.dcv" "$W/o.raw" --threads 1 || exit 1
+        t1=$(date +%s.%N)
+        echo "$k $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f", b - a }')" >>"$W/times"
+    done
+done
+for k in pp pm; do
+    name=$([ "$k" = pp ] && echo "paper s = 1" || echo "mse s = $best")
+    awk -v k="$k" '$1 == k { print $2 }' "$W/times" | sort -n | awk -v n="$name" -v sz="$(stat -c %s "$W/$k.dcv")" '
+        { t[NR] = $1 }
+        END { med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2
+              printf "- %s: %d bytes, min %.3f s, median %.3f s (%.0f Mvoxels/s at the median)\n", n, sz, t[1], med, 39321600 / med / 1e6 }' | tee -a "$out"
+done
+awk '{ v[$1] = v[$1] " " $2 } END { print v["pp"] "|" v["pm"] }' "$W/times" | awk -F'|' '
+    function med(s,  a, n, i, j, x) { n = split(s, a, " "); for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++) if (a[j] < a[i]) { x = a[i]; a[i] = a[j]; a[j] = x }
+                                       return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2 }
+    { printf "- ratio of medians, mse / paper: %.3f\n", med($2) / med($1) }' | tee -a "$out"
