@@ -94,4 +94,14 @@ PROF_REPS  ?= 5
 bench-profiles: tools ## quantization profiles paper/mse vs SZ3's points, and decode speed (DATA)
 	@BIN=$(BUILD) DATA='$(DATA)' PROF_DIR='$(PROF_DIR)' PROF_QUICK='$(PROF_QUICK)' PROF_REPS='$(PROF_REPS)' \
 	bash bench/peers/bench_profiles.sh
+# make bench-levers: the planned format changes of issue 15 (a smaller index entry,
+# context-adaptive AC coding, no overlap) modelled on today's mse files against SZ3's points
+# (bench/levers/levers.sh, ac_model.c; DATA). Estimates for a plan, not files.
+LEV_DIR ?= $(BUILD)/levers
+$(BUILD)/levers-bin/ac_model: bench/levers/ac_model.c $(HDRS) $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -pthread -o $@
+.PHONY: bench-levers
+bench-levers: tools $(BUILD)/levers-bin/ac_model ## issue 15's planned format changes modelled against SZ3's points (DATA)
+	@BIN=$(BUILD) DATA='$(DATA)' LEV_DIR='$(LEV_DIR)' ACM=$(BUILD)/levers-bin/ac_model bash bench/levers/levers.sh
 # ==== the peers ============================================================= end ====
