@@ -55,7 +55,11 @@ static void usage(void)
            "                    give 1..4 for a lossy layer that renders well: larger\n"
            "                    files, docs/ACCURACY.md \"Lossless and error-bounded\")\n"
            "  --max-error E     the same with every voxel within E (0..65535) of the\n"
-           "                    original, guaranteed (E = 0 is --lossless)\n"
+           "                    original, guaranteed (E = 0 is --lossless); without\n"
+           "                    --scale or --profile it makes two lossy layers, the\n"
+           "                    paper's at s = 1024 and flat steps of 4 E, and keeps\n"
+           "                    the smaller file (twice the time); --profile mse alone\n"
+           "                    uses flat steps of 4 E\n"
            "  --profile P       paper (default): Table I's steps, rounded (the paper's\n"
            "                    coder, Table VII); mse: flat steps and a dead zone of\n"
            "                    0.2, 1.1-1.5 dB more SNR at the same size on CT\n"
@@ -77,8 +81,10 @@ static void usage(void)
            "  --max-memory B    refuse to take more than B bytes of workspace (a slab of\n"
            "                    32 slices per thread; K, M, G suffixes; default half the\n"
            "                    physical memory, %llu MiB here)\n"
-           "\n"
-           "Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
+           "\n",
+           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count(),
+           (unsigned long long)(default_max_memory() >> 20));
+    fputs("Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"
            "options override them):\n"
            "  --space S         none, LPS (DICOM patient space) or RAS (NIfTI, 3D Slicer)\n"
@@ -87,8 +93,7 @@ static void usage(void)
            "                    numbers (each vector of length 1 within 0.001: normalized)\n"
            "  --rescale m,b     a stored value v means m v + b (e.g. 1,-1024 for HU)\n"
            "  --unit NAME       unit of m v + b, at most 15 printable characters (\"HU\")\n",
-           DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count(),
-           (unsigned long long)(default_max_memory() >> 20));
+          stdout);
 }
 
 /* --lossless / --max-error without --scale: the lossy layer's s */
@@ -275,6 +280,37 @@ static int search_scale(job *j, double target, int quiet, double *best)
     return 0;
 }
 
+/* One file: the lossy layer at scale s with j->tune, then the residual layer
+ * when j->max_error >= 0. Prints the error; aborts out on failure. */
+static int write_file(job *j, tool_out *out, const char *out_path, double s, dctvol_enc_stats *st, uint64_t *added)
+{
+    j->prog.label = "compressing";
+    *added = 0;
+    if (encode(j, s, out->f, out_path, st) != 0) {
+        tool_out_abort(out);
+        return -1;
+    }
+    if (j->max_error >= 0) {
+        j->prog.label = j->max_error ? "residual layer" : "lossless layer";
+        j->prog.base = 0;
+        j->prog.span = 1;
+        if (add_residual(j, out, added) != 0) {
+            tool_out_abort(out);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* --max-error E's second candidate lossy layer: flat steps of 4 E voxels
+ * (step = 16 s 2^(qbits - 12)), within the scale's range. */
+static double bound_mse_scale(const job *j)
+{
+    const unsigned qb = j->p.qbits ? j->p.qbits : j->p.bits ? j->p.bits : tool_type_bits(j->p.type);
+    double s = 4.0 * (double)j->max_error / (16.0 * ldexp(1.0, (int)qb - 12));
+    return s < DCTVOL_SCALE_MIN ? DCTVOL_SCALE_MIN : s > DCTVOL_SCALE_MAX ? DCTVOL_SCALE_MAX : s;
+}
+
 static void report(const job *j, const char *out_path, double s, const dctvol_enc_stats *st, uint64_t added)
 {
     unsigned bytes = tool_type_bytes(j->p.type);
@@ -341,7 +377,7 @@ int main(int argc, char **argv)
     float spacing[3] = {0, 0, 0};
     long bits = 0, qbits = 0, threads = (long)dctvol_cpu_count();
     double scale = 1.0, target = 0;
-    int have_scale = 0, have_target = 0, have_bound = 0, quiet = 0, i, k;
+    int have_scale = 0, have_target = 0, have_bound = 0, have_tune = 0, auto_bound, quiet = 0, i, k;
     uint64_t added = 0;
     unsigned in_flags = 0;
     uint64_t max_voxels = DEFAULT_MAX_VOXELS, max_memory = default_max_memory();
@@ -381,6 +417,7 @@ int main(int argc, char **argv)
             if (tool_parse_long(v, 1, 16, &qbits) != 0)
                 tool_usage_error("--qbits", "expected 1..16, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--profile", &v)) {
+            have_tune = 1;
             if (strcmp(v, "paper") == 0) {
                 j.tune.steps = DCTVOL_STEPS_PAPER;
                 j.tune.dead_zone = 0;
@@ -390,6 +427,7 @@ int main(int argc, char **argv)
             } else
                 tool_usage_error("--profile", "expected paper or mse, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--steps", &v)) {
+            have_tune = 1;
             if (strcmp(v, "paper") == 0)
                 j.tune.steps = DCTVOL_STEPS_PAPER;
             else if (strcmp(v, "flat") == 0)
@@ -397,6 +435,7 @@ int main(int argc, char **argv)
             else
                 tool_usage_error("--steps", "expected paper or flat, not \"%s\"", v);
         } else if (tool_opt(argc, argv, &i, "--dead-zone", &v)) {
+            have_tune = 1;
             double dz;
             if (tool_parse_double(v, 0, DCTVOL_DEAD_ZONE_MAX / 256.0, &dz) != 0)
                 tool_usage_error("--dead-zone", "expected a fraction of a step in 0..%.4f, not \"%s\"",
@@ -505,6 +544,10 @@ int main(int argc, char **argv)
      * (docs/ACCURACY.md, "Lossless and error-bounded files") unless --scale says */
     if (have_bound && !have_scale)
         scale = BOUND_DEFAULT_SCALE;
+    /* --max-error E > 0 without --scale or a quantization option: two lossy
+     * layers are tried (the paper's steps at s = 1024, and flat steps at 4 E)
+     * and the smaller file is kept */
+    auto_bound = have_bound && !have_scale && !have_tune && j.max_error > 0;
 
     if (tool_input_probe(&j.in, in_path, in_flags) != 0)
         return TOOL_EXIT_FAIL;
@@ -617,22 +660,40 @@ int main(int argc, char **argv)
 
     if (have_target && search_scale(&j, target, quiet, &scale) != 0)
         goto fail_early;
+    if (have_bound && !have_scale && have_tune && j.tune.steps == DCTVOL_STEPS_FLAT && j.max_error > 0)
+        scale = bound_mse_scale(&j); /* flat steps asked for: at 4 E */
     if (tool_out_open(&out, out_path) != 0)
         goto fail_early;
-    j.prog.label = "compressing";
     if (have_target)
         j.prog.base = 1.0 - j.prog.span;
-    if (encode(&j, scale, out.f, out_path, &st) != 0) {
-        tool_out_abort(&out);
+    if (write_file(&j, &out, out_path, scale, &st, &added) != 0)
         goto fail_early;
-    }
-    if (j.max_error >= 0) {
-        j.prog.label = j.max_error ? "residual layer" : "lossless layer";
-        j.prog.base = 0;
-        j.prog.span = 1;
-        if (add_residual(&j, &out, &added) != 0) {
+    if (auto_bound) {
+        /* the second candidate: flat steps at 4 E (docs/ACCURACY.md) */
+        tool_out out2;
+        dctvol_enc_stats st2;
+        uint64_t added2 = 0;
+        const dctvol_enc_tuning first = j.tune;
+        const double s2 = bound_mse_scale(&j);
+        if (tool_out_open(&out2, out_path) != 0) {
             tool_out_abort(&out);
             goto fail_early;
+        }
+        j.tune.steps = DCTVOL_STEPS_FLAT;
+        j.tune.dead_zone = DCTVOL_DEAD_ZONE_MSE;
+        if (write_file(&j, &out2, out_path, s2, &st2, &added2) != 0) {
+            tool_out_abort(&out);
+            goto fail_early;
+        }
+        if (st2.file_size + added2 < st.file_size + added) {
+            tool_out_abort(&out);
+            out = out2;
+            st = st2;
+            added = added2;
+            scale = s2;
+        } else {
+            tool_out_abort(&out2);
+            j.tune = first;
         }
     }
     tool_progress_end(&j.prog);

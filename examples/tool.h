@@ -182,6 +182,7 @@ typedef struct tool_out {
     char *tmp;         /* temporary name in the same directory, or NULL when
                         * path is not a regular file (a device, a FIFO) and is
                         * written in place */
+    int slot;          /* which of the exit handler's names is tmp (two may be in flight) */
 } tool_out;
 
 /*

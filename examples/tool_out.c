@@ -24,24 +24,31 @@
 
 #include "tool.h"
 
-/* The one temporary file in flight, for the exit and signal handlers. */
-static char pending_name[4096];
-static volatile sig_atomic_t pending;
+/* The temporary files in flight (at most TOOL_OUT_SLOTS: a tool may write two
+ * candidates and keep one), for the exit and signal handlers. */
+#define TOOL_OUT_SLOTS 2
+static char pending_name[TOOL_OUT_SLOTS][4096];
+static volatile sig_atomic_t pending[TOOL_OUT_SLOTS];
 static int handlers_installed;
+
+static void unlink_pending(void)
+{
+    int k;
+    for (k = 0; k < TOOL_OUT_SLOTS; k++)
+        if (pending[k]) {
+            pending[k] = 0;
+            unlink(pending_name[k]);
+        }
+}
 
 static void remove_pending(void)
 {
-    if (pending) {
-        pending = 0;
-        unlink(pending_name);
-    }
+    unlink_pending();
 }
 
 static void on_signal(int sig)
 {
-    if (pending)
-        unlink(pending_name);
-    pending = 0;
+    unlink_pending();
     signal(sig, SIG_DFL);
     raise(sig);
 }
@@ -55,9 +62,7 @@ static void on_bus(int sig)
 {
     ssize_t w;
     (void)sig;
-    if (pending)
-        unlink(pending_name);
-    pending = 0;
+    unlink_pending();
     w = write(2, bus_msg, bus_len);
     (void)w;
     _exit(TOOL_EXIT_FAIL);
@@ -109,6 +114,7 @@ int tool_out_open(tool_out *o, const char *path)
     o->f = NULL;
     o->path = path;
     o->tmp = NULL;
+    o->slot = 0;
 
     /* An existing device or FIFO (/dev/null, /dev/stdout) is written in place. */
     if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
@@ -132,8 +138,14 @@ int tool_out_open(tool_out *o, const char *path)
         return -1;
     }
     need = dirlen + 1 + strlen(base) + 8;
-    if (need > sizeof pending_name) {
+    if (need > sizeof pending_name[0]) {
         tool_error(path, "file name too long");
+        return -1;
+    }
+    for (o->slot = 0; o->slot < TOOL_OUT_SLOTS && pending[o->slot]; o->slot++)
+        ;
+    if (o->slot == TOOL_OUT_SLOTS) {
+        tool_error(path, "more than %d outputs at once", TOOL_OUT_SLOTS);
         return -1;
     }
     o->tmp = (char *)malloc(need);
@@ -152,8 +164,8 @@ int tool_out_open(tool_out *o, const char *path)
         o->tmp = NULL;
         return -1;
     }
-    memcpy(pending_name, o->tmp, need);
-    pending = 1;
+    memcpy(pending_name[o->slot], o->tmp, need);
+    pending[o->slot] = 1;
 
     if (stat(path, &st) == 0) { /* replacing a file: keep its permissions */
         (void)fchmod(fd, st.st_mode & 0777); /* not set-user/group-ID bits */
@@ -194,7 +206,7 @@ int tool_out_commit(tool_out *o)
         return -1;
     }
     if (o->tmp != NULL) {
-        pending = 0;
+        pending[o->slot] = 0;
         free(o->tmp);
         o->tmp = NULL;
     }
@@ -208,7 +220,7 @@ void tool_out_abort(tool_out *o)
         o->f = NULL;
     }
     if (o->tmp != NULL) {
-        pending = 0;
+        pending[o->slot] = 0;
         unlink(o->tmp);
         free(o->tmp);
         o->tmp = NULL;

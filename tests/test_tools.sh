@@ -473,6 +473,27 @@ must_fail "--lossless from a stream" decompress "residual layer" "$W/e.raw" \
     sh -c "cat '$W/ll-u16-12.dcv' | '$P-decompress' - '$W/e.raw'"
 must_fail "--max-error 70000" compress "max-error" "$W/bad.dcv" "$P-compress" "$W/ll.raw" "$W/bad.dcv" \
     --dims 45x38x33 --type u16 --bits 12 --max-error 70000
+# --max-error E without --scale makes two files, the paper's steps at s = 1024 and flat steps
+# at 4 E (what --profile mse alone gives), and keeps the smaller: the same bytes as the smaller
+# of the two made one at a time, each within E, no temporary file left; over these bounds each
+# candidate wins at least once.
+wins=""
+"$P-phantom-raw" "$W/ll.raw" --dims 64x64x64 --type u8 --kind ct
+for e in 4 16; do
+    "$P-compress" "$W/ll.raw" "$W/auto.dcv" --dims 64x64x64 --type u8 --max-error $e --quiet
+    "$P-compress" "$W/ll.raw" "$W/ca.dcv" --dims 64x64x64 --type u8 --max-error $e --scale 1024 --quiet
+    "$P-compress" "$W/ll.raw" "$W/cb.dcv" --dims 64x64x64 --type u8 --max-error $e --profile mse --quiet
+    sa=$(wc -c <"$W/ca.dcv"); sb=$(wc -c <"$W/cb.dcv")
+    if [ "$sb" -lt "$sa" ]; then want=cb; else want=ca; fi
+    wins="$wins $want"
+    if cmp -s "$W/auto.dcv" "$W/$want.dcv"; then ok "--max-error $e: the smaller candidate ($want: $sa / $sb bytes)"
+    else bad "--max-error $e: not the smaller candidate ($sa / $sb bytes, got $(wc -c <"$W/auto.dcv"))"; fi
+    run "--max-error $e (two candidates): within $e" sh -c "'$P-decompress' '$W/auto.dcv' '$W/me.out' &&
+        '$P-compare-raw' '$W/ll.raw' '$W/me.out' --dims 64x64x64 --type u8 --max-err $e"
+done
+case "$wins" in *ca*cb*|*cb*ca*) ok "--max-error: each candidate won somewhere ($wins)" ;;
+    *) bad "--max-error: one candidate always won ($wins)" ;; esac
+if ls "$W"/.auto.dcv.* >/dev/null 2>&1; then bad "--max-error: a temporary file left"; else ok "--max-error: no temporary file left"; fi
 
 # ---- --threads: the same file for every thread count -------------------------
 # compress from a raw file and from a gzip NRRD (a forward-only reader), the

@@ -90,8 +90,8 @@ done
 say ""
 say "## Error-bounded, at SZ3's points: every voxel within E"
 say ""
-say "| volume | E | SZ3: bpv, SNR | dctvol smallest: s, bpv, SNR, max error | dctvol SNR at SZ3's bpv | JPEG-LS NEAR = E: bpv, SNR, max error |"
-say "|---|---|---|---|---|---|"
+say "| volume | E | SZ3: bpv, SNR | dctvol smallest: s, bpv, SNR, max error | dctvol SNR at SZ3's bpv | dctvol default (no --scale): lossy layer, bpv, SNR | JPEG-LS NEAR = E: bpv, SNR, max error |"
+say "|---|---|---|---|---|---|---|"
 echo "$sz3" | while read -r f eb sbpv ssnr smax; do
     dims=$(echo "$vols" | awk -v f="$f" '$1 == f { print $2 }')
     [ -n "$dims" ] && [ -f "$DATA/$f" ] || continue
@@ -120,12 +120,20 @@ echo "$sz3" | while read -r f eb sbpv ssnr smax; do
                 }
             if (best == "none") print "no sweep point at or below that size"; else printf "%.2f dB\n", best
         }' "$W/sweep")
+    # the default: two candidate lossy layers, the smaller file kept
+    "$BIN/dctvol-compress" "$DATA/$f" "$W/d.dcv" --dims "$dims" --type "$ty" --bits "$bits" --max-error "$E" \
+        >"$W/d.log" || exit 1
+    "$BIN/dctvol-decompress" "$W/d.dcv" "$W/e.raw" || exit 1
+    st=$("$BIN/dctvol-compare-raw" "$DATA/$f" "$W/e.raw" --dims "$dims" --type "$ty" --bits "$bits" --max-err "$E") ||
+        { echo "bench-bound-peers: $f E=$E default: a voxel past E"; exit 1; }
+    if grep -q "quantization: flat" "$W/d.log"; then dl="flat steps 4E"; else dl="paper s = 1024"; fi
+    dflt="$dl, $(bpv_of "$(stat -c %s "$W/d.dcv")" "$n"), $(echo "$st" | awk '{ for (i = 1; i < NF; i++) if ($i == "snr_db") printf "%.2f dB", $(i + 1) }')"
     jl="(libcharls-dev missing)"
     if [ $have_jls = 1 ]; then
         jl=$("$PB/jpegls_peer" "$DATA/$f" $(echo "$dims" | tr x ' ') "$ty" "$bits" "$E" |
             awk '{ printf "%s, %.2f dB, %s", $4, $6, $8 }')
     fi
     set -- $best
-    say "| $f | $E | $sbpv, $ssnr dB | s = $1: $2, $3 dB, $4 | $at | $jl |"
+    say "| $f | $E | $sbpv, $ssnr dB | s = $1: $2, $3 dB, $4 | $at | $dflt | $jl |"
 done
 echo "bench-bound-peers: results in $out"
