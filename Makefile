@@ -423,8 +423,8 @@ valgrind-tools: valgrind-build
 	echo "  ok      tools: 11 runs clean, the truncated file fails with exit $$rc"
 
 # TSAN_TESTS: the unit tests that run threads (the parallel module's and
-# the thread-safety test of the cores).
-TSAN_TESTS ?= $(filter test_threads test_thread_%,$(TEST_SRC:tests/%.c=%))
+# the thread-safety test of the cores, and test_residual: the threaded appender and pool).
+TSAN_TESTS ?= $(filter test_threads test_thread_% test_residual,$(TEST_SRC:tests/%.c=%))
 tsan: ## the threaded unit tests (TSAN_TESTS) under ThreadSanitizer (TSAN_CC, TSAN_BUILD)
 	+$(Q)$(MAKE) -s --no-print-directory BUILD=$(TSAN_BUILD) CC=$(TSAN_CC) OPT="-O1 -g" SAN=-fsanitize=thread \
 	  $(TSAN_TESTS:%=$(TSAN_BUILD)/tests/%)

@@ -132,7 +132,7 @@ static int add_residual(job *j, tool_out *out, uint64_t *added)
     dctvol_encoder_io io;
     dctvol_source src;
     FILE *rf;
-    int err;
+    int err, fd;
     if (out->tmp == NULL) {
         tool_error(out->path, "--lossless and --max-error need a regular output file");
         return -1;
@@ -150,9 +150,13 @@ static int add_residual(job *j, tool_out *out, uint64_t *added)
     io.progress_ctx = &j->prog;
     io.alloc.alloc = tool_malloc;
     io.alloc.free = tool_free;
-    err = dctvol_source_file(&src, rf);
+    /* through the descriptor (positional reads): the threaded appender's
+     * workers read the file at once */
+    fd = fileno(rf);
+    err = j->threads > 1 ? dctvol_source_fd(&src, &fd) : dctvol_source_file(&src, rf);
     if (!err)
-        err = dctvol_residual_append(&src, (uint32_t)j->max_error, &io, added);
+        err = j->threads > 1 ? dctvol_residual_append_mt(&src, (uint32_t)j->max_error, &io, j->threads, added)
+                             : dctvol_residual_append(&src, (uint32_t)j->max_error, &io, added);
     fclose(rf);
     if (err == 0)
         return 0;

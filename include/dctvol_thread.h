@@ -82,6 +82,25 @@ DCTVOL_API int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geom
 DCTVOL_API int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_geometry *g,
                                       const dctvol_encoder_io *io, unsigned threads, dctvol_enc_stats *stats);
 
+/* ---- residual layer (lib/thread_residual.c) -------------------------------- */
+
+/*
+ * dctvol_residual_append on threads threads (0 = dctvol_cpu_count(); at
+ * most 256; the calling thread is one of them): the same file, byte for
+ * byte, and the same *residual_bytes, for every thread count. file's read
+ * callback must be thread-safe (dctvol_fd_read on one descriptor,
+ * dctvol_mem_read; not dctvol_file_read): each worker opens its own decoder
+ * on it. io->read_slices and io->progress are called on the calling thread,
+ * in dctvol_residual_append's order; io->write from the workers, one call
+ * at a time, in the same order. Memory from io->alloc: per thread a decoder
+ * and about 2.5 MB of work area, one slab of 32 slices. Returns what
+ * dctvol_residual_append would for the same callbacks (the first failing
+ * macro-block in file order decides), DCTVOL_E_NOMEM also when a mutex
+ * cannot be made. With DCTVOL_NO_THREADS it runs on the calling thread.
+ */
+DCTVOL_API int dctvol_residual_append_mt(const dctvol_source *file, uint32_t max_error, const dctvol_encoder_io *io,
+                                         unsigned threads, uint64_t *residual_bytes);
+
 /* ---- decoder and renderer (lib/thread_render.c) --------------------------- */
 
 /*

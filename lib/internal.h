@@ -193,6 +193,25 @@ int dctvol__dec_ready(const dctvol_decoder *dec);
 int dctvol__geometry_put(const dctvol_geometry *g, uint8_t out[DCTVOL_GEOMETRY_BYTES]);
 int dctvol__geometry_get(const uint8_t in[DCTVOL_GEOMETRY_BYTES], dctvol_geometry *g);
 
+/* residual.c: the appender of the residual layer in steps, for
+ * dctvol_residual_append and its threaded form (thread_residual.c):
+ * begin (geometry block, offsets), per macro-block row a slab of the input
+ * (res_slab_size bytes), per macro-block its segment coded in a work area of
+ * res_work_size bytes (code_mb; any order, one work area and decoder each) and
+ * written with its index entry (put_mb; in order, dpos the running offset
+ * from doff), then finish (residual header, the header at minor 2). */
+size_t dctvol__res_work_size(void);
+size_t dctvol__res_slab_size(const dctvol_info *in);
+int dctvol__res_read_slab(const dctvol_info *in, const dctvol_encoder_io *io, uint32_t pz, uint8_t *slab, uint32_t *zlo);
+int dctvol__res_begin(dctvol_decoder *dec, const dctvol_info *in, const dctvol_encoder_io *io, uint64_t *roff,
+                      uint64_t *ioff, uint64_t *doff);
+int dctvol__res_code_mb(dctvol_decoder *dec, const dctvol_info *in, uint32_t mb, const uint8_t *slab, uint32_t zlo,
+                        uint32_t max_error, uint8_t *work, const uint8_t **seg, size_t *len);
+int dctvol__res_put_mb(const dctvol_encoder_io *io, uint64_t ioff, uint32_t mb, uint64_t dpos, const uint8_t *seg,
+                       size_t len);
+int dctvol__res_finish(dctvol_decoder *dec, const dctvol_info *in, const dctvol_encoder_io *io, uint32_t max_error,
+                       uint64_t roff, uint64_t doff, uint64_t dend, uint64_t *residual_bytes);
+
 enum {
     DCTVOL__H_MAGIC = 0,     /* 8 bytes */
     DCTVOL__H_MAJOR = 8,     /* u16 */

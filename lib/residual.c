@@ -651,17 +651,170 @@ static int32_t voxel_at(const void *p, unsigned type, size_t k)
     return getter(type)(p, k);
 }
 
+size_t dctvol__res_work_size(void)
+{
+    return (size_t)DCTVOL_MB_VOXELS * 2 + 3 * (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 2 * (size_t)seg_max(DCTVOL_MB_VOXELS) +
+           64;
+}
+
+size_t dctvol__res_slab_size(const dctvol_info *in)
+{
+    return (size_t)32 * in->dims[0] * in->dims[1] * (in->type == DCTVOL_U8 ? 1u : 2u);
+}
+
+int dctvol__res_read_slab(const dctvol_info *in, const dctvol_encoder_io *io, uint32_t pz, uint8_t *slab, uint32_t *zlo)
+{
+    uint32_t zhi;
+    int r;
+    own_range(in->dims[2], pz, zlo, &zhi);
+    r = io->read_slices(io->in_ctx, *zlo, zhi - *zlo + 1, slab);
+    return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
+}
+
+/*
+ * One macro-block's residual segment: its owned voxels from the slab (the
+ * input's slices of macro-block row pz, from slice zlo) against the lossy
+ * layer's, quantized to E both ways (the lossy residual, and the value
+ * prediction on a copy refined as the decoder will), the cheaper coding in
+ * *seg (inside work), *len bytes.
+ */
+int dctvol__res_code_mb(dctvol_decoder *dec, const dctvol_info *in, uint32_t mb, const uint8_t *slab, uint32_t zlo,
+                        uint32_t max_error, uint8_t *work, const uint8_t **seg, size_t *len)
+{
+    const uint32_t step = 2u * max_error + 1u;
+    const size_t s_seg = (size_t)seg_max(DCTVOL_MB_VOXELS);
+    uint16_t *mbuf = (uint16_t *)(void *)(((uintptr_t)work + 15u) & ~(uintptr_t)15u);
+    int32_t *q = (int32_t *)(void *)((uint8_t *)mbuf + DCTVOL_MB_VOXELS * 2), *q2 = q + DCTVOL_MB_VOXELS,
+            *xt = q2 + DCTVOL_MB_VOXELS;
+    uint8_t *out = (uint8_t *)(xt + DCTVOL_MB_VOXELS);
+    dctvol_mb_info mi;
+    uint32_t x, y, z, nx, ny, nz;
+    size_t i = 0, kk;
+    int r;
+    if ((r = dctvol_decode_mb(dec, mb, mbuf, DCTVOL_MB_VOXELS * 2)) != 0 || (r = dctvol_mb_info_get(dec, mb, &mi)) != 0)
+        return r;
+    nx = mi.own_hi[0] - mi.own_lo[0] + 1;
+    ny = mi.own_hi[1] - mi.own_lo[1] + 1;
+    nz = mi.own_hi[2] - mi.own_lo[2] + 1;
+    for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+        for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+            for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
+                int32_t xo = voxel_at(slab, in->type, ((size_t)(z - zlo) * in->dims[1] + y) * in->dims[0] + x);
+                int32_t xl = voxel_at(mbuf, in->type,
+                                      ((size_t)(z - mi.origin[2]) * DCTVOL_MB + y - mi.origin[1]) * DCTVOL_MB + x -
+                                              mi.origin[0]);
+                int32_t d = xo - xl, a = d < 0 ? -d : d;
+                if (xo < in->vmin || xo > in->vmax)
+                    return DCTVOL_E_VOXEL;
+                a = (int32_t)(((uint32_t)a + max_error) / step);
+                q[i] = d < 0 ? -a : a;
+            }
+    /* the value prediction's q, on a copy of the macro-block refined as the decoder will */
+    for (kk = 0; kk < DCTVOL_MB_VOXELS; kk++)
+        xt[kk] = voxel_at(mbuf, in->type, kk);
+    i = 0;
+    for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
+        for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
+            for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
+                const unsigned lx = x - mi.origin[0], ly = y - mi.origin[1], lz = z - mi.origin[2];
+                const size_t at = ((size_t)lz * DCTVOL_MB + ly) * DCTVOL_MB + lx;
+                const int32_t xo = voxel_at(slab, in->type, ((size_t)(z - zlo) * in->dims[1] + y) * in->dims[0] + x);
+                const int32_t p = lorenzo(xt, get_i32, lx, ly, lz, in->vmin, in->vmax);
+                int32_t d = xo - p, a = d < 0 ? -d : d;
+                int64_t t;
+                a = (int32_t)(((uint32_t)a + max_error) / step);
+                q2[i] = d < 0 ? -a : a;
+                t = (int64_t)p + (int64_t)q2[i] * step;
+                xt[at] = (int32_t)(t < in->vmin ? in->vmin : t > in->vmax ? in->vmax : t);
+            }
+    *len = res_encode(q, q2, nx, ny, nz, out, out + s_seg, s_seg);
+    if (*len == 0)
+        return DCTVOL_E_NOSPACE; /* cannot happen: seg_max bounds the coder */
+    *seg = out;
+    return 0;
+}
+
+/*
+ * Before the first segment: the geometry block kept (1.1) or a default one
+ * written (1.0); *roff the residual header's offset, *ioff its index's,
+ * *doff the first segment's.
+ */
+int dctvol__res_begin(dctvol_decoder *dec, const dctvol_info *in, const dctvol_encoder_io *io, uint64_t *roff,
+                      uint64_t *ioff, uint64_t *doff)
+{
+    uint8_t ge[DCTVOL_GEOMETRY_BYTES];
+    uint64_t gsize;
+    int r;
+    if (in->format_minor >= 2)
+        return DCTVOL_E_ARG; /* it has one already */
+    if (in->format_minor == 1) {
+        if ((r = dctvol__src_read(dec, in->file_size, ge, 6)) != 0)
+            return r;
+        gsize = (uint64_t)ge[4] | (uint64_t)ge[5] << 8;
+    } else {
+        dctvol_geometry g;
+        dctvol_geometry_default(&g);
+        if ((r = dctvol__geometry_put(&g, ge)) != 0 || (r = put_out(io, in->file_size, ge, sizeof ge)) != 0)
+            return r;
+        gsize = DCTVOL_GEOMETRY_BYTES;
+    }
+    *roff = in->file_size + gsize;
+    *ioff = *roff + R_BYTES;
+    *doff = *ioff + (uint64_t)RE_BYTES * in->mb_total;
+    return 0;
+}
+
+/* Macro-block mb's segment at dpos and its index entry. */
+int dctvol__res_put_mb(const dctvol_encoder_io *io, uint64_t ioff, uint32_t mb, uint64_t dpos, const uint8_t *seg,
+                       size_t len)
+{
+    uint8_t e[RE_BYTES];
+    int r;
+    if ((r = put_out(io, dpos, seg, len)) != 0)
+        return r;
+    memset(e, 0, sizeof e);
+    dctvol__wr64(e + RE_OFF, dpos);
+    dctvol__wr32(e + RE_SIZE, (uint32_t)len);
+    dctvol__wr32(e + RE_CRC, dctvol_crc32(0, seg, len));
+    dctvol__wr32(e + RE_ECRC, dctvol_crc32(0, e, RE_ECRC));
+    return put_out(io, ioff + (uint64_t)RE_BYTES * mb, e, sizeof e);
+}
+
+/* After the last segment (at dend): the residual header, then the file's
+ * header at minor 2 with its CRC. */
+int dctvol__res_finish(dctvol_decoder *dec, const dctvol_info *in, const dctvol_encoder_io *io, uint32_t max_error,
+                       uint64_t roff, uint64_t doff, uint64_t dend, uint64_t *residual_bytes)
+{
+    uint8_t hdr[DCTVOL__HEADER_SIZE], rh[R_BYTES];
+    int r;
+    memset(rh, 0, sizeof rh);
+    memcpy(rh + R_MAGIC, res_magic, 4);
+    dctvol__wr16(rh + R_SIZE, R_BYTES);
+    rh[R_MODE] = 1;
+    dctvol__wr32(rh + R_E, max_error);
+    dctvol__wr64(rh + R_DSIZE, dend - doff);
+    dctvol__wr32(rh + R_CRC, dctvol_crc32(0, rh, R_CRC));
+    if ((r = put_out(io, roff, rh, sizeof rh)) != 0)
+        return r;
+    if ((r = dctvol__src_read(dec, 0, hdr, sizeof hdr)) != 0)
+        return r;
+    dctvol__wr16(hdr + DCTVOL__H_MINOR, 2);
+    dctvol__wr32(hdr + 252, dctvol_crc32(0, hdr, 252));
+    if ((r = put_out(io, 0, hdr, sizeof hdr)) != 0)
+        return r;
+    if (residual_bytes)
+        *residual_bytes = (in->format_minor == 0 ? DCTVOL_GEOMETRY_BYTES : 0) + (dend - roff);
+    return 0;
+}
+
 int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const dctvol_encoder_io *io,
                            uint64_t *residual_bytes)
 {
     dctvol_decoder *dec;
     dctvol_info in;
-    uint8_t *ws = NULL, *slab, *seg, hdr[DCTVOL__HEADER_SIZE], rh[R_BYTES], ge[DCTVOL_GEOMETRY_BYTES];
-    uint16_t *mbuf;
-    int32_t *q, *q2, *xt;
-    size_t vb, s_slab, s_seg, need;
-    uint64_t roff, ioff, doff, dpos, gsize;
-    uint32_t pz, py, px, zlo, zhi, step;
+    uint8_t *ws = NULL, *slab, *work;
+    uint64_t roff, ioff, doff, dpos;
+    uint32_t pz, py, px, zlo;
     int r;
     if (residual_bytes)
         *residual_bytes = 0;
@@ -679,109 +832,26 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
         r = DCTVOL_E_ARG; /* it has one already */
         goto out;
     }
-    vb = in.type == DCTVOL_U8 ? 1u : 2u;
-    s_slab = (size_t)32 * in.dims[0] * in.dims[1] * vb;
-    s_seg = (size_t)seg_max(DCTVOL_MB_VOXELS);
-    need = s_slab + 2 * s_seg + (size_t)DCTVOL_MB_VOXELS * 2 + 3 * (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 64;
-    ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, need);
+    ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, dctvol__res_slab_size(&in) + dctvol__res_work_size());
     if (!ws) {
         r = DCTVOL_E_NOMEM;
         goto out;
     }
-    mbuf = (uint16_t *)(void *)(((uintptr_t)ws + 15u) & ~(uintptr_t)15u);
-    q = (int32_t *)(void *)((uint8_t *)mbuf + DCTVOL_MB_VOXELS * 2);
-    q2 = q + DCTVOL_MB_VOXELS;
-    xt = q2 + DCTVOL_MB_VOXELS;
-    slab = (uint8_t *)(xt + DCTVOL_MB_VOXELS);
-    seg = slab + s_slab;
-
-    /* the geometry block: kept (1.1) or a default one written (1.0) */
-    if (in.format_minor == 1) {
-        if ((r = dctvol__src_read(dec, in.file_size, ge, 6)) != 0)
-            goto out;
-        gsize = (uint64_t)ge[4] | (uint64_t)ge[5] << 8;
-    } else {
-        dctvol_geometry g;
-        dctvol_geometry_default(&g);
-        if ((r = dctvol__geometry_put(&g, ge)) != 0 || (r = put_out(io, in.file_size, ge, sizeof ge)) != 0)
-            goto out;
-        gsize = DCTVOL_GEOMETRY_BYTES;
-    }
-    roff = in.file_size + gsize;
-    ioff = roff + R_BYTES;
-    doff = ioff + (uint64_t)RE_BYTES * in.mb_total;
+    work = ws;
+    slab = ws + dctvol__res_work_size();
+    if ((r = dctvol__res_begin(dec, &in, io, &roff, &ioff, &doff)) != 0)
+        goto out;
     dpos = doff;
-    step = 2u * max_error + 1u;
-
     for (pz = 0; pz < in.mb_count[2]; pz++) {
-        own_range(in.dims[2], pz, &zlo, &zhi);
-        if ((r = io->read_slices(io->in_ctx, zlo, zhi - zlo + 1, slab)) != 0) {
-            r = r < 0 ? r : DCTVOL_E_IO;
+        if ((r = dctvol__res_read_slab(&in, io, pz, slab, &zlo)) != 0)
             goto out;
-        }
         for (py = 0; py < in.mb_count[1]; py++)
             for (px = 0; px < in.mb_count[0]; px++) {
                 const uint32_t mb = (pz * in.mb_count[1] + py) * in.mb_count[0] + px;
-                dctvol_mb_info mi;
-                uint32_t x, y, z, nx, ny, nz;
-                uint8_t e[RE_BYTES];
-                size_t len, i = 0;
-                if ((r = dctvol_decode_mb(dec, mb, mbuf, DCTVOL_MB_VOXELS * 2)) != 0 ||
-                    (r = dctvol_mb_info_get(dec, mb, &mi)) != 0)
-                    goto out;
-                nx = mi.own_hi[0] - mi.own_lo[0] + 1;
-                ny = mi.own_hi[1] - mi.own_lo[1] + 1;
-                nz = mi.own_hi[2] - mi.own_lo[2] + 1;
-                for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
-                    for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
-                        for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
-                            int32_t xo = voxel_at(slab, in.type, ((size_t)(z - zlo) * in.dims[1] + y) * in.dims[0] + x);
-                            int32_t xl = voxel_at(mbuf, in.type,
-                                                  ((size_t)(z - mi.origin[2]) * DCTVOL_MB + y - mi.origin[1]) *
-                                                          DCTVOL_MB + x - mi.origin[0]);
-                            int32_t d = xo - xl, a = d < 0 ? -d : d;
-                            if (xo < in.vmin || xo > in.vmax) {
-                                r = DCTVOL_E_VOXEL;
-                                goto out;
-                            }
-                            a = (int32_t)(((uint32_t)a + max_error) / step);
-                            q[i] = d < 0 ? -a : a;
-                        }
-                /* the value prediction's q, on a copy of the macro-block refined as the decoder will */
-                {
-                    size_t kk;
-                    for (kk = 0; kk < DCTVOL_MB_VOXELS; kk++)
-                        xt[kk] = voxel_at(mbuf, in.type, kk);
-                    i = 0;
-                    for (z = mi.own_lo[2]; z <= mi.own_hi[2]; z++)
-                        for (y = mi.own_lo[1]; y <= mi.own_hi[1]; y++)
-                            for (x = mi.own_lo[0]; x <= mi.own_hi[0]; x++, i++) {
-                                const unsigned lx = x - mi.origin[0], ly = y - mi.origin[1], lz = z - mi.origin[2];
-                                const size_t at = ((size_t)lz * DCTVOL_MB + ly) * DCTVOL_MB + lx;
-                                const int32_t xo = voxel_at(slab, in.type,
-                                                            ((size_t)(z - zlo) * in.dims[1] + y) * in.dims[0] + x);
-                                const int32_t p = lorenzo(xt, get_i32, lx, ly, lz, in.vmin, in.vmax);
-                                int32_t d = xo - p, a = d < 0 ? -d : d;
-                                int64_t t;
-                                a = (int32_t)(((uint32_t)a + max_error) / step);
-                                q2[i] = d < 0 ? -a : a;
-                                t = (int64_t)p + (int64_t)q2[i] * step;
-                                xt[at] = (int32_t)(t < in.vmin ? in.vmin : t > in.vmax ? in.vmax : t);
-                            }
-                }
-                len = res_encode(q, q2, nx, ny, nz, seg, seg + s_seg, s_seg);
-                if (len == 0) {
-                    r = DCTVOL_E_NOSPACE; /* cannot happen: seg_max bounds the coder */
-                    goto out;
-                }
-                if ((r = put_out(io, dpos, seg, len)) != 0)
-                    goto out;
-                memset(e, 0, sizeof e);
-                dctvol__wr64(e + RE_OFF, dpos);
-                dctvol__wr32(e + RE_SIZE, (uint32_t)len);
-                dctvol__wr32(e + RE_CRC, dctvol_crc32(0, seg, len));
-                dctvol__wr32(e + RE_ECRC, dctvol_crc32(0, e, RE_ECRC));
-                if ((r = put_out(io, ioff + (uint64_t)RE_BYTES * mb, e, sizeof e)) != 0)
+                const uint8_t *seg;
+                size_t len;
+                if ((r = dctvol__res_code_mb(dec, &in, mb, slab, zlo, max_error, work, &seg, &len)) != 0 ||
+                    (r = dctvol__res_put_mb(io, ioff, mb, dpos, seg, len)) != 0)
                     goto out;
                 dpos += len;
             }
@@ -790,24 +860,7 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
             goto out;
         }
     }
-    memset(rh, 0, sizeof rh);
-    memcpy(rh + R_MAGIC, res_magic, 4);
-    dctvol__wr16(rh + R_SIZE, R_BYTES);
-    rh[R_MODE] = 1;
-    dctvol__wr32(rh + R_E, max_error);
-    dctvol__wr64(rh + R_DSIZE, dpos - doff);
-    dctvol__wr32(rh + R_CRC, dctvol_crc32(0, rh, R_CRC));
-    if ((r = put_out(io, roff, rh, sizeof rh)) != 0)
-        goto out;
-    /* last, the header: minor 2 and its CRC */
-    if ((r = dctvol__src_read(dec, 0, hdr, sizeof hdr)) != 0)
-        goto out;
-    dctvol__wr16(hdr + DCTVOL__H_MINOR, 2);
-    dctvol__wr32(hdr + 252, dctvol_crc32(0, hdr, 252));
-    if ((r = put_out(io, 0, hdr, sizeof hdr)) != 0)
-        goto out;
-    if (residual_bytes)
-        *residual_bytes = (in.format_minor == 0 ? DCTVOL_GEOMETRY_BYTES : 0) + (dpos - roff);
+    r = dctvol__res_finish(dec, &in, io, max_error, roff, doff, dpos, residual_bytes);
 out:
     if (ws && io->alloc.free)
         io->alloc.free(io->alloc.ctx, ws);

@@ -10,6 +10,8 @@
  *  - the transform-domain block statistics of every macro-block;
  *  - the DC-only preview (dctvol_decode_dc_preview);
  *  - the volume at levels 1, 2 and 3 (dctvol_decode_mb_level);
+ *  - the same volumes coded with the mse profile and with the largest dead
+ *    zone (dctvol_encode_tuned): the file bytes and their decode;
  *  - format 1.2 (every other case): the file with the residual layer at
  *    E = 0 and E = 3 (dctvol_residual_append) and its exact decode at E = 3
  *    (the one at E = 0 is checked equal to the volume instead);
@@ -70,6 +72,10 @@ static const golden golden_codec[] = {
     {"u8-37x33x35/level1", 0xf6fe927caf970481ull},
     {"u8-37x33x35/level2", 0x6da873ef8307765aull},
     {"u8-37x33x35/level3", 0x8a321170b9a67c40ull},
+    {"u8-37x33x35/dcv-mse", 0xba67e669ca47b5e8ull},
+    {"u8-37x33x35/decode-mse", 0x739a9d57c6440ac5ull},
+    {"u8-37x33x35/dcv-dz127", 0x4eed43dc35e6beeeull},
+    {"u8-37x33x35/decode-dz127", 0x959195a885dfcea6ull},
     {"u8-37x33x35/dcv-e0", 0x52d60c1414da2510ull},
     {"u8-37x33x35/dcv-e3", 0x4a9ce66c6dc50ce5ull},
     {"u8-37x33x35/exact-e3", 0x858e0639924f08e5ull},
@@ -81,6 +87,10 @@ static const golden golden_codec[] = {
     {"u16b12-64x40x36/level1", 0x64770d2f9e117478ull},
     {"u16b12-64x40x36/level2", 0xf9eebc5cda198f01ull},
     {"u16b12-64x40x36/level3", 0x91afaf561959a901ull},
+    {"u16b12-64x40x36/dcv-mse", 0x720be7baa0b46c9eull},
+    {"u16b12-64x40x36/decode-mse", 0x8ff050998b570f9aull},
+    {"u16b12-64x40x36/dcv-dz127", 0xa6c114f90920eb04ull},
+    {"u16b12-64x40x36/decode-dz127", 0x4f472b2c1a913feaull},
     {"u16b12-64x40x36-s4/dcv", 0x329b655fffa3a4c9ull},
     {"u16b12-64x40x36-s4/decode", 0x0b737d01ba325ad1ull},
     {"u16b12-64x40x36-s4/decode-fast", 0x3c5c6d29a6799b35ull},
@@ -89,6 +99,10 @@ static const golden golden_codec[] = {
     {"u16b12-64x40x36-s4/level1", 0xe7184970e93c5cedull},
     {"u16b12-64x40x36-s4/level2", 0xd148a7aea7415c80ull},
     {"u16b12-64x40x36-s4/level3", 0x9a3e0438d49797b7ull},
+    {"u16b12-64x40x36-s4/dcv-mse", 0x07754231687d191eull},
+    {"u16b12-64x40x36-s4/decode-mse", 0x547a0ec2d4f8cad8ull},
+    {"u16b12-64x40x36-s4/dcv-dz127", 0xf0fa7b464340d26eull},
+    {"u16b12-64x40x36-s4/decode-dz127", 0x4422c00030e9934eull},
     {"u16b12-64x40x36-s4/dcv-e0", 0xde567e15acf8664full},
     {"u16b12-64x40x36-s4/dcv-e3", 0x7e920d2ae36f0151ull},
     {"u16b12-64x40x36-s4/exact-e3", 0xfee916ac445f503dull},
@@ -100,6 +114,10 @@ static const golden golden_codec[] = {
     {"u16b16-37x33x35/level1", 0x83ed971e02d777e8ull},
     {"u16b16-37x33x35/level2", 0xf685851cb4f06094ull},
     {"u16b16-37x33x35/level3", 0xa0e76deb1f8411c4ull},
+    {"u16b16-37x33x35/dcv-mse", 0x09c5784e70e23a71ull},
+    {"u16b16-37x33x35/decode-mse", 0x9446e1ec73f8ad46ull},
+    {"u16b16-37x33x35/dcv-dz127", 0xede525efec08bffcull},
+    {"u16b16-37x33x35/decode-dz127", 0x402e57116dae2406ull},
     {"u16b16-37x33x35-q12/dcv", 0x9cce307936d55e73ull},
     {"u16b16-37x33x35-q12/decode", 0x7dfad18c349df199ull},
     {"u16b16-37x33x35-q12/decode-fast", 0x7dfad18c349df199ull},
@@ -108,6 +126,10 @@ static const golden golden_codec[] = {
     {"u16b16-37x33x35-q12/level1", 0xfc5d1a15d3f80061ull},
     {"u16b16-37x33x35-q12/level2", 0x83842408f8960efeull},
     {"u16b16-37x33x35-q12/level3", 0xfbf751fb6408a3bfull},
+    {"u16b16-37x33x35-q12/dcv-mse", 0x029984f08a6f8b23ull},
+    {"u16b16-37x33x35-q12/decode-mse", 0x7d8694b832a88ddbull},
+    {"u16b16-37x33x35-q12/dcv-dz127", 0x07edd11deca197b9ull},
+    {"u16b16-37x33x35-q12/decode-dz127", 0xc64b507b0520dce5ull},
     {"u16b16-37x33x35-q12/dcv-e0", 0x9a129c255be2ab9aull},
     {"u16b16-37x33x35-q12/dcv-e3", 0x14b4a45cc5552f46ull},
     {"u16b16-37x33x35-q12/exact-e3", 0x6caf272a38fad565ull},
@@ -119,6 +141,10 @@ static const golden golden_codec[] = {
     {"i16b16-37x33x35/level1", 0xe8fdfa5a8cfb0293ull},
     {"i16b16-37x33x35/level2", 0xb9227492ec98777full},
     {"i16b16-37x33x35/level3", 0x497797e169f4f3e0ull},
+    {"i16b16-37x33x35/dcv-mse", 0xf2d230f3403e4cb0ull},
+    {"i16b16-37x33x35/decode-mse", 0x04586f3949b44ab3ull},
+    {"i16b16-37x33x35/dcv-dz127", 0xf7b6c6cfc77e53bcull},
+    {"i16b16-37x33x35/decode-dz127", 0xde0a6ec72e08e029ull},
     {"i16b12-30x61x9/dcv", 0x17c7778d25b2b22aull},
     {"i16b12-30x61x9/decode", 0xb6798c3823ff5e60ull},
     {"i16b12-30x61x9/decode-fast", 0x1bcef77dd3a60907ull},
@@ -127,6 +153,10 @@ static const golden golden_codec[] = {
     {"i16b12-30x61x9/level1", 0x7044bd7ec384e5f0ull},
     {"i16b12-30x61x9/level2", 0xbda8fbe2ab28d0a5ull},
     {"i16b12-30x61x9/level3", 0xd1a01c1c498ace83ull},
+    {"i16b12-30x61x9/dcv-mse", 0x13b60184e68600f0ull},
+    {"i16b12-30x61x9/decode-mse", 0x9a62fe13e4e2eae0ull},
+    {"i16b12-30x61x9/dcv-dz127", 0xa41cb41daa414690ull},
+    {"i16b12-30x61x9/decode-dz127", 0xe947b5e814e0e9d2ull},
     {"i16b12-30x61x9/dcv-e0", 0xe0066d5fec3147bbull},
     {"i16b12-30x61x9/dcv-e3", 0xdd56ff9bbe2b7ab4ull},
     {"i16b12-30x61x9/exact-e3", 0xb028e6d72fab9e3bull},
@@ -138,6 +168,10 @@ static const golden golden_codec[] = {
     {"u8-1x1x1/level1", 0xbe30d78e58fc33b5ull},
     {"u8-1x1x1/level2", 0xbe30d78e58fc33b5ull},
     {"u8-1x1x1/level3", 0xbe30d78e58fc33b5ull},
+    {"u8-1x1x1/dcv-mse", 0x84dce95da793c3a4ull},
+    {"u8-1x1x1/decode-mse", 0x38045c858674d5adull},
+    {"u8-1x1x1/dcv-dz127", 0x7aa3a08e2fecb136ull},
+    {"u8-1x1x1/decode-dz127", 0x38045c858674d5adull},
     {"u16b10-3x2x1/dcv", 0xf3d3d271cd717aebull},
     {"u16b10-3x2x1/decode", 0x7af7d36f616e6d70ull},
     {"u16b10-3x2x1/decode-fast", 0xfd8e84e361a58e50ull},
@@ -146,6 +180,10 @@ static const golden golden_codec[] = {
     {"u16b10-3x2x1/level1", 0x0012569ba421793aull},
     {"u16b10-3x2x1/level2", 0xe7ea0ce5312fa17dull},
     {"u16b10-3x2x1/level3", 0xa675172cc3e13123ull},
+    {"u16b10-3x2x1/dcv-mse", 0x025b6b03f1f9e65dull},
+    {"u16b10-3x2x1/decode-mse", 0xea30454df40faf62ull},
+    {"u16b10-3x2x1/dcv-dz127", 0xd23af348226b3fc7ull},
+    {"u16b10-3x2x1/decode-dz127", 0x2bf65c102041f7ecull},
     {"u16b10-3x2x1/dcv-e0", 0x8be58132fd6b8f20ull},
     {"u16b10-3x2x1/dcv-e3", 0x418c7e1022e0c487ull},
     {"u16b10-3x2x1/exact-e3", 0x62528b461e4b5f29ull},
@@ -157,6 +195,10 @@ static const golden golden_codec[] = {
     {"i16b16-9x1x8/level1", 0xd094bea13f0bf104ull},
     {"i16b16-9x1x8/level2", 0x9c76e42a535d7b6cull},
     {"i16b16-9x1x8/level3", 0x7ff8c1436d98e337ull},
+    {"i16b16-9x1x8/dcv-mse", 0x60933c87f9937c23ull},
+    {"i16b16-9x1x8/decode-mse", 0x73fe6314c0e4f2c4ull},
+    {"i16b16-9x1x8/dcv-dz127", 0x4fba0053318264deull},
+    {"i16b16-9x1x8/decode-dz127", 0xb16118e4e2d670feull},
     {"u8b5-7x13x2/dcv", 0xb91a16899e86a59aull},
     {"u8b5-7x13x2/decode", 0x9c01f3a22aa08d69ull},
     {"u8b5-7x13x2/decode-fast", 0xdee57f0c9aaccbe1ull},
@@ -165,6 +207,10 @@ static const golden golden_codec[] = {
     {"u8b5-7x13x2/level1", 0x66e1cdd4d63f7d7dull},
     {"u8b5-7x13x2/level2", 0x7520c255ff3f1b52ull},
     {"u8b5-7x13x2/level3", 0xe85ec43fbca901f7ull},
+    {"u8b5-7x13x2/dcv-mse", 0x10ebd2748d0279efull},
+    {"u8b5-7x13x2/decode-mse", 0xb3533cdf8b663c26ull},
+    {"u8b5-7x13x2/dcv-dz127", 0xd1486fb8330bf55cull},
+    {"u8b5-7x13x2/decode-dz127", 0x1b357a6a797ad601ull},
     {"u8b5-7x13x2/dcv-e0", 0xc34aeb838b75f852ull},
     {"u8b5-7x13x2/dcv-e3", 0x6f5226164ccbeea7ull},
     {"u8b5-7x13x2/exact-e3", 0x91bd2f57a0f2bb89ull},
@@ -176,6 +222,10 @@ static const golden golden_codec[] = {
     {"u16b12-const-40x40x40/level1", 0xa174f3f396615bd5ull},
     {"u16b12-const-40x40x40/level2", 0xf44e01a4b11222a5ull},
     {"u16b12-const-40x40x40/level3", 0x3a66a6153bdcc43bull},
+    {"u16b12-const-40x40x40/dcv-mse", 0x60c0627e213c206cull},
+    {"u16b12-const-40x40x40/decode-mse", 0x59b9344dc83152e5ull},
+    {"u16b12-const-40x40x40/dcv-dz127", 0xf812f294e1ec353dull},
+    {"u16b12-const-40x40x40/decode-dz127", 0x59b9344dc83152e5ull},
     {"phantom-u16b12-48x40x36/dcv", 0x0ab0b4da87cbcbabull},
     {"phantom-u16b12-48x40x36/decode", 0xef18fd41dd33987full},
     {"phantom-u16b12-48x40x36/decode-fast", 0x3f30210870c474a7ull},
@@ -184,6 +234,10 @@ static const golden golden_codec[] = {
     {"phantom-u16b12-48x40x36/level1", 0xbfc2739831917fd3ull},
     {"phantom-u16b12-48x40x36/level2", 0x029abd794ff003a4ull},
     {"phantom-u16b12-48x40x36/level3", 0x41066881ce2601dfull},
+    {"phantom-u16b12-48x40x36/dcv-mse", 0x98834943cfb7f092ull},
+    {"phantom-u16b12-48x40x36/decode-mse", 0x8d5d7253f6675035ull},
+    {"phantom-u16b12-48x40x36/dcv-dz127", 0xe0d083bfa5060db6ull},
+    {"phantom-u16b12-48x40x36/decode-dz127", 0xd75230adec783f30ull},
     {"phantom-u16b12-48x40x36/dcv-e0", 0x44457582e54e30ccull},
     {"phantom-u16b12-48x40x36/dcv-e3", 0xdc56b32bfebf71b7ull},
     {"phantom-u16b12-48x40x36/exact-e3", 0x8ca945d227e86fb9ull},
@@ -597,6 +651,25 @@ static void test_codec(void **state)
             }
         }
         free(file);
+        {
+            /* the mse profile (flat steps, dead zone 51) and the largest dead zone on
+             * Table I's steps: the encoder's dead-zone choices on every host */
+            static const dctvol_enc_tuning tunes[2] = {{DCTVOL_STEPS_FLAT, DCTVOL_DEAD_ZONE_MSE},
+                                                       {DCTVOL_STEPS_PAPER, DCTVOL_DEAD_ZONE_MAX}};
+            static const char *const tnames[2] = {"mse", "dz127"};
+            unsigned it;
+            tvol t;
+            case_volume(c, &t);
+            for (it = 0; it < 2; it++) {
+                assert_int_equal(t_encode_tuned(&t, c->scale, &tunes[it], NULL, 0, &file, &size), 0);
+                snprintf(name, sizeof name, "%s/dcv-%s", c->name, tnames[it]);
+                golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+                snprintf(name, sizeof name, "%s/decode-%s", c->name, tnames[it]);
+                golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
+                free(file);
+            }
+            tvol_free(&t);
+        }
         if (k % 2 == 0) {
             /* format 1.2: the residual layer at E = 0 (the file's bytes; the decode is the
              * volume itself, checked) and at E = 3 (bytes and the exact decode) */

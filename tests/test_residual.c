@@ -396,6 +396,18 @@ static int cancel(void *ctx, double fraction)
     (void)ctx, (void)fraction;
     return 1;
 }
+/* a memory writer that fails from its fail_at-th call on (counted from 1) */
+typedef struct count_writer {
+    dctvol_mem_writer w;
+    unsigned calls, fail_at;
+} count_writer;
+static int count_write(void *ctx, uint64_t off, const void *p, size_t n)
+{
+    count_writer *c = (count_writer *)ctx;
+    if (++c->calls >= c->fail_at)
+        return DCTVOL_E_IO;
+    return dctvol_mem_write(&c->w, off, p, n);
+}
 static void *no_mem(void *ctx, size_t n)
 {
     (void)ctx, (void)n;
@@ -411,31 +423,37 @@ static void test_append_errors(void **state)
               {"no allocator", DCTVOL_E_ARG},     {"the slice reader fails", DCTVOL_E_IO},
               {"a voxel past the depth", DCTVOL_E_VOXEL}, {"the writer fails", DCTVOL_E_IO},
               {"canceled", DCTVOL_E_CANCELED},    {"no file", DCTVOL_E_ARG},
-              {"a file that has a layer", DCTVOL_E_ARG}};
+              {"a file that has a layer", DCTVOL_E_ARG}, {"the writer fails at its 9th call", DCTVOL_E_IO}};
+    static const unsigned ths[3] = {0, 2, 3}; /* 0: dctvol_residual_append, else the threaded one */
     tvol v;
-    uint8_t *f = NULL, *out;
-    size_t size;
-    unsigned k;
+    uint8_t *f = NULL, *out, *first = NULL;
+    size_t size, cap;
+    unsigned k, ti;
     (void)state;
-    tvol_make(&v, VOL_PHANTOM, 20, 20, 20, DCTVOL_U16, 12, 0);
+    tvol_make(&v, VOL_PHANTOM, 70, 40, 20, DCTVOL_U16, 12, 0);
     assert_int_equal(t_encode(&v, 1, &f, &size, NULL), 0);
-    out = malloc(size + (1u << 20));
-    for (k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+    cap = size + (4u << 20);
+    out = malloc(cap);
+    first = malloc(cap);
+    for (k = 0; k < sizeof cs / sizeof cs[0]; k++)
+      for (ti = 0; ti < 3; ti++) {
         dctvol_encoder_io io;
-        dctvol_mem_writer w;
+        count_writer cw;
         dctvol_source src;
         dctvol_mem_reader m;
         int r;
         memcpy(out, f, size);
+        memset(out + size, 0, cap - size);
         memset(&io, 0, sizeof io);
-        memset(&w, 0, sizeof w);
-        w.data = out;
-        w.capacity = size + (1u << 20);
-        w.size = size;
+        memset(&cw, 0, sizeof cw);
+        cw.w.data = out;
+        cw.w.capacity = cap;
+        cw.w.size = size;
+        cw.fail_at = k == 9 ? 9 : ~0u;
         io.in_ctx = &v;
         io.read_slices = k == 3 ? fail_slices : k == 4 ? big_slices : t_slices;
-        io.out_ctx = &w;
-        io.write = k == 5 ? fail_write : dctvol_mem_write;
+        io.out_ctx = &cw;
+        io.write = k == 5 ? fail_write : count_write;
         io.progress = k == 6 ? cancel : NULL;
         t_malloc_allocator(&io.alloc);
         if (k == 1)
@@ -448,18 +466,67 @@ static void test_append_errors(void **state)
             memcpy(g, f, size);
             assert_int_equal(t_residual(&v, 0, &g, &s2, NULL), 0);
             dctvol_source_memory(&src, &m, g, s2);
-            r = dctvol_residual_append(&src, 0, &io, NULL);
+            r = ths[ti] ? dctvol_residual_append_mt(&src, 0, &io, ths[ti], NULL) : dctvol_residual_append(&src, 0, &io, NULL);
             free(g);
         } else {
+            const dctvol_source *sp = k == 7 ? NULL : &src;
+            const uint32_t e = k == 0 ? 65536 : 0;
             dctvol_source_memory(&src, &m, out, size);
-            r = dctvol_residual_append(k == 7 ? NULL : &src, k == 0 ? 65536 : 0, &io, NULL);
+            r = ths[ti] ? dctvol_residual_append_mt(sp, e, &io, ths[ti], NULL) : dctvol_residual_append(sp, e, &io, NULL);
         }
         if (r != cs[k].want)
-            fail_msg("%s: %s, not %s", cs[k].what, dctvol_strerror(r), dctvol_strerror(cs[k].want));
-    }
+            fail_msg("%s, %u threads: %s, not %s", cs[k].what, ths[ti], dctvol_strerror(r), dctvol_strerror(cs[k].want));
+        /* the writes before a failing one: the same bytes whatever the thread count */
+        if (k == 9) {
+            assert_true(cw.calls >= 9);
+            if (ti == 0)
+                memcpy(first, out, cap);
+            else
+                assert_memory_equal(first, out, cap);
+        }
+      }
+    free(first);
     free(out);
     free(f);
     tvol_free(&v);
+}
+
+/* dctvol_residual_append_mt: the bytes of dctvol_residual_append for 1..4 threads */
+static void test_append_mt(void **state)
+{
+    static const struct {
+        enum vol_kind kind;
+        uint32_t d[3];
+        unsigned type, bits;
+        uint32_t e;
+    } cs[] = {{VOL_PHANTOM, {70, 65, 61}, DCTVOL_U16, 12, 0}, {VOL_NOISE, {37, 29, 33}, DCTVOL_U8, 8, 3},
+              {VOL_SMOOTH, {61, 9, 64}, DCTVOL_I16, 16, 100}, {VOL_CHECKER, {33, 33, 1}, DCTVOL_U16, 16, 0}};
+    unsigned k, t;
+    (void)state;
+    for (k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+        tvol v;
+        uint8_t *f = NULL, *ref;
+        size_t size, rsize;
+        uint64_t radded, added;
+        tvol_make(&v, cs[k].kind, cs[k].d[0], cs[k].d[1], cs[k].d[2], cs[k].type, cs[k].bits, 7);
+        assert_int_equal(t_encode(&v, 2, &f, &size, NULL), 0);
+        ref = malloc(size);
+        memcpy(ref, f, size);
+        rsize = size;
+        assert_int_equal(t_residual(&v, cs[k].e, &ref, &rsize, &radded), 0);
+        for (t = 1; t <= 4; t++) {
+            uint8_t *g = malloc(size);
+            size_t gs = size;
+            memcpy(g, f, size);
+            assert_int_equal(t_residual_mt(&v, cs[k].e, t, &g, &gs, &added), 0);
+            assert_true(gs == rsize && added == radded);
+            assert_memory_equal(g, ref, rsize);
+            free(g);
+        }
+        free(ref);
+        free(f);
+        tvol_free(&v);
+    }
 }
 
 /* dctvol_pool_decode with the residual layer: the same voxels as one decoder */
@@ -526,6 +593,7 @@ int main(void)
         cmocka_unit_test(test_damage),
         cmocka_unit_test(test_section_checks),
         cmocka_unit_test(test_append_errors),
+        cmocka_unit_test(test_append_mt),
         cmocka_unit_test(test_pool),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

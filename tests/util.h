@@ -58,6 +58,8 @@ int t_slices(void *ctx, uint32_t z, uint32_t nz, void *dst);
 /* Append the residual layer of t at max_error to the file (*file, *size: malloc'd, grown);
  * *added (may be NULL) gets the bytes added. */
 int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, uint64_t *added);
+/* The same by dctvol_residual_append_mt on threads threads (0: dctvol_residual_append). */
+int t_residual_mt(const tvol *t, uint32_t max_error, unsigned threads, uint8_t **file, size_t *size, uint64_t *added);
 /* t_decode_all through dctvol_decode_mb_exact (the residual layer applied when the file has one). */
 int t_decode_exact(const uint8_t *file, size_t size, int32_t **out, dctvol_info *info);
 

@@ -392,6 +392,11 @@ int t_slices(void *ctx, uint32_t z, uint32_t nz, void *dst)
 
 int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, uint64_t *added)
 {
+    return t_residual_mt(t, max_error, 0, file, size, added);
+}
+
+int t_residual_mt(const tvol *t, uint32_t max_error, unsigned threads, uint8_t **file, size_t *size, uint64_t *added)
+{
     dctvol_encoder_io io;
     dctvol_mem_writer w;
     dctvol_source src;
@@ -417,7 +422,8 @@ int t_residual(const tvol *t, uint32_t max_error, uint8_t **file, size_t *size, 
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
     dctvol_source_memory(&src, &m, buf, *size);
-    r = dctvol_residual_append(&src, max_error, &io, added);
+    r = threads ? dctvol_residual_append_mt(&src, max_error, &io, threads, added)
+                : dctvol_residual_append(&src, max_error, &io, added);
     if (!r)
         *size = w.size;
     return r;
