@@ -47,7 +47,8 @@ static void usage(void)
            "                    e.g. 12 for CT stored in u16\n"
            "  --spacing x,y,z   voxel spacing (default: the NRRD header's, else 1,1,1)\n"
            "  --scale s         quantization scale, %g..%g (default 1): larger is smaller\n"
-           "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection);\n"
+           "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection),\n"
+           "                    with --profile mse unless a profile is given;\n"
            "                    a target the smallest s misses gives a lossless file\n"
            "  --lossless        add the residual layer (format 1.2): every voxel exact;\n"
            "                    renderers and older readers see the lossy layer, whose\n"
@@ -662,6 +663,13 @@ int main(int argc, char **argv)
     j.io.progress_ctx = &j.prog;
     tool_progress_init(&j.prog, quiet, have_target ? "searching s" : "compressing");
 
+    /* --target-snr asks for the smallest file at an SNR: the profile made for
+     * it (mse: 8-27% smaller at equal SNR on ../shared/data, docs/ACCURACY.md)
+     * unless one is given */
+    if (have_target && !have_tune) {
+        j.tune.steps = DCTVOL_STEPS_FLAT;
+        j.tune.dead_zone = DCTVOL_DEAD_ZONE_MSE;
+    }
     if (have_target && search_scale(&j, target, quiet, &scale) != 0)
         goto fail_early;
     if (have_bound && !have_scale && have_tune && j.tune.steps == DCTVOL_STEPS_FLAT && j.max_error > 0)
