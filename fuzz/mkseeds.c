@@ -184,8 +184,10 @@ static void seed_free(void *ctx, void *p)
 
 /* Encode s into *out (malloc'd), with a geometry block when g is given
  * (format 1.1) and the residual layer at max_error E unless E is
- * NO_RESIDUAL (format 1.2); returns its size. */
-static size_t encode_e(const seed *s, const dctvol_geometry *g, uint32_t E, uint8_t **out)
+ * NO_RESIDUAL (format 1.2), quantized as tune says (NULL: the paper's);
+ * returns its size. */
+static size_t encode_t(const seed *s, const dctvol_geometry *g, uint32_t E, const dctvol_enc_tuning *tune,
+                       uint8_t **out)
 {
     dctvol_enc_params p;
     dctvol_encoder_io io;
@@ -235,7 +237,7 @@ static size_t encode_e(const seed *s, const dctvol_geometry *g, uint32_t E, uint
     io.write = dctvol_mem_write;
     io.workspace = work;
     io.workspace_size = ws;
-    err = dctvol_encode_ex(&p, g, &io, NULL);
+    err = dctvol_encode_tuned(&p, tune, g, &io, NULL);
     if (err == 0 && E != NO_RESIDUAL) {
         dctvol_source src;
         dctvol_mem_reader mr;
@@ -252,6 +254,11 @@ static size_t encode_e(const seed *s, const dctvol_geometry *g, uint32_t E, uint
     free(vox);
     *out = mw.data;
     return mw.size;
+}
+
+static size_t encode_e(const seed *s, const dctvol_geometry *g, uint32_t E, uint8_t **out)
+{
+    return encode_t(s, g, E, NULL, out);
 }
 
 static size_t encode(const seed *s, const dctvol_geometry *g, uint8_t **out)
@@ -403,6 +410,17 @@ static void dcv_seeds(void)
                 if (rs <= DCV_MAX_SEED)
                     put("fuzz_refdec", name, NULL, 0, rf, rs);
                 free(rf);
+            }
+            if (k % 4 == 2) { /* the mse profile: flat steps, dead zone (ordinary 1.0 files) */
+                static const dctvol_enc_tuning mse = {DCTVOL_STEPS_FLAT, DCTVOL_DEAD_ZONE_MSE};
+                uint8_t *mf;
+                size_t ms = encode_t(s, NULL, NO_RESIDUAL, &mse, &mf);
+                snprintf(name, sizeof name, "%s-mse.dcv", s->name);
+                if (ms <= DCV_MAX_SEED) {
+                    put("fuzz_refdec", name, NULL, 0, mf, ms);
+                    put("fuzz_decode", name, decode_ctl[0], 8, mf, ms);
+                }
+                free(mf);
             }
         }
         if (mb_total(s) <= 8 && mb_work(s) <= 65536) { /* fuzz_render's caps */
