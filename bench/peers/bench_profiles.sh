@@ -5,7 +5,9 @@
 # SZ3's points of ../shared/REFERENCE-NUMBERS.md ("Peers"), on the volumes of
 # ../shared/data, and the decoder's speed on files of both profiles.
 #
-# 1. Rate-distortion: each profile over s = 1/8 .. 256 (powers of two); bits
+# 1. Rate-distortion: each profile over s = 1/8 .. 256 (powers of two), and
+#    each of its two changes alone (flat steps with rounding; Table I's steps
+#    with the dead zone); bits
 #    per voxel over every byte of the file and SNR (eq. 19) as dctvol-compress
 #    measures them over every voxel; the SNR at SZ3's bpv interpolated between
 #    the two sweep points around it (log bpv, linear dB), beside SZ3's. The
@@ -61,14 +63,19 @@ done
 
 say "# Quantization profiles against SZ3 ($(date -u +%Y-%m-%d), $(uname -m))"
 say ""
-say "| volume | SZ3 bpv | SZ3 SNR | paper | mse | mse - SZ3 |"
-say "|---|---|---|---|---|---|"
+say "| volume | SZ3 bpv | SZ3 SNR | paper | flat steps only | dead zone only | mse | mse - SZ3 |"
+say "|---|---|---|---|---|---|---|---|"
 echo "$vols" | while read -r key f dims ty opt; do
-    for prof in paper mse; do
+    for prof in paper flat dz mse; do
+        case $prof in
+        flat) popt="--steps flat" ;;
+        dz) popt="--dead-zone 0.2" ;;
+        *) popt="--profile $prof" ;;
+        esac
         : >"$W/$key.$prof"
         for s in $scales; do
             "$BIN/dctvol-compress" "$DATA/$f" "$W/t.dcv" --dims "$dims" --type "$ty" ${opt/=/ } --scale "$s" \
-                --profile "$prof" --threads 2 >"$W/log" || exit 1
+                $popt --threads 2 >"$W/log" || exit 1
             awk -v s="$s" '/bits\/voxel/ { b = $(NF - 1) } /^  SNR/ { print s, b, $2 }' "$W/log" >>"$W/$key.$prof"
         done
     done
@@ -86,9 +93,11 @@ echo "$vols" | while read -r key f dims ty opt; do
                 }'
         }
         p=$(at "$W/$key.paper")
+        fl=$(at "$W/$key.flat")
+        dz=$(at "$W/$key.dz")
         m=$(at "$W/$key.mse")
         g=$(awk -v m="$m" -v s="$ss" 'BEGIN { if (m == "-") print "-"; else printf "%+.2f", m - s }')
-        say "| $key | $sb | $ss | $p | $m | $g |"
+        say "| $key | $sb | $ss | $p | $fl | $dz | $m | $g |"
     done
 done
 say ""
