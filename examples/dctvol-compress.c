@@ -50,7 +50,8 @@ static void usage(void)
            "  --target-snr dB   largest s whose SNR (eq. 19) is at least dB (bisection),\n"
            "                    with --profile mse unless a profile is given;\n"
            "                    a target the smallest s misses gives a lossless file\n"
-           "  --lossless        add the residual layer (format 1.2): every voxel exact;\n"
+           "  --lossless        add the residual layer (format 1.2): every voxel exact\n"
+           "                    (lossy layer: --profile mse at s = 1024 unless told);\n"
            "                    renderers and older readers see the lossy layer, whose\n"
            "                    --scale is 1024 by default here (the smallest file;\n"
            "                    give 1..4 for a lossy layer that renders well: larger\n"
@@ -63,7 +64,7 @@ static void usage(void)
            "                    uses flat steps of 4 E\n"
            "  --profile P       paper (default): Table I's steps, rounded (the paper's\n"
            "                    coder, Table VII); mse: flat steps and a dead zone of\n"
-           "                    0.2, 1.1-1.5 dB more SNR at the same size on CT\n"
+           "                    0.2, 0.3-1.5 dB more SNR at the same size\n"
            "                    (docs/ACCURACY.md \"Quantization profiles\"); any\n"
            "                    reader decodes both\n"
            "  --steps S         paper (Table I) or flat (one step, Table I's DC step,\n"
@@ -553,6 +554,12 @@ int main(int argc, char **argv)
      * layers are tried (the paper's steps at s = 1024, and flat steps at 4 E)
      * and the smaller file is kept */
     auto_bound = have_bound && !have_scale && !have_tune && j.max_error > 0;
+    /* --lossless alone: the coarse lossy layer with flat steps and the dead zone (0.1-0.9%
+     * smaller files than Table I's at the same s, docs/ACCURACY.md), one encode */
+    if (have_bound && !have_scale && !have_tune && j.max_error == 0) {
+        j.tune.steps = DCTVOL_STEPS_FLAT;
+        j.tune.dead_zone = DCTVOL_DEAD_ZONE_MSE;
+    }
 
     if (tool_input_probe(&j.in, in_path, in_flags) != 0)
         return TOOL_EXIT_FAIL;

@@ -494,6 +494,12 @@ done
 case "$wins" in *ca*cb*|*cb*ca*) ok "--max-error: each candidate won somewhere ($wins)" ;;
     *) bad "--max-error: one candidate always won ($wins)" ;; esac
 if ls "$W"/.auto.dcv.* >/dev/null 2>&1; then bad "--max-error: a temporary file left"; else ok "--max-error: no temporary file left"; fi
+# --lossless alone: its lossy layer is the mse profile's at s = 1024 (the same bytes as spelled out)
+"$P-compress" "$W/ll.raw" "$W/l1.dcv" --dims 64x64x64 --type u8 --lossless --quiet
+"$P-compress" "$W/ll.raw" "$W/l2.dcv" --dims 64x64x64 --type u8 --lossless --profile mse --scale 1024 --quiet
+if cmp -s "$W/l1.dcv" "$W/l2.dcv"; then ok "--lossless: the mse lossy layer at s = 1024"
+else bad "--lossless: not the mse lossy layer at s = 1024"; fi
+run "--lossless (mse lossy layer): exact" sh -c "'$P-decompress' '$W/l1.dcv' '$W/l1.out' && cmp '$W/ll.raw' '$W/l1.out'"
 
 # ---- --threads: the same file for every thread count -------------------------
 # compress from a raw file and from a gzip NRRD (a forward-only reader), the

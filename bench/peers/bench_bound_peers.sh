@@ -3,8 +3,8 @@
 # residual layer (format 1.2, issue 15) against the lossless and error-bounded
 # peers, on the volumes of ../shared/data.
 #
-# 1. Lossless: dctvol-compress --lossless (lossy layer at the default s = 1024,
-#    and at s = 1 and 4, better lossy layers for rendering), JPEG-LS slice by slice (CharLS,
+# 1. Lossless: dctvol-compress --lossless (the default: the mse profile's lossy
+#    layer at s = 1024; and the paper's at s = 1, 4, 1024), JPEG-LS slice by slice (CharLS,
 #    bench/peers/jpegls_peer.c, NEAR = 0), zstd -19, xz -9: bytes and bits per
 #    voxel; every dctvol file is decompressed and compared (cmp) with the input.
 # 2. Error-bounded at SZ3's points of ../shared/REFERENCE-NUMBERS.md ("Peers":
@@ -61,15 +61,17 @@ say "# dctvol's residual layer against lossless and error-bounded peers ($(date 
 say ""
 say "## Lossless: bytes (bits per voxel)"
 say ""
-say "| volume | dctvol --lossless --scale 1 | --scale 4 | --scale 1024 (the default) | JPEG-LS (CharLS, per slice) | zstd -19 | xz -9 |"
-say "|---|---|---|---|---|---|---|"
+say "| volume | dctvol --lossless --scale 1 | --scale 4 | --scale 1024 | --lossless (the default: mse at 1024) | JPEG-LS (CharLS, per slice) | zstd -19 | xz -9 |"
+say "|---|---|---|---|---|---|---|---|"
 echo "$vols" | while read -r f dims ty bits; do
     [ -f "$DATA/$f" ] || { echo "bench-bound-peers: $DATA/$f missing: skipped"; continue; }
     n=$(nvox "$dims")
     row="| $f |"
-    for s in 1 4 1024; do
+    for s in 1 4 1024 default; do
+        sopt="--scale $s"
+        [ "$s" = default ] && sopt=""
         "$BIN/dctvol-compress" "$DATA/$f" "$W/l.dcv" --dims "$dims" --type "$ty" --bits "$bits" --lossless \
-            --scale "$s" --quiet || exit 1
+            $sopt --quiet || exit 1
         "$BIN/dctvol-decompress" "$W/l.dcv" "$W/l.raw" || exit 1
         cmp -s "$W/l.raw" "$DATA/$f" || { echo "bench-bound-peers: $f s=$s: not lossless"; exit 1; }
         b=$(stat -c %s "$W/l.dcv")
