@@ -653,8 +653,8 @@ static int32_t voxel_at(const void *p, unsigned type, size_t k)
 
 size_t dctvol__res_work_size(void)
 {
-    return (size_t)DCTVOL_MB_VOXELS * 2 + 3 * (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) + 2 * (size_t)seg_max(DCTVOL_MB_VOXELS) +
-           64;
+    return (size_t)DCTVOL_MB_VOXELS * 2 + 3 * (size_t)DCTVOL_MB_VOXELS * sizeof(int32_t) +
+           2 * (size_t)seg_max(DCTVOL_MB_VOXELS) + 64;
 }
 
 size_t dctvol__res_slab_size(const dctvol_info *in)
@@ -828,10 +828,6 @@ int dctvol_residual_append(const dctvol_source *file, uint32_t max_error, const 
     memset(&in, 0, sizeof in);
     if ((r = dctvol_decoder_open(dec, file, NULL)) != 0 || (r = dctvol_decoder_info(dec, &in)) != 0)
         goto out;
-    if (in.format_minor >= 2) {
-        r = DCTVOL_E_ARG; /* it has one already */
-        goto out;
-    }
     ws = (uint8_t *)io->alloc.alloc(io->alloc.ctx, dctvol__res_slab_size(&in) + dctvol__res_work_size());
     if (!ws) {
         r = DCTVOL_E_NOMEM;

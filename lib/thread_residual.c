@@ -90,7 +90,9 @@ int dctvol_residual_append_mt(const dctvol_source *file, uint32_t max_error, con
         *residual_bytes = 0;
     if (!file || !io || !io->read_slices || !io->write || max_error > DCTVOL_MAX_ERROR_MAX || !io->alloc.alloc)
         return DCTVOL_E_ARG;
-    n = threads ? threads : dctvol_cpu_count();
+    /* as the pool: one worker where no thread can run (DCTVOL_NO_THREADS), so
+     * no decoder or work area is made for workers that cannot exist */
+    n = !dctvol_threads_available() ? 1 : threads ? threads : dctvol_cpu_count();
     n = n < 1 ? 1 : n > DCTVOL__MAX_THREADS ? DCTVOL__MAX_THREADS : n;
     memset(&j, 0, sizeof j);
     memset(&in, 0, sizeof in);
@@ -108,10 +110,6 @@ int dctvol_residual_append_mt(const dctvol_source *file, uint32_t max_error, con
     }
     if ((r = dctvol_decoder_info(decs[0], &in)) != 0)
         goto out;
-    if (in.format_minor >= 2) {
-        r = DCTVOL_E_ARG; /* it has one already */
-        goto out;
-    }
     slab = (uint8_t *)io->alloc.alloc(io->alloc.ctx, dctvol__res_slab_size(&in));
     if (!slab) {
         r = DCTVOL_E_NOMEM;

@@ -82,7 +82,7 @@ $(BUILD)/peers-bin/jpegls_peer: bench/peers/jpegls_peer.c
 bench-bound-peers: tools ## the residual layer vs JPEG-LS, zstd, xz (lossless) and SZ3's points (--max-error) (DATA)
 	@if [ -f /usr/include/charls/charls.h ]; then $(MAKE) -s --no-print-directory $(BUILD)/peers-bin/jpegls_peer; \
 	  else echo "bench-bound-peers: CharLS not found (apt-get install libcharls-dev): no JPEG-LS column"; fi; \
-	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' BOUND_DIR='$(BOUND_DIR)' BOUND_QUICK='$(BOUND_QUICK)' \
+	BIN=$(BUILD) PB=$(BUILD)/peers-bin DATA='$(DATA)' REFNUM='$(REFNUM)' BOUND_DIR='$(BOUND_DIR)' BOUND_QUICK='$(BOUND_QUICK)' \
 	bash bench/peers/bench_bound_peers.sh
 # make bench-profiles: the quantization profiles (--profile paper, mse) against SZ3's
 # points of REFERENCE-NUMBERS.md, and the decoder's speed on both (bench/peers/bench_profiles.sh;
@@ -92,7 +92,7 @@ PROF_QUICK ?= 0
 PROF_REPS  ?= 5
 .PHONY: bench-profiles
 bench-profiles: tools ## quantization profiles paper/mse vs SZ3's points, and decode speed (DATA)
-	@BIN=$(BUILD) DATA='$(DATA)' PROF_DIR='$(PROF_DIR)' PROF_QUICK='$(PROF_QUICK)' PROF_REPS='$(PROF_REPS)' \
+	@BIN=$(BUILD) DATA='$(DATA)' REFNUM='$(REFNUM)' PROF_DIR='$(PROF_DIR)' PROF_QUICK='$(PROF_QUICK)' PROF_REPS='$(PROF_REPS)' \
 	bash bench/peers/bench_profiles.sh
 # make bench-levers: the planned format changes of issue 15 (a smaller index entry,
 # context-adaptive AC coding, no overlap) modelled on today's mse files against SZ3's points
@@ -103,5 +103,5 @@ $(BUILD)/levers-bin/ac_model: bench/levers/ac_model.c $(HDRS) $(LIB_A)
 	$(Q)$(CC) $(WARN) -O2 $(SAN) -Iinclude -Ilib $(CFLAGS) $< $(LIB_A) $(LDFLAGS) -lm -pthread -o $@
 .PHONY: bench-levers
 bench-levers: tools $(BUILD)/levers-bin/ac_model ## issue 15's planned format changes modelled against SZ3's points (DATA)
-	@BIN=$(BUILD) DATA='$(DATA)' LEV_DIR='$(LEV_DIR)' ACM=$(BUILD)/levers-bin/ac_model bash bench/levers/levers.sh
+	@BIN=$(BUILD) DATA='$(DATA)' REFNUM='$(REFNUM)' LEV_DIR='$(LEV_DIR)' ACM=$(BUILD)/levers-bin/ac_model bash bench/levers/levers.sh
 # ==== the peers ============================================================= end ====

@@ -436,55 +436,59 @@ static void test_append_errors(void **state)
     out = malloc(cap);
     first = malloc(cap);
     for (k = 0; k < sizeof cs / sizeof cs[0]; k++)
-      for (ti = 0; ti < 3; ti++) {
-        dctvol_encoder_io io;
-        count_writer cw;
-        dctvol_source src;
-        dctvol_mem_reader m;
-        int r;
-        memcpy(out, f, size);
-        memset(out + size, 0, cap - size);
-        memset(&io, 0, sizeof io);
-        memset(&cw, 0, sizeof cw);
-        cw.w.data = out;
-        cw.w.capacity = cap;
-        cw.w.size = size;
-        cw.fail_at = k == 9 ? 9 : ~0u;
-        io.in_ctx = &v;
-        io.read_slices = k == 3 ? fail_slices : k == 4 ? big_slices : t_slices;
-        io.out_ctx = &cw;
-        io.write = k == 5 ? fail_write : count_write;
-        io.progress = k == 6 ? cancel : NULL;
-        t_malloc_allocator(&io.alloc);
-        if (k == 1)
-            io.alloc.alloc = no_mem;
-        else if (k == 2)
-            io.alloc.alloc = NULL;
-        if (k == 8) {
-            size_t s2 = size;
-            uint8_t *g = malloc(size);
-            memcpy(g, f, size);
-            assert_int_equal(t_residual(&v, 0, &g, &s2, NULL), 0);
-            dctvol_source_memory(&src, &m, g, s2);
-            r = ths[ti] ? dctvol_residual_append_mt(&src, 0, &io, ths[ti], NULL) : dctvol_residual_append(&src, 0, &io, NULL);
-            free(g);
-        } else {
-            const dctvol_source *sp = k == 7 ? NULL : &src;
-            const uint32_t e = k == 0 ? 65536 : 0;
-            dctvol_source_memory(&src, &m, out, size);
-            r = ths[ti] ? dctvol_residual_append_mt(sp, e, &io, ths[ti], NULL) : dctvol_residual_append(sp, e, &io, NULL);
+        for (ti = 0; ti < 3; ti++) {
+            dctvol_encoder_io io;
+            count_writer cw;
+            dctvol_source src;
+            dctvol_mem_reader m;
+            int r;
+            memcpy(out, f, size);
+            memset(out + size, 0, cap - size);
+            memset(&io, 0, sizeof io);
+            memset(&cw, 0, sizeof cw);
+            cw.w.data = out;
+            cw.w.capacity = cap;
+            cw.w.size = size;
+            cw.fail_at = k == 9 ? 9 : ~0u;
+            io.in_ctx = &v;
+            io.read_slices = k == 3 ? fail_slices : k == 4 ? big_slices : t_slices;
+            io.out_ctx = &cw;
+            io.write = k == 5 ? fail_write : count_write;
+            io.progress = k == 6 ? cancel : NULL;
+            t_malloc_allocator(&io.alloc);
+            if (k == 1)
+                io.alloc.alloc = no_mem;
+            else if (k == 2)
+                io.alloc.alloc = NULL;
+            {
+                const dctvol_source *sp = k == 7 ? NULL : &src;
+                const uint32_t e = k == 0 ? 65536 : 0;
+                uint8_t *g = NULL;
+                if (k == 8) {
+                    size_t s2 = size;
+                    g = malloc(size);
+                    memcpy(g, f, size);
+                    assert_int_equal(t_residual(&v, 0, &g, &s2, NULL), 0);
+                    dctvol_source_memory(&src, &m, g, s2);
+                } else {
+                    dctvol_source_memory(&src, &m, out, size);
+                }
+                r = ths[ti] ? dctvol_residual_append_mt(sp, e, &io, ths[ti], NULL)
+                            : dctvol_residual_append(sp, e, &io, NULL);
+                free(g);
+            }
+            if (r != cs[k].want)
+                fail_msg("%s, %u threads: %s, not %s", cs[k].what, ths[ti], dctvol_strerror(r),
+                         dctvol_strerror(cs[k].want));
+            /* the writes before a failing one: the same bytes whatever the thread count */
+            if (k == 9) {
+                assert_true(cw.calls >= 9);
+                if (ti == 0)
+                    memcpy(first, out, cap);
+                else
+                    assert_memory_equal(first, out, cap);
+            }
         }
-        if (r != cs[k].want)
-            fail_msg("%s, %u threads: %s, not %s", cs[k].what, ths[ti], dctvol_strerror(r), dctvol_strerror(cs[k].want));
-        /* the writes before a failing one: the same bytes whatever the thread count */
-        if (k == 9) {
-            assert_true(cw.calls >= 9);
-            if (ti == 0)
-                memcpy(first, out, cap);
-            else
-                assert_memory_equal(first, out, cap);
-        }
-      }
     free(first);
     free(out);
     free(f);

@@ -13,15 +13,17 @@
 #               29^3 / 32^3, the share of new voxels per macro-block; the SNR
 #               taken as unchanged).
 # For each, the mse sweep's SNR at SZ3's bpv (log bpv, linear dB) minus SZ3's
-# (REFERENCE-NUMBERS.md "Peers", copied). Environment: BIN, DATA, LEV_DIR, ACM
+# (REFERENCE-NUMBERS.md "Peers", read by bench/peers/sz3_points.sh). Environment: BIN, DATA, REFNUM, LEV_DIR, ACM
 # (the ac_model binary).
 set -u
 BIN=${BIN:-build}
 DATA=${DATA:-../shared/data}
+REFNUM=${REFNUM:-$DATA/../REFERENCE-NUMBERS.md}
 W=${LEV_DIR:-$BIN/levers}
 ACM=${ACM:-$BIN/levers-bin/ac_model}
 mkdir -p "$W"
 : >"$W/sweep.txt"
+bash "$(dirname "$0")/../peers/sz3_points.sh" "$REFNUM" >"$W/sz3.txt" || exit 1
 vols="mri mri_ch2_181x217x181_u8.raw 181x217x181 u8 --qbits=12
 ct cthead8_256x256x99_u8.raw 256x256x99 u8 --qbits=12
 pel pelvis_512x512x150_u16.raw 512x512x150 u16 --bits=12"
@@ -33,17 +35,20 @@ echo "$vols" | while read -r key f dims ty opt; do
         snr=$(awk '/^  SNR/ { print $2 }' "$W/log")
         sec=$("$BIN/dctvol-info" "$W/x.dcv" | grep '^sections' | tr -d '(),' | awk '{ print $4, $8, $12, $16 }')
         acm=$("$ACM" "$W/x.dcv" | awk '{ print $10 }')
-        echo "$key $s $snr $sec $acm $dims" >>"$W/sweep.txt"
+        echo "$key $s $snr $sec $acm $dims $f" >>"$W/sweep.txt"
     done
 done || exit 1
-python3 - "$W/sweep.txt" <<'PY' | tee "$W/results.md"
+python3 - "$W/sweep.txt" "$W/sz3.txt" <<'PY' | tee "$W/results.md"
 import math, sys
-sz3 = {'ct': [(0.2094, 21.64), (0.1245, 19.70), (0.0748, 16.13), (0.0425, 13.56)],
-       'pel': [(0.8151, 31.91), (0.4492, 28.60), (0.2412, 25.35), (0.1347, 24.63)],
-       'mri': [(0.1464, 23.26), (0.0879, 15.45), (0.0526, 12.89), (0.0307, 11.32)]}
-rows = {}
+files, sz3, rows = {}, {}, {}
 for line in open(sys.argv[1]):
-    k, s, snr, h, idx, dc, ac, acm, dims = line.split()
+    files[line.split()[9]] = line.split()[0]
+for line in open(sys.argv[2]):
+    f, eb, b, d, me = line.split()
+    if f in files:
+        sz3.setdefault(files[f], []).append((float(b), float(d)))
+for line in open(sys.argv[1]):
+    k, s, snr, h, idx, dc, ac, acm, dims, _ = line.split()
     x, y, z = map(int, dims.split('x'))
     rows.setdefault(k, []).append((float(snr), int(h), int(idx), int(dc), int(ac), int(acm), x * y * z))
 ov = (29 / 32) ** 3

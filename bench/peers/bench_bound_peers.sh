@@ -15,13 +15,14 @@
 #    SZ3's bpv (log bpv, linear dB, between the two sweep points around it);
 #    and JPEG-LS near-lossless with NEAR = E. SNR and max error from
 #    dctvol-compare-raw on the decompressed volume (eq. 19).
-# Output: stdout and BOUND_DIR/results.md. Environment: BIN, PB, DATA,
+# Output: stdout and BOUND_DIR/results.md. Environment: BIN, PB, DATA, REFNUM,
 # BOUND_DIR, BOUND_QUICK=1 (the CT head only, two s).
 set -u
 
 BIN=${BIN:-build}
 PB=${PB:-$BIN/peers-bin}
 DATA=${DATA:-../shared/data}
+REFNUM=${REFNUM:-$DATA/../REFERENCE-NUMBERS.md}
 W=${BOUND_DIR:-$BIN/bound-peers}
 QUICK=${BOUND_QUICK:-0}
 mkdir -p "$W"
@@ -41,18 +42,7 @@ scales="2 4 8 16 32 64 128 256 1024"
 [ "$QUICK" = 1 ] && scales="4 16"
 
 # SZ3's points (REFERENCE-NUMBERS.md, "Peers"): file eb bpv snr maxerr
-sz3="cthead8_256x256x99_u8.raw 17.01 0.2094 21.64 17
-cthead8_256x256x99_u8.raw 23.81 0.1245 19.70 24
-cthead8_256x256x99_u8.raw 37.78 0.0748 16.13 38
-cthead8_256x256x99_u8.raw 55.64 0.0425 13.56 56
-pelvis_512x512x150_u16.raw 35.75 0.8151 31.91 36
-pelvis_512x512x150_u16.raw 60.99 0.4492 28.60 61
-pelvis_512x512x150_u16.raw 94.4 0.2412 25.35 94
-pelvis_512x512x150_u16.raw 134.9 0.1347 24.63 135
-mri_ch2_181x217x181_u8.raw 21.44 0.1464 23.26 21
-mri_ch2_181x217x181_u8.raw 37.97 0.0879 15.45 38
-mri_ch2_181x217x181_u8.raw 48 0.0526 12.89 48
-mri_ch2_181x217x181_u8.raw 56.42 0.0307 11.32 56"
+sz3=$(bash "$(dirname "$0")/sz3_points.sh" "$REFNUM") || exit 1
 
 bpv_of() { awk -v b="$1" -v n="$2" 'BEGIN { printf "%.4f", 8 * b / n }'; }
 nvox() { echo "$1" | awk -Fx '{ print $1 * $2 * $3 }'; }

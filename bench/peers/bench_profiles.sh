@@ -17,12 +17,13 @@
 #    file of about the same size, dctvol-decompress --threads 1 (accurate
 #    IDCT) in turns, PROF_REPS times each; min and median wall seconds and
 #    Mvoxels/s, and the ratio of the medians.
-# Output: stdout and PROF_DIR/results.md. Environment: BIN, DATA, PROF_DIR,
+# Output: stdout and PROF_DIR/results.md. Environment: BIN, DATA, REFNUM, PROF_DIR,
 # PROF_REPS (default 5), PROF_QUICK=1 (the CT head only, fewer s, no timing).
 set -u
 
 BIN=${BIN:-build}
 DATA=${DATA:-../shared/data}
+REFNUM=${REFNUM:-$DATA/../REFERENCE-NUMBERS.md}
 W=${PROF_DIR:-$BIN/profiles}
 REPS=${PROF_REPS:-5}
 QUICK=${PROF_QUICK:-0}
@@ -35,19 +36,8 @@ say() { echo "$*" | tee -a "$out"; }
 vols="ct cthead8_256x256x99_u8.raw 256x256x99 u8 --qbits=12
 mri mri_ch2_181x217x181_u8.raw 181x217x181 u8 --qbits=12
 pel pelvis_512x512x150_u16.raw 512x512x150 u16 --bits=12"
-# SZ3 (REFERENCE-NUMBERS.md "Peers"): key bpv snr
-sz3="ct 0.2094 21.64
-ct 0.1245 19.70
-ct 0.0748 16.13
-ct 0.0425 13.56
-mri 0.1464 23.26
-mri 0.0879 15.45
-mri 0.0526 12.89
-mri 0.0307 11.32
-pel 0.8151 31.91
-pel 0.4492 28.60
-pel 0.2412 25.35
-pel 0.1347 24.63"
+# SZ3 (REFERENCE-NUMBERS.md "Peers"): file eb bpv snr maxerr
+sz3=$(bash "$(dirname "$0")/sz3_points.sh" "$REFNUM") || exit 1
 scales="0.125 0.25 0.5 1 2 4 8 16 32 64 128 256"
 if [ "$QUICK" = 1 ]; then
     vols=$(echo "$vols" | head -1)
@@ -79,7 +69,7 @@ echo "$vols" | while read -r key f dims ty opt; do
             awk -v s="$s" '/bits\/voxel/ { b = $(NF - 1) } /^  SNR/ { print s, b, $2 }' "$W/log" >>"$W/$key.$prof"
         done
     done
-    echo "$sz3" | awk -v k="$key" '$1 == k' | while read -r _ sb ss; do
+    echo "$sz3" | awk -v f="$f" '$1 == f { print $3, $4 }' | while read -r sb ss; do
         at() {
             sort -n -k2 "$1" | awk -v t="$sb" '
                 { b[NR] = $2; d[NR] = $3 }
