@@ -30,7 +30,7 @@ static void usage(void)
            "                       [--spacing x,y,z] [--scale s | --target-snr dB] [--qbits N]\n"
            "                       [--lossless | --max-error E]\n"
            "                       [--profile paper|mse] [--steps paper|flat] [--dead-zone F]\n"
-           "                       [--threads N] [--quiet] [--space none|LPS|RAS]\n"
+           "                       [--format 1|2] [--threads N] [--quiet] [--space none|LPS|RAS]\n"
            "                       [--origin x,y,z] [--direction a,b,c,d,e,f,g,h,i]\n"
            "                       [--rescale slope,intercept] [--unit NAME] [--any-data-file]\n"
            "                       [--max-voxels N] [--max-memory BYTES]\n"
@@ -86,6 +86,11 @@ static void usage(void)
            "\n",
            DCTVOL_SCALE_MIN, DCTVOL_SCALE_MAX, TOOL_MAX_THREADS, dctvol_cpu_count(),
            (unsigned long long)(default_max_memory() >> 20));
+    fputs("  --format F        1 (default): the paper's overlapping macro-blocks, read\n"
+          "                    and rendered by every dctvol release; 2: every voxel\n"
+          "                    coded once, 20-30% smaller at the same SNR, read by\n"
+          "                    dctvol 2.3.0 and later, not rendered yet (docs/FORMAT.md)\n\n",
+          stdout);
     fputs("Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"
            "options override them):\n"
@@ -111,6 +116,7 @@ typedef struct job {
     const dctvol_geometry *geom; /* NULL: no geometry block (format 1.0) */
     long max_error;         /* the residual layer's E, or -1 for none */
     dctvol_enc_tuning tune; /* --profile, --steps, --dead-zone */
+    unsigned major;         /* --format */
 } job;
 
 static void *tool_malloc(void *ctx, size_t n)
@@ -225,8 +231,8 @@ static int encode(job *j, double s, FILE *out, const char *out_path, dctvol_enc_
     j->p.scale = s;
     j->io.out_ctx = out;
     j->io.write = out ? dctvol_file_write : NULL;
-    err = j->threads > 1 ? dctvol_encode_mt_tuned(&j->p, &j->tune, j->geom, &j->io, j->threads, st)
-                         : dctvol_encode_tuned(&j->p, &j->tune, j->geom, &j->io, st);
+    err = j->threads > 1 ? dctvol_encode_mt_format(&j->p, &j->tune, j->major, j->geom, &j->io, j->threads, st)
+                         : dctvol_encode_format(&j->p, &j->tune, j->major, j->geom, &j->io, st);
     if (err == 0)
         return 0;
     tool_progress_end(&j->prog);
@@ -396,6 +402,7 @@ int main(int argc, char **argv)
     tool_out out;
 
     tool_set_name(argv[0]);
+    j.major = DCTVOL_FORMAT_MAJOR;
     if (tool_wants_help(argc, argv)) {
         usage();
         return 0;
@@ -432,6 +439,12 @@ int main(int argc, char **argv)
                 j.tune.dead_zone = DCTVOL_DEAD_ZONE_MSE;
             } else
                 tool_usage_error("--profile", "expected paper or mse, not \"%s\"", v);
+        } else if (tool_opt(argc, argv, &i, "--format", &v)) {
+            long f;
+            if (tool_parse_long(v, DCTVOL_FORMAT_MAJOR, DCTVOL_FORMAT_MAJOR_MAX, &f) != 0)
+                tool_usage_error("--format", "expected %d or %d, not \"%s\"", DCTVOL_FORMAT_MAJOR,
+                                 DCTVOL_FORMAT_MAJOR_MAX, v);
+            j.major = (unsigned)f;
         } else if (tool_opt(argc, argv, &i, "--steps", &v)) {
             have_tune = 1;
             if (strcmp(v, "paper") == 0)

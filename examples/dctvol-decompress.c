@@ -15,7 +15,7 @@
  *
  * --reduce N (2, 4, 8) writes the volume at level log2 N instead
  * (dctvol_decode_mb_level): ceil(dims / N) cells, each taken from the
- * macro-block that owns it (dctvol_level_owned), through the same writers.
+ * macro-block that owns it (dctvol_part_level_owned), through the same writers.
  *
  * Input. A .dcv file is read positionally. Standard input ("-"), a pipe, a
  * FIFO or a socket is read once, front to back, through tool_stream.h: the
@@ -41,9 +41,10 @@
 #ifndef ROW_BUF_MAX
 #define ROW_BUF_MAX (4u << 20)
 #endif
-/* Owned voxels of a macro-block along an axis: 30 for the first of several,
- * 29 for the others (a lone macro-block owns up to 32). */
-#define OWN_MAX (DCTVOL_MB_STRIDE + 1)
+/* Owned voxels of a macro-block along an axis, at most (format 1: 30 for
+ * the first of several, 29 for the others, a lone one up to 32; format 2:
+ * 32). */
+#define OWN_MAX DCTVOL_MB
 
 static void usage(void)
 {
@@ -78,8 +79,9 @@ static void usage(void)
            "file, not a stream); --lossy writes its lossy layer instead, as --reduce does.\n");
 }
 
-/* The level written (--reduce): 0 full resolution, else 1..3. */
-static unsigned g_level;
+/* The level written (--reduce): 0 full resolution, else 1..3; the file's
+ * partition (dctvol_info_overlap). */
+static unsigned g_level, g_overlap;
 
 /* What macro-blocks i0..i1 own along an axis of L voxels at g_level:
  * voxels or cells [lo, hi]; 0 if none (a run may own no cell at a level). */
@@ -89,9 +91,9 @@ static int run_owned(uint32_t L, uint32_t i0, uint32_t i1, uint32_t *lo, uint32_
     int any = 0;
     for (i = i0; i <= i1; i++) {
         if (g_level)
-            dctvol_level_owned(L, i, g_level, &a, &b);
+            dctvol_part_level_owned(L, i, g_overlap, g_level, &a, &b);
         else
-            dctvol_mb_owned(L, i, &a, &b);
+            dctvol_part_owned(L, i, g_overlap, &a, &b);
         if (a > b)
             continue;
         if (!any)
@@ -185,7 +187,7 @@ static int place_level(dctvol_decoder *dec, const dctvol_info *info, uint32_t mb
     uint32_t lo[3], hi[3], n[3], y, z, a;
     int err;
     for (a = 0; a < 3; a++) {
-        dctvol_level_owned(info->dims[a], pos[a], g_level, &lo[a], &hi[a]);
+        dctvol_part_level_owned(info->dims[a], pos[a], dctvol_info_overlap(info), g_level, &lo[a], &hi[a]);
         if (lo[a] > hi[a])
             return 0;
         if (lo[a] < blo[a] || hi[a] - blo[a] >= ext[a])
@@ -370,6 +372,7 @@ int main(int argc, char **argv)
 
     /* The box: a run of up to `group` macro-blocks of a grid row
      * (positional), or a slab of whole slices. */
+    g_overlap = dctvol_info_overlap(&info);
     depth = max_owned(info.dims[2], info.mb_count[2], 1);
     if (positional) {
         uint32_t height = max_owned(info.dims[1], info.mb_count[1], 1);

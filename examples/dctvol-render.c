@@ -1413,6 +1413,12 @@ int main(int argc, char **argv)
         }
         fit_camera(&o.cam, &vol.info, fit_lo, fit_hi, fit_max, base_zoom, base_pan);
     }
+    if (vol.is_dcv && dctvol_info_overlap(&vol.info) != DCTVOL_MB_OVERLAP) {
+        tool_error(o.in_path, "format %u.%u (every voxel coded once) is decoded but not yet rendered by this "
+                              "release: show it with dctvol-slice, or write it with dctvol-compress --format 1",
+                   vol.info.format_major, vol.info.format_minor);
+        goto done;
+    }
     {
         /* a one-voxel axis is a slab of no thickness in the sample model
          * (docs/RENDER.md section 2): rays cross it between samples, and the

@@ -2,7 +2,7 @@
  * dctvol-slice - one axis-aligned slice of a .dcv volume as an 8-bit grey
  * PNG. Only the macro-blocks that the slice crosses are decoded: the slice
  * index N on the chosen axis belongs to one grid coordinate g (eq. 13,
- * dctvol_global_to_local), and every pixel is taken from the macro-block of
+ * dctvol_part_owner), and every pixel is taken from the macro-block of
  * that grid layer that owns it.
  *
  * Orientation (docs/GEOMETRY.md): --axis x|y|z shows the slice as the
@@ -240,7 +240,7 @@ int main(int argc, char **argv)
                     uint32_t clo[3], chi[3], n[3], a;
                     int none = 0;
                     for (a = 0; a < 3; a++) {
-                        dctvol_level_owned(h.dims[a], p[a], lod, &clo[a], &chi[a]);
+                        dctvol_part_level_owned(h.dims[a], p[a], dctvol_info_overlap(&h), lod, &clo[a], &chi[a]);
                         if (a == (uint32_t)axis && clo[a] <= cell && cell <= chi[a])
                             clo[a] = chi[a] = cell;
                         else if (a == (uint32_t)axis)
@@ -270,7 +270,7 @@ int main(int argc, char **argv)
                 }
         goto have_values;
     }
-    dctvol_global_to_local(h.dims[axis], (uint32_t)index, &g, &r);
+    dctvol_part_owner(h.dims[axis], (uint32_t)index, dctvol_info_overlap(&h), &g, &r);
     (void)r;
     for (p[2] = 0; p[2] < h.mb_count[2]; p[2]++)
         for (p[1] = 0; p[1] < h.mb_count[1]; p[1]++)

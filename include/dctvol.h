@@ -86,20 +86,24 @@ extern "C" {
 /* ---- versions ---------------------------------------------------------- */
 
 #define DCTVOL_VERSION_MAJOR 2
-#define DCTVOL_VERSION_MINOR 2
+#define DCTVOL_VERSION_MINOR 3
 #define DCTVOL_VERSION_PATCH 0
-#define DCTVOL_VERSION_STRING "2.2.0"
+#define DCTVOL_VERSION_STRING "2.3.0"
 #define DCTVOL_VERSION_NUMBER \
     (DCTVOL_VERSION_MAJOR * 10000 + DCTVOL_VERSION_MINOR * 100 + DCTVOL_VERSION_PATCH)
 
 /* Library version, DCTVOL_VERSION_NUMBER of the compiled library. */
 DCTVOL_API unsigned dctvol_version(void);
 
-/* Version of the .dcv file format: the decoder accepts this major and any
- * minor; the encoder writes minor 1 when it writes a geometry block
- * (dctvol_encode_ex), else minor 0, the same bytes as before 1.1. */
+/* Version of the .dcv file format: the decoder accepts majors
+ * DCTVOL_FORMAT_MAJOR .. DCTVOL_FORMAT_MAJOR_MAX and any minor of them. The
+ * encoder writes DCTVOL_FORMAT_MAJOR unless told otherwise
+ * (dctvol_encode_format), minor 1 when it writes a geometry block
+ * (dctvol_encode_ex), else minor 0, the same bytes as before 1.1. Format 2
+ * (since 2.3.0) is format 1 with every voxel coded once (no overlap). */
 #define DCTVOL_FORMAT_MAJOR 1
 #define DCTVOL_FORMAT_MINOR 1
+#define DCTVOL_FORMAT_MAJOR_MAX 2
 
 /* ---- geometry constants (fixed by the format) ---------------------------- */
 
@@ -211,6 +215,19 @@ DCTVOL_API uint32_t dctvol_local_to_global(uint32_t i, uint32_t r);
 DCTVOL_API void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r);
 /* eq. 14: global range [lo, hi] of the voxels owned by macro-block i. */
 DCTVOL_API void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi);
+
+/*
+ * The same for either partition of the format (docs/FORMAT.md section 3),
+ * named by its overlap: DCTVOL_MB_OVERLAP (format 1, the functions above)
+ * or 0 (format 2: macro-block i at 32 i, every voxel coded once and owned
+ * by the macro-block that holds it; any other value is taken as 3). A
+ * file's overlap is dctvol_info_overlap(info). Since 2.3.0.
+ */
+DCTVOL_API uint32_t dctvol_part_count(uint32_t L, unsigned overlap);
+DCTVOL_API uint32_t dctvol_part_origin(uint32_t i, unsigned overlap);
+DCTVOL_API uint32_t dctvol_part_size(uint32_t L, uint32_t i, unsigned overlap);
+DCTVOL_API void dctvol_part_owner(uint32_t L, uint32_t x, unsigned overlap, uint32_t *i, uint32_t *r);
+DCTVOL_API void dctvol_part_owned(uint32_t L, uint32_t i, unsigned overlap, uint32_t *lo, uint32_t *hi);
 
 /* ---- transforms on one 8x8x8 block ----------------------------------------- */
 /*
@@ -484,6 +501,18 @@ typedef struct dctvol_enc_tuning {
 DCTVOL_API int dctvol_encode_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_geometry *g,
                                    const dctvol_encoder_io *io, dctvol_enc_stats *stats);
 
+/*
+ * dctvol_encode_tuned writing format major: DCTVOL_FORMAT_MAJOR (1, the
+ * paper's overlapping macro-blocks, what every dctvol release reads) or 2
+ * (macro-blocks on a 32-voxel stride, every voxel coded once: 25-30% fewer
+ * coded voxels; read by dctvol 2.3.0 and later; docs/FORMAT.md section 3).
+ * Everything else (steps, tables, index, geometry, the residual layer) is
+ * the same in both. DCTVOL_E_ARG for another major. Since 2.3.0.
+ */
+DCTVOL_API int dctvol_encode_format(const dctvol_enc_params *p, const dctvol_enc_tuning *t, unsigned major,
+                                    const dctvol_geometry *g, const dctvol_encoder_io *io,
+                                    dctvol_enc_stats *stats);
+
 /* ---- decoder ---------------------------------------------------------------- */
 
 /* Limits a caller may tighten for untrusted files; zero means no extra limit. */
@@ -510,6 +539,9 @@ typedef struct dctvol_info {
     uint64_t ac_offset, ac_size;  /* AC sections */
     unsigned format_major, format_minor;
 } dctvol_info;
+
+/* The overlap of the file's partition: 3 for format 1, 0 for format 2. */
+DCTVOL_API unsigned dctvol_info_overlap(const dctvol_info *in);
 
 /* One macro-block, from its index entry. */
 typedef struct dctvol_mb_info {
@@ -716,6 +748,9 @@ DCTVOL_API uint32_t dctvol_level_dim(uint32_t L, unsigned level);
 /* The cells [lo, hi] of an axis (eq. 14's ownership of floor(centre), capped
  * at L - 1) that macro-block i owns at level 1..3; lo > hi if none. */
 DCTVOL_API void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, uint32_t *hi);
+/* The same for either partition (overlap as dctvol_part_count's). */
+DCTVOL_API void dctvol_part_level_owned(uint32_t L, uint32_t i, unsigned overlap, unsigned level, uint32_t *lo,
+                                        uint32_t *hi);
 /*
  * Decode the cells g0[a] <= g < g0[a] + n[a] (n[a] = 1..32) of macro-block
  * mb at level 1..3 into dst, cell (x, y, z) of the box at

@@ -81,6 +81,11 @@ DCTVOL_API int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geom
  * file as dctvol_encode_tuned. */
 DCTVOL_API int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_geometry *g,
                                       const dctvol_encoder_io *io, unsigned threads, dctvol_enc_stats *stats);
+/* dctvol_encode_mt_tuned writing format major (dctvol_encode_format); the
+ * same file as dctvol_encode_format. Since 2.3.0. */
+DCTVOL_API int dctvol_encode_mt_format(const dctvol_enc_params *p, const dctvol_enc_tuning *t, unsigned major,
+                                       const dctvol_geometry *g, const dctvol_encoder_io *io, unsigned threads,
+                                       dctvol_enc_stats *stats);
 
 /* ---- residual layer (lib/thread_residual.c) -------------------------------- */
 

@@ -101,10 +101,11 @@ static uint64_t file_blocks(const dctvol_info *info)
     for (a = 0; a < 3; a++) {
         uint64_t s = 0;
         uint32_t i;
-        if (info->dims[a] < 1 || info->dims[a] > DCTVOL_MAX_DIM || info->mb_count[a] != dctvol_mb_count(info->dims[a]))
+        if (info->dims[a] < 1 || info->dims[a] > DCTVOL_MAX_DIM ||
+            info->mb_count[a] != dctvol_part_count(info->dims[a], dctvol_info_overlap(info)))
             return 0;
         for (i = 0; i < info->mb_count[a]; i++)
-            s += dctvol_mb_size(info->dims[a], i) / 8;
+            s += dctvol_part_size(info->dims[a], i, dctvol_info_overlap(info)) / 8;
         total *= s;
     }
     return total;

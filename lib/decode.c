@@ -76,14 +76,15 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
     dctvol_info *in = &dec->info;
     uint64_t nmb, end, voxels;
     int32_t shift;
-    unsigned a, c, maxbits;
+    unsigned a, c, maxbits, ov;
 
     if (memcmp(h + DCTVOL__H_MAGIC, dctvol__magic, 8) != 0)
         return DCTVOL_E_MAGIC;
     in->format_major = dctvol__rd16(h + DCTVOL__H_MAJOR);
     in->format_minor = dctvol__rd16(h + DCTVOL__H_MINOR);
-    if (in->format_major != DCTVOL_FORMAT_MAJOR)
+    if (in->format_major < DCTVOL_FORMAT_MAJOR || in->format_major > DCTVOL_FORMAT_MAJOR_MAX)
         return DCTVOL_E_VERSION;
+    ov = dctvol_info_overlap(in);
     if (dctvol_crc32(0, h, DCTVOL__H_CRC) != dctvol__rd32(h + DCTVOL__H_CRC))
         return DCTVOL_E_HEADER_CRC;
 
@@ -95,7 +96,7 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
         if (!f32_positive(sp))
             return DCTVOL_E_HEADER;
         memcpy(&in->spacing[a], &sp, 4);
-        in->mb_count[a] = dctvol_mb_count(in->dims[a]);
+        in->mb_count[a] = dctvol_part_count(in->dims[a], ov);
     }
     in->type = h[DCTVOL__H_TYPE];
     in->bits = h[DCTVOL__H_BITS];
@@ -105,7 +106,7 @@ static int parse_header(dctvol_decoder *dec, const uint8_t *h, const dctvol_limi
     if (in->bits < 1 || in->bits > maxbits)
         return DCTVOL_E_HEADER;
     if (h[DCTVOL__H_BLOCK] != DCTVOL_BLOCK || h[DCTVOL__H_MBSIZE] != DCTVOL_MB ||
-        h[DCTVOL__H_OVERLAP] != DCTVOL_MB_OVERLAP || h[DCTVOL__H_FLAGS] != 0 ||
+        h[DCTVOL__H_OVERLAP] != ov || h[DCTVOL__H_FLAGS] != 0 ||
         dctvol__rd16(h + DCTVOL__H_RES0) != 0)
         return DCTVOL_E_HEADER;
     for (a = DCTVOL__H_RES1; a < DCTVOL__H_CRC; a++)
@@ -268,14 +269,15 @@ uint32_t dctvol_mb_index(const dctvol_decoder *dec, uint32_t px, uint32_t py, ui
 
 static void mb_geometry(const dctvol_info *in, uint32_t mb, dctvol_mb_info *o)
 {
+    const unsigned ov = dctvol_info_overlap(in);
     unsigned a;
     o->pos[0] = mb % in->mb_count[0];
     o->pos[1] = mb / in->mb_count[0] % in->mb_count[1];
     o->pos[2] = mb / in->mb_count[0] / in->mb_count[1];
     for (a = 0; a < 3; a++) {
-        o->origin[a] = dctvol_mb_origin(o->pos[a]);
-        o->size[a] = dctvol_mb_size(in->dims[a], o->pos[a]);
-        dctvol_mb_owned(in->dims[a], o->pos[a], &o->own_lo[a], &o->own_hi[a]);
+        o->origin[a] = dctvol_part_origin(o->pos[a], ov);
+        o->size[a] = dctvol_part_size(in->dims[a], o->pos[a], ov);
+        dctvol_part_owned(in->dims[a], o->pos[a], ov, &o->own_lo[a], &o->own_hi[a]);
     }
     o->blocks = o->size[0] / 8 * (o->size[1] / 8) * (o->size[2] / 8);
 }
@@ -755,9 +757,14 @@ uint32_t dctvol_level_dim(uint32_t L, unsigned level)
 
 void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, uint32_t *hi)
 {
+    dctvol_part_level_owned(L, i, DCTVOL_MB_OVERLAP, level, lo, hi);
+}
+
+void dctvol_part_level_owned(uint32_t L, uint32_t i, unsigned overlap, unsigned level, uint32_t *lo, uint32_t *hi)
+{
     uint32_t olo, ohi, f, n;
     uint64_t g0, g1;
-    dctvol_mb_owned(L, i, &olo, &ohi);
+    dctvol_part_owned(L, i, overlap, &olo, &ohi);
     if (level == 0 || level > 3) {
         *lo = level ? 1 : olo;
         *hi = level ? 0 : ohi;
@@ -767,7 +774,7 @@ void dctvol_level_owned(uint32_t L, uint32_t i, unsigned level, uint32_t *lo, ui
     n = dctvol_level_dim(L, level);
     /* cell g's voxel floor(c) = f g + f/2 - 1, capped at L - 1 */
     g0 = olo + 1u >= f / 2 ? ((uint64_t)olo + 1u - f / 2 + f - 1) / f : 0;
-    g1 = i + 1 >= dctvol_mb_count(L) ? (uint64_t)n - 1 : ((uint64_t)ohi + 1u - f / 2) / f;
+    g1 = i + 1 >= dctvol_part_count(L, overlap) ? (uint64_t)n - 1 : ((uint64_t)ohi + 1u - f / 2) / f;
     if (g1 > (uint64_t)n - 1)
         g1 = (uint64_t)n - 1;
     *lo = (uint32_t)g0;
@@ -1075,10 +1082,10 @@ static int window_get(dctvol_decoder *dec, window *w, uint64_t off, size_t len, 
 }
 
 /* Preview voxels u along an axis whose sample point min(8u+4, L-1) is owned by p. */
-static void preview_range(uint32_t L, uint32_t p, uint32_t *u0, uint32_t *u1)
+static void preview_range(uint32_t L, uint32_t p, unsigned ov, uint32_t *u0, uint32_t *u1)
 {
     uint32_t pd = (L + 7) / 8, lo, hi, u;
-    dctvol_mb_owned(L, p, &lo, &hi);
+    dctvol_part_owned(L, p, ov, &lo, &hi);
     u = lo >= 4 ? (lo - 4 + 7) / 8 : 0;
     *u0 = u;
     while (u < pd) {
@@ -1136,7 +1143,7 @@ int dctvol_decode_dc_preview(dctvol_decoder *dec, int32_t *dst, size_t count)
         memcpy(dec->dcbuf, seg, mi.dc_size);
         dctvol__br_init(&br, dec->dcbuf, dec->dcbuf + mi.dc_size, NULL, NULL);
         for (u = 0; u < 3; u++)
-            preview_range(in->dims[u], mi.pos[u], &u0[u], &u1[u]);
+            preview_range(in->dims[u], mi.pos[u], dctvol_info_overlap(in), &u0[u], &u1[u]);
         for (bz = 0; bz < mi.size[2] / 8; bz++)
             for (by = 0; by < mi.size[1] / 8; by++)
                 for (bx = 0; bx < mi.size[0] / 8; bx++, b++) {

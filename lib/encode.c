@@ -4,8 +4,8 @@
  * macro-block is in encode_block.c.
  *
  * The volume is read slab by slab: a slab is one z-row of macro-blocks, 32
- * slices (29 new ones and the 3 shared with the previous slab), so memory
- * grows with X*Y and not with Z. Three passes over the input:
+ * slices (format 1: 29 new ones and the 3 shared with the previous slab;
+ * format 2: 32 new ones), so memory grows with X*Y and not with Z. Three passes over the input:
  *   1. DCT, quantization, symbol frequencies -> the two Huffman tables
  *      (the paper's two-pass scheme);
  *   2. block sums only -> the byte size of every macro-block's DC segment,
@@ -123,7 +123,7 @@ uint64_t dctvol_compress_bound(const dctvol_enc_params *p)
            nmb * (DCTVOL__INDEX_ENTRY + DCTVOL__DC_SEG_MAX + DCTVOL__AC_SEG_MAX);
 }
 
-int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *tune,
+int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *tune, unsigned major,
                      const dctvol_encoder_io *io)
 {
     unsigned c, n, qbits;
@@ -137,13 +137,17 @@ int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_en
         return r;
     if (tune && (tune->steps > DCTVOL_STEPS_FLAT || tune->dead_zone > DCTVOL_DEAD_ZONE_MAX))
         return DCTVOL_E_ARG;
+    if (major < DCTVOL_FORMAT_MAJOR || major > DCTVOL_FORMAT_MAJOR_MAX)
+        return DCTVOL_E_ARG;
+    e->major = major;
+    e->ov = major >= 2 ? 0u : DCTVOL_MB_OVERLAP;
     e->io = io;
     e->writing = io->write != NULL;
     e->type = p->type;
     e->simd = dctvol__enc_simd();
     for (n = 0; n < 3; n++) {
         e->dims[n] = p->dims[n];
-        e->nmb[n] = dctvol_mb_count(p->dims[n]);
+        e->nmb[n] = dctvol_part_count(p->dims[n], e->ov);
     }
     e->total_mb = e->nmb[0] * e->nmb[1] * e->nmb[2];
     e->slice_voxels = (size_t)p->dims[0] * p->dims[1];
@@ -436,12 +440,12 @@ static int read_slices(const dctvol__enc *e, int16_t *slab, uint32_t z, uint32_t
 int dctvol__enc_load_slab(const dctvol__enc *e, int pass, uint32_t pz, int16_t *slab, const int16_t *prev,
                           dctvol__u128 *sum_sq)
 {
-    uint32_t Z = e->dims[2], o = dctvol_mb_origin(pz), at, z, end;
+    uint32_t Z = e->dims[2], o = dctvol_part_origin(pz, e->ov), at, z, end;
     int r;
-    if (pz == 0) {
+    if (pz == 0 || !e->ov) {
         at = 0;
     } else {
-        /* the 3 shared slices: positions 29..31 of the previous slab */
+        /* format 1's 3 shared slices: positions 29..31 of the previous slab */
         memmove(slab, prev + (size_t)DCTVOL_MB_STRIDE * e->slice_voxels,
                 (size_t)DCTVOL_MB_OVERLAP * e->slice_voxels * sizeof(int16_t));
         at = DCTVOL_MB_OVERLAP;
@@ -563,7 +567,7 @@ static size_t make_header(const dctvol__enc *e, const dctvol_enc_params *p, uint
     n += 4;
     memset(h, 0, DCTVOL__HEADER_SIZE);
     memcpy(h + DCTVOL__H_MAGIC, dctvol__magic, 8);
-    dctvol__wr16(h + DCTVOL__H_MAJOR, DCTVOL_FORMAT_MAJOR);
+    dctvol__wr16(h + DCTVOL__H_MAJOR, (uint16_t)e->major);
     dctvol__wr16(h + DCTVOL__H_MINOR, e->geom ? 1 : 0);
     dctvol__wr32(h + DCTVOL__H_HSIZE, (uint32_t)n);
     for (a = 0; a < 3; a++) {
@@ -574,7 +578,7 @@ static size_t make_header(const dctvol__enc *e, const dctvol_enc_params *p, uint
     h[DCTVOL__H_BITS] = (uint8_t)e->bits;
     h[DCTVOL__H_BLOCK] = DCTVOL_BLOCK;
     h[DCTVOL__H_MBSIZE] = DCTVOL_MB;
-    h[DCTVOL__H_OVERLAP] = DCTVOL_MB_OVERLAP;
+    h[DCTVOL__H_OVERLAP] = (uint8_t)e->ov;
     put_f64(h + DCTVOL__H_SCALE, e->scale);
     for (c = 0; c < DCTVOL_QPLANES; c++)
         dctvol__wr32(h + DCTVOL__H_QSTEP + 4 * c, e->qstep[c]);
@@ -653,6 +657,12 @@ int dctvol_encode_ex(const dctvol_enc_params *p, const dctvol_geometry *g, const
 int dctvol_encode_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
                         const dctvol_encoder_io *io, dctvol_enc_stats *stats)
 {
+    return dctvol_encode_format(p, tune, DCTVOL_FORMAT_MAJOR, g, io, stats);
+}
+
+int dctvol_encode_format(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, unsigned major,
+                         const dctvol_geometry *g, const dctvol_encoder_io *io, dctvol_enc_stats *stats)
+{
     dctvol__enc e;
     dctvol__enc_mb mb;
     size_t need, s_slab, s_idx, s_dc;
@@ -662,7 +672,7 @@ int dctvol_encode_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *tun
 
     if (g && dctvol_geometry_check(g) != 0)
         return DCTVOL_E_GEOMETRY;
-    r = dctvol__enc_init(&e, p, tune, io);
+    r = dctvol__enc_init(&e, p, tune, major, io);
     if (r)
         return r;
     e.geom = g;

@@ -87,6 +87,7 @@ typedef struct dctvol__enc {
     double scale;
     int simd;                        /* dctvol__enc_simd(): 0, 1 AVX2, 2 AVX-512 FDCT */
     uint32_t nmb[3], total_mb;
+    unsigned major, ov;              /* format major written; its overlap (3 or 0) */
     size_t slice_voxels;
 
     /* quantization of natural index n (0 = DC) */
@@ -118,7 +119,8 @@ typedef struct dctvol__enc {
 size_t dctvol__enc_sizes(const dctvol_enc_params *p, size_t *slab, size_t *idx, size_t *dc);
 
 /* Check p and io, fill e (no memory is touched but e). 0 or DCTVOL_E_*. */
-int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *t, const dctvol_encoder_io *io);
+int dctvol__enc_init(dctvol__enc *e, const dctvol_enc_params *p, const dctvol_enc_tuning *t, unsigned major,
+                     const dctvol_encoder_io *io);
 
 /* Passes are 1, 2 (only when writing: e->writing) and 3. */
 void dctvol__enc_begin_pass(dctvol__enc *e, int pass);

@@ -109,9 +109,9 @@ static void mb_setup(const dctvol__enc *e, mbctx *m, uint32_t px, uint32_t py, u
     p[2] = pz;
     for (a = 0; a < 3; a++) {
         uint32_t lo, hi;
-        m->size[a] = dctvol_mb_size(e->dims[a], p[a]);
-        m->origin[a] = dctvol_mb_origin(p[a]);
-        dctvol_mb_owned(e->dims[a], p[a], &lo, &hi);
+        m->size[a] = dctvol_part_size(e->dims[a], p[a], e->ov);
+        m->origin[a] = dctvol_part_origin(p[a], e->ov);
+        dctvol_part_owned(e->dims[a], p[a], e->ov, &lo, &hi);
         for (b = 0; b < 4; b++) {
             /* owned global [lo, hi] in local block coordinates */
             int64_t s = (int64_t)m->origin[a] + 8 * b;

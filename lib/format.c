@@ -132,21 +132,35 @@ uint32_t dctvol__qstep(unsigned c, double s, unsigned qbits)
 
 /* ---- partition --------------------------------------------------------- */
 
-uint32_t dctvol_mb_count(uint32_t L)
+/*
+ * Format 1 (overlap 3): the paper's 3-space-filling arrangement, macro-block
+ * i at 29 i, eqs. 12-14. Format 2 (overlap 0): macro-block i at 32 i, every
+ * voxel in one macro-block, which owns it. Any overlap other than 0 is read
+ * as 3 (the two partitions the format has; docs/FORMAT.md section 3).
+ */
+#define OV(o) ((o) ? DCTVOL_MB_OVERLAP : 0u)
+#define STRIDE(o) (DCTVOL_MB - OV(o))
+
+unsigned dctvol_info_overlap(const dctvol_info *in)
+{
+    return in && in->format_major >= 2 ? 0u : DCTVOL_MB_OVERLAP;
+}
+
+uint32_t dctvol_part_count(uint32_t L, unsigned overlap)
 {
     if (L <= DCTVOL_MB)
         return 1;
-    return (L - DCTVOL_MB_OVERLAP + DCTVOL_MB_STRIDE - 1) / DCTVOL_MB_STRIDE;
+    return (L - OV(overlap) + STRIDE(overlap) - 1) / STRIDE(overlap);
 }
 
-uint32_t dctvol_mb_origin(uint32_t i)
+uint32_t dctvol_part_origin(uint32_t i, unsigned overlap)
 {
-    return i * DCTVOL_MB_STRIDE;
+    return i * STRIDE(overlap);
 }
 
-uint32_t dctvol_mb_size(uint32_t L, uint32_t i)
+uint32_t dctvol_part_size(uint32_t L, uint32_t i, unsigned overlap)
 {
-    uint32_t o = dctvol_mb_origin(i), left;
+    uint32_t o = dctvol_part_origin(i, overlap), left;
     if (o >= L)
         return DCTVOL_BLOCK;
     left = L - o;
@@ -155,16 +169,14 @@ uint32_t dctvol_mb_size(uint32_t L, uint32_t i)
     return (left + DCTVOL_BLOCK - 1) / DCTVOL_BLOCK * DCTVOL_BLOCK;
 }
 
-uint32_t dctvol_local_to_global(uint32_t i, uint32_t r)
-{
-    return i * DCTVOL_MB_STRIDE + r;
-}
-
-void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r)
+void dctvol_part_owner(uint32_t L, uint32_t x, unsigned overlap, uint32_t *i, uint32_t *r)
 {
     const uint32_t N = DCTVOL_MB;
-    uint32_t n = dctvol_mb_count(L), bi, br;
-    if (x < N - 2) {
+    uint32_t n = dctvol_part_count(L, overlap), bi, br;
+    if (!OV(overlap)) {
+        bi = x / N;
+        br = x % N;
+    } else if (x < N - 2) {
         bi = 0;
         br = x;
     } else {
@@ -174,17 +186,52 @@ void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r)
     /* the last macro-block also owns what eq. 13 would give to one past it */
     if (bi >= n) {
         bi = n - 1;
-        br = x - dctvol_mb_origin(bi);
+        br = x - dctvol_part_origin(bi, overlap);
     }
     *i = bi;
     *r = br;
 }
 
+void dctvol_part_owned(uint32_t L, uint32_t i, unsigned overlap, uint32_t *lo, uint32_t *hi)
+{
+    uint32_t n = dctvol_part_count(L, overlap), o = dctvol_part_origin(i, overlap);
+    if (!OV(overlap)) {
+        *lo = o;
+        *hi = i + 1 >= n ? L - 1 : o + DCTVOL_MB - 1;
+        return;
+    }
+    *lo = i == 0 ? 0 : o + 1;
+    *hi = i + 1 >= n ? L - 1 : dctvol_part_origin(i + 1, overlap);
+}
+
+uint32_t dctvol_mb_count(uint32_t L)
+{
+    return dctvol_part_count(L, DCTVOL_MB_OVERLAP);
+}
+
+uint32_t dctvol_mb_origin(uint32_t i)
+{
+    return dctvol_part_origin(i, DCTVOL_MB_OVERLAP);
+}
+
+uint32_t dctvol_mb_size(uint32_t L, uint32_t i)
+{
+    return dctvol_part_size(L, i, DCTVOL_MB_OVERLAP);
+}
+
+uint32_t dctvol_local_to_global(uint32_t i, uint32_t r)
+{
+    return i * DCTVOL_MB_STRIDE + r;
+}
+
+void dctvol_global_to_local(uint32_t L, uint32_t x, uint32_t *i, uint32_t *r)
+{
+    dctvol_part_owner(L, x, DCTVOL_MB_OVERLAP, i, r);
+}
+
 void dctvol_mb_owned(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi)
 {
-    uint32_t n = dctvol_mb_count(L);
-    *lo = i == 0 ? 0 : dctvol_mb_origin(i) + 1;
-    *hi = i + 1 >= n ? L - 1 : dctvol_mb_origin(i + 1);
+    dctvol_part_owned(L, i, DCTVOL_MB_OVERLAP, lo, hi);
 }
 
 /* ---- memory callbacks ---------------------------------------------------- */

@@ -63,6 +63,10 @@ static int check_info(const dctvol_info *in)
     if (in->type < DCTVOL_U8 || in->type > DCTVOL_I16 || in->bits < 1 ||
         in->bits > (in->type == DCTVOL_U8 ? 8u : 16u))
         return DCTVOL_E_ARG;
+    /* format 2 (no overlap): a macro-block alone lacks the layers its
+     * samples and gradients read across its faces; not rendered yet */
+    if (dctvol_info_overlap(in) != DCTVOL_MB_OVERLAP)
+        return DCTVOL_E_VERSION;
     for (a = 0; a < 3; a++) {
         /* spacing within 1e-12..1e12 keeps the float gradients (1 / spacing
          * per level) and their squares finite */

@@ -638,14 +638,6 @@ static int put_out(const dctvol_encoder_io *io, uint64_t off, const void *p, siz
     return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
 }
 
-/* first voxel macro-block i owns along an axis of L voxels, and its last */
-static void own_range(uint32_t L, uint32_t i, uint32_t *lo, uint32_t *hi)
-{
-    uint32_t n = dctvol_mb_count(L);
-    *lo = i == 0 ? 0 : 29u * i + 1u;
-    *hi = i + 1 == n ? L - 1 : 29u * i + 29u;
-}
-
 static int32_t voxel_at(const void *p, unsigned type, size_t k)
 {
     return getter(type)(p, k);
@@ -666,7 +658,7 @@ int dctvol__res_read_slab(const dctvol_info *in, const dctvol_encoder_io *io, ui
 {
     uint32_t zhi;
     int r;
-    own_range(in->dims[2], pz, zlo, &zhi);
+    dctvol_part_owned(in->dims[2], pz, dctvol_info_overlap(in), zlo, &zhi);
     r = io->read_slices(io->in_ctx, *zlo, zhi - *zlo + 1, slab);
     return r == 0 ? 0 : r < 0 ? r : DCTVOL_E_IO;
 }

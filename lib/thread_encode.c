@@ -383,6 +383,13 @@ int dctvol_encode_mt_ex(const dctvol_enc_params *p, const dctvol_geometry *g, co
 int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, const dctvol_geometry *g,
                            const dctvol_encoder_io *io, unsigned threads, dctvol_enc_stats *stats)
 {
+    return dctvol_encode_mt_format(p, tune, DCTVOL_FORMAT_MAJOR, g, io, threads, stats);
+}
+
+int dctvol_encode_mt_format(const dctvol_enc_params *p, const dctvol_enc_tuning *tune, unsigned major,
+                            const dctvol_geometry *g, const dctvol_encoder_io *io, unsigned threads,
+                            dctvol_enc_stats *stats)
+{
     mtjob j;
     size_t need, s_slab, s_idx, s_dc, s_slot, k;
     uint8_t *ws, *own = NULL;
@@ -392,7 +399,7 @@ int dctvol_encode_mt_tuned(const dctvol_enc_params *p, const dctvol_enc_tuning *
     memset(&j, 0, sizeof j);
     if (g && dctvol_geometry_check(g) != 0)
         return DCTVOL_E_GEOMETRY;
-    r = dctvol__enc_init(&j.e, p, tune, io);
+    r = dctvol__enc_init(&j.e, p, tune, major, io);
     if (r)
         return r;
     j.e.geom = g;

@@ -56,7 +56,7 @@
 
 /* The version this table describes. */
 #define ABI_VERSION_MAJOR 2
-#define ABI_VERSION_MINOR 2
+#define ABI_VERSION_MINOR 3
 
 /*
  * Each version's fingerprint of the table (FNV-1a 64 of its text, see
@@ -70,7 +70,8 @@
     X(1, 1, 0xf9fdc7858129b8f5) \
     X(2, 0, 0x41245d2fa9b96ad0) \
     X(2, 1, 0x88e363e53ad0fc43) \
-    X(2, 2, 0x45a52c1e0c8cdd28)
+    X(2, 2, 0x45a52c1e0c8cdd28) \
+    X(2, 3, 0x276142c6073df969)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -305,6 +306,7 @@
 #define ABI_INTS(X) \
     X(DCTVOL_FORMAT_MAJOR, 1) \
     X(DCTVOL_FORMAT_MINOR, 1) \
+    X(DCTVOL_FORMAT_MAJOR_MAX, 2) \
     X(DCTVOL_BLOCK, 8) \
     X(DCTVOL_BLOCK_VOXELS, 512) \
     X(DCTVOL_MB, 32) \

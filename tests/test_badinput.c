@@ -142,7 +142,11 @@ static void test_header_fields(void **state)
     uint64_t fs = rd64(file + 192), dcsz = rd64(file + 168);
     const patch cases[] = {
         {"magic", 1, 1, 'X', 0, DCTVOL_E_MAGIC},
-        {"major version", 8, 2, 2, 0, DCTVOL_E_VERSION},
+        {"major version 3", 8, 2, 3, 0, DCTVOL_E_VERSION},
+        {"major version 0", 8, 2, 0, 0, DCTVOL_E_VERSION},
+        /* format 2 is format 1 with overlap 0: each major has its overlap */
+        {"major 2 with overlap 3", 8, 2, 2, 1, DCTVOL_E_HEADER},
+        {"overlap 0 at major 1", 32, 1, 0, 1, DCTVOL_E_HEADER},
         {"header crc", 100, 1, 0x55, 0, DCTVOL_E_HEADER_CRC},
         {"dim x 0", 16, 4, 0, 1, DCTVOL_E_DIMS},
         {"dim y 2^32-1", 20, 4, 0xffffffffu, 1, DCTVOL_E_DIMS},

@@ -154,7 +154,7 @@ static void init_enc(dctvol__enc *e, dctvol_encoder_io *io, unsigned type, unsig
     p.scale = s;
     p.qbits = qbits;
     io->read_slices = dummy_read;
-    assert_int_equal(dctvol__enc_init(e, &p, NULL, io), 0);
+    assert_int_equal(dctvol__enc_init(e, &p, NULL, DCTVOL_FORMAT_MAJOR, io), 0);
 }
 
 /* q and nz against the division, for f. Returns the non-zero count. */
