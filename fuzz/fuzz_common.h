@@ -149,9 +149,10 @@ static inline uint64_t fuzz_header_mbs(const uint8_t *d, size_t size, uint64_t *
         uint32_t L = fuzz_rd32(d + 16 + 4 * a), m;
         if (L < 1 || L > DCTVOL_MAX_DIM)
             return 0; /* the library refuses it: cheap, let it */
-        m = dctvol_mb_count(L);
+        /* the partition of the header's major (2: no overlap; else format 1's) */
+        m = dctvol_part_count(L, d[8] == 2 && d[9] == 0 ? 0 : DCTVOL_MB_OVERLAP);
         n *= m;
-        w *= (uint64_t)DCTVOL_MB * (m - 1) + dctvol_mb_size(L, m - 1);
+        w *= (uint64_t)DCTVOL_MB * (m - 1) + dctvol_part_size(L, m - 1, d[8] == 2 && d[9] == 0 ? 0 : DCTVOL_MB_OVERLAP);
     }
     if (work)
         *work = w;

@@ -57,7 +57,7 @@ static void level_one(const dctvol_info *h, uint32_t mb, int r_plain, int inject
             int r, none = 0;
             for (a = 0; a < 3; a++) {
                 if (box == 0) {
-                    dctvol_level_owned(h->dims[a], m.pos[a], level, &lo, &hi);
+                    dctvol_part_level_owned(h->dims[a], m.pos[a], dctvol_info_overlap(h), level, &lo, &hi);
                     none |= lo > hi;
                 } else {
                     /* centres f g + (f-1)/2 within [origin - 2f, origin + size - 1 + 2f] */

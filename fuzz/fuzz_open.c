@@ -32,7 +32,7 @@ static void walk_index(dctvol_decoder *d, const dctvol_info *h)
         }
         for (a = 0; a < 3; a++) {
             FUZZ_CHECK(m.pos[a] < h->mb_count[a]);
-            FUZZ_CHECK(m.origin[a] == dctvol_mb_origin(m.pos[a]));
+            FUZZ_CHECK(m.origin[a] == dctvol_part_origin(m.pos[a], dctvol_info_overlap(h)));
             FUZZ_CHECK(m.size[a] % 8 == 0 && m.size[a] >= 8 && m.size[a] <= 32);
             FUZZ_CHECK(m.own_lo[a] <= m.own_hi[a] && m.own_hi[a] < h->dims[a]);
             FUZZ_CHECK(m.own_lo[a] >= m.origin[a] && m.own_hi[a] < m.origin[a] + m.size[a]);
@@ -65,12 +65,12 @@ static void check_info(const dctvol_info *h, size_t size)
     FUZZ_CHECK(h->vmin < h->vmax || h->bits == 1);
     for (a = 0; a < 3; a++) {
         FUZZ_CHECK(h->dims[a] >= 1 && h->dims[a] <= DCTVOL_MAX_DIM);
-        FUZZ_CHECK(h->mb_count[a] == dctvol_mb_count(h->dims[a]));
+        FUZZ_CHECK(h->mb_count[a] == dctvol_part_count(h->dims[a], dctvol_info_overlap(h)));
         FUZZ_CHECK(h->spacing[a] > 0);
         total *= h->mb_count[a];
     }
     FUZZ_CHECK(total == h->mb_total);
-    FUZZ_CHECK(h->format_major == DCTVOL_FORMAT_MAJOR);
+    FUZZ_CHECK(h->format_major >= DCTVOL_FORMAT_MAJOR && h->format_major <= DCTVOL_FORMAT_MAJOR_MAX);
     FUZZ_CHECK(h->file_size <= size);
     FUZZ_CHECK(h->index_offset < h->dc_offset && h->dc_offset + h->dc_size == h->ac_offset);
     FUZZ_CHECK(h->ac_offset + h->ac_size == h->file_size);

@@ -37,8 +37,8 @@ static void check_against_stats(const dctvol_info *h, const uint32_t pd[3])
                 uint32_t i[3], r[3], a, b, nb[3];
                 for (a = 0; a < 3; a++) {
                     uint32_t g = 8 * u[a] + 4 < h->dims[a] ? 8 * u[a] + 4 : h->dims[a] - 1;
-                    dctvol_global_to_local(h->dims[a], g, &i[a], &r[a]);
-                    nb[a] = dctvol_mb_size(h->dims[a], i[a]) / 8;
+                    dctvol_part_owner(h->dims[a], g, dctvol_info_overlap(h), &i[a], &r[a]);
+                    nb[a] = dctvol_part_size(h->dims[a], i[a], dctvol_info_overlap(h)) / 8;
                 }
                 mb = dctvol_mb_index(&dec, i[0], i[1], i[2]);
                 FUZZ_CHECK(mb < h->mb_total);

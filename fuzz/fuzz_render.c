@@ -234,7 +234,10 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
         o.path = path;
     err = dctvol_render_init(&rend, h, &s->cam, &tf, &o);
     fuzz_check_error(err);
-    FUZZ_CHECK(err == 0 || err == DCTVOL_E_ARG || err == DCTVOL_E_TF);
+    /* format 2 files are decoded but not rendered: DCTVOL_E_VERSION, and only for them */
+    FUZZ_CHECK(err == 0 || err == DCTVOL_E_ARG || err == DCTVOL_E_TF ||
+               (err == DCTVOL_E_VERSION && dctvol_info_overlap(h) == 0));
+    FUZZ_CHECK(dctvol_info_overlap(h) != 0 || err != 0);
     if (!s->invalid)
         FUZZ_CHECK(err != DCTVOL_E_TF);
     if (err)

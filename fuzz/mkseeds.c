@@ -182,6 +182,9 @@ static void seed_free(void *ctx, void *p)
 
 #define NO_RESIDUAL UINT32_MAX
 
+/* The format major the seeds are written in (dctvol_encode_format). */
+static unsigned g_major = DCTVOL_FORMAT_MAJOR;
+
 /* Encode s into *out (malloc'd), with a geometry block when g is given
  * (format 1.1) and the residual layer at max_error E unless E is
  * NO_RESIDUAL (format 1.2), quantized as tune says (NULL: the paper's);
@@ -237,7 +240,7 @@ static size_t encode_t(const seed *s, const dctvol_geometry *g, uint32_t E, cons
     io.write = dctvol_mem_write;
     io.workspace = work;
     io.workspace_size = ws;
-    err = dctvol_encode_tuned(&p, tune, g, &io, NULL);
+    err = dctvol_encode_format(&p, tune, g_major, g, &io, NULL);
     if (err == 0 && E != NO_RESIDUAL) {
         dctvol_source src;
         dctvol_mem_reader mr;
@@ -452,6 +455,44 @@ static void dcv_seeds(void)
                 put("fuzz_open", name, NULL, 0, file, size);
             free(file);
         }
+    }
+    /* format 2 (every voxel coded once): a third of the volumes, lossy and with
+     * the residual layer, for every decoding harness and the renderer's refusal */
+    for (k = 0; k < sizeof seeds / sizeof seeds[0]; k += 3) {
+        const seed *s = &seeds[k];
+        uint8_t *file;
+        char name[128];
+        size_t size;
+        g_major = 2;
+        size = encode(s, NULL, &file);
+        if (size <= DCV_MAX_SEED) {
+            snprintf(name, sizeof name, "%s-f2.dcv", s->name);
+            put("fuzz_open", name, NULL, 0, file, size);
+            put("fuzz_preview", name, NULL, 0, file, size);
+            if (mb_work(s) <= 65536) {
+                snprintf(name, sizeof name, "%s-f2-ctl%lu", s->name, (unsigned long)(k % 2));
+                put("fuzz_decode", name, decode_ctl[k % 2], 8, file, size);
+            }
+            if (mb_total(s) <= 27 && mb_work(s) <= 65536) {
+                snprintf(name, sizeof name, "%s-f2.dcv", s->name);
+                put("fuzz_refdec", name, NULL, 0, file, size);
+            }
+            if (mb_total(s) <= 8 && mb_work(s) <= 65536) {
+                uint8_t prefix[TF_BYTES];
+                render_prefix(prefix, 0);
+                snprintf(name, sizeof name, "%s-f2-tf0", s->name);
+                put("fuzz_render", name, prefix, sizeof prefix, file, size);
+            }
+        }
+        free(file);
+        if (mb_total(s) <= 27 && mb_work(s) <= 65536) {
+            size = encode_e(s, NULL, k % 2 ? 2 : 0, &file);
+            snprintf(name, sizeof name, "%s-f2-e%u.dcv", s->name, k % 2 ? 2u : 0u);
+            if (size <= DCV_MAX_SEED)
+                put("fuzz_refdec", name, NULL, 0, file, size);
+            free(file);
+        }
+        g_major = DCTVOL_FORMAT_MAJOR;
     }
     /* short things: nothing, a truncated header */
     put("fuzz_open", "empty", NULL, 0, NULL, 0);

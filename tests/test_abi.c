@@ -776,14 +776,21 @@ static void test_format_constants(void **state)
     dctvol_info info;
     (void)state;
 
-    /* "# The .dcv file format, version 1.0" */
-    p = strstr(doc, "format, version ");
+    /* "# The .dcv file format, versions 1.2 and 2.2": the majors read, each
+     * with a minor at least the one the writer uses */
+    p = strstr(doc, "format, versions ");
     assert_non_null(p);
-    p += strlen("format, version ");
+    p += strlen("format, versions ");
     assert_int_equal(strtol(p, NULL, 10), DCTVOL_FORMAT_MAJOR);
     p = strchr(p, '.');
     assert_non_null(p);
-    assert_int_equal(strtol(p + 1, NULL, 10), DCTVOL_FORMAT_MINOR);
+    assert_true(strtol(p + 1, NULL, 10) >= DCTVOL_FORMAT_MINOR);
+    p = strstr(p, " and ");
+    assert_non_null(p);
+    assert_int_equal(strtol(p + 5, NULL, 10), DCTVOL_FORMAT_MAJOR_MAX);
+    p = strchr(p, '.');
+    assert_non_null(p);
+    assert_true(strtol(p + 1, NULL, 10) >= DCTVOL_FORMAT_MINOR);
     assert_int_equal(doc_number(doc, "## 2. Header ("), (long)DCTVOL__HEADER_SIZE);
     assert_int_equal(doc_number(doc, "## 4. Index entry ("), (long)DCTVOL__INDEX_ENTRY);
     assert_int_equal(DCTVOL__HEADER_SIZE, 256);

@@ -28,9 +28,11 @@ static int32_t clampi(int64_t v, int32_t lo, int32_t hi)
 /* Reference reconstruction of every voxel from its owning macro-block:
  * double FDCT, quantization with the file's steps (eq. 8, halves away from
  * zero), dequantization rounded to integers as the format says, double IDCT,
- * rounding and clamping. Written from docs/FORMAT.md, not from lib/. */
+ * rounding and clamping. Written from docs/FORMAT.md, not from lib/: the
+ * partition of section 3 by the file's major (1: 29-voxel stride, 2: 32). */
 static int32_t *reference_decode(const tvol *t, const dctvol_info *in)
 {
+    const uint32_t ov = in->format_major == 2 ? 0 : 3, stride = 32 - ov;
     size_t n = (size_t)t->dims[0] * t->dims[1] * t->dims[2];
     int32_t *out = (int32_t *)malloc(n * sizeof(int32_t));
     uint32_t L[3], nm[3], p[3];
@@ -38,7 +40,7 @@ static int32_t *reference_decode(const tvol *t, const dctvol_info *in)
     unsigned a;
     for (a = 0; a < 3; a++) {
         L[a] = t->dims[a];
-        nm[a] = L[a] <= 32 ? 1 : (L[a] - 3 + 28) / 29;
+        nm[a] = L[a] <= 32 ? 1 : (L[a] - ov + stride - 1) / stride;
     }
     if (t->type == DCTVOL_I16) {
         shift = 0;
@@ -55,11 +57,11 @@ static int32_t *reference_decode(const tvol *t, const dctvol_info *in)
                 uint32_t org[3], size[3], lo[3], hi[3], b[3];
                 for (a = 0; a < 3; a++) {
                     uint32_t left;
-                    org[a] = 29 * p[a];
+                    org[a] = stride * p[a];
                     left = L[a] - org[a];
                     size[a] = left >= 32 ? 32 : (left + 7) / 8 * 8;
-                    lo[a] = p[a] == 0 ? 0 : org[a] + 1;
-                    hi[a] = p[a] + 1 == nm[a] ? L[a] - 1 : org[a] + 29;
+                    lo[a] = p[a] == 0 || !ov ? org[a] : org[a] + 1;
+                    hi[a] = p[a] + 1 == nm[a] ? L[a] - 1 : org[a] + stride - (ov ? 0 : 1);
                 }
                 for (b[2] = 0; b[2] < size[2]; b[2] += 8)
                     for (b[1] = 0; b[1] < size[1]; b[1] += 8)
@@ -145,6 +147,7 @@ static void roundtrip(const tvol *t, double s, double min_snr)
     assert_int_equal(st.file_size, size);
     r = t_decode_all(file, size, &dec, &info);
     assert_int_equal(r, 0);
+    assert_int_equal(info.format_major, t->major ? t->major : 1);
     ref = reference_decode(t, &info);
     compare(t, dec, ref, &c);
     if (c.over1 > n / 10000 || c.max_diff_ref > 3)
@@ -176,14 +179,17 @@ static void test_roundtrip_types_sizes(void **state)
         unsigned type, bits;
     } types[] = {{DCTVOL_U8, 8}, {DCTVOL_U16, 12}, {DCTVOL_U16, 16}, {DCTVOL_I16, 16}, {DCTVOL_I16, 12}};
     size_t i, k;
+    unsigned major;
     (void)state;
-    for (k = 0; k < sizeof types / sizeof types[0]; k++)
-        for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
-            tvol t;
-            tvol_make(&t, VOL_SMOOTH, sizes[i][0], sizes[i][1], sizes[i][2], types[k].type, types[k].bits, 0);
-            roundtrip(&t, 1.0, 10.0);
-            tvol_free(&t);
-        }
+    for (major = 1; major <= 2; major++)
+        for (k = 0; k < sizeof types / sizeof types[0]; k++)
+            for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+                tvol t;
+                tvol_make(&t, VOL_SMOOTH, sizes[i][0], sizes[i][1], sizes[i][2], types[k].type, types[k].bits, 0);
+                t.major = major;
+                roundtrip(&t, 1.0, 10.0);
+                tvol_free(&t);
+            }
 }
 
 static void test_roundtrip_kinds_scales(void **state)
@@ -196,6 +202,8 @@ static void test_roundtrip_kinds_scales(void **state)
         for (i = 0; i < sizeof scales / sizeof scales[0]; i++) {
             tvol t;
             tvol_make(&t, kinds[k], 37, 35, 33, DCTVOL_U16, 12, 3);
+            roundtrip(&t, scales[i], -100.0);
+            t.major = 2;
             roundtrip(&t, scales[i], -100.0);
             tvol_free(&t);
         }
@@ -379,7 +387,7 @@ static void test_extreme_alphabet(void **state)
 
 /* ---- random access ----------------------------------------------------------- */
 
-static void test_random_access(void **state)
+static void random_access(unsigned major)
 {
     static dctvol_decoder dec;
     tvol t;
@@ -390,8 +398,8 @@ static void test_random_access(void **state)
     dctvol_info info;
     uint32_t mb, *order, k;
     uint64_t rs = 99;
-    (void)state;
     tvol_make(&t, VOL_PHANTOM, 70, 40, 67, DCTVOL_U16, 12, 0);
+    t.major = major;
     assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
     t_source_init(&ts, &src, file, size);
     assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
@@ -439,6 +447,13 @@ static void test_random_access(void **state)
     free(bufs);
     free(file);
     tvol_free(&t);
+}
+
+static void test_random_access(void **state)
+{
+    (void)state;
+    random_access(1);
+    random_access(2); /* 3 x 2 x 3 as well: 70, 40, 67 on a 32 stride */
 }
 
 /* ---- statistics in the transform domain ---------------------------------------- */
@@ -521,7 +536,7 @@ static void test_block_stats(void **state)
     }
 }
 
-static void test_dc_preview(void **state)
+static void dc_preview(unsigned major)
 {
     static dctvol_decoder dec;
     static uint16_t buf[DCTVOL_MB_VOXELS];
@@ -533,8 +548,8 @@ static void test_dc_preview(void **state)
     dctvol_info info;
     int32_t *pv;
     uint32_t pd[3], u, v, w;
-    (void)state;
     tvol_make(&t, VOL_PHANTOM, 75, 41, 62, DCTVOL_U16, 12, 0);
+    t.major = major;
     assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
     t_source_init(&ts, &src, file, size);
     assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
@@ -558,7 +573,7 @@ static void test_dc_preview(void **state)
                 g[1] = 8 * v + 4 < info.dims[1] ? 8 * v + 4 : info.dims[1] - 1;
                 g[2] = 8 * w + 4 < info.dims[2] ? 8 * w + 4 : info.dims[2] - 1;
                 for (a = 0; a < 3; a++)
-                    dctvol_global_to_local(info.dims[a], g[a], &mbp[a], &r[a]);
+                    dctvol_part_owner(info.dims[a], g[a], dctvol_info_overlap(&info), &mbp[a], &r[a]);
                 assert_int_equal(dctvol_decode_mb(&dec, dctvol_mb_index(&dec, mbp[0], mbp[1], mbp[2]), buf, sizeof buf),
                                  0);
                 for (z = 0; z < 8; z++)
@@ -574,6 +589,13 @@ static void test_dc_preview(void **state)
     free(pv);
     free(file);
     tvol_free(&t);
+}
+
+static void test_dc_preview(void **state)
+{
+    (void)state;
+    dc_preview(1);
+    dc_preview(2);
 }
 
 /* ---- encoder interface ----------------------------------------------------------- */

@@ -104,6 +104,85 @@ static void test_partition(void **state)
     assert_int_equal(dctvol_mb_count(DCTVOL_MAX_DIM), (DCTVOL_MAX_DIM - 3 + 28) / 29);
 }
 
+/* Format 2's partition (docs/FORMAT.md section 3) by brute force: macro-
+ * block i at 32 i, the last one's edge the smallest multiple of 8 covering
+ * the rest, each voxel owned once by the macro-block that holds it; and the
+ * dctvol_part_* functions at overlap 3 equal format 1's. */
+static void check_axis2(uint32_t L)
+{
+    uint32_t n = dctvol_part_count(L, 0), i, x;
+    assert_int_equal(n, L <= 32 ? 1 : (uint32_t)(((uint64_t)L + 31) / 32));
+    for (i = 0; i < n; i++) {
+        uint32_t lo, hi, s = dctvol_part_size(L, i, 0);
+        assert_int_equal(dctvol_part_origin(i, 0), 32 * i);
+        assert_int_equal(s % 8, 0);
+        assert_true(s >= 8 && s <= 32);
+        if (i + 1 < n)
+            assert_int_equal(s, 32);
+        else
+            assert_true(32 * i + s >= L && (s == 8 || 32 * i + s - 8 < L));
+        dctvol_part_owned(L, i, 0, &lo, &hi);
+        assert_int_equal(lo, 32 * i);
+        assert_int_equal(hi, i + 1 < n ? 32 * i + 31 : L - 1);
+        /* what the holder's blocks cover is what it owns, padding aside */
+        assert_true(hi - lo < s);
+    }
+    for (x = 0; x < L; x++) {
+        uint32_t bi, r, lo, hi, owners = 0, j;
+        dctvol_part_owner(L, x, 0, &bi, &r);
+        assert_int_equal(bi, x / 32);
+        assert_int_equal(r, x % 32);
+        for (j = 0; j < n; j++) {
+            dctvol_part_owned(L, j, 0, &lo, &hi);
+            owners += x >= lo && x <= hi;
+        }
+        assert_int_equal(owners, 1);
+    }
+    /* overlap 3 (and any non-zero value) is format 1's partition */
+    for (i = 0; i < dctvol_mb_count(L); i++) {
+        uint32_t a, b, c, d;
+        assert_int_equal(dctvol_part_count(L, 3), dctvol_mb_count(L));
+        assert_int_equal(dctvol_part_count(L, 7), dctvol_mb_count(L));
+        assert_int_equal(dctvol_part_origin(i, 3), dctvol_mb_origin(i));
+        assert_int_equal(dctvol_part_size(L, i, 3), dctvol_mb_size(L, i));
+        dctvol_part_owned(L, i, 3, &a, &b);
+        dctvol_mb_owned(L, i, &c, &d);
+        assert_int_equal(a, c);
+        assert_int_equal(b, d);
+    }
+    for (x = 0; x < L; x++) {
+        uint32_t a, b, c, d;
+        dctvol_part_owner(L, x, 3, &a, &b);
+        dctvol_global_to_local(L, x, &c, &d);
+        assert_int_equal(a, c);
+        assert_int_equal(b, d);
+    }
+}
+
+static void test_partition2(void **state)
+{
+    static const uint32_t big[] = {255, 256, 257, 511, 512, 513, 1000, 1024, 4097, 65535, 65536};
+    dctvol_info in;
+    uint32_t L;
+    size_t k;
+    (void)state;
+    for (L = 1; L <= 300; L++)
+        check_axis2(L);
+    for (k = 0; k < sizeof big / sizeof big[0]; k++)
+        check_axis2(big[k]);
+    assert_int_equal(dctvol_part_count(DCTVOL_MAX_DIM, 0), DCTVOL_MAX_DIM / 32);
+    /* never more macro-blocks than format 1 (workspaces and bounds sized by
+     * format 1 hold format 2) */
+    for (L = 1; L <= 5000; L++)
+        assert_true(dctvol_part_count(L, 0) <= dctvol_mb_count(L));
+    memset(&in, 0, sizeof in);
+    assert_int_equal(dctvol_info_overlap(NULL), DCTVOL_MB_OVERLAP);
+    in.format_major = 1;
+    assert_int_equal(dctvol_info_overlap(&in), DCTVOL_MB_OVERLAP);
+    in.format_major = 2;
+    assert_int_equal(dctvol_info_overlap(&in), 0);
+}
+
 /* The zigzag order rebuilt from the rule in docs/FORMAT.md. */
 static void test_zigzag(void **state)
 {
@@ -237,7 +316,8 @@ static void test_amplitude_coding(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_partition), cmocka_unit_test(test_zigzag), cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_partition),
+        cmocka_unit_test(test_partition2), cmocka_unit_test(test_zigzag), cmocka_unit_test(test_errors),
         cmocka_unit_test(test_mem_callbacks), cmocka_unit_test(test_amplitude_coding),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -15,6 +15,10 @@
  *  - format 1.2 (every other case): the file with the residual layer at
  *    E = 0 and E = 3 (dctvol_residual_append) and its exact decode at E = 3
  *    (the one at E = 0 is checked equal to the volume instead);
+ *  - format 2 (dctvol_encode_format): the file bytes, decode, DC preview and
+ *    levels 1 and 3 of every case, the mse profile's file and decode, and
+ *    (every other case) the file with a residual layer at E = 3 and its
+ *    exact decode;
  *  - fixed-point renders (DCTVOL_PATH_FIXED): several cameras (angles, a
  *    matrix, zoom and pan), composite transfer functions with and without
  *    gradient weighting, Blinn-Phong shading with one and two lights and
@@ -241,6 +245,111 @@ static const golden golden_codec[] = {
     {"phantom-u16b12-48x40x36/dcv-e0", 0x44457582e54e30ccull},
     {"phantom-u16b12-48x40x36/dcv-e3", 0xdc56b32bfebf71b7ull},
     {"phantom-u16b12-48x40x36/exact-e3", 0x8ca945d227e86fb9ull},
+    {"u8-37x33x35/f2-dcv", 0xf05e9f1198ba9749ull},
+    {"u8-37x33x35/f2-decode", 0x093606f970cd5640ull},
+    {"u8-37x33x35/f2-dc-preview", 0x6e970ed3dfc494d8ull},
+    {"u8-37x33x35/f2-level1", 0x1bf9ea4899bacc77ull},
+    {"u8-37x33x35/f2-level3", 0x07b4446a333a6ed8ull},
+    {"u8-37x33x35/f2-dcv-e3", 0x598ce509ce9803b9ull},
+    {"u8-37x33x35/f2-exact-e3", 0xc018b7afea06b099ull},
+    {"u8-37x33x35/f2-dcv-mse", 0x8823a25680d55943ull},
+    {"u8-37x33x35/f2-decode-mse", 0x1c7376c8694ded4eull},
+    {"u16b12-64x40x36/f2-dcv", 0x97b798f387c9ada8ull},
+    {"u16b12-64x40x36/f2-decode", 0x34a68d015c22c207ull},
+    {"u16b12-64x40x36/f2-dc-preview", 0x63d398278b1e8414ull},
+    {"u16b12-64x40x36/f2-level1", 0x0b76befc0e6d4b3aull},
+    {"u16b12-64x40x36/f2-level3", 0xca75fc0b7b0e5c78ull},
+    {"u16b12-64x40x36/f2-dcv-mse", 0x5e33d6b8183a7bddull},
+    {"u16b12-64x40x36/f2-decode-mse", 0x19f948ccebd8bbdeull},
+    {"u16b12-64x40x36-s4/f2-dcv", 0x992735fa9120c6b0ull},
+    {"u16b12-64x40x36-s4/f2-decode", 0x03abcaeccafea7b9ull},
+    {"u16b12-64x40x36-s4/f2-dc-preview", 0xd2668cd5250458b6ull},
+    {"u16b12-64x40x36-s4/f2-level1", 0xbb51c0ea2c5413c1ull},
+    {"u16b12-64x40x36-s4/f2-level3", 0x12cae33295664972ull},
+    {"u16b12-64x40x36-s4/f2-dcv-e3", 0xe039b88f6971cfd8ull},
+    {"u16b12-64x40x36-s4/f2-exact-e3", 0x724d3c4df5d8e216ull},
+    {"u16b12-64x40x36-s4/f2-dcv-mse", 0x4c757e242c13707full},
+    {"u16b12-64x40x36-s4/f2-decode-mse", 0xe58971bef2e747cdull},
+    {"u16b16-37x33x35/f2-dcv", 0xa52ccec227ffca72ull},
+    {"u16b16-37x33x35/f2-decode", 0x62c6a2ba35f99042ull},
+    {"u16b16-37x33x35/f2-dc-preview", 0xed4cb1f38d1f38d4ull},
+    {"u16b16-37x33x35/f2-level1", 0xc2dfa769f43d543full},
+    {"u16b16-37x33x35/f2-level3", 0xbd34c3f2404f2b34ull},
+    {"u16b16-37x33x35/f2-dcv-mse", 0x97568e769409cd07ull},
+    {"u16b16-37x33x35/f2-decode-mse", 0x1981d183781c8483ull},
+    {"u16b16-37x33x35-q12/f2-dcv", 0xe6ac39c750c40580ull},
+    {"u16b16-37x33x35-q12/f2-decode", 0x1605412075559f84ull},
+    {"u16b16-37x33x35-q12/f2-dc-preview", 0xdfc91e4bcd7057c7ull},
+    {"u16b16-37x33x35-q12/f2-level1", 0x458a5d27ed7c2590ull},
+    {"u16b16-37x33x35-q12/f2-level3", 0x52a300a90a3f749full},
+    {"u16b16-37x33x35-q12/f2-dcv-e3", 0xfea05589c03256d6ull},
+    {"u16b16-37x33x35-q12/f2-exact-e3", 0xcfa97d0ef5fbe5d2ull},
+    {"u16b16-37x33x35-q12/f2-dcv-mse", 0x46bc8cefaaecfa11ull},
+    {"u16b16-37x33x35-q12/f2-decode-mse", 0x6af1ad3b1946e0a7ull},
+    {"i16b16-37x33x35/f2-dcv", 0xb5052335cfbd6614ull},
+    {"i16b16-37x33x35/f2-decode", 0xf72fa122f36e6ecaull},
+    {"i16b16-37x33x35/f2-dc-preview", 0xf2d03e758b96d255ull},
+    {"i16b16-37x33x35/f2-level1", 0xac9b093f65f132b0ull},
+    {"i16b16-37x33x35/f2-level3", 0x0de6a6df1f89fc79ull},
+    {"i16b16-37x33x35/f2-dcv-mse", 0xac21aefbc74f4df5ull},
+    {"i16b16-37x33x35/f2-decode-mse", 0x29d6b913f42aee9dull},
+    {"i16b12-30x61x9/f2-dcv", 0x14dd67eaf484a2dcull},
+    {"i16b12-30x61x9/f2-decode", 0xa3c5441a1fdb47c1ull},
+    {"i16b12-30x61x9/f2-dc-preview", 0xce079ad0c54e56b7ull},
+    {"i16b12-30x61x9/f2-level1", 0x1ee449bd5dad7fbdull},
+    {"i16b12-30x61x9/f2-level3", 0xf127fda112e01547ull},
+    {"i16b12-30x61x9/f2-dcv-e3", 0xeab3f6f9fc89ae0full},
+    {"i16b12-30x61x9/f2-exact-e3", 0x8fa7c49a0c0869f7ull},
+    {"i16b12-30x61x9/f2-dcv-mse", 0x205c0acae8f11e79ull},
+    {"i16b12-30x61x9/f2-decode-mse", 0xe6c178126309b189ull},
+    {"u8-1x1x1/f2-dcv", 0x93510ab7c5f7697aull},
+    {"u8-1x1x1/f2-decode", 0x38045c858674d5adull},
+    {"u8-1x1x1/f2-dc-preview", 0xaad60e1cff1ad6d4ull},
+    {"u8-1x1x1/f2-level1", 0xbe30d78e58fc33b5ull},
+    {"u8-1x1x1/f2-level3", 0xbe30d78e58fc33b5ull},
+    {"u8-1x1x1/f2-dcv-mse", 0x6db671d4324d3d64ull},
+    {"u8-1x1x1/f2-decode-mse", 0x38045c858674d5adull},
+    {"u16b10-3x2x1/f2-dcv", 0x9e08666119c0e957ull},
+    {"u16b10-3x2x1/f2-decode", 0x7af7d36f616e6d70ull},
+    {"u16b10-3x2x1/f2-dc-preview", 0xc2672ec145e3bdeeull},
+    {"u16b10-3x2x1/f2-level1", 0x0012569ba421793aull},
+    {"u16b10-3x2x1/f2-level3", 0xa675172cc3e13123ull},
+    {"u16b10-3x2x1/f2-dcv-e3", 0xd429c3772d5308a3ull},
+    {"u16b10-3x2x1/f2-exact-e3", 0x62528b461e4b5f29ull},
+    {"u16b10-3x2x1/f2-dcv-mse", 0x144ec0537749f5f1ull},
+    {"u16b10-3x2x1/f2-decode-mse", 0xea30454df40faf62ull},
+    {"i16b16-9x1x8/f2-dcv", 0x604efacff27ec30full},
+    {"i16b16-9x1x8/f2-decode", 0xa0c1d4bfa20a1784ull},
+    {"i16b16-9x1x8/f2-dc-preview", 0xb832a8c1d6c5d0bdull},
+    {"i16b16-9x1x8/f2-level1", 0xd094bea13f0bf104ull},
+    {"i16b16-9x1x8/f2-level3", 0x7ff8c1436d98e337ull},
+    {"i16b16-9x1x8/f2-dcv-mse", 0x1dd504cc63b302bfull},
+    {"i16b16-9x1x8/f2-decode-mse", 0x73fe6314c0e4f2c4ull},
+    {"u8b5-7x13x2/f2-dcv", 0x862cfd9ef61aa012ull},
+    {"u8b5-7x13x2/f2-decode", 0x9c01f3a22aa08d69ull},
+    {"u8b5-7x13x2/f2-dc-preview", 0x21c8b537192d18b5ull},
+    {"u8b5-7x13x2/f2-level1", 0x66e1cdd4d63f7d7dull},
+    {"u8b5-7x13x2/f2-level3", 0xe85ec43fbca901f7ull},
+    {"u8b5-7x13x2/f2-dcv-e3", 0x288f01c3687e6de7ull},
+    {"u8b5-7x13x2/f2-exact-e3", 0x91bd2f57a0f2bb89ull},
+    {"u8b5-7x13x2/f2-dcv-mse", 0xf8dd641106de70f7ull},
+    {"u8b5-7x13x2/f2-decode-mse", 0xb3533cdf8b663c26ull},
+    {"u16b12-const-40x40x40/f2-dcv", 0x14115475a2e7dcd0ull},
+    {"u16b12-const-40x40x40/f2-decode", 0xf60df2debba8c525ull},
+    {"u16b12-const-40x40x40/f2-dc-preview", 0x3cb627d48c6d9b3bull},
+    {"u16b12-const-40x40x40/f2-level1", 0x616d775d91d7a8a5ull},
+    {"u16b12-const-40x40x40/f2-level3", 0x3a66a6153bdcc43bull},
+    {"u16b12-const-40x40x40/f2-dcv-mse", 0xa9dd8118a5a23a85ull},
+    {"u16b12-const-40x40x40/f2-decode-mse", 0xf60df2debba8c525ull},
+    {"phantom-u16b12-48x40x36/f2-dcv", 0x7cab023719fdd93aull},
+    {"phantom-u16b12-48x40x36/f2-decode", 0xdbfd8c6144afc758ull},
+    {"phantom-u16b12-48x40x36/f2-dc-preview", 0xec471fbf77f4f69bull},
+    {"phantom-u16b12-48x40x36/f2-level1", 0x756235ed15664599ull},
+    {"phantom-u16b12-48x40x36/f2-level3", 0x885b6d2904f1a327ull},
+    {"phantom-u16b12-48x40x36/f2-dcv-e3", 0x52dab3772671643eull},
+    {"phantom-u16b12-48x40x36/f2-exact-e3", 0xd6b8e29d6e3a7f5cull},
+    {"phantom-u16b12-48x40x36/f2-dcv-mse", 0xf64f8976cc886242ull},
+    {"phantom-u16b12-48x40x36/f2-decode-mse", 0xf95a289afe3e1fc4ull},
     {NULL, 0}
 };
 /* golden_codec: end */
@@ -434,6 +543,7 @@ static void vol_make(tvol *t, uint32_t X, uint32_t Y, uint32_t Z, unsigned type,
     t->type = type;
     t->bits = bits;
     t->qbits = 0;
+    t->major = 0;
     t->v = (int32_t *)malloc((size_t)X * Y * Z * sizeof(int32_t));
     assert_non_null(t->v);
     lo = type == DCTVOL_I16 ? -((int64_t)1 << (bits - 1)) : 0;
@@ -509,6 +619,11 @@ static uint8_t *case_encode(const gcase *c, size_t *size)
     assert_int_equal(t_encode(&t, c->scale, &file, size, NULL), 0);
     tvol_free(&t);
     return file;
+}
+
+static unsigned get_major(const uint8_t *file)
+{
+    return (unsigned)file[8] | (unsigned)file[9] << 8;
 }
 
 static void open_dec(const uint8_t *file, size_t size, dctvol_mem_reader *m, dctvol_info *info)
@@ -704,6 +819,64 @@ static void test_codec(void **state)
     }
     if (g_mismatch)
         fail_msg("%u codec hashes differ from the table (DCTVOL_GOLDEN_PRINT=1 prints them)", g_mismatch);
+}
+
+/* Format 2 of every case: the same volumes, every voxel coded once. */
+static void test_codec_format2(void **state)
+{
+    static const dctvol_enc_tuning mse = {DCTVOL_STEPS_FLAT, DCTVOL_DEAD_ZONE_MSE};
+    size_t k;
+    char name[96];
+    (void)state;
+    g_mismatch = 0;
+    for (k = 0; k < NCASES; k++) {
+        const gcase *c = &g_cases[k];
+        size_t size, n = (size_t)c->dims[0] * c->dims[1] * c->dims[2], i;
+        uint8_t *file;
+        dctvol_info in;
+        int32_t *v = NULL;
+        uint64_t hv = FNV_OFFSET;
+        tvol t;
+        case_volume(c, &t);
+        t.major = 2;
+        assert_int_equal(t_encode(&t, c->scale, &file, &size, NULL), 0);
+        assert_int_equal(get_major(file), 2);
+        snprintf(name, sizeof name, "%s/f2-dcv", c->name);
+        golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+        snprintf(name, sizeof name, "%s/f2-decode", c->name);
+        golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
+        snprintf(name, sizeof name, "%s/f2-dc-preview", c->name);
+        golden_check(golden_codec, name, hash_preview(file, size));
+        snprintf(name, sizeof name, "%s/f2-level1", c->name);
+        golden_check(golden_codec, name, hash_level(file, size, 1));
+        snprintf(name, sizeof name, "%s/f2-level3", c->name);
+        golden_check(golden_codec, name, hash_level(file, size, 3));
+        if (k % 2 == 0) {
+            assert_int_equal(t_residual(&t, 3, &file, &size, NULL), 0);
+            snprintf(name, sizeof name, "%s/f2-dcv-e3", c->name);
+            golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+            assert_int_equal(t_decode_exact(file, size, &v, &in), 0);
+            assert_int_equal(in.format_major, 2);
+            for (i = 0; i < n; i++) {
+                int32_t d = v[i] - t.v[i];
+                assert_true(d <= 3 && -d <= 3);
+                hv = fnv_i32(hv, v[i]);
+            }
+            snprintf(name, sizeof name, "%s/f2-exact-e3", c->name);
+            golden_check(golden_codec, name, hv);
+            free(v);
+        }
+        free(file);
+        assert_int_equal(t_encode_tuned(&t, c->scale, &mse, NULL, 0, &file, &size), 0);
+        snprintf(name, sizeof name, "%s/f2-dcv-mse", c->name);
+        golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+        snprintf(name, sizeof name, "%s/f2-decode-mse", c->name);
+        golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
+        free(file);
+        tvol_free(&t);
+    }
+    if (g_mismatch)
+        fail_msg("%u format 2 hashes differ from the table (DCTVOL_GOLDEN_PRINT=1 prints them)", g_mismatch);
 }
 
 /* ---- renders ------------------------------------------------------------------- */
@@ -1056,6 +1229,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fnv),
         cmocka_unit_test(test_codec),
+        cmocka_unit_test(test_codec_format2),
         cmocka_unit_test(test_render_fixed),
         cmocka_unit_test(test_render_float_close),
     };
@@ -1064,6 +1238,7 @@ int main(void)
         /* both tables, each block ready to replace the one above */
         printf("/* %s: begin */\nstatic const golden %s[] = {\n", "golden_codec", "golden_codec");
         test_codec(NULL);
+        test_codec_format2(NULL);
         printf("    {NULL, 0}\n};\n/* %s: end */\n\n", "golden_codec");
         printf("/* %s: begin */\nstatic const golden %s[] = {\n", "golden_render", "golden_render");
         test_render_fixed(NULL);

@@ -20,7 +20,8 @@
  * such as the checkerboard make); the share of equal cells is printed.
  *
  * Also: a constant volume is its decoded constant at every level; the cells owned
- * (dctvol_level_owned) partition the level's grid, every cell written once;
+ * (dctvol_part_level_owned, both partitions) partition the level's grid,
+ * every cell written once;
  * every value within its macro-block's [vmin, vmax]; level 3 reads the
  * index entry and the DC segment only (counted by the source) and is
  * indifferent to a damaged AC segment, which levels 1 and 2 report as
@@ -177,11 +178,14 @@ static const vcase g_cases[] = {
 };
 #define NCASES (sizeof g_cases / sizeof g_cases[0])
 
+static unsigned g_major = 1; /* the format the cases are written in */
+
 static uint8_t *case_encode(const vcase *c, size_t *size)
 {
     tvol t;
     uint8_t *file = NULL;
     tvol_make(&t, c->kind, c->x, c->y, c->z, c->type, c->bits, 0);
+    t.major = g_major;
     assert_int_equal(t_encode(&t, c->s, &file, size, NULL), 0);
     tvol_free(&t);
     return file;
@@ -192,20 +196,22 @@ static void test_against_double(void **state)
     size_t k;
     (void)state;
     printf("level decode vs double reference (every cell of every macro-block's reach)\n");
-    for (k = 0; k < NCASES; k++) {
+    for (k = 0; k < 2 * NCASES; k++) {
         size_t size;
-        uint8_t *file = case_encode(&g_cases[k], &size);
+        uint8_t *file;
         t_source ts;
         dctvol_info in;
         unsigned level;
+        g_major = k < NCASES ? 1 : 2;
+        file = case_encode(&g_cases[k % NCASES], &size);
         open_dec(file, size, &ts, &in);
         for (level = 1; level <= 3; level++) {
             lstats ls = {0, 0, 0, 0};
             uint32_t mb;
             for (mb = 0; mb < in.mb_total; mb++)
                 check_mb(&in, mb, level, &ls);
-            printf("  %-28s level %u: %7llu cells, rounds as the reference %.5f, largest |lib - ref| %.4f\n",
-                   g_cases[k].name, level, (unsigned long long)ls.cells, (double)ls.same / (double)ls.cells,
+            printf("  %-28s f%u level %u: %7llu cells, rounds as the reference %.5f, largest |lib - ref| %.4f\n",
+                   g_cases[k % NCASES].name, g_major, level, (unsigned long long)ls.cells, (double)ls.same / (double)ls.cells,
                    ls.worst);
             assert_true(ls.worst <= 0.5 + 1.0 / 128);
             assert_true(ls.apart == 0);
@@ -264,9 +270,11 @@ static void test_partition_and_quality(void **state)
     size_t k;
     (void)state;
     printf("level volumes: PSNR against the f^3 box average of the full decode (dB), DCT level | subsampled\n");
-    for (k = 0; k < NCASES; k++) {
+    for (k = 0; k < 2 * NCASES; k++) {
         size_t size;
-        uint8_t *file = case_encode(&g_cases[k], &size);
+        uint8_t *file;
+        g_major = k < NCASES ? 1 : 2;
+        file = case_encode(&g_cases[k % NCASES], &size);
         t_source ts;
         dctvol_info in;
         int32_t *full;
@@ -275,7 +283,7 @@ static void test_partition_and_quality(void **state)
         assert_int_equal(t_decode_all(file, size, &full, &in), 0);
         open_dec(file, size, &ts, &in);
         range = (double)in.vmax - in.vmin;
-        printf("  %-28s", g_cases[k].name);
+        printf("  %-28s f%u", g_cases[k % NCASES].name, g_major);
         for (level = 1; level <= 3; level++) {
             const uint32_t f = 1u << level;
             uint32_t d[3], x, y, z;
@@ -308,7 +316,7 @@ static void test_partition_and_quality(void **state)
             printf("  L%u %6.1f | %6.1f", level, psnr(se, (size_t)d[0] * d[1] * d[2], range),
                    psnr(se_sub, (size_t)d[0] * d[1] * d[2], range));
             /* the low-pass is the better thumbnail where there is detail to alias */
-            if (g_cases[k].kind == VOL_NOISE || g_cases[k].kind == VOL_CHECKER)
+            if (g_cases[k % NCASES].kind == VOL_NOISE || g_cases[k % NCASES].kind == VOL_CHECKER)
                 assert_true(se < se_sub);
             free(lv);
         }
@@ -448,26 +456,32 @@ static void test_owned(void **state)
     uint32_t L;
     unsigned level;
     (void)state;
-    for (L = 1; L <= 400; L++)
-        for (level = 1; level <= 3; level++) {
-            const uint32_t nmb = dctvol_mb_count(L), dim = dctvol_level_dim(L, level), f = 1u << level;
-            uint32_t i, next = 0;
-            for (i = 0; i < nmb; i++) {
-                uint32_t lo, hi, g;
-                dctvol_level_owned(L, i, level, &lo, &hi);
-                if (lo > hi)
-                    continue;
-                assert_int_equal(lo, next);
-                for (g = lo; g <= hi; g++) {
-                    uint32_t v = f * g + f / 2 - 1, mb, r;
-                    v = v >= L ? L - 1 : v;
-                    dctvol_global_to_local(L, v, &mb, &r);
-                    assert_int_equal(mb, i);
+    unsigned ov;
+    for (ov = 0; ov <= 3; ov += 3)
+        for (L = 1; L <= 400; L++)
+            for (level = 1; level <= 3; level++) {
+                const uint32_t nmb = dctvol_part_count(L, ov), dim = dctvol_level_dim(L, level), f = 1u << level;
+                uint32_t i, next = 0;
+                for (i = 0; i < nmb; i++) {
+                    uint32_t lo, hi, g, lo1, hi1;
+                    dctvol_part_level_owned(L, i, ov, level, &lo, &hi);
+                    if (ov) { /* the format 1 names say the same */
+                        dctvol_level_owned(L, i, level, &lo1, &hi1);
+                        assert_true(lo1 == lo && hi1 == hi);
+                    }
+                    if (lo > hi)
+                        continue;
+                    assert_int_equal(lo, next);
+                    for (g = lo; g <= hi; g++) {
+                        uint32_t v = f * g + f / 2 - 1, mb, r;
+                        v = v >= L ? L - 1 : v;
+                        dctvol_part_owner(L, v, ov, &mb, &r);
+                        assert_int_equal(mb, i);
+                    }
+                    next = hi + 1;
                 }
-                next = hi + 1;
+                assert_int_equal(next, dim);
             }
-            assert_int_equal(next, dim);
-        }
 }
 
 int main(void)

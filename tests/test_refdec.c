@@ -229,6 +229,15 @@ static void test_files_agree(void **state)
                      (unsigned)kinds[k], dims[d][0], dims[d][1], dims[d][2], scales[s]);
             both_agree(f, size, what);
             free(f);
+            /* format 2, every voxel coded once: each case on the 32 stride too */
+            v.major = 2;
+            assert_int_equal(t_encode(&v, scales[s], &f, &size, NULL), 0);
+            assert_int_equal(f[8], 2);
+            snprintf(what, sizeof what, "format 2 type %u bits %u kind %u %ux%ux%u s %g", td[t].type, td[t].bits,
+                     (unsigned)kinds[k], dims[d][0], dims[d][1], dims[d][2], scales[s]);
+            both_agree(f, size, what);
+            free(f);
+            v.major = n % 2 ? 2 : 1; /* the 1.1 / 2.1 case below */
             if (n % 7 == 0) {
                 /* a 1.1 file: the same data with a geometry block after it */
                 dctvol_geometry g;
@@ -237,7 +246,7 @@ static void test_files_agree(void **state)
                 g.slope = 1;
                 g.intercept = -1024;
                 assert_int_equal(t_encode_geom(&v, scales[s], &g, 1, &f, &size), 0);
-                both_agree(f, size, "1.1 file");
+                both_agree(f, size, v.major == 2 ? "2.1 file" : "1.1 file");
                 free(f);
             }
             tvol_free(&v);
@@ -407,6 +416,38 @@ static void test_rules_hand_made(void **state)
     assert_int_equal(ref_code(f, size), REF_E_TABLE);
 }
 
+/* Each major has its overlap (FORMAT.md sections 2, 3): a format 2 file that
+ * says overlap 3, a format 1 file that says 0, majors 0 and 3, rejected alike. */
+static void test_rules_major(void **state)
+{
+    static const struct {
+        unsigned major, set_major, overlap;
+        int lib, ref;
+    } cs[] = {{2, 2, 3, DCTVOL_E_HEADER, REF_E_HEADER}, {1, 1, 0, DCTVOL_E_HEADER, REF_E_HEADER},
+              {2, 1, 0, DCTVOL_E_HEADER, REF_E_HEADER}, {1, 2, 3, DCTVOL_E_HEADER, REF_E_HEADER},
+              {2, 3, 0, DCTVOL_E_VERSION, REF_E_MAGIC}, {1, 0, 3, DCTVOL_E_VERSION, REF_E_MAGIC},
+              {2, 2, 0, 0, 0}, {1, 1, 3, 0, 0}};
+    unsigned k;
+    (void)state;
+    for (k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+        tvol v;
+        uint8_t *f;
+        size_t size;
+        tvol_make(&v, VOL_PHANTOM, 40, 33, 35, DCTVOL_U8, 8, 0);
+        v.major = cs[k].major;
+        assert_int_equal(t_encode(&v, 1, &f, &size, NULL), 0);
+        f[8] = (uint8_t)cs[k].set_major;
+        f[32] = (uint8_t)cs[k].overlap;
+        wr32le(f + 252, dctvol_crc32(0, f, 252));
+        if (lib_decode(f, size) != cs[k].lib || ref_code(f, size) != cs[k].ref)
+            fail_msg("file of major %u as major %u overlap %u: library %d, reference %d; wanted %d, %d",
+                     cs[k].major, cs[k].set_major, cs[k].overlap, lib_decode(f, size), ref_code(f, size),
+                     cs[k].lib, cs[k].ref);
+        free(f);
+        tvol_free(&v);
+    }
+}
+
 static void test_rules_mutated(void **state)
 {
     tvol v;
@@ -487,6 +528,7 @@ int main(void)
         cmocka_unit_test(test_idct_reference_accuracy),
         cmocka_unit_test(test_files_agree),
         cmocka_unit_test(test_rules_hand_made),
+        cmocka_unit_test(test_rules_major),
         cmocka_unit_test(test_rules_mutated),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -60,6 +60,7 @@ static double one(const tvol *t, double s, uint32_t E, const char *what)
     if (r)
         fail_msg("%s: exact decode: %s", what, dctvol_strerror(r));
     assert_int_equal(in.format_minor, 2);
+    assert_int_equal(in.format_major, t->major ? t->major : 1);
     for (i = 0; i < n; i++) {
         int64_t d = (int64_t)v[i] - t->v[i];
         d = d < 0 ? -d : d;
@@ -108,6 +109,16 @@ static void test_bound_extremes(void **state)
                          (unsigned)kinds[k], s);
                 one(&v, s, 0, what); /* and lossless, every case */
             }
+            /* format 2 (2.2 files): every other case at its E and lossless */
+            if (n % 2 == 0) {
+                v.major = 2;
+                snprintf(what, sizeof what, "format 2 type %u bits %u kind %u s %g E %u", td[t].type, td[t].bits,
+                         (unsigned)kinds[k], s, e);
+                one(&v, s, e, what);
+                snprintf(what, sizeof what, "format 2 type %u bits %u kind %u s %g E 0", td[t].type, td[t].bits,
+                         (unsigned)kinds[k], s);
+                one(&v, s, 0, what);
+            }
             tvol_free(&v);
         }
     printf("%lu files, %lu voxels: every voxel within E of the original (E = 0: equal), the reference decoder "
@@ -136,6 +147,11 @@ static void test_full_range(void **state)
         one(&v, 1024, 0, pass ? "i16 extreme checkerboard, s 1024, lossless" : "i16 full-range noise, s 1024, lossless");
         one(&v, 1024, 1, pass ? "i16 extreme checkerboard, s 1024, E 1" : "i16 full-range noise, s 1024, E 1");
         one(&v, 1.0 / 64, 0, "s 1/64, lossless");
+        v.major = 2;
+        one(&v, 1024, 0, pass ? "format 2, i16 extreme checkerboard, s 1024, lossless"
+                              : "format 2, i16 full-range noise, s 1024, lossless");
+        one(&v, 1024, 1, pass ? "format 2, i16 extreme checkerboard, s 1024, E 1"
+                              : "format 2, i16 full-range noise, s 1024, E 1");
         tvol_free(&v);
     }
 }
@@ -503,8 +519,10 @@ static void test_append_mt(void **state)
         uint32_t d[3];
         unsigned type, bits;
         uint32_t e;
-    } cs[] = {{VOL_PHANTOM, {70, 65, 61}, DCTVOL_U16, 12, 0}, {VOL_NOISE, {37, 29, 33}, DCTVOL_U8, 8, 3},
-              {VOL_SMOOTH, {61, 9, 64}, DCTVOL_I16, 16, 100}, {VOL_CHECKER, {33, 33, 1}, DCTVOL_U16, 16, 0}};
+        unsigned major;
+    } cs[] = {{VOL_PHANTOM, {70, 65, 61}, DCTVOL_U16, 12, 0, 1}, {VOL_NOISE, {37, 29, 33}, DCTVOL_U8, 8, 3, 1},
+              {VOL_SMOOTH, {61, 9, 64}, DCTVOL_I16, 16, 100, 1}, {VOL_CHECKER, {33, 33, 1}, DCTVOL_U16, 16, 0, 1},
+              {VOL_PHANTOM, {70, 65, 61}, DCTVOL_U16, 12, 0, 2}, {VOL_NOISE, {37, 29, 33}, DCTVOL_U8, 8, 3, 2}};
     unsigned k, t;
     (void)state;
     for (k = 0; k < sizeof cs / sizeof cs[0]; k++) {
@@ -513,6 +531,7 @@ static void test_append_mt(void **state)
         size_t size, rsize;
         uint64_t radded, added;
         tvol_make(&v, cs[k].kind, cs[k].d[0], cs[k].d[1], cs[k].d[2], cs[k].type, cs[k].bits, 7);
+        v.major = cs[k].major;
         assert_int_equal(t_encode(&v, 2, &f, &size, NULL), 0);
         ref = malloc(size);
         memcpy(ref, f, size);

@@ -111,6 +111,42 @@ must_fail "compress --dead-zone 0.6" compress "--dead-zone" "$W/e.dcv" \
     "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --dead-zone 0.6
 must_fail "compress --profile fast" compress "--profile" "$W/e.dcv" \
     "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --profile fast
+# Format 2 (docs/FORMAT.md section 3: every voxel coded once): the same bytes on one and two
+# threads, read by dctvol-info --check, dctvol-decompress (also --reduce and --lossless), dctvol-slice
+# and the reference decoder (below); smaller than format 1 at the same scale, about the same SNR;
+# dctvol-render refuses it with one line (not rendered yet).
+run "compress --format 2" "$P-compress" "$W/p16.raw" "$W/f2.dcv" --dims $D --type u16 --bits 12 --scale 0.5 --threads 1 \
+    --format 2
+run "compress --format 2, 2 threads" "$P-compress" "$W/p16.raw" "$W/f2b.dcv" --dims $D --type u16 --bits 12 --scale 0.5 \
+    --threads 2 --format 2
+if cmp -s "$W/f2.dcv" "$W/f2b.dcv"; then ok "--format 2: same bytes on 1 and 2 threads"; else bad "--format 2: files differ"; fi
+run "info --check on a format 2 file" "$P-info" "$W/f2.dcv" --check
+if grep -q "format 2\.0" "$W/out" && grep -q "70 x 50 x 40 voxels" "$W/out"; then ok "info: format 2.0"
+else bad "info on format 2: $(head -n 1 "$W/out")"; fi
+run "decompress format 2" "$P-decompress" "$W/f2.dcv" "$W/f2.out"
+run "compare format 2" "$P-compare-raw" "$W/p16.raw" "$W/f2.out" --dims $D --type u16 --bits 12 --min-snr 38
+f1snr=$("$P-compare-raw" "$W/p16.raw" "$W/p16.out" --dims $D --type u16 --bits 12 | sed -n 's/.*snr_db \([0-9.]*\).*/\1/p')
+f2snr=$(sed -n 's/.*snr_db \([0-9.]*\).*/\1/p' "$W/out")
+s1=$(wc -c <"$W/p16.dcv") s2=$(wc -c <"$W/f2.dcv")
+if awk -v a="$f1snr" -v b="$f2snr" -v s1="$s1" -v s2="$s2" 'BEGIN { exit !(s2 < 0.9 * s1 && b > a - 0.5) }'; then
+    ok "format 2: $s2 bytes against format 1's $s1 at s = 0.5, SNR $f2snr against $f1snr dB"
+else bad "format 2: $s2 bytes / $f2snr dB against $s1 / $f1snr"; fi
+run "decompress --reduce 2, format 2" "$P-decompress" "$W/f2.dcv" "$W/f2r.out" --reduce 2
+if [ "$(wc -c <"$W/f2r.out")" -eq $((2 * 35 * 25 * 20)) ]; then ok "format 2 --reduce 2: size"; else bad "format 2 --reduce 2: size"; fi
+for ax in x y z; do
+    run "slice format 2 axis $ax" "$P-slice" "$W/f2.dcv" "$W/f2s.png" --axis $ax --index 33
+done
+run "compress --format 2 --lossless" "$P-compress" "$W/p16.raw" "$W/f2l.dcv" --dims $D --type u16 --bits 12 --format 2 \
+    --lossless
+run "decompress format 2.2" "$P-decompress" "$W/f2l.dcv" "$W/f2l.out"
+if cmp -s "$W/p16.raw" "$W/f2l.out" && "$P-info" "$W/f2l.dcv" | grep -q "format 2\.2"; then ok "format 2.2 --lossless: exact"
+else bad "format 2.2 --lossless: not exact"; fi
+must_fail "compress --format 3" compress "--format" "$W/e.dcv" \
+    "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --format 3
+if [ -x "$P-render" ]; then
+    must_fail "render a format 2 file" render "format 2\.0 .*not yet rendered" "$W/e.png" \
+        "$P-render" "$W/f2.dcv" "$W/e.png" --size 64x64
+fi
 run "compress u16 declared 16 bits" "$P-compress" "$W/p16.raw" "$W/p16w.dcv" --dims $D --type u16 --scale 0.5
 if [ "$(wc -l <"$W/err")" -eq 1 ] && grep -q "warning: the data (0\.\.4095) needs 12 bits of the 16 declared: steps for 16 bits are 16x" "$W/err" &&
     grep -q "data 0\.\.4095, 12 of the 16 bits declared needed" "$W/out"; then

@@ -17,6 +17,7 @@ typedef struct tvol {
     uint32_t dims[3];
     unsigned type, bits;
     unsigned qbits; /* dctvol_enc_params.qbits for t_encode (0: bits) */
+    unsigned major; /* the format the t_encode* helpers write (0: DCTVOL_FORMAT_MAJOR) */
     int32_t *v;
 } tvol;
 

@@ -40,6 +40,7 @@ void tvol_make(tvol *t, enum vol_kind kind, uint32_t X, uint32_t Y, uint32_t Z, 
     t->type = type;
     t->bits = bits ? bits : (type == DCTVOL_U8 ? 8 : 16);
     t->qbits = 0;
+    t->major = 0;
     t->v = (int32_t *)malloc(n * sizeof(int32_t));
     range_of(type, t->bits, &lo, &hi);
     if (kind == VOL_PHANTOM) {
@@ -155,6 +156,9 @@ void t_malloc_allocator(dctvol_allocator *a)
     a->free = t_free;
 }
 
+static int encode_slices(const dctvol_enc_params *p, unsigned major, dctvol_slices_fn read_slices, const void *ctx,
+                         uint8_t **out, size_t *out_size, dctvol_enc_stats *st);
+
 int t_encode(const tvol *t, double s, uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
 {
     return t_encode_sp(t, NULL, s, out, out_size, st);
@@ -172,11 +176,17 @@ int t_encode_sp(const tvol *t, const float spacing[3], double s, uint8_t **out, 
     p.scale = s;
     if (spacing)
         memcpy(p.spacing, spacing, sizeof p.spacing);
-    return t_encode_slices(&p, tvol_slices, t, out, out_size, st);
+    return encode_slices(&p, t->major ? t->major : DCTVOL_FORMAT_MAJOR, tvol_slices, t, out, out_size, st);
 }
 
 int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, const void *ctx,
                     uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
+{
+    return encode_slices(p, DCTVOL_FORMAT_MAJOR, read_slices, ctx, out, out_size, st);
+}
+
+static int encode_slices(const dctvol_enc_params *p, unsigned major, dctvol_slices_fn read_slices, const void *ctx,
+                         uint8_t **out, size_t *out_size, dctvol_enc_stats *st)
 {
     dctvol_encoder_io io;
     dctvol_mem_writer w;
@@ -195,7 +205,7 @@ int t_encode_slices(const dctvol_enc_params *p, dctvol_slices_fn read_slices, co
     io.write = dctvol_mem_write;
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
-    r = dctvol_encode(p, &io, st);
+    r = dctvol_encode_format(p, NULL, major, NULL, &io, st);
     if (r) {
         free(w.data);
         return r;
@@ -239,7 +249,11 @@ int t_encode_tuned(const tvol *t, double s, const dctvol_enc_tuning *tune, const
     io.write = dctvol_mem_write;
     io.alloc.alloc = t_alloc;
     io.alloc.free = t_free;
-    r = threads ? dctvol_encode_mt_tuned(&p, tune, g, &io, threads, NULL) : dctvol_encode_tuned(&p, tune, g, &io, NULL);
+    {
+        const unsigned major = t->major ? t->major : DCTVOL_FORMAT_MAJOR;
+        r = threads ? dctvol_encode_mt_format(&p, tune, major, g, &io, threads, NULL)
+                    : dctvol_encode_format(&p, tune, major, g, &io, NULL);
+    }
     if (r) {
         free(w.data);
         return r;
@@ -269,7 +283,7 @@ int t_level_box(const dctvol_info *in, const dctvol_mb_info *mi, unsigned level,
     int any = 1;
     for (a = 0; a < 3; a++) {
         uint32_t hi;
-        dctvol_level_owned(in->dims[a], mi->pos[a], level, &g0[a], &hi);
+        dctvol_part_level_owned(in->dims[a], mi->pos[a], dctvol_info_overlap(in), level, &g0[a], &hi);
         any &= g0[a] <= hi;
         n[a] = g0[a] <= hi ? hi - g0[a] + 1 : 0;
     }

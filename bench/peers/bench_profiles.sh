@@ -7,16 +7,18 @@
 #
 # 1. Rate-distortion: each profile over s = 1/8 .. 256 (powers of two), and
 #    each of its two changes alone (flat steps with rounding; Table I's steps
-#    with the dead zone); bits
+#    with the dead zone), and both profiles in format 2 (--format 2: every
+#    voxel coded once); bits
 #    per voxel over every byte of the file and SNR (eq. 19) as dctvol-compress
 #    measures them over every voxel; the SNR at SZ3's bpv interpolated between
 #    the two sweep points around it (log bpv, linear dB), beside SZ3's. The
 #    8-bit volumes use Table I's absolute steps (--qbits 12), as the reference
 #    numbers do. SZ3 ran elsewhere: its figures are copied, not measured.
 # 2. Decoding speed: the pelvis with the paper's steps at s = 1 and an mse
-#    file of about the same size, dctvol-decompress --threads 1 (accurate
-#    IDCT) in turns, PROF_REPS times each; min and median wall seconds and
-#    Mvoxels/s, and the ratio of the medians.
+#    file of about the same size in format 1 and in format 2,
+#    dctvol-decompress --threads 1 (accurate IDCT) in turns, PROF_REPS times
+#    each; min and median wall seconds and Mvoxels/s, and the ratios of the
+#    medians.
 # Output: stdout and PROF_DIR/results.md. Environment: BIN, DATA, REFNUM, PROF_DIR,
 # PROF_REPS (default 5), PROF_QUICK=1 (the CT head only, fewer s, no timing).
 set -u
@@ -53,13 +55,15 @@ done
 
 say "# Quantization profiles against SZ3 ($(date -u +%Y-%m-%d), $(uname -m))"
 say ""
-say "| volume | SZ3 bpv | SZ3 SNR | paper | flat steps only | dead zone only | mse | mse - SZ3 |"
-say "|---|---|---|---|---|---|---|---|"
+say "| volume | SZ3 bpv | SZ3 SNR | paper | flat steps only | dead zone only | mse | mse - SZ3 | format 2 paper | format 2 mse | format 2 mse - SZ3 |"
+say "|---|---|---|---|---|---|---|---|---|---|---|"
 echo "$vols" | while read -r key f dims ty opt; do
-    for prof in paper flat dz mse; do
+    for prof in paper flat dz mse f2paper f2mse; do
         case $prof in
         flat) popt="--steps flat" ;;
         dz) popt="--dead-zone 0.2" ;;
+        f2paper) popt="--profile paper --format 2" ;;
+        f2mse) popt="--profile mse --format 2" ;;
         *) popt="--profile $prof" ;;
         esac
         : >"$W/$key.$prof"
@@ -87,7 +91,10 @@ echo "$vols" | while read -r key f dims ty opt; do
         dz=$(at "$W/$key.dz")
         m=$(at "$W/$key.mse")
         g=$(awk -v m="$m" -v s="$ss" 'BEGIN { if (m == "-") print "-"; else printf "%+.2f", m - s }')
-        say "| $key | $sb | $ss | $p | $fl | $dz | $m | $g |"
+        p2=$(at "$W/$key.f2paper")
+        m2=$(at "$W/$key.f2mse")
+        g2=$(awk -v m="$m2" -v s="$ss" 'BEGIN { if (m == "-") print "-"; else printf "%+.2f", m - s }')
+        say "| $key | $sb | $ss | $p | $fl | $dz | $m | $g | $p2 | $m2 | $g2 |"
     done
 done
 say ""
@@ -95,36 +102,46 @@ say "Sweeps (s, bpv, SNR dB): $W/<volume>.<profile>"
 
 [ "$QUICK" = 1 ] && exit 0
 
-# 2. decoding speed, pelvis: paper s = 1 against mse at about its size
+# 2. decoding speed, pelvis: paper s = 1 against mse at about its size, in
+# format 1 (pm) and format 2 (p2)
 f=$DATA/pelvis_512x512x150_u16.raw
 "$BIN/dctvol-compress" "$f" "$W/pp.dcv" --dims 512x512x150 --type u16 --bits 12 --scale 1 --quiet || exit 1
 target=$(stat -c %s "$W/pp.dcv")
-best=""
-for s in 2 2.1 2.2 2.3 2.4 2.5 2.6 2.8 3; do
-    "$BIN/dctvol-compress" "$f" "$W/t.dcv" --dims 512x512x150 --type u16 --bits 12 --scale "$s" --profile mse --quiet
-    sz=$(stat -c %s "$W/t.dcv")
-    d=$(awk -v a="$sz" -v b="$target" 'BEGIN { x = a - b; print x < 0 ? -x : x }')
-    if [ -z "$best" ] || [ "$d" -lt "$bestd" ]; then best=$s; bestd=$d; cp "$W/t.dcv" "$W/pm.dcv"; fi
+for k in pm p2; do
+    best=""
+    fmt=$([ "$k" = pm ] && echo 1 || echo 2)
+    for s in 1.2 1.4 1.6 1.8 2 2.1 2.2 2.3 2.4 2.5 2.6 2.8 3; do
+        "$BIN/dctvol-compress" "$f" "$W/t.dcv" --dims 512x512x150 --type u16 --bits 12 --scale "$s" --profile mse \
+            --format "$fmt" --quiet
+        sz=$(stat -c %s "$W/t.dcv")
+        d=$(awk -v a="$sz" -v b="$target" 'BEGIN { x = a - b; print x < 0 ? -x : x }')
+        if [ -z "$best" ] || [ "$d" -lt "$bestd" ]; then best=$s; bestd=$d; cp "$W/t.dcv" "$W/$k.dcv"; fi
+    done
+    eval "best_$k=$best"
 done
 say ""
 say "Decoding the pelvis, one thread, accurate IDCT ($REPS turns each, interleaved):"
 : >"$W/times"
 for r in $(seq "$REPS"); do
-    for k in pp pm; do
+    for k in pp pm p2; do
         t0=$(date +%s.%N)
         "$BIN/dctvol-decompress" "$W/$k.dcv" "$W/o.raw" --threads 1 || exit 1
         t1=$(date +%s.%N)
         echo "$k $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f", b - a }')" >>"$W/times"
     done
 done
-for k in pp pm; do
-    name=$([ "$k" = pp ] && echo "paper s = 1" || echo "mse s = $best")
+for k in pp pm p2; do
+    case $k in
+    pp) name="paper s = 1" ;;
+    pm) name="mse s = $best_pm" ;;
+    *) name="format 2, mse s = $best_p2" ;;
+    esac
     awk -v k="$k" '$1 == k { print $2 }' "$W/times" | sort -n | awk -v n="$name" -v sz="$(stat -c %s "$W/$k.dcv")" '
         { t[NR] = $1 }
         END { med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2
               printf "- %s: %d bytes, min %.3f s, median %.3f s (%.0f Mvoxels/s at the median)\n", n, sz, t[1], med, 39321600 / med / 1e6 }' | tee -a "$out"
 done
-awk '{ v[$1] = v[$1] " " $2 } END { print v["pp"] "|" v["pm"] }' "$W/times" | awk -F'|' '
+awk '{ v[$1] = v[$1] " " $2 } END { print v["pp"] "|" v["pm"] "|" v["p2"] }' "$W/times" | awk -F'|' '
     function med(s,  a, n, i, j, x) { n = split(s, a, " "); for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++) if (a[j] < a[i]) { x = a[i]; a[i] = a[j]; a[j] = x }
                                        return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2 }
-    { printf "- ratio of medians, mse / paper: %.3f\n", med($2) / med($1) }' | tee -a "$out"
+    { printf "- ratio of medians, mse / paper: %.3f; format 2 mse / paper: %.3f\n", med($2) / med($1), med($3) / med($1) }' | tee -a "$out"

@@ -2,11 +2,15 @@
  * ref_decode.c - the reference decoder of docs/FORMAT.md (see ref_decode.h).
  *
  * Written from the text, section by section; the section numbers below are
- * FORMAT.md's. Plain C99, no library code: its own CRC (bit by bit), its own
+ * FORMAT.md's. It reads both majors: format 1 (the overlapping macro-blocks,
+ * stride 29) and format 2 (stride 32, no overlap), each with minors 0..2; the
+ * major picks the partition of section 3 (counts, edges, ownership) and
+ * everything that follows from it, the rest is one text for both. Plain C99,
+ * no library code: its own CRC (bit by bit), its own
  * canonical Huffman decoder (one bit at a time against the code lengths),
  * its own zigzag (built from the rule of section 7), the integer IDCT as the
  * three matrix products of section 6 with the two tables printed there, and
- * for 1.2 files the residual layer of section 14 (its own range decoder and
+ * for 1.2 and 2.2 files the residual layer of section 14 (its own range decoder and
  * the three predictions, applied in a copy of each macro-block's window).
  * Build with -DREF_DECODE_MAIN for the command line
  * `ref_decode IN.dcv [OUT.raw]` (OUT: the voxels as little-endian u8, u16
@@ -457,7 +461,10 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                 gv[y * 32 + x] = (unsigned)((e < 0 ? -e : e) > 255 ? 255 : (e < 0 ? -e : e));
                 {
                     /* the window position; the base: the lossy value, or (M = 2) the 3D Lorenzo
-                     * prediction from the window (refined inside the box, lossy outside) */
+                     * prediction from the window (refined inside the box, lossy outside), but
+                     * the lossy value where a local coordinate is 0 (format 1: owned only by the
+                     * first macro-block along that axis, as global voxel 0; format 2: the first
+                     * owned voxel along that axis of every macro-block) */
                     const int lx = (int)(x + l0[0]), ly = (int)(y + l0[1]), lz = (int)(z + l0[2]);
                     int64_t base = win[(lz * 32 + ly) * 32 + lx];
 #define W_(dx, dy, dz) ((int64_t)win[((lz - (dz)) * 32 + ly - (dy)) * 32 + lx - (dx)])
@@ -481,7 +488,14 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
 
 /* ---- the file -------------------------------------------------------------- */
 
-static uint32_t mb_count(uint32_t L) { return L <= 32 ? 1 : (L - 3 + 28) / 29; }
+/* section 3: macro-blocks along an axis of L voxels; format 1 starts them
+ * every 29 voxels (3 of overlap), format 2 every 32 */
+static uint32_t mb_count(uint32_t L, unsigned major)
+{
+    if (major == 2)
+        return (L + 31) / 32;
+    return L <= 32 ? 1 : (L - 3 + 28) / 29;
+}
 
 static int64_t dequant(int64_t fq, uint32_t q)
 {
@@ -502,7 +516,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
     rctx c;
     rhtab dct, act;
     unsigned zz[512];
-    uint32_t X, Y, Z, H, dcts, acts, nmb, n[3], Q[22], B, type;
+    uint32_t X, Y, Z, H, dcts, acts, nmb, n[3], Q[22], B, type, major, st;
     int64_t S, lo, hi;
     uint64_t idx, dco, dcs, aco, acs, fsize, dc_next, ac_next, end, roff, rD = 0, r_next = 0;
     uint32_t rE = 0, nmb_r = 0;
@@ -518,11 +532,14 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
     /* section 2: the header */
     if (size < 256)
         return rfail(&c, REF_E_EOF, "%lu bytes, shorter than a header", (unsigned long)size);
-    if (memcmp(f, magic, 8) != 0 || le16(f + 8) != 1)
-        return rfail(&c, REF_E_MAGIC, "not a .dcv file of major version 1");
+    major = le16(f + 8);
+    if (memcmp(f, magic, 8) != 0 || (major != 1 && major != 2))
+        return rfail(&c, REF_E_MAGIC, "not a .dcv file of major version 1 or 2");
     if (crc32_ref(f, 252) != le32(f + 252))
         return rfail(&c, REF_E_HEADER, "header CRC");
+    v->major = major;
     v->minor = le16(f + 10);
+    st = major == 1 ? 29 : 32; /* section 3: the stride of the macro-blocks */
     H = le32(f + 12);
     X = le32(f + 16), Y = le32(f + 20), Z = le32(f + 24);
     type = f[28], B = f[29];
@@ -530,8 +547,10 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
         return rfail(&c, REF_E_HEADER, "dimensions");
     if (type < 1 || type > 3 || B < 1 || B > (type == 1 ? 8u : 16u))
         return rfail(&c, REF_E_HEADER, "voxel type %u, bits %u", type, B);
-    if (f[30] != 8 || f[31] != 32 || f[32] != 3 || f[33] != 0 || le16(f + 34) != 0)
+    if (f[30] != 8 || f[31] != 32 || f[33] != 0 || le16(f + 34) != 0)
         return rfail(&c, REF_E_HEADER, "block geometry or flags");
+    if (f[32] != (major == 1 ? 3 : 0)) /* sections 2 and 11: the overlap must match the major */
+        return rfail(&c, REF_E_HEADER, "overlap %u in a format %u file", (unsigned)f[32], major);
     for (i = 0; i < 3; i++)
         if (!f32_finite_pos(le32(f + 36 + 4 * i)))
             return rfail(&c, REF_E_HEADER, "spacing");
@@ -548,7 +567,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
     S = (int32_t)le32(f + 144);
     if (S != (type == 3 ? 0 : (int64_t)1 << (B - 1)))
         return rfail(&c, REF_E_HEADER, "level shift");
-    n[0] = mb_count(X), n[1] = mb_count(Y), n[2] = mb_count(Z);
+    n[0] = mb_count(X, major), n[1] = mb_count(Y, major), n[2] = mb_count(Z, major);
     if ((uint64_t)n[0] * n[1] * n[2] > 0x7fffffffu || le32(f + 148) != n[0] * n[1] * n[2])
         return rfail(&c, REF_E_HEADER, "macro-block count");
     nmb = le32(f + 148);
@@ -641,7 +660,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
         p[0] = mb % n[0], p[1] = mb / n[0] % n[1], p[2] = mb / n[0] / n[1];
         for (i = 0; i < 3; i++) {
             uint32_t L = v->dims[i];
-            ed[i] = (p[i] + 1 < n[i]) ? 32 : (L - 29 * p[i] + 7) / 8 * 8;
+            ed[i] = (p[i] + 1 < n[i]) ? 32 : (L - st * p[i] + 7) / 8 * 8;
         }
         nb = (ed[0] / 8) * (ed[1] / 8) * (ed[2] / 8);
 
@@ -763,14 +782,21 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
         {
             uint32_t o0[3], o1[3], gx, gy, gz;
             for (i = 0; i < 3; i++) {
-                o0[i] = p[i] == 0 ? 0 : 29 * p[i] + 1;
-                o1[i] = p[i] + 1 == n[i] ? v->dims[i] - 1 : 29 * p[i] + 29;
+                /* format 1: 0..29, then 29 p + 1 .. 29 p + 29; format 2: 32 p .. 32 p + 31;
+                 * the last macro-block up to L - 1 */
+                if (major == 1) {
+                    o0[i] = p[i] == 0 ? 0 : 29 * p[i] + 1;
+                    o1[i] = p[i] + 1 == n[i] ? v->dims[i] - 1 : 29 * p[i] + 29;
+                } else {
+                    o0[i] = 32 * p[i];
+                    o1[i] = p[i] + 1 == n[i] ? v->dims[i] - 1 : 32 * p[i] + 31;
+                }
             }
             for (gz = o0[2]; gz <= o1[2]; gz++)
                 for (gy = o0[1]; gy <= o1[1]; gy++)
                     for (gx = o0[0]; gx <= o1[0]; gx++)
                         v->vox[((size_t)gz * Y + gy) * X + gx] =
-                            mbv[((gz - 29 * p[2]) * 32 + gy - 29 * p[1]) * 32 + gx - 29 * p[0]];
+                            mbv[((gz - st * p[2]) * 32 + gy - st * p[1]) * 32 + gx - st * p[0]];
             if (v->minor >= 2) {
                 const uint8_t *re = f + roff + 32 + 24 * (uint64_t)mb;
                 uint64_t so = le64(re);
@@ -790,7 +816,7 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                 {
                     uint32_t l0[3];
                     for (i = 0; i < 3; i++)
-                        l0[i] = o0[i] - 29 * p[i];
+                        l0[i] = o0[i] - st * p[i];
                     if ((r = residual_mb(&c, f + so, ss, nx, ny, nz, rE, lo + S, hi + S, mbv, l0, v->vox, o0, X, Y)) != 0)
                         goto out;
                 }
@@ -868,8 +894,8 @@ int main(int argc, char **argv)
             return 1;
         }
     }
-    printf("%s: %ux%ux%u, type %u, %u bits, format 1.%u: valid, every rule checked\n", argv[1], v.dims[0],
-           v.dims[1], v.dims[2], v.type, v.bits, v.minor);
+    printf("%s: %ux%ux%u, type %u, %u bits, format %u.%u: valid, every rule checked\n", argv[1], v.dims[0],
+           v.dims[1], v.dims[2], v.type, v.bits, v.major, v.minor);
     ref_volume_free(&v);
     return 0;
 }

@@ -6,7 +6,9 @@
  * FORMAT.md section 6, computed as the three matrix products the text
  * defines, not through the library's flow graph) and its partition are its
  * own, each the plainest reading of the text, and so is its decoding of the
- * residual layer of 1.2 files (section 14). It is slow on purpose: clear
+ * residual layer of 1.2 and 2.2 files (section 14). It reads both majors,
+ * format 1 (overlapping macro-blocks) and format 2 (no overlap), taking the
+ * partition from the major. It is slow on purpose: clear
  * before fast. tests/test_refdec.c and tests/test_residual.c hold it against
  * the library bit for bit and on what it rejects, fuzz/fuzz_refdec.c on
  * mutated files; build/tests/ref_decode is its command line.
@@ -27,6 +29,7 @@ typedef struct ref_volume {
     uint32_t dims[3];
     unsigned type;  /* 1 u8, 2 u16, 3 i16 */
     unsigned bits;
+    unsigned major; /* format major version: 1 or 2 (the partition of section 3) */
     unsigned minor; /* format minor version */
     int32_t *vox;   /* dims[0] * dims[1] * dims[2] values, x fastest (malloc) */
 } ref_volume;
