@@ -88,8 +88,10 @@ static void usage(void)
            (unsigned long long)(default_max_memory() >> 20));
     fputs("  --format F        1 (default): the paper's overlapping macro-blocks, read\n"
           "                    and rendered by every dctvol release; 2: every voxel\n"
-          "                    coded once, 20-30% smaller at the same SNR, read by\n"
-          "                    dctvol 2.3.0 and later, not rendered yet (docs/FORMAT.md)\n\n",
+          "                    coded once, 1.2-2.0 dB more SNR at the same size\n"
+          "                    (docs/ACCURACY.md \"Format 2\"), read by dctvol 2.3.0 and\n"
+          "                    later; dctvol-render draws it from its decoded\n"
+          "                    macro-blocks (no skipping: slower)\n\n",
           stdout);
     fputs("Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"

@@ -424,6 +424,13 @@ typedef struct volume {
     dctvol_source src;
     dctvol_raw_volume raw;
     dctvol_info info;
+    /* a format 2 .dcv (no overlap): rendered as the raw volume its decoded
+     * bytes make (dctvol_decoded: macro-blocks decoded into slots) */
+    int f2;
+    dctvol_info rinfo;          /* what the renderer is told: the raw volume's */
+    dctvol_decoded decoded;
+    void *decoded_mem;
+    tool_locked decoded_locked; /* its reads serialized, for several workers */
 } volume;
 
 static dctvol_decoder dec;
@@ -435,6 +442,9 @@ static void close_volume(volume *vol)
         munmap(vol->map, vol->map_len);
     vol->map = NULL;
     tool_locked_close(&vol->locked);
+    tool_locked_close(&vol->decoded_locked);
+    free(vol->decoded_mem);
+    vol->decoded_mem = NULL;
     if (vol->f != NULL)
         fclose(vol->f);
     vol->f = NULL;
@@ -442,6 +452,58 @@ static void close_volume(volume *vol)
         tool_input_close(&vol->in);
     vol->in_open = 0;
     tool_dcv_close(&vol->url);
+}
+
+/* Slots for a format 2 file's decoded macro-blocks: two rows of the widest
+ * axis in two layers (a format 1 macro-block row spans two format 2 ones
+ * per axis), and 8; --cache BYTES instead when given. */
+#define F2_SLOTS_MAX 1024u
+
+/* A format 2 .dcv (every voxel coded once): the renderer reads a macro-block
+ * with its neighbours' layers, which the file does not repeat, so it renders
+ * the decoded volume as a raw one (the lossy layer, as for format 1), its
+ * macro-blocks decoded into slots of memory. Prints the error, -1. */
+static int open_format2(const options *o, volume *vol)
+{
+    uint32_t m = vol->info.mb_count[0], slots;
+    int err;
+    m = vol->info.mb_count[1] > m ? vol->info.mb_count[1] : m;
+    m = vol->info.mb_count[2] > m ? vol->info.mb_count[2] : m;
+    slots = 4 * m + 8 < F2_SLOTS_MAX ? 4 * m + 8 : F2_SLOTS_MAX;
+    if (o->cache > 0)
+        slots = (uint64_t)o->cache / DCTVOL_DECODED_SLOT > F2_SLOTS_MAX ? F2_SLOTS_MAX
+                : o->cache < (int64_t)DCTVOL_DECODED_SLOT               ? 1u
+                                                                        : (uint32_t)((uint64_t)o->cache / DCTVOL_DECODED_SLOT);
+    if (posix_memalign(&vol->decoded_mem, 64, (size_t)slots * DCTVOL_DECODED_SLOT) != 0) {
+        vol->decoded_mem = NULL;
+        tool_error(o->in_path, "out of memory for %u decoded macro-blocks", slots);
+        return -1;
+    }
+    if ((err = dctvol_decoded_init(&vol->decoded, &dec, NULL, vol->decoded_mem,
+                                   (size_t)slots * DCTVOL_DECODED_SLOT)) != 0) {
+        tool_error_code(o->in_path, err);
+        return -1;
+    }
+    memset(&vol->raw, 0, sizeof vol->raw);
+    vol->raw.src.ctx = &vol->decoded;
+    vol->raw.src.read = dctvol_decoded_read;
+    vol->raw.src.size = vol->decoded.size;
+    memcpy(vol->raw.dims, vol->info.dims, sizeof vol->raw.dims);
+    vol->raw.type = vol->info.type;
+    vol->raw.bits = vol->info.bits;
+    memcpy(vol->raw.spacing, vol->info.spacing, sizeof vol->raw.spacing);
+    if ((err = dctvol_raw_info(&vol->raw, &vol->rinfo)) != 0) {
+        tool_error_code(o->in_path, err);
+        return -1;
+    }
+    vol->f2 = 1;
+    return 0;
+}
+
+/* The dctvol_info the renderer is set up with. */
+static const dctvol_info *render_info(const volume *vol)
+{
+    return vol->f2 ? &vol->rinfo : &vol->info;
 }
 
 /* Open o->in_path as a .dcv (by its magic number) or as a raw/NRRD volume.
@@ -485,6 +547,8 @@ static int open_volume(const options *o, volume *vol)
         }
         if (o->spacing[0] > 0)
             memcpy(vol->info.spacing, o->spacing, sizeof vol->info.spacing);
+        if (dctvol_info_overlap(&vol->info) == 0 && open_format2(o, vol) != 0)
+            return -1;
         return 0;
     }
     fclose(vol->f);
@@ -1007,7 +1071,7 @@ static double now_ms(void)
 static int frame_init(const options *o, volume *vol, const dctvol_transfer *tf, const dctvol_camera *cam,
                       frame *fr)
 {
-    int err = dctvol_render_init(&rend, &vol->info, cam, tf, &o->ro);
+    int err = dctvol_render_init(&rend, render_info(vol), cam, tf, &o->ro);
     if (err != 0) {
         if (err == DCTVOL_E_TF)
             tool_error(o->tf_path ? o->tf_path : o->preset, "%s", dctvol_strerror(err));
@@ -1052,7 +1116,7 @@ static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
     if (fr->pool != NULL) {
         /* the workers: the same accumulation buffer as one thread's */
         dctvol_render_stats st;
-        err = dctvol_pool_render(fr->pool, &vol->info, &fr->cam, fr->tf, &o->ro, fr->cache, tile, &st);
+        err = dctvol_pool_render(fr->pool, render_info(vol), &fr->cam, fr->tf, &o->ro, fr->cache, tile, &st);
         if (err != 0) {
             tool_error_mb(o->in_path, err, dctvol_pool_error_mb(fr->pool));
             return -1;
@@ -1071,7 +1135,8 @@ static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
         fr->tiles++;
         return 0;
     }
-    err = vol->is_dcv ? dctvol_render_cached(&rend, &dec, fr->cache, tile) : dctvol_render_raw(&rend, &vol->raw, tile);
+    err = vol->is_dcv && !vol->f2 ? dctvol_render_cached(&rend, &dec, fr->cache, tile)
+                                  : dctvol_render_raw(&rend, &vol->raw, tile);
     if (err != 0) {
         if (vol->is_dcv)
             tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
@@ -1310,16 +1375,20 @@ static int setup_workers(const options *o, volume *vol, frame *fr, dctvol_mb_cac
             tool_error(o->in_path, "out of memory");
             return -1;
         }
-        err = dctvol_pool_new(&fr->pool, vol->is_dcv ? &src : NULL, vol->is_dcv ? NULL : &vol->raw, fr->threads,
-                              NULL);
+        if (vol->f2 && tool_locked_init(&vol->decoded_locked, &vol->raw.src, &vol->raw.src) != 0) {
+            tool_error(o->in_path, "out of memory");
+            return -1;
+        }
+        err = dctvol_pool_new(&fr->pool, vol->is_dcv && !vol->f2 ? &src : NULL,
+                              vol->is_dcv && !vol->f2 ? NULL : &vol->raw, fr->threads, NULL);
         if (err != 0) {
             tool_error_code(o->in_path, err);
             return -1;
         }
         fr->threads = dctvol_pool_threads(fr->pool);
     }
-    if (!vol->is_dcv)
-        return 0; /* nothing to decode, nothing to keep */
+    if (!vol->is_dcv || vol->f2)
+        return 0; /* nothing to decode, nothing to keep (format 2: its slots) */
     if (o->cache >= 0) {
         bytes = (uint64_t)o->cache;
     } else {
@@ -1413,12 +1482,6 @@ int main(int argc, char **argv)
         }
         fit_camera(&o.cam, &vol.info, fit_lo, fit_hi, fit_max, base_zoom, base_pan);
     }
-    if (vol.is_dcv && dctvol_info_overlap(&vol.info) != DCTVOL_MB_OVERLAP) {
-        tool_error(o.in_path, "format %u.%u (every voxel coded once) is decoded but not yet rendered by this "
-                              "release: show it with dctvol-slice, or write it with dctvol-compress --format 1",
-                   vol.info.format_major, vol.info.format_minor);
-        goto done;
-    }
     {
         /* a one-voxel axis is a slab of no thickness in the sample model
          * (docs/RENDER.md section 2): rays cross it between samples, and the
@@ -1436,7 +1499,7 @@ int main(int argc, char **argv)
     }
 
     /* Check the view before allocating anything (frame_init starts again). */
-    if (dctvol_render_init(&rend, &vol.info, &o.cam, &tf, &o.ro) != 0) {
+    if (dctvol_render_init(&rend, render_info(&vol), &o.cam, &tf, &o.ro) != 0) {
         tool_error(o.in_path, "the renderer rejects the view or the options (--size, --zoom, "
                               "--step, --view, --dc-approx)");
         goto done;

@@ -656,6 +656,48 @@ DCTVOL_API int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual
                                       size_t dst_bytes);
 
 /*
+ * A decoded volume as a source of bytes: the bytes dctvol-decompress writes
+ * (X*Y*Z voxels of the file's type, little-endian, x fastest, each voxel
+ * from the macro-block that owns it), read through dctvol_decoded_read, a
+ * dctvol_read_fn, at any offset and length. Macro-blocks are decoded when
+ * a read first needs them into slots of caller memory, DCTVOL_DECODED_SLOT
+ * bytes each, the least recently used one replaced: memory is what the
+ * caller gives, whatever the volume. With res (from dctvol_decoder_residual,
+ * present) the exact or error-bounded voxels (dctvol_decode_mb_exact), else
+ * the lossy layer. One use: a format 2 file rendered as a raw volume
+ * (dctvol_raw_volume with this source; dctvol-render does so), the picture
+ * of the decoded volume; a row of a format 1 macro-block spans at most two
+ * format 2 ones, so slots for two rows of macro-blocks of the file decode
+ * each macro-block about twice per frame. Not thread-safe: callers sharing
+ * one serialize their calls. dec and res must outlive d; mem must be
+ * aligned to 16 bytes. Since 2.3.0.
+ */
+#define DCTVOL_DECODED_SLOT (DCTVOL_MB_VOXELS * 2u + 16u)
+typedef struct dctvol_decoded {
+    dctvol_decoder *dec;
+    const dctvol_residual *res;
+    uint8_t *mem;
+    uint32_t slots;
+    uint32_t last;            /* slot of the last macro-block served */
+    uint64_t tick;            /* use counter, for the replacement */
+    uint64_t hits, misses;    /* slots found, macro-blocks decoded */
+    uint64_t size;            /* bytes of the decoded volume */
+    dctvol_info info;
+    unsigned magic;
+} dctvol_decoded;
+
+/* Set d up over the open decoder dec (res NULL or not present: lossy) with
+ * mem_size / DCTVOL_DECODED_SLOT slots (at least 1). DCTVOL_E_ARG for a
+ * NULL or misaligned argument, DCTVOL_E_NOMEM for less than one slot,
+ * DCTVOL_E_STATE for a decoder not open. */
+DCTVOL_API int dctvol_decoded_init(dctvol_decoded *d, dctvol_decoder *dec, const dctvol_residual *res, void *mem,
+                                   size_t mem_size);
+/* ctx is a dctvol_decoded: len bytes at offset of the decoded volume into
+ * dst. DCTVOL_E_EOF past its end, the decoder's errors (the macro-block is
+ * then decoded again at the next read). */
+DCTVOL_API int dctvol_decoded_read(void *ctx, uint64_t offset, void *dst, size_t len);
+
+/*
  * Make a .dcv lossless (max_error 0) or error-bounded: append the residual
  * layer to the finished 1.0 or 1.1 file that 'file' reads (a 1.0 file gets a
  * default geometry block first), and set its header to 1.2. The volume is

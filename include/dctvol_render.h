@@ -332,8 +332,9 @@ typedef struct dctvol_renderer {
  * options (and DCTVOL_PATH_FLOAT when built with DCTVOL_NO_FLOAT);
  * DCTVOL_E_TF for a transfer function with unsorted, non-finite or
  * out-of-range points or parameters (docs/RENDER.md lists every rule);
- * DCTVOL_E_VERSION for a format 2 file (no overlap between macro-blocks),
- * which this release decodes but does not render.
+ * DCTVOL_E_VERSION for a format 2 file (no overlap between macro-blocks:
+ * a macro-block alone lacks its neighbours' layers); render one as the raw
+ * volume of a dctvol_decoded source (dctvol.h), as dctvol-render does.
  * After an error r is unusable until the next successful init.
  */
 DCTVOL_API int dctvol_render_init(dctvol_renderer *r, const dctvol_info *info, const dctvol_camera *cam,

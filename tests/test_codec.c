@@ -456,6 +456,126 @@ static void test_random_access(void **state)
     random_access(2); /* 3 x 2 x 3 as well: 70, 40, 67 on a 32 stride */
 }
 
+/* The decoded volume as bytes (dctvol_decoded_read): equal to the whole
+ * decode (each voxel from its owner, t_decode_all / t_decode_exact) as
+ * little-endian bytes, at random offsets and lengths (odd ones splitting
+ * 16-bit voxels), with one slot, two, and plenty; both formats, the lossy
+ * and the exact layer; errors. */
+static void decoded_case(const tvol *t, int exact, uint32_t slots, uint64_t *rs)
+{
+    static dctvol_decoder dec;
+    dctvol_decoded d;
+    dctvol_source src;
+    dctvol_mem_reader m;
+    dctvol_residual res;
+    dctvol_info in;
+    uint8_t *file, *want, *got, *mem;
+    void *raw;
+    size_t size, n = (size_t)t->dims[0] * t->dims[1] * t->dims[2], i;
+    const size_t bpv = t->type == DCTVOL_U8 ? 1 : 2;
+    int32_t *v;
+    unsigned k;
+    assert_int_equal(t_encode(t, 2.0, &file, &size, NULL), 0);
+    if (exact)
+        assert_int_equal(t_residual(t, exact == 2 ? 3 : 0, &file, &size, NULL), 0);
+    assert_int_equal(exact ? t_decode_exact(file, size, &v, &in) : t_decode_all(file, size, &v, &in), 0);
+    want = (uint8_t *)malloc(n * bpv);
+    got = (uint8_t *)malloc(n * bpv + 1);
+    for (i = 0; i < n; i++) {
+        const uint32_t u = (uint32_t)v[i];
+        want[i * bpv] = (uint8_t)(u & 0xff);
+        if (bpv == 2)
+            want[i * bpv + 1] = (uint8_t)(u >> 8 & 0xff);
+    }
+    dctvol_source_memory(&src, &m, file, size);
+    assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+    assert_int_equal(dctvol_decoder_residual(&dec, &res), 0);
+    assert_int_equal(res.present, exact != 0);
+    raw = malloc((size_t)slots * DCTVOL_DECODED_SLOT + 16);
+    mem = (uint8_t *)(((uintptr_t)raw + 15u) & ~(uintptr_t)15u);
+    assert_int_equal(dctvol_decoded_init(&d, &dec, exact ? &res : NULL, mem, (size_t)slots * DCTVOL_DECODED_SLOT), 0);
+    /* all of it in one read, then row by row, then at random */
+    memset(got, 0xa5, n * bpv);
+    assert_int_equal(dctvol_decoded_read(&d, 0, got, n * bpv), 0);
+    assert_memory_equal(got, want, n * bpv);
+    memset(got, 0xa5, n * bpv);
+    for (i = 0; i < n / t->dims[0]; i++)
+        assert_int_equal(dctvol_decoded_read(&d, i * t->dims[0] * bpv, got + i * t->dims[0] * bpv, t->dims[0] * bpv), 0);
+    assert_memory_equal(got, want, n * bpv);
+    for (k = 0; k < 200; k++) {
+        const uint64_t off = t_rand(rs) % (n * bpv), len = t_rand(rs) % (n * bpv - off + 1) % 700;
+        got[len] = 0x5a;
+        assert_int_equal(dctvol_decoded_read(&d, off, got, (size_t)len), 0);
+        assert_memory_equal(got, want + off, (size_t)len);
+        assert_int_equal(got[len], 0x5a); /* nothing written past len */
+    }
+    assert_true(d.misses >= in.mb_total);
+    /* past the end */
+    assert_int_equal(dctvol_decoded_read(&d, n * bpv, got, 0), 0);
+    assert_int_equal(dctvol_decoded_read(&d, n * bpv - 1, got, 2), DCTVOL_E_EOF);
+    assert_int_equal(dctvol_decoded_read(&d, UINT64_MAX, got, 1), DCTVOL_E_EOF);
+    assert_int_equal(dctvol_decoded_read(NULL, 0, got, 1), DCTVOL_E_ARG);
+    free(raw);
+    free(got);
+    free(want);
+    free(v);
+    free(file);
+}
+
+static void test_decoded_source(void **state)
+{
+    static const struct {
+        enum vol_kind kind;
+        uint32_t d[3];
+        unsigned type, bits, major;
+        int exact;
+    } cs[] = {{VOL_PHANTOM, {70, 40, 67}, DCTVOL_U16, 12, 2, 0}, {VOL_NOISE, {33, 9, 35}, DCTVOL_U8, 8, 2, 1},
+              {VOL_SMOOTH, {61, 33, 30}, DCTVOL_I16, 16, 1, 0}, {VOL_CHECKER, {40, 65, 3}, DCTVOL_U16, 16, 2, 2},
+              {VOL_PHANTOM, {64, 64, 64}, DCTVOL_U8, 8, 1, 1}, {VOL_RAMP, {1, 1, 1}, DCTVOL_I16, 12, 2, 0}};
+    static const uint32_t slots[] = {1, 2, 40};
+    uint64_t rs = 4242;
+    unsigned k, j;
+    (void)state;
+    for (k = 0; k < sizeof cs / sizeof cs[0]; k++)
+        for (j = 0; j < 3; j++) {
+            tvol t;
+            tvol_make(&t, cs[k].kind, cs[k].d[0], cs[k].d[1], cs[k].d[2], cs[k].type, cs[k].bits, 5);
+            t.major = cs[k].major;
+            decoded_case(&t, cs[k].exact, slots[j], &rs);
+            tvol_free(&t);
+        }
+    {
+        /* bad set-up; a damaged macro-block fails its reads and no other */
+        static dctvol_decoder dec, closed;
+        static uint8_t mem[2 * DCTVOL_DECODED_SLOT + 16];
+        uint8_t *al = (uint8_t *)(((uintptr_t)mem + 15u) & ~(uintptr_t)15u), *file, buf[64];
+        dctvol_decoded d;
+        dctvol_source src;
+        dctvol_mem_reader m;
+        dctvol_mb_info mi;
+        size_t size;
+        tvol t;
+        tvol_make(&t, VOL_PHANTOM, 64, 40, 8, DCTVOL_U8, 8, 0);
+        t.major = 2;
+        assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+        dctvol_source_memory(&src, &m, file, size);
+        assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+        assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, al + 1, DCTVOL_DECODED_SLOT), DCTVOL_E_ARG);
+        assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, al, DCTVOL_DECODED_SLOT - 1), DCTVOL_E_NOMEM);
+        assert_int_equal(dctvol_decoded_init(&d, &closed, NULL, al, DCTVOL_DECODED_SLOT), DCTVOL_E_STATE);
+        assert_int_equal(dctvol_decoded_init(NULL, &dec, NULL, al, DCTVOL_DECODED_SLOT), DCTVOL_E_ARG);
+        assert_int_equal(dctvol_mb_info_get(&dec, 1, &mi), 0); /* x 32..63 of the first row */
+        file[mi.ac_offset] ^= 0x40;
+        assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, al, 2 * DCTVOL_DECODED_SLOT), 0);
+        assert_int_equal(dctvol_decoded_read(&d, 0, buf, 32), 0);
+        assert_int_equal(dctvol_decoded_read(&d, 32, buf, 32), DCTVOL_E_CRC);
+        assert_int_equal(dctvol_decoded_read(&d, 32, buf, 32), DCTVOL_E_CRC); /* again, not a stale slot */
+        assert_int_equal(dctvol_decoded_read(&d, 64 * 39, buf, 32), 0);
+        free(file);
+        tvol_free(&t);
+    }
+}
+
 /* ---- statistics in the transform domain ---------------------------------------- */
 
 static void test_block_stats(void **state)
@@ -916,6 +1036,7 @@ int main(void)
         cmocka_unit_test(test_roundtrip_types_sizes), cmocka_unit_test(test_roundtrip_kinds_scales),
         cmocka_unit_test(test_phantom_quality),       cmocka_unit_test(test_constant_exact), cmocka_unit_test(test_constant_every_value),
         cmocka_unit_test(test_extreme_alphabet),      cmocka_unit_test(test_random_access),
+        cmocka_unit_test(test_decoded_source),
         cmocka_unit_test(test_block_stats),           cmocka_unit_test(test_dc_preview),
         cmocka_unit_test(test_workspace_progress),    cmocka_unit_test(test_params_rejected),
         cmocka_unit_test(test_determinism_and_info), cmocka_unit_test(test_fast_idct),

@@ -114,7 +114,7 @@ must_fail "compress --profile fast" compress "--profile" "$W/e.dcv" \
 # Format 2 (docs/FORMAT.md section 3: every voxel coded once): the same bytes on one and two
 # threads, read by dctvol-info --check, dctvol-decompress (also --reduce and --lossless), dctvol-slice
 # and the reference decoder (below); smaller than format 1 at the same scale, about the same SNR;
-# dctvol-render refuses it with one line (not rendered yet).
+# dctvol-render draws it as the volume it decodes to.
 run "compress --format 2" "$P-compress" "$W/p16.raw" "$W/f2.dcv" --dims $D --type u16 --bits 12 --scale 0.5 --threads 1 \
     --format 2
 run "compress --format 2, 2 threads" "$P-compress" "$W/p16.raw" "$W/f2b.dcv" --dims $D --type u16 --bits 12 --scale 0.5 \
@@ -144,8 +144,16 @@ else bad "format 2.2 --lossless: not exact"; fi
 must_fail "compress --format 3" compress "--format" "$W/e.dcv" \
     "$P-compress" "$W/p16.raw" "$W/e.dcv" --dims $D --type u16 --bits 12 --format 3
 if [ -x "$P-render" ]; then
-    must_fail "render a format 2 file" render "format 2\.0 .*not yet rendered" "$W/e.png" \
-        "$P-render" "$W/f2.dcv" "$W/e.png" --size 64x64
+    # rendered as the volume it decodes to: the same picture as the decompressed raw file's,
+    # on one thread and two (the decoded macro-blocks behind a lock)
+    for th in 1 2; do
+        run "render format 2, $th threads" "$P-render" "$W/f2.dcv" "$W/f2a.png" --size 96x80 --view 30,20 \
+            --fit volume --preset ct-bone --threads $th
+        run "render its decompressed volume" "$P-render" "$W/f2.out" "$W/f2b.png" --dims $D --type u16 --bits 12 \
+            --size 96x80 --view 30,20 --fit volume --preset ct-bone --threads $th
+        if cmp -s "$W/f2a.png" "$W/f2b.png"; then ok "format 2 render = the decoded volume's, $th threads"
+        else bad "format 2 render differs from the decoded volume's ($th threads)"; fi
+    done
 fi
 run "compress u16 declared 16 bits" "$P-compress" "$W/p16.raw" "$W/p16w.dcv" --dims $D --type u16 --scale 0.5
 if [ "$(wc -l <"$W/err")" -eq 1 ] && grep -q "warning: the data (0\.\.4095) needs 12 bits of the 16 declared: steps for 16 bits are 16x" "$W/err" &&
