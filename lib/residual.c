@@ -225,10 +225,22 @@ static unsigned rc_dbypass(rc_dec *d)
  * [lo, hi]. get(buf, k) reads voxel k of the buffer.
  */
 static int32_t lorenzo(const void *buf, int32_t (*get)(const void *, size_t), unsigned x, unsigned y, unsigned z,
-                       int32_t lo, int32_t hi)
+                       int32_t lo, int32_t hi, int faces)
 {
     const size_t sx = 1, sy = DCTVOL_MB, sz = (size_t)DCTVOL_MB * DCTVOL_MB, k = z * sz + y * sy + x;
     int64_t p;
+    if (faces && (x == 0 || y == 0 || z == 0)) {
+        /* format 2: on the faces at local 0 the prediction of the dimensions left */
+        const size_t s1 = x ? sx : y ? sy : sz;                 /* first axis with a neighbour */
+        const size_t s2 = x && y ? sy : (x || y) && z ? sz : 0; /* second, if any */
+        const unsigned nz = (x != 0) + (y != 0) + (z != 0);
+        if (nz == 0)
+            return get(buf, k);
+        if (nz == 1)
+            return get(buf, k - s1);
+        p = (int64_t)get(buf, k - s1) + get(buf, k - s2) - get(buf, k - s1 - s2);
+        return (int32_t)(p < lo ? lo : p > hi ? hi : p);
+    }
     if (x == 0 || y == 0 || z == 0)
         return get(buf, k);
     p = (int64_t)get(buf, k - sx) + get(buf, k - sy) + get(buf, k - sz) - get(buf, k - sx - sy) -
@@ -514,6 +526,7 @@ typedef struct apply_ctx {
     unsigned type;
     int32_t lo, hi, step;
     unsigned nx, ny, x0, y0, z0;
+    int faces; /* format 2: the faces' prediction (lorenzo) */
 } apply_ctx;
 
 static int32_t get_u8(const void *b, size_t k) { return ((const uint8_t *)b)[k]; }
@@ -535,7 +548,7 @@ static void apply_q(void *ctx, size_t i, int32_t q, unsigned mode)
     unsigned z = (unsigned)(i / a->nx / a->ny) + a->z0;
     size_t k = ((size_t)z * DCTVOL_MB + y) * DCTVOL_MB + x;
     const get_fn get = getter(a->type);
-    int64_t v = mode == RES_MODE_VALUE ? lorenzo(a->dst, get, x, y, z, a->lo, a->hi) : get(a->dst, k);
+    int64_t v = mode == RES_MODE_VALUE ? lorenzo(a->dst, get, x, y, z, a->lo, a->hi, a->faces) : get(a->dst, k);
     v += (int64_t)q * a->step;
     v = v < a->lo ? a->lo : v > a->hi ? a->hi : v;
     if (a->type == DCTVOL_U8)
@@ -607,6 +620,7 @@ int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual *res, uint
     a.x0 = mi.own_lo[0] - mi.origin[0];
     a.y0 = mi.own_lo[1] - mi.origin[1];
     a.z0 = mi.own_lo[2] - mi.origin[2];
+    a.faces = dec->info.format_major >= 2;
     r = res_decode(&d, dec->nzpos, dec->coef, a.nx, a.ny, mi.own_hi[2] - mi.own_lo[2] + 1, size, apply_q, &a);
     for (i = 0; i < 128; i++)
         dec->coef[i] = 0; /* the rows: coef is all zero between blocks */
@@ -711,7 +725,7 @@ int dctvol__res_code_mb(dctvol_decoder *dec, const dctvol_info *in, uint32_t mb,
                 const unsigned lx = x - mi.origin[0], ly = y - mi.origin[1], lz = z - mi.origin[2];
                 const size_t at = ((size_t)lz * DCTVOL_MB + ly) * DCTVOL_MB + lx;
                 const int32_t xo = voxel_at(slab, in->type, ((size_t)(z - zlo) * in->dims[1] + y) * in->dims[0] + x);
-                const int32_t p = lorenzo(xt, get_i32, lx, ly, lz, in->vmin, in->vmax);
+                const int32_t p = lorenzo(xt, get_i32, lx, ly, lz, in->vmin, in->vmax, in->format_major >= 2);
                 int32_t d = xo - p, a = d < 0 ? -d : d;
                 int64_t t;
                 a = (int32_t)(((uint32_t)a + max_error) / step);

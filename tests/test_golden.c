@@ -346,8 +346,8 @@ static const golden golden_codec[] = {
     {"phantom-u16b12-48x40x36/f2-dc-preview", 0xec471fbf77f4f69bull},
     {"phantom-u16b12-48x40x36/f2-level1", 0x756235ed15664599ull},
     {"phantom-u16b12-48x40x36/f2-level3", 0x885b6d2904f1a327ull},
-    {"phantom-u16b12-48x40x36/f2-dcv-e3", 0x52dab3772671643eull},
-    {"phantom-u16b12-48x40x36/f2-exact-e3", 0xd6b8e29d6e3a7f5cull},
+    {"phantom-u16b12-48x40x36/f2-dcv-e3", 0xbbd6a9dab1c68460ull},
+    {"phantom-u16b12-48x40x36/f2-exact-e3", 0xc9b24fdf06007d55ull},
     {"phantom-u16b12-48x40x36/f2-dcv-mse", 0xf64f8976cc886242ull},
     {"phantom-u16b12-48x40x36/f2-decode-mse", 0xf95a289afe3e1fc4ull},
     {NULL, 0}

@@ -389,11 +389,12 @@ static unsigned rrc_bypass(rrc *d)
 
 /*
  * Refine the owned box (size nx x ny x nz at local l0 of the macro-block's
- * window win, which holds the lossy layer) in win, then copy it to the volume.
+ * window win, which holds the lossy layer) in win, then copy it to the volume;
+ * major picks the M = 2 prediction where a local coordinate is 0.
  */
-static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, uint32_t ny, uint32_t nz,
-                       uint32_t E, int64_t vlo, int64_t vhi, int32_t *win, const uint32_t l0[3], int32_t *vox,
-                       const uint32_t o0[3], uint32_t X, uint32_t Y)
+static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, unsigned major, uint32_t nx, uint32_t ny,
+                       uint32_t nz, uint32_t E, int64_t vlo, int64_t vhi, int32_t *win, const uint32_t l0[3],
+                       int32_t *vox, const uint32_t o0[3], uint32_t X, uint32_t Y)
 {
     static uint16_t Zm[12], Pm[12][16];
     static int64_t qv[32 * 32];   /* q of the current z-slice of the box */
@@ -460,18 +461,32 @@ static int residual_mb(rctx *c, const uint8_t *seg, uint32_t size, uint32_t nx, 
                 qv[y * 32 + x] = q;
                 gv[y * 32 + x] = (unsigned)((e < 0 ? -e : e) > 255 ? 255 : (e < 0 ? -e : e));
                 {
-                    /* the window position; the base: the lossy value, or (M = 2) the 3D Lorenzo
-                     * prediction from the window (refined inside the box, lossy outside), but
-                     * the lossy value where a local coordinate is 0 (format 1: owned only by the
-                     * first macro-block along that axis, as global voxel 0; format 2: the first
-                     * owned voxel along that axis of every macro-block) */
+                    /* the window position; the base: the lossy value, or (M = 2) the Lorenzo
+                     * prediction from the window (refined inside the box, lossy outside): 3D
+                     * where no local coordinate is 0. Where any is: format 1, the lossy value
+                     * (a local 0 is owned only by the first macro-block along that axis, as
+                     * global voxel 0); format 2 (the box starts at local 0 on every axis, so
+                     * these read refined owned voxels only), the 2D rule over the other two
+                     * axes where one is 0, the previous voxel along the third where two are,
+                     * the lossy value at the corner. The 3D and 2D sums are clamped to the
+                     * value range; the previous voxel, refined, is in it already. */
                     const int lx = (int)(x + l0[0]), ly = (int)(y + l0[1]), lz = (int)(z + l0[2]);
+                    const int zeros = (lx == 0) + (ly == 0) + (lz == 0);
                     int64_t base = win[(lz * 32 + ly) * 32 + lx];
 #define W_(dx, dy, dz) ((int64_t)win[((lz - (dz)) * 32 + ly - (dy)) * 32 + lx - (dx)])
-                    if (M == 2 && lx > 0 && ly > 0 && lz > 0) {
-                        base = W_(1, 0, 0) + W_(0, 1, 0) + W_(0, 0, 1) - W_(1, 1, 0) - W_(1, 0, 1) - W_(0, 1, 1) +
-                               W_(1, 1, 1);
+                    if (M == 2 && (zeros == 0 || (major == 2 && zeros == 1))) {
+                        if (zeros == 0)
+                            base = W_(1, 0, 0) + W_(0, 1, 0) + W_(0, 0, 1) - W_(1, 1, 0) - W_(1, 0, 1) -
+                                   W_(0, 1, 1) + W_(1, 1, 1);
+                        else if (lx == 0)
+                            base = W_(0, 1, 0) + W_(0, 0, 1) - W_(0, 1, 1);
+                        else if (ly == 0)
+                            base = W_(1, 0, 0) + W_(0, 0, 1) - W_(1, 0, 1);
+                        else
+                            base = W_(1, 0, 0) + W_(0, 1, 0) - W_(1, 1, 0);
                         base = base < vlo ? vlo : base > vhi ? vhi : base;
+                    } else if (M == 2 && major == 2 && zeros == 2) {
+                        base = lx > 0 ? W_(1, 0, 0) : ly > 0 ? W_(0, 1, 0) : W_(0, 0, 1);
                     }
 #undef W_
                     val = base + q * (2 * (int64_t)E + 1);
@@ -817,7 +832,8 @@ int ref_decode(const uint8_t *f, size_t size, ref_volume *v, char *why, size_t w
                     uint32_t l0[3];
                     for (i = 0; i < 3; i++)
                         l0[i] = o0[i] - st * p[i];
-                    if ((r = residual_mb(&c, f + so, ss, nx, ny, nz, rE, lo + S, hi + S, mbv, l0, v->vox, o0, X, Y)) != 0)
+                    if ((r = residual_mb(&c, f + so, ss, major, nx, ny, nz, rE, lo + S, hi + S, mbv, l0, v->vox, o0, X,
+                                         Y)) != 0)
                         goto out;
                 }
             }
