@@ -430,7 +430,6 @@ typedef struct volume {
     dctvol_info rinfo;          /* what the renderer is told: the raw volume's */
     dctvol_decoded decoded;
     void *decoded_mem;
-    tool_locked decoded_locked; /* its reads serialized, for several workers */
 } volume;
 
 static dctvol_decoder dec;
@@ -442,7 +441,6 @@ static void close_volume(volume *vol)
         munmap(vol->map, vol->map_len);
     vol->map = NULL;
     tool_locked_close(&vol->locked);
-    tool_locked_close(&vol->decoded_locked);
     free(vol->decoded_mem);
     vol->decoded_mem = NULL;
     if (vol->f != NULL)
@@ -461,8 +459,10 @@ static void close_volume(volume *vol)
 
 /* A format 2 .dcv (every voxel coded once): the renderer reads a macro-block
  * with its neighbours' layers, which the file does not repeat, so it renders
- * the decoded volume as a raw one (the lossy layer, as for format 1), its
- * macro-blocks decoded into slots of memory. Prints the error, -1. */
+ * the decoded volume (dctvol_render_decoded: the raw path, skipping on the
+ * index's ranges; the lossy layer, as for format 1), its macro-blocks
+ * decoded into slots of memory; several workers have their own (the pool).
+ * Prints the error, -1. */
 static int open_format2(const options *o, volume *vol)
 {
     uint32_t m = vol->info.mb_count[0], slots;
@@ -484,15 +484,8 @@ static int open_format2(const options *o, volume *vol)
         tool_error_code(o->in_path, err);
         return -1;
     }
-    memset(&vol->raw, 0, sizeof vol->raw);
-    vol->raw.src.ctx = &vol->decoded;
-    vol->raw.src.read = dctvol_decoded_read;
-    vol->raw.src.size = vol->decoded.size;
-    memcpy(vol->raw.dims, vol->info.dims, sizeof vol->raw.dims);
-    vol->raw.type = vol->info.type;
-    vol->raw.bits = vol->info.bits;
-    memcpy(vol->raw.spacing, vol->info.spacing, sizeof vol->raw.spacing);
-    if ((err = dctvol_raw_info(&vol->raw, &vol->rinfo)) != 0) {
+    if ((err = dctvol_decoded_raw(&vol->decoded, &vol->raw)) != 0 ||
+        (err = dctvol_raw_info(&vol->raw, &vol->rinfo)) != 0) {
         tool_error_code(o->in_path, err);
         return -1;
     }
@@ -1135,8 +1128,9 @@ static int render_tile(frame *fr, uint32_t x0, uint32_t y0, dctvol_tile *tile)
         fr->tiles++;
         return 0;
     }
-    err = vol->is_dcv && !vol->f2 ? dctvol_render_cached(&rend, &dec, fr->cache, tile)
-                                  : dctvol_render_raw(&rend, &vol->raw, tile);
+    err = vol->f2       ? dctvol_render_decoded(&rend, &vol->decoded, tile)
+          : vol->is_dcv ? dctvol_render_cached(&rend, &dec, fr->cache, tile)
+                        : dctvol_render_raw(&rend, &vol->raw, tile);
     if (err != 0) {
         if (vol->is_dcv)
             tool_error_decoder(o->in_path, &dec, err, UINT32_MAX);
@@ -1319,6 +1313,9 @@ static void print_stats(const options *o, const volume *vol, const frame *fr, lo
     printf("blocks_dc: %llu\n", (unsigned long long)fr->st.blocks_dc);
     printf("blocks_skipped: %llu\n", (unsigned long long)fr->st.blocks_skipped);
     printf("samples: %llu\n", (unsigned long long)fr->st.samples);
+    if (vol->f2 && fr->pool == NULL) /* format 2: macro-blocks of the file decoded, and found in a slot */
+        printf("f2_decoded: %llu\nf2_slot_hits: %llu\nf2_slots: %lu\n", (unsigned long long)vol->decoded.misses,
+               (unsigned long long)vol->decoded.hits, (unsigned long)vol->decoded.slots);
     printf("bytes_read: %llu\n", (unsigned long long)fr->st.bytes_read);
     printf("threads: %u\n", fr->threads);
     printf("renderer_bytes: %lu\n", (unsigned long)rbytes);
@@ -1375,12 +1372,9 @@ static int setup_workers(const options *o, volume *vol, frame *fr, dctvol_mb_cac
             tool_error(o->in_path, "out of memory");
             return -1;
         }
-        if (vol->f2 && tool_locked_init(&vol->decoded_locked, &vol->raw.src, &vol->raw.src) != 0) {
-            tool_error(o->in_path, "out of memory");
-            return -1;
-        }
-        err = dctvol_pool_new(&fr->pool, vol->is_dcv && !vol->f2 ? &src : NULL,
-                              vol->is_dcv && !vol->f2 ? NULL : &vol->raw, fr->threads, NULL);
+        /* a format 2 file: the pool's workers decode it into their own slots */
+        err = dctvol_pool_new(&fr->pool, vol->is_dcv ? &src : NULL, vol->is_dcv ? NULL : &vol->raw, fr->threads,
+                              NULL);
         if (err != 0) {
             tool_error_code(o->in_path, err);
             return -1;

@@ -696,6 +696,12 @@ DCTVOL_API int dctvol_decoded_init(dctvol_decoded *d, dctvol_decoder *dec, const
  * dst. DCTVOL_E_EOF past its end, the decoder's errors (the macro-block is
  * then decoded again at the next read). */
 DCTVOL_API int dctvol_decoded_read(void *ctx, uint64_t offset, void *dst, size_t len);
+/* The union of the index ranges (dctvol_mb_info vmin, vmax) of the file's
+ * macro-blocks that own a voxel of the box lo..hi (global, inclusive, inside
+ * the volume): bounds of every voxel there as decoded with the accurate
+ * IDCT (not the residual layer's). Reads their index entries. */
+DCTVOL_API int dctvol_decoded_range(dctvol_decoded *d, const uint32_t lo[3], const uint32_t hi[3], int32_t *vmin,
+                                    int32_t *vmax);
 
 /*
  * Make a .dcv lossless (max_error 0) or error-bounded: append the residual

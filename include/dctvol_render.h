@@ -387,6 +387,23 @@ typedef struct dctvol_raw_volume {
  * DCTVOL_E_ARG or DCTVOL_E_DIMS for a bad description. */
 DCTVOL_API int dctvol_raw_info(const dctvol_raw_volume *v, dctvol_info *info);
 
+/*
+ * Format 2 files (every voxel coded once, which dctvol_render does not
+ * take): the decoded volume of a dctvol_decoded source (dctvol.h) as a raw
+ * volume. dctvol_decoded_raw describes it (its bytes, the file's
+ * dimensions, type, bits and spacing); set the renderer up with
+ * dctvol_raw_info of that. dctvol_render_decoded renders it as
+ * dctvol_render_raw would, the same picture, and skips the macro-blocks
+ * (the renderer's, format 1's partition of the dimensions) that
+ * dctvol_render would skip on their range, the union of the file's index
+ * ranges they meet (dctvol_decoded_range), when d decodes the lossy layer
+ * with the accurate IDCT: the ranges bound those voxels exactly. No
+ * levels, no block skipping. Since 2.3.0.
+ */
+DCTVOL_API int dctvol_decoded_raw(const dctvol_decoded *d, dctvol_raw_volume *out);
+DCTVOL_API int dctvol_render_mb_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t mb, dctvol_tile *tile);
+DCTVOL_API int dctvol_render_decoded(dctvol_renderer *r, dctvol_decoded *d, dctvol_tile *tile);
+
 /* Render one macro-block / all of a raw volume, with the same code: the
  * macro-block's voxels are read one row at a time through src.read (values
  * beyond the declared bits are clamped), edge voxels repeated past the

@@ -159,7 +159,11 @@ DCTVOL_API int dctvol_pool_decode(dctvol_pool *p, uint32_t first, uint32_t count
  * single-thread order. cache may be NULL; the workers share it (its lock
  * callbacks are set for the call and put back after). stats (may be NULL):
  * the sum over the workers; samples are the single-thread figure, the
- * other counters may differ (culling sees pixels at other times).
+ * other counters may differ (culling sees pixels at other times). A format
+ * 2 file renders as dctvol_render_decoded would (each worker with its own
+ * dctvol_decoded: about 4 x the widest grid axis + 8 slots of
+ * DCTVOL_DECODED_SLOT bytes from the pool's allocator), the info given or
+ * the file's taken as its raw volume's (dctvol_decoded_raw).
  */
 DCTVOL_API int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_camera *cam,
                                   const dctvol_transfer *tf, const dctvol_render_opts *opts, dctvol_mb_cache *cache,

@@ -99,6 +99,37 @@ static int get_slot(dctvol_decoded *d, uint32_t mb, uint32_t *out)
     return 0;
 }
 
+int dctvol_decoded_range(dctvol_decoded *d, const uint32_t lo[3], const uint32_t hi[3], int32_t *vmin,
+                         int32_t *vmax)
+{
+    uint32_t i0[3], i1[3], p[3], r;
+    unsigned a, ov;
+    int any = 0, err;
+    if (!d || d->magic != DECODED_MAGIC || !lo || !hi || !vmin || !vmax)
+        return DCTVOL_E_ARG;
+    ov = dctvol_info_overlap(&d->info);
+    for (a = 0; a < 3; a++) {
+        if (lo[a] > hi[a] || hi[a] >= d->info.dims[a])
+            return DCTVOL_E_ARG;
+        dctvol_part_owner(d->info.dims[a], lo[a], ov, &i0[a], &r);
+        dctvol_part_owner(d->info.dims[a], hi[a], ov, &i1[a], &r);
+    }
+    for (p[2] = i0[2]; p[2] <= i1[2]; p[2]++)
+        for (p[1] = i0[1]; p[1] <= i1[1]; p[1]++)
+            for (p[0] = i0[0]; p[0] <= i1[0]; p[0]++) {
+                dctvol_mb_info mi;
+                if ((err = dctvol_mb_info_get(d->dec, (p[2] * d->info.mb_count[1] + p[1]) * d->info.mb_count[0] + p[0],
+                                              &mi)) != 0)
+                    return err;
+                if (!any || mi.vmin < *vmin)
+                    *vmin = mi.vmin;
+                if (!any || mi.vmax > *vmax)
+                    *vmax = mi.vmax;
+                any = 1;
+            }
+    return 0;
+}
+
 int dctvol_decoded_read(void *ctx, uint64_t offset, void *dst, size_t len)
 {
     dctvol_decoded *d = (dctvol_decoded *)ctx;

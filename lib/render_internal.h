@@ -222,6 +222,10 @@ int dctvol__mb_prepare(dctvol_renderer *r, dctvol_decoder *dec, dctvol_mb_cache 
 /* The same for a macro-block of a raw volume. */
 int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
                            int cull_done, const dctvol__live *lv, dctvol__rect *rc);
+/* The same for a macro-block of a dctvol_decoded source (render.c): the raw
+ * path, skipped on the union of the file's index ranges it meets. */
+int dctvol__mb_prepare_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t mb, const dctvol_tile *t,
+                               int cull_done, const dctvol__live *lv, dctvol__rect *rc);
 /* 0 if dec / v holds the volume r was set up for. */
 int dctvol__match_decoder(const dctvol_renderer *r, const dctvol_decoder *dec);
 int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v);

@@ -83,6 +83,7 @@ typedef struct slot {
 typedef struct wstate {
     slot s[2];
     dctvol_decoder dec;
+    dctvol_decoded dd;              /* format 2: the decoded volume over dec */
     uint16_t vox[DCTVOL_MB_VOXELS]; /* dctvol_pool_decode's buffer */
 } wstate;
 
@@ -98,7 +99,13 @@ struct dctvol_pool {
     wstate *w;            /* n workers */
     uint32_t error_mb;
     dctvol_residual res;  /* dctvol_pool_set_residual: present 0 decodes the lossy layer */
+    int f2;               /* a format 2 file: rendered from the workers' dctvol_decoded */
+    void *f2mem;          /* their slots */
 };
+
+/* Slots of decoded macro-blocks per worker for a format 2 file: two rows of
+ * the widest axis in two layers, and 8 (dctvol-render's default). */
+#define F2_SLOTS_MAX 1024u
 
 static void *default_alloc(void *ctx, size_t size)
 {
@@ -117,6 +124,8 @@ void dctvol_pool_free(dctvol_pool *p)
     if (!p || p->magic != POOL_MAGIC)
         return;
     p->magic = 0;
+    if (p->f2mem)
+        p->alloc.free(p->alloc.ctx, p->f2mem);
     p->alloc.free(p->alloc.ctx, p->block);
 }
 
@@ -173,6 +182,22 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
             err = dctvol_decoder_info(&p->w[0].dec, &p->info);
         for (i = 1; i < threads && !err; i++)
             p->w[i].dec = p->w[0].dec;
+        if (!err && dctvol_info_overlap(&p->info) == 0) {
+            /* format 2: each worker renders from its own decoded volume */
+            uint32_t m = p->info.mb_count[0], k;
+            size_t each;
+            m = p->info.mb_count[1] > m ? p->info.mb_count[1] : m;
+            m = p->info.mb_count[2] > m ? p->info.mb_count[2] : m;
+            k = 4 * m + 8 < F2_SLOTS_MAX ? 4 * m + 8 : F2_SLOTS_MAX;
+            each = (size_t)k * DCTVOL_DECODED_SLOT;
+            p->f2 = 1;
+            if ((p->f2mem = a.alloc(a.ctx, each * threads + 16)) == NULL)
+                err = DCTVOL_E_NOMEM;
+            for (i = 0; i < threads && !err; i++) {
+                uint8_t *m16 = (uint8_t *)p->f2mem + (16 - (uintptr_t)p->f2mem % 16) % 16;
+                err = dctvol_decoded_init(&p->w[i].dd, &p->w[i].dec, NULL, m16 + each * i, each);
+            }
+        }
     }
     if (err) {
         dctvol_pool_free(p);
@@ -489,7 +514,7 @@ static int take(render_job *j, wstate *w, slot *s, int may_wait)
         k = j->next++;
         mb = dctvol_render_order_at(r, k);
         /* the footprint, from the geometry alone, before anyone can look */
-        r->lvl = p->raw ? 0 : r->lod;
+        r->lvl = p->raw || p->f2 ? 0 : r->lod;
         dctvol__mb_setup(r, mb);
         if (!dctvol__footprint(r, j->tile, &s->rc)) {
             r->stats.mb_culled++;
@@ -510,8 +535,9 @@ static int take(render_job *j, wstate *w, slot *s, int may_wait)
                 lvp = &lv;
             }
         }
-        n = p->raw ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, lvp, &s->rc)
-                   : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, lvp, &s->rc);
+        n = p->raw  ? dctvol__mb_prepare_raw(r, &p->rawv, mb, j->tile, 0, lvp, &s->rc)
+            : p->f2 ? dctvol__mb_prepare_decoded(r, &w->dd, mb, j->tile, 0, lvp, &s->rc)
+                    : dctvol__mb_prepare(r, &w->dec, j->cache, mb, j->tile, 0, lvp, &s->rc);
         if (n < 0) {
             fail(j, s, n, p->raw ? mb : dctvol_decoder_error_mb(&w->dec));
             return 0;
@@ -611,18 +637,38 @@ int dctvol_pool_render(dctvol_pool *p, const dctvol_info *info, const dctvol_cam
         return DCTVOL_E_ARG;
     p->error_mb = UINT32_MAX;
     r0 = &p->w[0].s[0].r;
-    if ((err = dctvol_render_init(r0, info ? info : &p->info, cam, tf, opts)) != 0)
+    if (p->f2 && (!info || dctvol_info_overlap(info) == 0)) {
+        /* a format 2 file's info: the renderer takes its decoded volume's (raw) */
+        dctvol_raw_volume v;
+        dctvol_info ri;
+        if ((err = dctvol_decoded_raw(&p->w[0].dd, &v)) != 0)
+            return err;
+        if (info)
+            memcpy(v.spacing, info->spacing, sizeof v.spacing);
+        if ((err = dctvol_raw_info(&v, &ri)) != 0)
+            return err;
+        err = dctvol_render_init(r0, &ri, cam, tf, opts);
+    } else {
+        err = dctvol_render_init(r0, info ? info : &p->info, cam, tf, opts);
+    }
+    if (err)
         return err;
     if (!tile->rgba || tile->width < 1 || tile->height < 1 || (tile->stride && tile->stride < tile->width) ||
         tile->x0 >= r0->width || tile->width > r0->width - tile->x0 || tile->y0 >= r0->height ||
         tile->height > r0->height - tile->y0)
         return DCTVOL_E_ARG;
-    if (p->raw ? (err = dctvol__match_raw(r0, &p->rawv)) != 0 : (err = dctvol__match_decoder(r0, &p->w[0].dec)) != 0)
+    if (p->f2) {
+        dctvol_raw_volume v;
+        if ((err = dctvol_decoded_raw(&p->w[0].dd, &v)) != 0 || (err = dctvol__match_raw(r0, &v)) != 0)
+            return err;
+    } else if (p->raw ? (err = dctvol__match_raw(r0, &p->rawv)) != 0
+                      : (err = dctvol__match_decoder(r0, &p->w[0].dec)) != 0) {
         return err;
+    }
     memset(&j, 0, sizeof j);
     j.p = p;
     j.tile = tile;
-    j.cache = p->raw ? NULL : cache;
+    j.cache = p->raw || p->f2 ? NULL : cache;
     j.total = r0->mb_total;
     j.err_mb = UINT32_MAX;
     for (j.tile_px = TILE;; j.tile_px *= 2) {

@@ -41,6 +41,7 @@
 
 #include "dctvol.h"
 #include "dctvol_render.h"
+#include "dctvol_thread.h"
 #include "util.h"
 
 #define PI 3.14159265358979323846
@@ -2336,6 +2337,119 @@ static void test_raw(void **state)
                   ffl.maxd, ffl.min_psnr, ffx.maxd, ffx.min_psnr, ffl.excluded);
 }
 
+/* Format 2 (every voxel coded once): dctvol_render_init refuses the file's
+ * info; dctvol_render_decoded draws the decoded volume, the same
+ * accumulation buffer as dctvol_render_raw on the whole decode in memory
+ * (each voxel from its owner, t_decode_all), on both paths, with
+ * macro-blocks skipped on the index's ranges where the transfer function
+ * makes them transparent; the pool gives the same buffer on 1-3 threads. */
+static void test_format2(void **state)
+{
+    static const struct {
+        enum vol_kind kind;
+        uint32_t d[3];
+        unsigned type, bits;
+    } vols[] = {{VOL_PHANTOM, {70, 66, 40}, DCTVOL_U16, 12}, {VOL_SMOOTH, {37, 35, 33}, DCTVOL_I16, 12},
+                {VOL_PHANTOM, {33, 64, 35}, DCTVOL_U8, 8}, {VOL_IMPULSE, {96, 70, 40}, DCTVOL_U16, 16}};
+    static dctvol_decoder dec;
+    uint64_t rs = 777, skipped = 0;
+    size_t vi;
+    (void)state;
+    skip_if_quick();
+    for (vi = 0; vi < sizeof vols / sizeof vols[0]; vi++) {
+        tvol t;
+        uint8_t *file, *bytes, *slots;
+        void *slot_mem;
+        size_t size, n, i, bpv = vols[vi].type == DCTVOL_U8 ? 1 : 2;
+        int32_t *v;
+        dctvol_info fin, info;
+        dctvol_raw_volume rv, dv;
+        dctvol_mem_reader m, mf;
+        dctvol_source src;
+        dctvol_decoded d;
+        unsigned view;
+        tvol_make(&t, vols[vi].kind, vols[vi].d[0], vols[vi].d[1], vols[vi].d[2], vols[vi].type, vols[vi].bits, 0);
+        t.major = 2;
+        assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+        assert_int_equal(t_decode_all(file, size, &v, &fin), 0);
+        n = (size_t)t.dims[0] * t.dims[1] * t.dims[2];
+        bytes = (uint8_t *)malloc(n * bpv);
+        for (i = 0; i < n; i++) {
+            bytes[i * bpv] = (uint8_t)((uint32_t)v[i] & 0xff);
+            if (bpv == 2)
+                bytes[i * bpv + 1] = (uint8_t)((uint32_t)v[i] >> 8);
+        }
+        memset(&rv, 0, sizeof rv);
+        dctvol_source_memory(&rv.src, &m, bytes, n * bpv);
+        memcpy(rv.dims, t.dims, sizeof rv.dims);
+        rv.type = t.type;
+        rv.bits = t.bits;
+        dctvol_source_memory(&src, &mf, file, size);
+        assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
+        slot_mem = malloc(9 * DCTVOL_DECODED_SLOT + 16);
+        slots = (uint8_t *)(((uintptr_t)slot_mem + 15u) & ~(uintptr_t)15u);
+        assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, slots, 9 * DCTVOL_DECODED_SLOT), 0);
+        assert_int_equal(dctvol_decoded_raw(&d, &dv), 0);
+        assert_int_equal(dctvol_raw_info(&dv, &info), 0);
+        for (view = 0; view < 3; view++) {
+            dctvol_camera cam;
+            int conf;
+            cam_random(&cam, &rs, 40, 36);
+            for (conf = 0; conf < TF_NCONF; conf++) {
+                dctvol_transfer tf;
+                unsigned path;
+                tf_make(&tf, (double)fin.vmin, (double)fin.vmax, conf);
+                assert_int_equal(dctvol_render_init(&g_r, &fin, &cam, &tf, NULL), DCTVOL_E_VERSION);
+                for (path = 0; path < 2; path++) {
+                    static uint16_t acc[2][40 * 36 * 4];
+                    dctvol_render_opts o;
+                    dctvol_render_stats st;
+                    dctvol_tile tile;
+                    unsigned k;
+                    opts_make(&o, path, 1.0f);
+                    for (k = 0; k < 2; k++) {
+                        assert_int_equal(dctvol_render_init(&g_r, &info, &cam, &tf, &o), 0);
+                        memset(&tile, 0, sizeof tile);
+                        tile.width = 40;
+                        tile.height = 36;
+                        tile.rgba = acc[k];
+                        assert_int_equal(dctvol_tile_clear(&tile), 0);
+                        assert_int_equal(k ? dctvol_render_decoded(&g_r, &d, &tile) : dctvol_render_raw(&g_r, &rv, &tile),
+                                         0);
+                    }
+                    assert_memory_equal(acc[0], acc[1], sizeof acc[0]);
+                    assert_int_equal(dctvol_render_get_stats(&g_r, &st), 0);
+                    skipped += st.mb_skipped;
+                    if (view == 0 && conf == 0) {
+                        /* the pool, from the file: the same buffer */
+                        unsigned th;
+                        for (th = 1; th <= 3; th++) {
+                            static uint16_t pacc[40 * 36 * 4];
+                            dctvol_pool *pool;
+                            dctvol_tile pt = tile;
+                            pt.rgba = pacc;
+                            assert_int_equal(dctvol_pool_new(&pool, &src, NULL, th, NULL), 0);
+                            assert_int_equal(dctvol_tile_clear(&pt), 0);
+                            assert_int_equal(dctvol_pool_render(pool, NULL, &cam, &tf, &o, NULL, &pt, NULL), 0);
+                            assert_memory_equal(pacc, acc[1], sizeof pacc);
+                            dctvol_pool_free(pool);
+                        }
+                    }
+                }
+            }
+        }
+        free(slot_mem);
+        free(bytes);
+        free(v);
+        free(file);
+        tvol_free(&t);
+    }
+    print_message("format 2: the decoded source renders as the decoded volume, bit for bit, %llu macro-blocks "
+                  "skipped on the index's ranges\n",
+                  (unsigned long long)skipped);
+    assert_true(skipped > 0);
+}
+
 /* ---- argument checks ---------------------------------------------------------------- */
 
 static void small_info(dctvol_info *info)
@@ -2911,6 +3025,7 @@ int main(void)
         cmocka_unit_test(test_skipping_exact),
         cmocka_unit_test(test_dc_approx),
         cmocka_unit_test(test_raw),
+        cmocka_unit_test(test_format2),
         cmocka_unit_test(test_invalid_camera),
         cmocka_unit_test(test_invalid_tf),
         cmocka_unit_test(test_defaults),
