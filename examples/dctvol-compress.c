@@ -91,7 +91,7 @@ static void usage(void)
           "                    coded once, 1.2-2.0 dB more SNR at the same size\n"
           "                    (docs/ACCURACY.md \"Format 2\"), read by dctvol 2.3.0 and\n"
           "                    later; dctvol-render draws it from its decoded\n"
-          "                    macro-blocks (no skipping: slower)\n\n",
+          "                    macro-blocks (1.1-3x format 1's time)\n\n",
           stdout);
     fputs("Where the voxels are and what they mean (a geometry block: format 1.1; from a\n"
            "NRRD's space, space directions and space origin when given there; these\n"

@@ -57,6 +57,8 @@
 
 static dctvol_decoder dec;
 static dctvol_renderer rend;
+/* format 2: the decoded volume's slots (dctvol_render_decoded), 16-aligned */
+static uint64_t f2mem[(4 * DCTVOL_DECODED_SLOT + 16) / 8];
 static uint8_t fixed[FUZZ_MAX_INPUT];
 static uint16_t acc[IMG_MAX * (IMG_MAX + PAD_MAX) * 4];
 static uint8_t img[IMG_MAX * IMG_MAX * 4];
@@ -227,6 +229,20 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
     dctvol_render_stats st;
     uint32_t x0, y0, ntiles = 0;
     int err;
+    /* a format 2 file: rendered from a dctvol_decoded over the decoder,
+     * set up with its raw volume's info (format 1's grid) */
+    const int f2 = raw == NULL && dctvol_info_overlap(h) == 0;
+    dctvol_decoded dd;
+    dctvol_raw_volume dv;
+    dctvol_info rh;
+    if (f2) {
+        uint8_t *m16 = (uint8_t *)f2mem + (16 - (uintptr_t)f2mem % 16) % 16;
+        FUZZ_CHECK(dctvol_decoded_init(&dd, &dec, NULL, m16, 4 * DCTVOL_DECODED_SLOT) == 0);
+        FUZZ_CHECK(dctvol_decoded_raw(&dd, &dv) == 0);
+        FUZZ_CHECK(dctvol_raw_info(&dv, &rh) == 0);
+        FUZZ_CHECK(dctvol_render_init(&rend, h, &s->cam, &s->tf, &s->opts) != 0); /* never the file's info */
+        h = &rh;
+    }
 
     if (!(s->invalid && s->b[92] % 20 == 12))
         tf.mode = mode;
@@ -234,10 +250,7 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
         o.path = path;
     err = dctvol_render_init(&rend, h, &s->cam, &tf, &o);
     fuzz_check_error(err);
-    /* format 2 files are decoded but not rendered: DCTVOL_E_VERSION, and only for them */
-    FUZZ_CHECK(err == 0 || err == DCTVOL_E_ARG || err == DCTVOL_E_TF ||
-               (err == DCTVOL_E_VERSION && dctvol_info_overlap(h) == 0));
-    FUZZ_CHECK(dctvol_info_overlap(h) != 0 || err != 0);
+    FUZZ_CHECK(err == 0 || err == DCTVOL_E_ARG || err == DCTVOL_E_TF);
     if (!s->invalid)
         FUZZ_CHECK(err != DCTVOL_E_TF);
     if (err)
@@ -256,6 +269,8 @@ static void frame(setup *s, const dctvol_info *h, unsigned path, unsigned mode, 
             FUZZ_CHECK(dctvol_tile_clear(&t) == 0);
             if (raw) {
                 err = dctvol_render_raw(&rend, raw, &t);
+            } else if (f2) {
+                err = dctvol_render_decoded(&rend, &dd, &t);
             } else if (by_mb) {
                 uint8_t seen[FUZZ_RENDER_MAX_MB] = {0};
                 uint32_t k;

@@ -222,6 +222,58 @@ static void test_frames(void **state)
     }
 }
 
+/* A format 2 file: the pool (each worker its own dctvol_decoded) gives the
+ * buffer of dctvol_render_decoded on one thread, for every thread count. */
+static void test_format2(void **state)
+{
+    static const enum tf_kind kinds[] = {TF_SHADED_GW, TF_PLAIN, TF_MIP};
+    static uint64_t slots[(12 * DCTVOL_DECODED_SLOT + 16) / 8];
+    uint8_t *m16 = (uint8_t *)slots + (16 - (uintptr_t)slots % 16) % 16;
+    dctvol_decoded d;
+    dctvol_raw_volume dv;
+    dctvol_info ri;
+    tvol t;
+    uint8_t *file;
+    size_t size;
+    dctvol_mem_reader m;
+    dctvol_source src;
+    dctvol_camera cam;
+    unsigned k, ti;
+    (void)state;
+    tvol_make(&t, VOL_PHANTOM, 70, 45, 66, DCTVOL_U16, 12, 0);
+    t.major = 2;
+    assert_int_equal(t_encode(&t, 1.0, &file, &size, NULL), 0);
+    dctvol_source_memory(&src, &m, file, size);
+    assert_int_equal(dctvol_decoder_open(&g_dec, &src, NULL), 0);
+    assert_int_equal(dctvol_decoded_init(&d, &g_dec, NULL, m16, 12 * DCTVOL_DECODED_SLOT), 0);
+    assert_int_equal(dctvol_decoded_raw(&d, &dv), 0);
+    assert_int_equal(dctvol_raw_info(&dv, &ri), 0);
+    make_cam(&cam, 35, 20, 1.1f);
+    for (k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+        dctvol_transfer tf;
+        dctvol_render_stats sa, sb;
+        dctvol_tile ta, tb;
+        make_tf(&tf, &ri, kinds[k]);
+        set_tile(&ta, g_a, 0, 0, W, H);
+        assert_int_equal(dctvol_render_init(&g_r, &ri, &cam, &tf, NULL), 0);
+        assert_int_equal(dctvol_render_decoded(&g_r, &d, &ta), 0);
+        assert_int_equal(dctvol_render_get_stats(&g_r, &sa), 0);
+        for (ti = 0; ti < n_nthreads; ti++) {
+            dctvol_pool *p;
+            assert_int_equal(dctvol_pool_new(&p, &src, NULL, nthreads[ti], NULL), 0);
+            set_tile(&tb, g_b, 0, 0, W, H);
+            assert_int_equal(dctvol_pool_render(p, NULL, &cam, &tf, NULL, NULL, &tb, &sb), 0);
+            assert_memory_equal(g_a, g_b, sizeof g_a);
+            if (kinds[k] != TF_MIP)
+                assert_int_equal(sa.samples, sb.samples);
+            assert_int_equal(sb.mb_total, sa.mb_total);
+            dctvol_pool_free(p);
+        }
+    }
+    free(file);
+    tvol_free(&t);
+}
+
 static void test_raw(void **state)
 {
     fixture f;
@@ -458,6 +510,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_raw),
+        cmocka_unit_test(test_format2),
         cmocka_unit_test(test_decode),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_allocator),
