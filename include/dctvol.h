@@ -678,7 +678,7 @@ typedef struct dctvol_decoded {
     const dctvol_residual *res;
     uint8_t *mem;
     uint32_t slots;
-    uint32_t last;            /* slot of the last macro-block served */
+    uint32_t last, prev;      /* slots of the last two macro-blocks served */
     uint64_t tick;            /* use counter, for the replacement */
     uint64_t hits, misses;    /* slots found, macro-blocks decoded */
     uint64_t size;            /* bytes of the decoded volume */

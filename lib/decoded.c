@@ -68,6 +68,10 @@ static int get_slot(dctvol_decoded *d, uint32_t mb, uint32_t *out)
     d->tick++;
     if (slot_mb1(slot_at(d, d->last)) == mb + 1u) {
         s = d->last;
+        d->hits++;
+    } else if (slot_mb1(slot_at(d, d->prev)) == mb + 1u) {
+        s = d->prev; /* a row crossing a face of the file's macro-blocks goes back and forth */
+        d->hits++;
     } else {
         for (s = 0; s < d->slots; s++) {
             slot = slot_at(d, s);
@@ -94,7 +98,10 @@ static int get_slot(dctvol_decoded *d, uint32_t mb, uint32_t *out)
     }
     slot = slot_at(d, s);
     slot_set(slot, mb + 1u, d->tick);
-    d->last = s;
+    if (s != d->last) {
+        d->prev = d->last;
+        d->last = s;
+    }
     *out = s;
     return 0;
 }
@@ -161,6 +168,22 @@ int dctvol_decoded_read(void *ctx, uint64_t offset, void *dst, size_t len)
         if ((r = get_slot(d, (iz * d->info.mb_count[1] + iy) * d->info.mb_count[0] + ix, &s)) != 0)
             return r;
         src = slot_at(d, s) + 16 + (((size_t)lz * DCTVOL_MB + ly) * DCTVOL_MB + lx) * bpv;
+        if (v * bpv >= offset && (v + n) * bpv <= offset + len) {
+            /* whole voxels: the common case, a row's run at once */
+            uint8_t *o = out + (v * bpv - offset);
+            if (bpv == 1) {
+                memcpy(o, src, n);
+            } else {
+                for (k = 0; k < n; k++) {
+                    uint16_t u;
+                    memcpy(&u, src + 2 * (size_t)k, 2);
+                    o[2 * (size_t)k] = (uint8_t)(u & 0xffu);
+                    o[2 * (size_t)k + 1] = (uint8_t)(u >> 8);
+                }
+            }
+            v += n;
+            continue;
+        }
         for (k = 0; k < n; k++) {
             uint8_t b[2];
             uint64_t at = (v + k) * bpv; /* the voxel's first byte in the volume */
