@@ -18,7 +18,7 @@ M4_LDFLAGS := $(M4_ARCH) --specs=nano.specs --specs=nosys.specs -nostartfiles -W
 # the decoder and the renderer (render_float.c compiles to nothing here)
 M4_LIB_SRC := lib/crc32.c lib/decode.c lib/format.c lib/huffman.c lib/idct.c lib/idct_reduced.c lib/render.c \
               lib/render_classify.c lib/render_fixed.c lib/render_fixmath.c lib/render_float.c \
-              lib/render_raw.c lib/render_view.c lib/cache.c
+              lib/render_raw.c lib/render_view.c lib/cache.c lib/decoded.c lib/residual.c lib/geometry.c
 M4_LIB_OBJ := $(M4_LIB_SRC:lib/%.c=$(M4_BUILD)/lib/%.o)
 M4_DEMO    := $(M4_BUILD)/m4_render.elf
 # the small 16-bit volume the demo carries (three macro-blocks a side at most)
