@@ -665,10 +665,11 @@ DCTVOL_API int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual
  * caller gives, whatever the volume. With res (from dctvol_decoder_residual,
  * present) the exact or error-bounded voxels (dctvol_decode_mb_exact), else
  * the lossy layer. One use: a format 2 file rendered as a raw volume
- * (dctvol_raw_volume with this source; dctvol-render does so), the picture
- * of the decoded volume; a row of a format 1 macro-block spans at most two
- * format 2 ones, so slots for two rows of macro-blocks of the file decode
- * each macro-block about twice per frame. Not thread-safe: callers sharing
+ * (dctvol_render_decoded, dctvol_render.h), the picture of the decoded
+ * volume; a renderer macro-block meets up to two of the file's per axis,
+ * and with slots for two rows of them in two layers each is decoded about
+ * once a frame (the pelvis of ../shared/data: 1,146 decodes of its 1,280
+ * for 1,944 renderer macro-blocks, 72 slots). Not thread-safe: callers sharing
  * one serialize their calls. dec and res must outlive d; mem must be
  * aligned to 16 bytes. Since 2.3.0.
  */
