@@ -148,6 +148,8 @@ int dctvol_decoded_read(void *ctx, uint64_t offset, void *dst, size_t len)
         return DCTVOL_E_ARG;
     if (offset > d->size || len > d->size - offset)
         return DCTVOL_E_EOF;
+    if (len == 0)
+        return 0;
     ov = dctvol_info_overlap(&d->info);
     v = offset / bpv;
     vend = (offset + len + bpv - 1) / bpv; /* voxels touched, exclusive */
