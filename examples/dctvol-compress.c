@@ -88,7 +88,7 @@ static void usage(void)
            (unsigned long long)(default_max_memory() >> 20));
     fputs("  --format F        1 (default): the paper's overlapping macro-blocks, read\n"
           "                    and rendered by every dctvol release; 2: every voxel\n"
-          "                    coded once, 1.2-2.0 dB more SNR at the same size\n"
+          "                    coded once, 0.7-5.6 dB more SNR at the same size\n"
           "                    (docs/ACCURACY.md \"Format 2\"), read by dctvol 2.3.0 and\n"
           "                    later; dctvol-render draws it from its decoded\n"
           "                    macro-blocks (1.1-3x format 1's time)\n\n",

@@ -452,10 +452,8 @@ static void close_volume(volume *vol)
     tool_dcv_close(&vol->url);
 }
 
-/* Slots for a format 2 file's decoded macro-blocks: two rows of the widest
- * axis in two layers (a format 1 macro-block row spans two format 2 ones
- * per axis), and 8; --cache BYTES instead when given. */
-#define F2_SLOTS_MAX 1024u
+/* Slots for a format 2 file's decoded macro-blocks: dctvol_decoded_slots,
+ * or --cache BYTES when given (1 .. DCTVOL_DECODED_SLOTS_MAX). */
 
 /* A format 2 .dcv (every voxel coded once): the renderer reads a macro-block
  * with its neighbours' layers, which the file does not repeat, so it renders
@@ -465,15 +463,12 @@ static void close_volume(volume *vol)
  * Prints the error, -1. */
 static int open_format2(const options *o, volume *vol)
 {
-    uint32_t m = vol->info.mb_count[0], slots;
+    uint32_t slots = dctvol_decoded_slots(&vol->info);
     int err;
-    m = vol->info.mb_count[1] > m ? vol->info.mb_count[1] : m;
-    m = vol->info.mb_count[2] > m ? vol->info.mb_count[2] : m;
-    slots = 4 * m + 8 < F2_SLOTS_MAX ? 4 * m + 8 : F2_SLOTS_MAX;
-    if (o->cache > 0)
-        slots = (uint64_t)o->cache / DCTVOL_DECODED_SLOT > F2_SLOTS_MAX ? F2_SLOTS_MAX
-                : o->cache < (int64_t)DCTVOL_DECODED_SLOT               ? 1u
-                                                                        : (uint32_t)((uint64_t)o->cache / DCTVOL_DECODED_SLOT);
+    if (o->cache > 0) {
+        const uint64_t n = (uint64_t)o->cache / DCTVOL_DECODED_SLOT;
+        slots = n < 1 ? 1u : n > DCTVOL_DECODED_SLOTS_MAX ? DCTVOL_DECODED_SLOTS_MAX : (uint32_t)n;
+    }
     if (posix_memalign(&vol->decoded_mem, 64, (size_t)slots * DCTVOL_DECODED_SLOT) != 0) {
         vol->decoded_mem = NULL;
         tool_error(o->in_path, "out of memory for %u decoded macro-blocks", slots);

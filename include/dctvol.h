@@ -540,7 +540,8 @@ typedef struct dctvol_info {
     unsigned format_major, format_minor;
 } dctvol_info;
 
-/* The overlap of the file's partition: 3 for format 1, 0 for format 2. */
+/* The overlap of the file's partition: 3 for format 1 (and NULL), 0 for
+ * format 2. */
 DCTVOL_API unsigned dctvol_info_overlap(const dctvol_info *in);
 
 /* One macro-block, from its index entry. */
@@ -667,9 +668,9 @@ DCTVOL_API int dctvol_decode_mb_exact(dctvol_decoder *dec, const dctvol_residual
  * the lossy layer. One use: a format 2 file rendered as a raw volume
  * (dctvol_render_decoded, dctvol_render.h), the picture of the decoded
  * volume; a renderer macro-block meets up to two of the file's per axis,
- * and with slots for two rows of them in two layers each is decoded about
- * once a frame (the pelvis of ../shared/data: 1,146 decodes of its 1,280
- * for 1,944 renderer macro-blocks, 72 slots). Not thread-safe: callers sharing
+ * and with dctvol_decoded_slots slots each is decoded about once a frame
+ * (the pelvis of ../shared/data: 1,146 decodes of its 1,280 for 1,944
+ * renderer macro-blocks, 72 slots; dctvol-render --stats). Not thread-safe: callers sharing
  * one serialize their calls. dec and res must outlive d; mem must be
  * aligned to 16 bytes. Since 2.3.0.
  */
@@ -693,6 +694,11 @@ typedef struct dctvol_decoded {
  * DCTVOL_E_STATE for a decoder not open. */
 DCTVOL_API int dctvol_decoded_init(dctvol_decoded *d, dctvol_decoder *dec, const dctvol_residual *res, void *mem,
                                    size_t mem_size);
+/* The slots a renderer of the file in wants (dctvol-render and the pool use
+ * it): two rows of macro-blocks of the widest grid axis in two layers, and
+ * 8, at most DCTVOL_DECODED_SLOTS_MAX; 0 for NULL. */
+#define DCTVOL_DECODED_SLOTS_MAX 1024u
+DCTVOL_API uint32_t dctvol_decoded_slots(const dctvol_info *in);
 /* ctx is a dctvol_decoded: len bytes at offset of the decoded volume into
  * dst. DCTVOL_E_EOF past its end, the decoder's errors (the macro-block is
  * then decoded again at the next read). */

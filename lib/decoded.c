@@ -58,6 +58,16 @@ int dctvol_decoded_init(dctvol_decoded *d, dctvol_decoder *dec, const dctvol_res
     return 0;
 }
 
+uint32_t dctvol_decoded_slots(const dctvol_info *in)
+{
+    uint32_t m;
+    if (!in)
+        return 0;
+    m = in->mb_count[0] > in->mb_count[1] ? in->mb_count[0] : in->mb_count[1];
+    m = in->mb_count[2] > m ? in->mb_count[2] : m;
+    return m < (DCTVOL_DECODED_SLOTS_MAX - 8) / 4 ? 4 * m + 8 : DCTVOL_DECODED_SLOTS_MAX;
+}
+
 /* The slot holding macro-block mb, decoded if it was not there. */
 static int get_slot(dctvol_decoded *d, uint32_t mb, uint32_t *out)
 {

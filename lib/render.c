@@ -799,22 +799,50 @@ int dctvol_render(dctvol_renderer *r, dctvol_decoder *dec, dctvol_tile *tile)
     return dctvol_render_cached(r, dec, NULL, tile);
 }
 
-/* ---- raw volumes (render_raw.c fills vox) ---------------------------------------- */
+/* ---- raw volumes (render_raw.c fills vox), and decoded ones (format 2) ---------- */
 
-int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
-                           int cull_done, const dctvol__live *lv, dctvol__rect *rc)
+/*
+ * A macro-block of the raw volume v: geometry, culling, filling, classifying.
+ * With d (v then reads d's decoded volume, a format 2 file's) it is first
+ * skipped as dctvol__mb_prepare would skip it, on the union of the file's
+ * index ranges it meets, when those bound its voxels (the lossy layer, the
+ * accurate IDCT).
+ */
+static int raw_prepare(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_decoded *d, uint32_t mb,
+                       const dctvol_tile *t, int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     int err;
-    r->lvl = 0; /* a raw volume has no levels: its voxels, at the frame's step */
+    r->lvl = 0; /* no levels: the raw or decoded voxels, at the frame's step */
     if (!mb_begin(r, mb, t, cull_done, rc))
         return 0;
+    r->mb_exact = d && !d->res && d->dec->idct == DCTVOL_IDCT_ACCURATE;
+    if (r->mb_exact) {
+        uint32_t lo[3], hi[3];
+        unsigned a;
+        uint64_t b0 = dctvol_decoder_bytes_read(d->dec);
+        for (a = 0; a < 3; a++) {
+            lo[a] = r->mb.origin[a];
+            hi[a] = r->mb.origin[a] + r->mb.size[a] - 1 < r->dims[a] ? r->mb.origin[a] + r->mb.size[a] - 1
+                                                                      : r->dims[a] - 1;
+        }
+        err = dctvol_decoded_range(d, lo, hi, &r->mb.vmin, &r->mb.vmax);
+        r->stats.bytes_read += dctvol_decoder_bytes_read(d->dec) - b0;
+        if (err)
+            return err;
+        if (mb_skipped(r, t, cull_done, rc))
+            return 0;
+    }
     if ((err = dctvol__raw_fill(r, v)) != 0)
         return err;
     r->stats.mb_rendered++;
     return dctvol__mb_classify(r, t, rc, cull_done, lv);
 }
 
-/* ---- decoded volumes (format 2): the raw path with the index's ranges ------------ */
+int dctvol__mb_prepare_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, const dctvol_tile *t,
+                           int cull_done, const dctvol__live *lv, dctvol__rect *rc)
+{
+    return raw_prepare(r, v, NULL, mb, t, cull_done, lv, rc);
+}
 
 int dctvol_decoded_raw(const dctvol_decoded *d, dctvol_raw_volume *out)
 {
@@ -835,71 +863,8 @@ int dctvol__mb_prepare_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t m
                                int cull_done, const dctvol__live *lv, dctvol__rect *rc)
 {
     dctvol_raw_volume v;
-    int err;
-    r->lvl = 0; /* no levels: the decoded voxels, at the frame's step */
-    if (!mb_begin(r, mb, t, cull_done, rc))
-        return 0;
-    r->mb_exact = !d->res && d->dec->idct == DCTVOL_IDCT_ACCURATE;
-    if (r->mb_exact) {
-        uint32_t lo[3], hi[3];
-        unsigned a;
-        uint64_t b0 = dctvol_decoder_bytes_read(d->dec);
-        for (a = 0; a < 3; a++) {
-            lo[a] = r->mb.origin[a];
-            hi[a] = r->mb.origin[a] + r->mb.size[a] - 1 < r->dims[a] ? r->mb.origin[a] + r->mb.size[a] - 1
-                                                                      : r->dims[a] - 1;
-        }
-        err = dctvol_decoded_range(d, lo, hi, &r->mb.vmin, &r->mb.vmax);
-        r->stats.bytes_read += dctvol_decoder_bytes_read(d->dec) - b0;
-        if (err)
-            return err;
-        if (mb_skipped(r, t, cull_done, rc))
-            return 0;
-    }
-    if ((err = dctvol_decoded_raw(d, &v)) != 0 || (err = dctvol__raw_fill(r, &v)) != 0)
-        return err;
-    r->stats.mb_rendered++;
-    return dctvol__mb_classify(r, t, rc, cull_done, lv);
-}
-
-static int check_decoded(const dctvol_renderer *r, const dctvol_decoded *d)
-{
-    dctvol_raw_volume v;
-    int err = d ? dctvol_decoded_raw(d, &v) : DCTVOL_E_ARG;
-    return err ? err : dctvol__match_raw(r, &v);
-}
-
-static int render_mb_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t mb, dctvol_tile *t)
-{
-    dctvol__rect rc;
-    int n = dctvol__mb_prepare_decoded(r, d, mb, t, 1, NULL, &rc);
-    if (n > 0)
-        dctvol__mb_segments(r, t, &rc);
-    return n < 0 ? n : 0;
-}
-
-int dctvol_render_mb_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t mb, dctvol_tile *tile)
-{
-    int err = check_ready(r, mb, tile);
-    if (err)
-        return err;
-    if ((err = check_decoded(r, d)) != 0)
-        return err;
-    return render_mb_decoded(r, d, mb, tile);
-}
-
-int dctvol_render_decoded(dctvol_renderer *r, dctvol_decoded *d, dctvol_tile *tile)
-{
-    uint32_t k;
-    int err = check_ready(r, 0, tile);
-    if (err)
-        return err;
-    if ((err = check_decoded(r, d)) != 0)
-        return err;
-    for (k = 0; k < r->mb_total; k++)
-        if ((err = render_mb_decoded(r, d, dctvol_render_order_at(r, k), tile)) != 0)
-            return err;
-    return 0;
+    int err = dctvol_decoded_raw(d, &v);
+    return err ? err : raw_prepare(r, &v, d, mb, t, cull_done, lv, rc);
 }
 
 int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
@@ -914,35 +879,54 @@ int dctvol__match_raw(const dctvol_renderer *r, const dctvol_raw_volume *v)
     return 0;
 }
 
-static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *t)
+static int render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_decoded *d, uint32_t mb,
+                         dctvol_tile *t)
 {
     dctvol__rect rc;
-    int n = dctvol__mb_prepare_raw(r, v, mb, t, 1, NULL, &rc);
+    int n = raw_prepare(r, v, d, mb, t, 1, NULL, &rc);
     if (n > 0)
         dctvol__mb_segments(r, t, &rc);
     return n < 0 ? n : 0;
 }
 
-int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile)
+/* The checks, then macro-block mb, or all of them in order. */
+static int render_raw_mbs(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_decoded *d, int all, uint32_t mb,
+                          dctvol_tile *tile)
 {
-    int err = check_ready(r, mb, tile);
+    uint32_t k;
+    int err = check_ready(r, all ? 0 : mb, tile);
     if (err)
         return err;
     if ((err = dctvol__match_raw(r, v)) != 0)
         return err;
-    return render_mb_raw(r, v, mb, tile);
+    if (!all)
+        return render_mb_raw(r, v, d, mb, tile);
+    for (k = 0; k < r->mb_total; k++)
+        if ((err = render_mb_raw(r, v, d, dctvol_render_order_at(r, k), tile)) != 0)
+            return err;
+    return 0;
+}
+
+int dctvol_render_mb_raw(dctvol_renderer *r, const dctvol_raw_volume *v, uint32_t mb, dctvol_tile *tile)
+{
+    return render_raw_mbs(r, v, NULL, 0, mb, tile);
 }
 
 int dctvol_render_raw(dctvol_renderer *r, const dctvol_raw_volume *v, dctvol_tile *tile)
 {
-    uint32_t k;
-    int err = check_ready(r, 0, tile);
-    if (err)
-        return err;
-    if ((err = dctvol__match_raw(r, v)) != 0)
-        return err;
-    for (k = 0; k < r->mb_total; k++)
-        if ((err = render_mb_raw(r, v, dctvol_render_order_at(r, k), tile)) != 0)
-            return err;
-    return 0;
+    return render_raw_mbs(r, v, NULL, 1, 0, tile);
+}
+
+int dctvol_render_mb_decoded(dctvol_renderer *r, dctvol_decoded *d, uint32_t mb, dctvol_tile *tile)
+{
+    dctvol_raw_volume v;
+    int err = dctvol_decoded_raw(d, &v);
+    return err ? err : render_raw_mbs(r, &v, d, 0, mb, tile);
+}
+
+int dctvol_render_decoded(dctvol_renderer *r, dctvol_decoded *d, dctvol_tile *tile)
+{
+    dctvol_raw_volume v;
+    int err = dctvol_decoded_raw(d, &v);
+    return err ? err : render_raw_mbs(r, &v, d, 1, 0, tile);
 }

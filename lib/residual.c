@@ -229,20 +229,19 @@ static int32_t lorenzo(const void *buf, int32_t (*get)(const void *, size_t), un
 {
     const size_t sx = 1, sy = DCTVOL_MB, sz = (size_t)DCTVOL_MB * DCTVOL_MB, k = z * sz + y * sy + x;
     int64_t p;
-    if (faces && (x == 0 || y == 0 || z == 0)) {
-        /* format 2: on the faces at local 0 the prediction of the dimensions left */
+    if (x == 0 || y == 0 || z == 0) {
+        /* on a face at local 0: format 1 keeps the lossy value, format 2
+         * predicts over the dimensions left */
         const size_t s1 = x ? sx : y ? sy : sz;                 /* first axis with a neighbour */
         const size_t s2 = x && y ? sy : (x || y) && z ? sz : 0; /* second, if any */
         const unsigned nz = (x != 0) + (y != 0) + (z != 0);
-        if (nz == 0)
+        if (!faces || nz == 0)
             return get(buf, k);
         if (nz == 1)
             return get(buf, k - s1);
         p = (int64_t)get(buf, k - s1) + get(buf, k - s2) - get(buf, k - s1 - s2);
         return (int32_t)(p < lo ? lo : p > hi ? hi : p);
     }
-    if (x == 0 || y == 0 || z == 0)
-        return get(buf, k);
     p = (int64_t)get(buf, k - sx) + get(buf, k - sy) + get(buf, k - sz) - get(buf, k - sx - sy) -
         get(buf, k - sx - sz) - get(buf, k - sy - sz) + get(buf, k - sx - sy - sz);
     return (int32_t)(p < lo ? lo : p > hi ? hi : p);

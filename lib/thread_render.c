@@ -100,12 +100,8 @@ struct dctvol_pool {
     uint32_t error_mb;
     dctvol_residual res;  /* dctvol_pool_set_residual: present 0 decodes the lossy layer */
     int f2;               /* a format 2 file: rendered from the workers' dctvol_decoded */
-    void *f2mem;          /* their slots */
+    void *f2mem;          /* their slots, dctvol_decoded_slots each */
 };
-
-/* Slots of decoded macro-blocks per worker for a format 2 file: two rows of
- * the widest axis in two layers, and 8 (dctvol-render's default). */
-#define F2_SLOTS_MAX 1024u
 
 static void *default_alloc(void *ctx, size_t size)
 {
@@ -184,19 +180,15 @@ int dctvol_pool_new(dctvol_pool **out, const dctvol_source *src, const dctvol_ra
             p->w[i].dec = p->w[0].dec;
         if (!err && dctvol_info_overlap(&p->info) == 0) {
             /* format 2: each worker renders from its own decoded volume */
-            uint32_t m = p->info.mb_count[0], k;
-            size_t each;
-            m = p->info.mb_count[1] > m ? p->info.mb_count[1] : m;
-            m = p->info.mb_count[2] > m ? p->info.mb_count[2] : m;
-            k = 4 * m + 8 < F2_SLOTS_MAX ? 4 * m + 8 : F2_SLOTS_MAX;
-            each = (size_t)k * DCTVOL_DECODED_SLOT;
+            const size_t each = (size_t)dctvol_decoded_slots(&p->info) * DCTVOL_DECODED_SLOT;
+            uint8_t *m16 = NULL;
             p->f2 = 1;
             if ((p->f2mem = a.alloc(a.ctx, each * threads + 16)) == NULL)
                 err = DCTVOL_E_NOMEM;
-            for (i = 0; i < threads && !err; i++) {
-                uint8_t *m16 = (uint8_t *)p->f2mem + (16 - (uintptr_t)p->f2mem % 16) % 16;
+            else
+                m16 = (uint8_t *)p->f2mem + (16 - (uintptr_t)p->f2mem % 16) % 16;
+            for (i = 0; i < threads && !err; i++)
                 err = dctvol_decoded_init(&p->w[i].dd, &p->w[i].dec, NULL, m16 + each * i, each);
-            }
         }
     }
     if (err) {

@@ -71,7 +71,7 @@
     X(2, 0, 0x41245d2fa9b96ad0) \
     X(2, 1, 0x88e363e53ad0fc43) \
     X(2, 2, 0x45a52c1e0c8cdd28) \
-    X(2, 3, 0x276142c6073df969)
+    X(2, 3, 0xc06557c0da9240cb)
 
 /* Renderer: its float fields go with DCTVOL_NO_FLOAT (docs/EMBEDDED.md). */
 #define ABI_RENDERER_FLOAT_LP64 190240
@@ -119,7 +119,8 @@
     X(dctvol_mb_cache, 200, 176) \
     X(dctvol_geometry, 136, 136) \
     X(dctvol_residual, 40, 40) \
-    X(dctvol_enc_tuning, 8, 8)
+    X(dctvol_enc_tuning, 8, 8) \
+    X(dctvol_decoded, 296, 280)
 
 #define ABI_OFFSETS(X) \
     X(dctvol_info, dims, 0, 0) \
@@ -300,13 +301,27 @@
     X(dctvol_residual, max_error, 32, 32) \
     X(dctvol_residual, present, 36, 36) \
     X(dctvol_enc_tuning, steps, 0, 0) \
-    X(dctvol_enc_tuning, dead_zone, 4, 4)
+    X(dctvol_enc_tuning, dead_zone, 4, 4) \
+    X(dctvol_decoded, dec, 0, 0) \
+    X(dctvol_decoded, res, 8, 4) \
+    X(dctvol_decoded, mem, 16, 8) \
+    X(dctvol_decoded, slots, 24, 12) \
+    X(dctvol_decoded, last, 28, 16) \
+    X(dctvol_decoded, prev, 32, 20) \
+    X(dctvol_decoded, tick, 40, 24) \
+    X(dctvol_decoded, hits, 48, 32) \
+    X(dctvol_decoded, misses, 56, 40) \
+    X(dctvol_decoded, size, 64, 48) \
+    X(dctvol_decoded, info, 72, 56) \
+    X(dctvol_decoded, magic, 288, 272)
 
 /* X(name, value): integer constants and error codes, exact. */
 #define ABI_INTS(X) \
     X(DCTVOL_FORMAT_MAJOR, 1) \
     X(DCTVOL_FORMAT_MINOR, 1) \
     X(DCTVOL_FORMAT_MAJOR_MAX, 2) \
+    X(DCTVOL_DECODED_SLOT, 65552) \
+    X(DCTVOL_DECODED_SLOTS_MAX, 1024) \
     X(DCTVOL_BLOCK, 8) \
     X(DCTVOL_BLOCK_VOXELS, 512) \
     X(DCTVOL_MB, 32) \

@@ -481,12 +481,7 @@ static void decoded_case(const tvol *t, int exact, uint32_t slots, uint64_t *rs)
     assert_int_equal(exact ? t_decode_exact(file, size, &v, &in) : t_decode_all(file, size, &v, &in), 0);
     want = (uint8_t *)malloc(n * bpv);
     got = (uint8_t *)malloc(n * bpv + 1);
-    for (i = 0; i < n; i++) {
-        const uint32_t u = (uint32_t)v[i];
-        want[i * bpv] = (uint8_t)(u & 0xff);
-        if (bpv == 2)
-            want[i * bpv + 1] = (uint8_t)(u >> 8 & 0xff);
-    }
+    t_le_bytes(v, n, t->type, want);
     dctvol_source_memory(&src, &m, file, size);
     assert_int_equal(dctvol_decoder_open(&dec, &src, NULL), 0);
     assert_int_equal(dctvol_decoder_residual(&dec, &res), 0);
@@ -564,6 +559,19 @@ static void test_decoded_source(void **state)
         assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, al, DCTVOL_DECODED_SLOT - 1), DCTVOL_E_NOMEM);
         assert_int_equal(dctvol_decoded_init(&d, &closed, NULL, al, DCTVOL_DECODED_SLOT), DCTVOL_E_STATE);
         assert_int_equal(dctvol_decoded_init(NULL, &dec, NULL, al, DCTVOL_DECODED_SLOT), DCTVOL_E_ARG);
+        {
+            /* the renderers' slots: 4 x the widest grid axis + 8, capped */
+            dctvol_info in;
+            assert_int_equal(dctvol_decoder_info(&dec, &in), 0);
+            assert_int_equal(dctvol_decoded_slots(&in), 4 * 2 + 8); /* 64 x 40 x 8: 2 x 2 x 1 */
+            in.mb_count[2] = 253;
+            assert_int_equal(dctvol_decoded_slots(&in), 4 * 253 + 8);
+            in.mb_count[1] = 254;
+            assert_int_equal(dctvol_decoded_slots(&in), DCTVOL_DECODED_SLOTS_MAX);
+            in.mb_count[0] = UINT32_MAX;
+            assert_int_equal(dctvol_decoded_slots(&in), DCTVOL_DECODED_SLOTS_MAX);
+            assert_int_equal(dctvol_decoded_slots(NULL), 0);
+        }
         assert_int_equal(dctvol_mb_info_get(&dec, 1, &mi), 0); /* x 32..63 of the first row */
         file[mi.ac_offset] ^= 0x40;
         assert_int_equal(dctvol_decoded_init(&d, &dec, NULL, al, 2 * DCTVOL_DECODED_SLOT), 0);

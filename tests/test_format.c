@@ -80,30 +80,6 @@ static void check_axis(uint32_t L)
     }
 }
 
-static void test_partition(void **state)
-{
-    static const uint32_t big[] = {255, 256, 257, 511, 512, 513, 1000, 1024, 4097, 65535, 65536};
-    uint32_t L;
-    size_t k;
-    (void)state;
-    for (L = 1; L <= 300; L++)
-        check_axis(L);
-    for (k = 0; k < sizeof big / sizeof big[0]; k++)
-        check_axis(big[k]);
-    /* examples: x = 5 in a 1D volume of 64 is local 5 of block 0; x = 59 is
-     * useful to blocks 1 and 2 and belongs to 2 (the higher index) */
-    {
-        uint32_t i, r;
-        dctvol_global_to_local(64, 59, &i, &r);
-        assert_int_equal(i, 2);
-        assert_int_equal(r, 1);
-        dctvol_global_to_local(64, 58, &i, &r);
-        assert_int_equal(i, 1);
-        assert_int_equal(r, 29);
-    }
-    assert_int_equal(dctvol_mb_count(DCTVOL_MAX_DIM), (DCTVOL_MAX_DIM - 3 + 28) / 29);
-}
-
 /* Format 2's partition (docs/FORMAT.md section 3) by brute force: macro-
  * block i at 32 i, the last one's edge the smallest multiple of 8 covering
  * the rest, each voxel owned once by the macro-block that holds it; and the
@@ -159,17 +135,40 @@ static void check_axis2(uint32_t L)
     }
 }
 
-static void test_partition2(void **state)
+static void test_partition(void **state)
 {
     static const uint32_t big[] = {255, 256, 257, 511, 512, 513, 1000, 1024, 4097, 65535, 65536};
-    dctvol_info in;
     uint32_t L;
     size_t k;
     (void)state;
-    for (L = 1; L <= 300; L++)
+    /* both partitions on every length */
+    for (L = 1; L <= 300; L++) {
+        check_axis(L);
         check_axis2(L);
-    for (k = 0; k < sizeof big / sizeof big[0]; k++)
+    }
+    for (k = 0; k < sizeof big / sizeof big[0]; k++) {
+        check_axis(big[k]);
         check_axis2(big[k]);
+    }
+    /* examples: x = 5 in a 1D volume of 64 is local 5 of block 0; x = 59 is
+     * useful to blocks 1 and 2 and belongs to 2 (the higher index) */
+    {
+        uint32_t i, r;
+        dctvol_global_to_local(64, 59, &i, &r);
+        assert_int_equal(i, 2);
+        assert_int_equal(r, 1);
+        dctvol_global_to_local(64, 58, &i, &r);
+        assert_int_equal(i, 1);
+        assert_int_equal(r, 29);
+    }
+    assert_int_equal(dctvol_mb_count(DCTVOL_MAX_DIM), (DCTVOL_MAX_DIM - 3 + 28) / 29);
+}
+
+static void test_partition2(void **state)
+{
+    dctvol_info in;
+    uint32_t L;
+    (void)state;
     assert_int_equal(dctvol_part_count(DCTVOL_MAX_DIM, 0), DCTVOL_MAX_DIM / 32);
     /* never more macro-blocks than format 1 (workspaces and bounds sized by
      * format 1 hold format 2) */

@@ -634,6 +634,42 @@ static void open_dec(const uint8_t *file, size_t size, dctvol_mem_reader *m, dct
     assert_int_equal(dctvol_decoder_info(&g_dec, info), 0);
 }
 
+/* A file's bytes and size. */
+static uint64_t hash_file(const uint8_t *file, size_t size)
+{
+    return fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size);
+}
+
+/* The residual layer of t at E appended to the lossy file *file (both
+ * formats): its bytes (case/PREdcv-eE) and, for E > 0, its exact decode
+ * (case/PREexact-eE; at E = 0 the decode is t itself), every voxel checked
+ * within E of t. */
+static void check_residual(const gcase *c, const tvol *t, uint8_t **file, size_t *size, uint32_t E, const char *pre)
+{
+    const size_t n = (size_t)c->dims[0] * c->dims[1] * c->dims[2];
+    const unsigned major = get_major(*file);
+    char name[96];
+    int32_t *v = NULL;
+    dctvol_info in;
+    uint64_t hv = FNV_OFFSET;
+    size_t i;
+    assert_int_equal(t_residual(t, E, file, size, NULL), 0);
+    snprintf(name, sizeof name, "%s/%sdcv-e%u", c->name, pre, (unsigned)E);
+    golden_check(golden_codec, name, hash_file(*file, *size));
+    assert_int_equal(t_decode_exact(*file, *size, &v, &in), 0);
+    assert_int_equal(in.format_major, major);
+    for (i = 0; i < n; i++) {
+        int32_t d = v[i] - t->v[i];
+        assert_true(d <= (int32_t)E && -d <= (int32_t)E);
+        hv = fnv_i32(hv, v[i]);
+    }
+    if (E) {
+        snprintf(name, sizeof name, "%s/%sexact-e%u", c->name, pre, (unsigned)E);
+        golden_check(golden_codec, name, hv);
+    }
+    free(v);
+}
+
 /* Every macro-block decoded with the IDCT 'kind': its whole written extent. */
 static uint64_t hash_decode(const uint8_t *file, size_t size, unsigned kind)
 {
@@ -747,7 +783,7 @@ static void test_codec(void **state)
         uint8_t *file = case_encode(c, &size);
         uint64_t h;
         snprintf(name, sizeof name, "%s/dcv", c->name);
-        golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+        golden_check(golden_codec, name, hash_file(file, size));
         snprintf(name, sizeof name, "%s/decode", c->name);
         h = hash_decode(file, size, DCTVOL_IDCT_ACCURATE);
         assert_true(h == hash_decode(file, size, DCTVOL_IDCT_ACCURATE)); /* no state leaks */
@@ -778,7 +814,7 @@ static void test_codec(void **state)
             for (it = 0; it < 2; it++) {
                 assert_int_equal(t_encode_tuned(&t, c->scale, &tunes[it], NULL, 0, &file, &size), 0);
                 snprintf(name, sizeof name, "%s/dcv-%s", c->name, tnames[it]);
-                golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+                golden_check(golden_codec, name, hash_file(file, size));
                 snprintf(name, sizeof name, "%s/decode-%s", c->name, tnames[it]);
                 golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
                 free(file);
@@ -793,25 +829,8 @@ static void test_codec(void **state)
             tvol t;
             case_volume(c, &t);
             for (ie = 0; ie < 2; ie++) {
-                int32_t *v = NULL;
-                dctvol_info in;
-                size_t n = (size_t)c->dims[0] * c->dims[1] * c->dims[2], i;
-                uint64_t hv = FNV_OFFSET;
                 file = case_encode(c, &size);
-                assert_int_equal(t_residual(&t, es[ie], &file, &size, NULL), 0);
-                snprintf(name, sizeof name, "%s/dcv-e%u", c->name, (unsigned)es[ie]);
-                golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
-                assert_int_equal(t_decode_exact(file, size, &v, &in), 0);
-                for (i = 0; i < n; i++) {
-                    int32_t d = v[i] - t.v[i];
-                    assert_true(d <= (int32_t)es[ie] && -d <= (int32_t)es[ie]);
-                    hv = fnv_i32(hv, v[i]);
-                }
-                if (es[ie]) {
-                    snprintf(name, sizeof name, "%s/exact-e%u", c->name, (unsigned)es[ie]);
-                    golden_check(golden_codec, name, hv);
-                }
-                free(v);
+                check_residual(c, &t, &file, &size, es[ie], "");
                 free(file);
             }
             tvol_free(&t);
@@ -831,18 +850,15 @@ static void test_codec_format2(void **state)
     g_mismatch = 0;
     for (k = 0; k < NCASES; k++) {
         const gcase *c = &g_cases[k];
-        size_t size, n = (size_t)c->dims[0] * c->dims[1] * c->dims[2], i;
+        size_t size;
         uint8_t *file;
-        dctvol_info in;
-        int32_t *v = NULL;
-        uint64_t hv = FNV_OFFSET;
         tvol t;
         case_volume(c, &t);
         t.major = 2;
         assert_int_equal(t_encode(&t, c->scale, &file, &size, NULL), 0);
         assert_int_equal(get_major(file), 2);
         snprintf(name, sizeof name, "%s/f2-dcv", c->name);
-        golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+        golden_check(golden_codec, name, hash_file(file, size));
         snprintf(name, sizeof name, "%s/f2-decode", c->name);
         golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
         snprintf(name, sizeof name, "%s/f2-dc-preview", c->name);
@@ -851,25 +867,12 @@ static void test_codec_format2(void **state)
         golden_check(golden_codec, name, hash_level(file, size, 1));
         snprintf(name, sizeof name, "%s/f2-level3", c->name);
         golden_check(golden_codec, name, hash_level(file, size, 3));
-        if (k % 2 == 0) {
-            assert_int_equal(t_residual(&t, 3, &file, &size, NULL), 0);
-            snprintf(name, sizeof name, "%s/f2-dcv-e3", c->name);
-            golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
-            assert_int_equal(t_decode_exact(file, size, &v, &in), 0);
-            assert_int_equal(in.format_major, 2);
-            for (i = 0; i < n; i++) {
-                int32_t d = v[i] - t.v[i];
-                assert_true(d <= 3 && -d <= 3);
-                hv = fnv_i32(hv, v[i]);
-            }
-            snprintf(name, sizeof name, "%s/f2-exact-e3", c->name);
-            golden_check(golden_codec, name, hv);
-            free(v);
-        }
+        if (k % 2 == 0)
+            check_residual(c, &t, &file, &size, 3, "f2-");
         free(file);
         assert_int_equal(t_encode_tuned(&t, c->scale, &mse, NULL, 0, &file, &size), 0);
         snprintf(name, sizeof name, "%s/f2-dcv-mse", c->name);
-        golden_check(golden_codec, name, fnv_u32(fnv_bytes(FNV_OFFSET, file, size), (uint32_t)size));
+        golden_check(golden_codec, name, hash_file(file, size));
         snprintf(name, sizeof name, "%s/f2-decode-mse", c->name);
         golden_check(golden_codec, name, hash_decode(file, size, DCTVOL_IDCT_ACCURATE));
         free(file);

@@ -2252,7 +2252,7 @@ static void test_raw(void **state)
     figs_init(&ffx);
     for (vi = 0; vi < sizeof vols / sizeof vols[0]; vi++) {
         tvol t;
-        size_t n, i, bpv = vols[vi].type == DCTVOL_U8 ? 1 : 2;
+        size_t n, bpv = vols[vi].type == DCTVOL_U8 ? 1 : 2;
         uint8_t *bytes;
         dctvol_raw_volume rv;
         dctvol_mem_reader m;
@@ -2263,12 +2263,7 @@ static void test_raw(void **state)
         n = (size_t)t.dims[0] * t.dims[1] * t.dims[2];
         bytes = (uint8_t *)malloc(vols[vi].offset + n * bpv);
         memset(bytes, 0xA5, vols[vi].offset);
-        for (i = 0; i < n; i++) { /* little-endian, whatever the host */
-            uint32_t u = (uint32_t)t.v[i];
-            bytes[vols[vi].offset + i * bpv] = (uint8_t)u;
-            if (bpv == 2)
-                bytes[vols[vi].offset + i * bpv + 1] = (uint8_t)(u >> 8);
-        }
+        t_le_bytes(t.v, n, t.type, bytes + vols[vi].offset);
         memset(&rv, 0, sizeof rv);
         dctvol_source_memory(&rv.src, &m, bytes, vols[vi].offset + n * bpv);
         rv.offset = vols[vi].offset;
@@ -2360,7 +2355,7 @@ static void test_format2(void **state)
         tvol t;
         uint8_t *file, *bytes, *slots;
         void *slot_mem;
-        size_t size, n, i, bpv = vols[vi].type == DCTVOL_U8 ? 1 : 2;
+        size_t size, n, bpv = vols[vi].type == DCTVOL_U8 ? 1 : 2;
         int32_t *v;
         dctvol_info fin, info;
         dctvol_raw_volume rv, dv;
@@ -2374,11 +2369,7 @@ static void test_format2(void **state)
         assert_int_equal(t_decode_all(file, size, &v, &fin), 0);
         n = (size_t)t.dims[0] * t.dims[1] * t.dims[2];
         bytes = (uint8_t *)malloc(n * bpv);
-        for (i = 0; i < n; i++) {
-            bytes[i * bpv] = (uint8_t)((uint32_t)v[i] & 0xff);
-            if (bpv == 2)
-                bytes[i * bpv + 1] = (uint8_t)((uint32_t)v[i] >> 8);
-        }
+        t_le_bytes(v, n, t.type, bytes);
         memset(&rv, 0, sizeof rv);
         dctvol_source_memory(&rv.src, &m, bytes, n * bpv);
         memcpy(rv.dims, t.dims, sizeof rv.dims);

@@ -79,6 +79,9 @@ typedef struct t_source {
 int t_source_read(void *ctx, uint64_t off, void *dst, size_t len);
 void t_source_init(t_source *ts, dctvol_source *src, const uint8_t *data, size_t size);
 
+/* n voxels of a storage type as the bytes of a raw file (little-endian,
+ * whatever the host) into out (n bytes for u8, 2 n else). */
+void t_le_bytes(const int32_t *v, size_t n, unsigned type, uint8_t *out);
 /* Element i of a buffer of the storage type as int32; voxel (x, y, z) of a
  * decoded macro-block buffer (32^3, storage type of info). */
 int32_t t_value(const void *buf, unsigned type, size_t i);

@@ -263,6 +263,20 @@ int t_encode_tuned(const tvol *t, double s, const dctvol_enc_tuning *tune, const
     return 0;
 }
 
+void t_le_bytes(const int32_t *v, size_t n, unsigned type, uint8_t *out)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const uint32_t u = (uint32_t)v[i];
+        if (type == DCTVOL_U8) {
+            out[i] = (uint8_t)(u & 0xffu);
+        } else {
+            out[2 * i] = (uint8_t)(u & 0xffu);
+            out[2 * i + 1] = (uint8_t)(u >> 8 & 0xffu);
+        }
+    }
+}
+
 int32_t t_value(const void *buf, unsigned type, size_t i)
 {
     if (type == DCTVOL_U8)
